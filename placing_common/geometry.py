@@ -21,7 +21,8 @@ def _vector(values, size: int, name: str) -> np.ndarray:
 
 @dataclass(frozen=True)
 class Pose:
-    """Pose of a child frame in a parent frame.
+    """
+    Pose of a child frame in a parent frame.
 
     position: (3,) float64 [m]; orientation: (4,) float64 unit quaternion (x, y, z, w), as in
     geometry_msgs/Pose. A quaternion that is not of unit length is normalised; a zero one is

@@ -29,7 +29,8 @@ class PlaceStatus(enum.IntEnum):
 
 @dataclass(frozen=True, eq=False)
 class PlaceRequest:
-    """What a task executive asks for.
+    """
+    What a task executive asks for.
 
     object_name: catalog name, or '' to use object_size; object_size: (3,) box edge lengths [m];
     grasp: object frame in the tool frame; time_budget: [s]; max_candidates: how many ranked
@@ -52,8 +53,12 @@ class PlaceRequest:
 
 @dataclass(frozen=True, eq=False)
 class PlacementCandidate:
-    """A feasible placement: object pose (world), objective (higher is better), region id, and
-    the arm's joint positions, (n,) [rad or m] in the trajectory's joint order."""
+    """
+    A feasible placement.
+
+    pose: object pose (world); objective: higher is better; region_id: the supporting region;
+    joint_positions: (n,) [rad or m], the arm at the placement in the trajectory's joint order.
+    """
 
     pose: Pose
     objective: float
@@ -69,7 +74,8 @@ class PlacementCandidate:
 
 @dataclass(frozen=True, eq=False)
 class JointTrajectory:
-    """Time-parameterised arm motion.
+    """
+    Time-parameterised arm motion.
 
     joint_names: n names; positions, velocities: (T, n) [rad, rad/s];
     time_from_start: (T,) non-decreasing [s].
@@ -133,5 +139,5 @@ class PlaceResult:
 
     @property
     def placement(self) -> Pose | None:
-        """The best placement (candidates[0]), or None when there is none."""
+        """Return the best placement, the first candidate, or None when there is none."""
         return self.candidates[0].pose if self.candidates else None

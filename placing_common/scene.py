@@ -23,7 +23,8 @@ def _array(values, dtype, shape_tail: tuple, name: str) -> np.ndarray:
 
 @dataclass(frozen=True, eq=False)
 class Region:
-    """A horizontal support region in the world frame (+z up).
+    """
+    A horizontal support region in the world frame (+z up).
 
     Attributes
     ----------
@@ -46,9 +47,10 @@ class Region:
         Outline polygon in the xy plane, counter-clockwise seen from above [m].
     point_indices : (M,) uint32
         Indices of the region's points into Scene.support_points.
+
     """
 
-    id: int
+    id: int  # noqa: A003
     height: float
     centroid: np.ndarray
     major_axis: np.ndarray
@@ -77,7 +79,8 @@ class Region:
 
 @dataclass(frozen=True, eq=False)
 class Scene:
-    """One processed frame, in the world frame.
+    """
+    One processed frame, in the world frame.
 
     Attributes
     ----------
@@ -95,6 +98,7 @@ class Scene:
         Cropped, filtered points [m]; Region.point_indices index its rows.
     processing_time : float
         Wall time the pipeline spent on the frame [s].
+
     """
 
     frame_id: str = 'world'
