@@ -1,0 +1,21 @@
+# placing: every target sets up what is still missing (scripts/bootstrap.sh), then runs.
+SHELL := /bin/bash
+ENV := source ./env.sh &&
+PYTEST_WORKERS ?= 2
+
+.PHONY: setup test demo lint clean
+
+setup:
+	@scripts/bootstrap.sh
+
+test: setup
+	@$(ENV) python -m pytest -n $(PYTEST_WORKERS) -q $(PYTEST_ARGS)
+
+lint: setup
+	@$(ENV) python -m pytest -q -m linter test/test_linters.py
+
+demo: setup
+	@$(ENV) python scripts/demo.py $(DEMO_ARGS)
+
+clean:
+	rm -rf .venv env.sh build install log
