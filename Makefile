@@ -3,7 +3,7 @@ SHELL := /bin/bash
 ENV := source ./env.sh &&
 PYTEST_WORKERS ?= 2
 
-.PHONY: setup test demo lint clean
+.PHONY: setup test demo lint fuzz clean
 
 setup:
 	@scripts/bootstrap.sh
@@ -13,6 +13,9 @@ test: setup
 
 lint: setup
 	@$(ENV) python -m pytest -q -m linter test/test_linters.py
+
+fuzz: setup
+	@$(ENV) PLACING_FUZZ_EXAMPLES=$${PLACING_FUZZ_EXAMPLES:-10000} python -m pytest -q test/msg_adapters/test_fuzz.py
 
 demo: setup
 	@$(ENV) python scripts/demo.py $(DEMO_ARGS)
