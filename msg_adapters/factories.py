@@ -11,11 +11,13 @@ from __future__ import annotations
 
 import array
 
+from msg_adapters.errors import MessageContentError
 import numpy as np
 
 __all__ = ['RclpyFactory', 'RosbagsFactory', 'stamp_to_ns', 'ns_to_stamp', 'RCLPY']
 
 _NS = 1_000_000_000
+_MAX_SEC = 2**31
 
 
 def stamp_to_ns(stamp) -> int:
@@ -26,8 +28,8 @@ def stamp_to_ns(stamp) -> int:
 def ns_to_stamp(stamp_ns: int) -> tuple[int, int]:
     """Return integer nanoseconds as (sec, nanosec); negative stamps are refused."""
     stamp_ns = int(stamp_ns)
-    if stamp_ns < 0:
-        raise ValueError(f'a ROS time cannot be negative, got {stamp_ns} ns')
+    if not 0 <= stamp_ns < _MAX_SEC * _NS:
+        raise MessageContentError(f'a ROS time is 0 to 2^31 s (sec is int32), got {stamp_ns} ns')
     return stamp_ns // _NS, stamp_ns % _NS
 
 
