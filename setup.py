@@ -27,6 +27,11 @@ setup(
     extras_require={'test': ['pytest']},
     entry_points={
         'console_scripts': [
+            'perception_node = placing_perception.node:main',
+            'planner_node = placing_planner.node:main',
+            'bag_player = placing_tools.bag_player:main',
+            'place_client = placing_tools.place_client:main',
+            'demo = placing_tools.demo:main',
         ],
     },
 )
