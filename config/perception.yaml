@@ -1,0 +1,74 @@
+# Defaults of perception_node (ros2 run placing perception_node --ros-args --params-file
+# config/perception.yaml). Units and ranges: `ros2 param describe /perception_node <name>`
+# or the README.
+/perception_node:
+  ros__parameters:
+    # organized PointCloud2 of the D435 (realsense-ros with pointcloud.ordered_pc:=true)
+    input_topic: '/camera/camera/depth/color/points'
+    # QoS reliability of the subscription; reliable matches realsense-ros and delivers large clouds through Fast DDS
+    input_reliability: reliable
+    # cell description (world frame, container, camera extrinsic); empty: the package config/cell.yaml
+    cell_file: ''
+    # drop queued frames and process only the newest (true), or every frame in order (false)
+    process_latest_only: true
+    # frames kept waiting when processing every frame (1 .. 1000)
+    queue_depth: 10
+    # frame the clouds must be in; empty: the cell camera frame
+    expected_frame_id: ''
+    # largest cloud accepted (height x width) [points] (1 .. 100000000)
+    max_points: 4000000
+    # drop clouds whose stamp is older than this against the node clock; 0 disables (recorded bags carry old stamps) [s] (0.0 .. 3600.0)
+    max_age: 0.0
+    # publish ~/markers for RViz
+    publish_markers: true
+    decimation:
+      # keep one pixel in factor x factor (thesis: 4) (1 .. 8)
+      factor: 4
+      # subsample (thesis Eq. 3.1) or librealsense's block median / mean
+      method: subsample
+    temporal:
+      # run the temporal filter
+      enabled: true
+      # weight of the current frame (librealsense: 0.4) (0.0 .. 1.0)
+      alpha: 0.4
+      # largest change still smoothed (librealsense: 20) [depth units (mm)] (0.001 .. 10000.0)
+      delta: 20.0
+      # hole filling: librealsense persistency index (3: valid in 2 of the last 4) (0 .. 8)
+      persistence: 3
+    volume:
+      # nearest depth kept [m] (0.0 .. 10.0)
+      min_depth: 0.1
+      # farthest depth kept (thesis: 1.5) [m] (0.05 .. 10.0)
+      max_depth: 1.5
+      # growth of the container inside footprint kept [m] (0.0 .. 0.5)
+      margin: 0.01
+    obstacles:
+      # cuboid base inflation k (thesis: 1.10) (1.0 .. 3.0)
+      inflation: 1.1
+      # merge grid cell edge [m] (0.001 .. 0.2)
+      cell_size: 0.01
+      # box heights rounded up to this [m] (0.0001 .. 0.2)
+      height_step: 0.01
+    normals:
+      # integral-image window radius at 1 m [pixels] (0.5 .. 64.0)
+      window_radius: 2.5
+      # depth edge where a neighbour step exceeds this times z^2 (no smoothing across it) [1/m] (0.0001 .. 1.0)
+      depth_change_factor: 0.02
+      # largest window radius [pixels] (1 .. 64)
+      max_radius: 4
+    hope:
+      # largest normal tilt of a horizontal point (thesis: 0.531) [rad] (0.0 .. 1.5707963)
+      theta_max: 0.531
+      # largest height step between joined neighbours [m] (0.0001 .. 0.1)
+      dz_max: 0.005
+      # smallest region [points] (1 .. 1000000)
+      min_points: 20
+      # grid neighbours joined (4 .. 8)
+      connectivity: 4
+    regions:
+      # largest plane tilt (thesis: 0.08) [rad] (0.0 .. 1.5707963)
+      max_tilt: 0.08
+      # largest surface variation (thesis: 0.02) (0.0 .. 0.3333)
+      max_curvature: 0.02
+      # smallest region outline area [m^2] (0.0 .. 10.0)
+      min_area: 0.0015

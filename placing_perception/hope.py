@@ -1,0 +1,155 @@
+# Copyright 2026 The placing authors.
+# Licensed under the Apache License, Version 2.0.
+"""
+HoPE region growing on the organized grid (Dong et al. 2018; thesis Alg. 6).
+
+A point is horizontal when its normal is within theta_max of +z (world). Horizontal points are
+joined across grid neighbours (4 or 8) whose heights differ by less than dz_max; since every
+accepted point becomes a seed, a region is a connected component of that graph, found here in
+one pass (scipy.ndimage.label on a grid with a node per pixel and one per edge for 4-neighbours,
+scipy.sparse.csgraph for 8) instead of a breadth-first search. Regions with fewer than
+min_points points are dropped.
+
+Choice of dz_max = 5 mm (HoPE's launch file: 20 mm on a 1 cm voxel grid; 2-4 mm elsewhere):
+neighbours on the decimated grid are about 5 mm apart at 0.85 m (1280 px, d = 4); the depth
+noise there is 1.7 mm RMS (D435 model), so two independent neighbours differ by 2.4 mm RMS and a
+5 mm gate cuts ~4 % of the edges of a flat surface, far below the 50 % at which a square lattice
+falls apart (bond percolation), while the temporal filter and the spatial correlation of the
+noise cut fewer. Steps of more than the depth-change threshold of the normals (14 mm at
+0.85 m) are already split, because pixels at a depth edge have no normal; dz_max separates
+smaller steps (6 mm and more) and stops regions from creeping over slopes steeper than 45
+degrees between neighbours. At 1.5 m the noise is 3x larger and a 5 mm gate fragments
+surfaces: raise it there, as for 848 px or narrower images (larger noise, wider spacing).
+Choice of min_points = 20 (HoPE: 3): a 3-point cluster gives no usable plane fit; 20 points
+are 5 cm^2 at 0.85 m, below any face the planner could use, and the post-filter's area limit
+decides the rest.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+import math
+
+import numpy as np
+from placing_perception.errors import ConfigError, InputShapeError
+from placing_perception.normals import NormalField
+from placing_perception.validation import check_int, check_number, organized_planes
+from scipy import ndimage
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+
+__all__ = ['HopeConfig', 'HopeResult', 'grow_regions']
+
+_CROSS = np.array([[0, 1, 0], [1, 1, 1], [0, 1, 0]], bool)
+
+
+@dataclass(frozen=True)
+class HopeConfig:
+    """
+    HoPE settings.
+
+    theta_max: largest normal tilt from +z [rad] (thesis: 0.531, 99th percentile on a flat
+    surface); dz_max: largest height difference between joined neighbours [m] (see the module
+    docstring); connectivity: 4 or 8 grid neighbours; min_points: smallest region [points].
+    """
+
+    theta_max: float = 0.531
+    dz_max: float = 0.005
+    connectivity: int = 4
+    min_points: int = 20
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, 'theta_max',
+                           check_number('theta_max', self.theta_max, 0.0, math.pi / 2))
+        object.__setattr__(self, 'dz_max',
+                           check_number('dz_max', self.dz_max, 0.0, 1.0, low_open=True))
+        object.__setattr__(self, 'min_points', check_int('min_points', self.min_points, 1))
+        if self.connectivity not in (4, 8):
+            raise ConfigError(f'connectivity must be 4 or 8, got {self.connectivity!r}')
+
+
+@dataclass(frozen=True, eq=False)
+class HopeResult:
+    """
+    HoPE's regions on the grid.
+
+    labels: (H, W) int32, 0 = no region, else 1..count; sizes: (count + 1,) points per label
+    (sizes[0] = 0); horizontal: (H, W) bool, points that passed the normal test.
+    """
+
+    labels: np.ndarray
+    sizes: np.ndarray
+    horizontal: np.ndarray
+
+    @property
+    def count(self) -> int:
+        """Return the number of regions."""
+        return len(self.sizes) - 1
+
+
+def _components_4(horizontal: np.ndarray, join_u: np.ndarray, join_v: np.ndarray) -> np.ndarray:
+    height, width = horizontal.shape
+    grid = np.zeros((2 * height - 1, 2 * width - 1), bool)
+    grid[::2, ::2] = horizontal
+    grid[::2, 1::2] = join_u
+    grid[1::2, ::2] = join_v
+    labels, _ = ndimage.label(grid, structure=_CROSS)
+    return labels[::2, ::2]
+
+
+def _components_8(horizontal: np.ndarray, z: np.ndarray, dz_max: np.float32,
+                  join_u: np.ndarray, join_v: np.ndarray) -> np.ndarray:
+    height, width = horizontal.shape
+    index = np.arange(height * width).reshape(height, width)
+    join_d = horizontal[:-1, :-1] & horizontal[1:, 1:]
+    join_d &= np.abs(z[1:, 1:] - z[:-1, :-1]) < dz_max
+    join_a = horizontal[:-1, 1:] & horizontal[1:, :-1]
+    join_a &= np.abs(z[1:, :-1] - z[:-1, 1:]) < dz_max
+    heads = np.concatenate([index[:, :-1][join_u], index[:-1][join_v],
+                            index[:-1, :-1][join_d], index[:-1, 1:][join_a]])
+    tails = np.concatenate([index[:, 1:][join_u], index[1:][join_v],
+                            index[1:, 1:][join_d], index[1:, :-1][join_a]])
+    graph = coo_matrix((np.ones(len(heads), np.int8), (heads, tails)),
+                       shape=(height * width, height * width)).tocsr()
+    _, component = connected_components(graph, directed=False)
+    labels = np.zeros(height * width, np.int64)
+    flat = horizontal.ravel()
+    # renumber the components that hold horizontal points as 1..n
+    _, inverse = np.unique(component[flat], return_inverse=True)
+    labels[flat] = inverse + 1
+    return labels.reshape(height, width)
+
+
+def grow_regions(planes, normals: NormalField, config: HopeConfig | None = None) -> HopeResult:
+    """
+    Segment horizontal regions.
+
+    planes: (3, H, W) float32 world x, y, z [m]; normals: their NormalField (world frame;
+    invalid normals are never horizontal).
+    """
+    config = config if config is not None else HopeConfig()
+    planes = organized_planes(planes)
+    shape = planes.shape[1:]
+    if normals.valid.shape != shape:
+        raise InputShapeError(f'normals are {normals.valid.shape}, points {shape}')
+    z = planes[2]
+    horizontal = normals.normals[2] >= np.float32(math.cos(config.theta_max))
+    horizontal &= normals.valid
+    if not horizontal.any():
+        return HopeResult(np.zeros(shape, np.int32), np.zeros(1, np.int64), horizontal)
+    dz_max = np.float32(config.dz_max)
+    join_u = horizontal[:, :-1] & horizontal[:, 1:]
+    join_u &= np.abs(z[:, 1:] - z[:, :-1]) < dz_max
+    join_v = horizontal[:-1] & horizontal[1:]
+    join_v &= np.abs(z[1:] - z[:-1]) < dz_max
+    if config.connectivity == 4:
+        labels = _components_4(horizontal, join_u, join_v)
+    else:
+        labels = _components_8(horizontal, z, dz_max, join_u, join_v)
+    sizes = np.bincount(labels.ravel())
+    sizes[0] = 0
+    keep = sizes >= config.min_points
+    renumber = np.zeros(len(sizes), np.int32)
+    renumber[keep] = np.arange(1, int(keep.sum()) + 1, dtype=np.int32)
+    labels = renumber[labels]
+    return HopeResult(labels, np.concatenate([[0], sizes[keep]]).astype(np.int64), horizontal)

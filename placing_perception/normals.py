@@ -1,0 +1,222 @@
+# Copyright 2026 The placing authors.
+# Licensed under the Apache License, Version 2.0.
+"""
+Normals of an organized cloud from box sums of 3-D gradients (Holzer et al. 2012).
+
+The reference is PCL's IntegralImageNormalEstimation with AVERAGE_3D_GRADIENT and depth change
+detection: per pixel, the horizontal gradients p(u+1) - p(u-1) and the vertical gradients
+p(v+1) - p(v-1) are summed over a (2r+1) x (2r+1) window and the normal is the cross product of
+the two sums, turned towards the camera. Differences from PCL, on purpose:
+
+- Depth edges: neighbours whose optical depths differ by more than
+  max(min_depth_change, depth_change_factor * z^2) are split (PCL: 0.04 * (z + 1)); z^2 follows
+  the stereo noise, RMS(z) = z^2 * subpixel / (f * baseline). The default 0.02 / m is about
+  four standard deviations of the difference of two independent neighbours for a D435 at
+  1280 px width decimated by 4 (three at 848 px): rare on a flat surface, and any step it misses
+  is still cut by HoPE's dz_max. PCL's threshold would be 7 cm at 0.85 m. With 0.01 / m,
+  a 640 px wide image lost two thirds of a flat plane's normals to false edges.
+  Both pixels of a split pair, invalid pixels, their neighbours and the image
+  border are edge pixels.
+- The window never holds an edge pixel: its radius is the smaller of the depth-dependent
+  radius and the chessboard distance to the nearest edge pixel minus one (PCL takes a chamfer
+  distance, which lets a window's corners cross an edge). A pixel with no radius >= 1 has no
+  normal.
+- Depth-dependent window: r(z) = window_radius * z / reference_depth rounded, in 1..max_radius
+  (PCL adds z / 10 to a constant size). With noise growing as z^2 and the pixel footprint as z,
+  a radius in pixels proportional to z keeps the normal noise about constant.
+
+Because every gradient inside a window is valid, a window's sums telescope to the four columns
+(rows) at its sides; sums of those are running sums over the rows (columns), so the cost is a few
+array operations per window radius in use, independent of the window's area.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from placing_perception.errors import InputShapeError
+from placing_perception.validation import (check_int, check_number, organized_depth,
+                                           organized_mask, organized_planes)
+
+__all__ = ['NormalConfig', 'NormalField', 'estimate_normals', 'depth_edges', 'window_radius']
+
+
+@dataclass(frozen=True)
+class NormalConfig:
+    """
+    Normal estimation settings; radii are in pixels of the grid the normals run on.
+
+    window_radius: r at reference_depth [pixels] (window (2r+1) x (2r+1));
+    reference_depth: depth at which the radius is window_radius [m];
+    depth_dependent: scale the radius with depth (else window_radius everywhere);
+    max_radius: largest radius [pixels];
+    depth_change_factor: depth edge where |dz| > depth_change_factor * z^2 [1/m];
+    min_depth_change: lower bound of that threshold [m] (a D435 depth unit is 1 mm).
+    """
+
+    window_radius: float = 2.5
+    reference_depth: float = 1.0
+    depth_dependent: bool = True
+    max_radius: int = 4
+    depth_change_factor: float = 0.02
+    min_depth_change: float = 0.002
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, 'window_radius',
+                           check_number('window_radius', self.window_radius, 0.5, 64.0))
+        object.__setattr__(self, 'reference_depth',
+                           check_number('reference_depth', self.reference_depth, 0.0, 100.0,
+                                        low_open=True))
+        object.__setattr__(self, 'depth_dependent', bool(self.depth_dependent))
+        object.__setattr__(self, 'max_radius', check_int('max_radius', self.max_radius, 1, 64))
+        object.__setattr__(self, 'depth_change_factor',
+                           check_number('depth_change_factor', self.depth_change_factor, 0.0,
+                                        100.0, low_open=True))
+        object.__setattr__(self, 'min_depth_change',
+                           check_number('min_depth_change', self.min_depth_change, 0.0, 1.0))
+
+
+@dataclass(frozen=True, eq=False)
+class NormalField:
+    """
+    Normals on the grid.
+
+    normals: (3, H, W) float32 planes of unit normals, turned towards the viewpoint (0 where
+    invalid); valid: (H, W) bool; radius: (H, W) uint8 window radius used (0 where invalid).
+    """
+
+    normals: np.ndarray
+    valid: np.ndarray
+    radius: np.ndarray
+
+
+def depth_edges(depth: np.ndarray, valid: np.ndarray, config: NormalConfig) -> np.ndarray:
+    """Return the (H, W) bool map of edge pixels (see the module docstring)."""
+    threshold = depth * depth
+    threshold *= np.float32(config.depth_change_factor)
+    np.maximum(threshold, np.float32(config.min_depth_change), out=threshold)
+    invalid = ~valid
+    edge = invalid.copy()
+    edge[:, :-1] |= invalid[:, 1:]
+    edge[:, 1:] |= invalid[:, :-1]
+    edge[:-1] |= invalid[1:]
+    edge[1:] |= invalid[:-1]
+    jump = np.abs(depth[:, 1:] - depth[:, :-1]) > threshold[:, :-1]
+    edge[:, :-1] |= jump
+    edge[:, 1:] |= jump
+    jump = np.abs(depth[1:] - depth[:-1]) > threshold[:-1]
+    edge[:-1] |= jump
+    edge[1:] |= jump
+    edge[0] = edge[-1] = True
+    edge[:, 0] = edge[:, -1] = True
+    return edge
+
+
+def window_radius(depth: np.ndarray, edge: np.ndarray, config: NormalConfig) -> np.ndarray:
+    """Return the (H, W) uint8 window radius per pixel; 0 where no window fits."""
+    if config.depth_dependent:
+        wanted = depth * np.float32(config.window_radius / config.reference_depth)
+        np.rint(wanted, out=wanted)
+        np.clip(wanted, 1, config.max_radius, out=wanted)
+        wanted = wanted.astype(np.uint8)
+    else:
+        size = int(np.clip(round(config.window_radius), 1, config.max_radius))
+        wanted = np.full(depth.shape, size, np.uint8)
+    # radius = how many 3 x 3 erosions of the edge-free set a pixel survives (chessboard
+    # distance to the nearest edge pixel minus one), capped by the wanted radius
+    radius = np.zeros(depth.shape, np.uint8)
+    free = ~edge
+    top = int(wanted.max())
+    shrunk = np.zeros_like(free)
+    for _ in range(top):
+        shrunk[:, 1:-1] = free[:, 1:-1] & free[:, :-2]
+        shrunk[:, 1:-1] &= free[:, 2:]
+        free = np.zeros_like(free)
+        free[1:-1] = shrunk[1:-1] & shrunk[:-2]
+        free[1:-1] &= shrunk[2:]
+        radius += free
+    np.minimum(radius, wanted, out=radius)
+    return radius
+
+
+def estimate_normals(planes, mask, depth, viewpoint, config: NormalConfig | None = None
+                     ) -> NormalField:
+    """
+    Estimate normals on an organized cloud.
+
+    planes: (3, H, W) float32 x, y, z planes [m] in any frame (the world, normally), finite
+    everywhere (values outside mask are not used); mask: (H, W) bool, points to use;
+    depth: (H, W) optical z of each pixel [m] (edges and window size); viewpoint: (3,) camera
+    origin in the planes' frame [m]: normals point towards it.
+    """
+    config = config if config is not None else NormalConfig()
+    planes = organized_planes(planes)
+    shape = planes.shape[1:]
+    mask = organized_mask(mask, shape, 'mask')
+    depth = organized_depth(depth)
+    if depth.shape != shape:
+        raise InputShapeError(f'depth must have shape {shape}, got {depth.shape}')
+    viewpoint = np.asarray(viewpoint, np.float32).reshape(-1)
+    if viewpoint.shape != (3,):
+        raise InputShapeError(f'viewpoint must have 3 components, got {viewpoint.shape}')
+    height, width = shape
+    empty = NormalField(np.zeros((3,) + shape, np.float32), np.zeros(shape, bool),
+                        np.zeros(shape, np.uint8))
+    if height < 3 or width < 3 or not mask.any():
+        return empty
+    edge = depth_edges(depth, mask, config)
+    radius = window_radius(depth, edge, config)
+    top = int(radius.max())
+    if top == 0:
+        return empty
+    pad = top + 1
+    padded = np.zeros((3, height + 2 * pad, width + 2 * pad), np.float32)
+    padded[:, pad:pad + height, pad:pad + width] = planes
+    # pairs of horizontal (vertical) neighbours, then their running sums over 2k+1 rows
+    # (columns): a window's telescoped sum is the pair right of it minus the pair left of it
+    pairs_u = padded[:, :, :-1] + padded[:, :, 1:]
+    pairs_v = padded[:, :-1] + padded[:, 1:]
+    band_u = pairs_u[:, pad:pad + height].copy()
+    band_v = pairs_v[:, :, pad:pad + width].copy()
+    grad_u = grad_v = None
+    for k in range(1, top + 1):
+        band_u += pairs_u[:, pad - k:pad - k + height]
+        band_u += pairs_u[:, pad + k:pad + k + height]
+        band_v += pairs_v[:, :, pad - k:pad - k + width]
+        band_v += pairs_v[:, :, pad + k:pad + k + width]
+        chosen = radius == k
+        if not chosen.any():
+            continue
+        chosen = chosen.astype(np.float32)
+        right, left = pad + k, pad - k - 1
+        sum_u = band_u[:, :, right:right + width] - band_u[:, :, left:left + width]
+        sum_u *= chosen
+        sum_v = band_v[:, right:right + height] - band_v[:, left:left + height]
+        sum_v *= chosen
+        if grad_u is None:
+            grad_u, grad_v = sum_u, sum_v
+        else:
+            grad_u += sum_u
+            grad_v += sum_v
+    ux, uy, uz = grad_u
+    vx, vy, vz = grad_v
+    normals = np.empty((3, height, width), np.float32)
+    np.subtract(vy * uz, vz * uy, out=normals[0])
+    np.subtract(vz * ux, vx * uz, out=normals[1])
+    np.subtract(vx * uy, vy * ux, out=normals[2])
+    toward = (viewpoint[0] - planes[0]) * normals[0]
+    toward += (viewpoint[1] - planes[1]) * normals[1]
+    toward += (viewpoint[2] - planes[2]) * normals[2]
+    length = normals[0] * normals[0]
+    length += normals[1] * normals[1]
+    length += normals[2] * normals[2]
+    np.sqrt(length, out=length)
+    valid = radius > 0
+    valid &= length > 0
+    scale = np.zeros(shape, np.float32)
+    np.divide(np.float32(1), length, out=scale, where=valid)
+    scale *= np.float32(1) - np.float32(2) * (toward < 0)
+    normals *= scale
+    radius *= valid
+    return NormalField(normals, valid, radius)

@@ -1,0 +1,295 @@
+# Copyright 2026 The placing authors.
+# Licensed under the Apache License, Version 2.0.
+"""
+Obstacle volume as axis-aligned cuboids (thesis Alg. 5), merged into few boxes.
+
+Alg. 5: for every 2 x 2 quad of neighbouring grid pixels, the axis-aligned cuboid that holds the
+quad's points, from the container floor (z = floor_height) up to the highest of them, with its
+base inflated by k about its centre. The camera sees only top surfaces, so the space under them
+is taken as occupied. Here a quad with one to three valid corners gets the cuboid of those (more
+conservative than skipping it), and a quad whose top is not above the floor is left to the
+container's floor box.
+
+The ~10^4 quad cuboids are then merged without uncovering any volume: every quad cuboid is
+rasterised onto a world xy grid (cell_size) as the highest top over each cell it touches, heights
+rounded up to height_step; equal-height runs of cells along a grid row become one box, and runs
+with the same extent and height in consecutive rows are stacked into one. Every cell covers the
+full xy extent of each quad that touches it and at least its height, so the merged boxes contain
+every quad cuboid (and so every point). The known container boxes are appended.
+
+Note for planning: the boxes reach the top of the measured surfaces plus up to one height_step,
+so a placement resting on a surface touches them; collision checks of the placed object need a
+clearance of at least height_step above the support.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from placing_common.cell import Container
+from placing_perception.validation import (check_int, check_number, organized_mask,
+                                           organized_planes)
+
+__all__ = ['ObstacleConfig', 'ObstacleMap', 'quad_cuboids', 'estimate_obstacles',
+           'points_inside_boxes']
+
+_GUARD = 1e-5  # [m] added to every extent before rasterising
+
+
+@dataclass(frozen=True)
+class ObstacleConfig:
+    """
+    Obstacle settings.
+
+    inflation: k, factor on each quad cuboid's base edges [1] (thesis: 1.10);
+    cell_size: merge grid cell edge [m]; height_step: heights are rounded up to multiples of
+    this [m]; floor_height: bottom of every cuboid, the container floor's top [m];
+    include_container: append the container's floor and wall boxes;
+    quad_block: quads merged into their common bounding box before rasterising, per side
+    (1 = every Alg. 5 quad on its own; 2 = 2 x 2 quads, a quarter of the work, boxes of about
+    one 1 cm cell at 0.85 m; conservative either way).
+    """
+
+    inflation: float = 1.10
+    cell_size: float = 0.01
+    height_step: float = 0.01
+    floor_height: float = 0.0
+    include_container: bool = True
+    quad_block: int = 2
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, 'quad_block', check_int('quad_block', self.quad_block, 1, 8))
+        object.__setattr__(self, 'inflation', check_number('inflation', self.inflation, 1.0, 10.0))
+        object.__setattr__(self, 'cell_size',
+                           check_number('cell_size', self.cell_size, 0.001, 1.0))
+        object.__setattr__(self, 'height_step',
+                           check_number('height_step', self.height_step, 0.0001, 1.0))
+        object.__setattr__(self, 'floor_height',
+                           check_number('floor_height', self.floor_height, -10.0, 10.0))
+        object.__setattr__(self, 'include_container', bool(self.include_container))
+
+
+@dataclass(frozen=True, eq=False)
+class ObstacleMap:
+    """
+    Obstacle boxes of one frame.
+
+    centers, sizes: (N, 3) float64 box centres and full edge lengths, world frame [m];
+    block_count: block cuboids (quad_block x quad_block Alg. 5 quads each) rasterised;
+    merged_count: boxes from the merge (N minus the container's boxes).
+    """
+
+    centers: np.ndarray
+    sizes: np.ndarray
+    block_count: int
+    merged_count: int
+
+
+def _windows(values: np.ndarray, block: int, reduce) -> np.ndarray:
+    """
+    Reduce (H, W) values over (block + 1)-wide windows with stride block on both axes.
+
+    values must have (H - 1) and (W - 1) divisible by block.
+    """
+    for axis in (0, 1):
+        count = (values.shape[axis] - 1) // block
+        take = [slice(None), slice(None)]
+        take[axis] = slice(0, count * block, block)
+        out = values[tuple(take)]
+        for offset in range(1, block + 1):
+            take[axis] = slice(offset, offset + count * block, block)
+            out = reduce(out, values[tuple(take)])
+        values = out
+    return values
+
+
+def _quad_extents(planes: np.ndarray, mask: np.ndarray, inflation: float, block: int = 1):
+    """
+    Per block of block x block quads: inflated (x0, x1, y0, y1), top z and a valid flag.
+
+    A block's box is the bounding box of its (block + 1)^2 pixels; block 1 gives the Alg. 5 quad
+    cuboids, (H - 1, W - 1) of them. The base is inflated by the factor inflation about its
+    centre; a box holding another holds it inflated too, so blocks stay conservative.
+    """
+    height, width = mask.shape
+    rows = -(-max(height - 1, 1) // block) * block + 1
+    cols = -(-max(width - 1, 1) // block) * block + 1
+    inf = np.float32(np.inf)
+
+    def extent(values: np.ndarray, fill: np.float32, reduce) -> np.ndarray:
+        filled = np.full((rows, cols), fill, np.float32)
+        np.copyto(filled[:height, :width], values, where=mask)
+        return _windows(filled, block, reduce)
+
+    x, y, z = planes
+    x0 = extent(x, inf, np.minimum)
+    x1 = extent(x, -inf, np.maximum)
+    y0 = extent(y, inf, np.minimum)
+    y1 = extent(y, -inf, np.maximum)
+    top = extent(z, -inf, np.maximum)
+    padded = np.zeros((rows, cols), bool)
+    padded[:height, :width] = mask
+    valid = _windows(padded, block, np.logical_or)
+    grow = np.float32((inflation - 1.0) / 2.0)
+    dx = (x1 - x0) * grow
+    dy = (y1 - y0) * grow
+    return x0 - dx, x1 + dx, y0 - dy, y1 + dy, top, valid
+
+
+def quad_cuboids(planes, mask, config: ObstacleConfig | None = None
+                 ) -> tuple[np.ndarray, np.ndarray]:
+    """
+    Return the unmerged Alg. 5 cuboids: (Q, 3) centres and (Q, 3) sizes [m].
+
+    planes: (3, H, W) world x, y, z [m]; mask: (H, W) bool. Quads whose top is not above
+    floor_height are left out.
+    """
+    config = config if config is not None else ObstacleConfig()
+    planes = organized_planes(planes)
+    mask = organized_mask(mask, planes.shape[1:], 'mask')
+    x0, x1, y0, y1, top, valid = _quad_extents(planes, mask, config.inflation)
+    keep = valid & (top > np.float32(config.floor_height))
+    low = np.stack([x0[keep], y0[keep], np.full(int(keep.sum()), config.floor_height)], axis=1)
+    high = np.stack([x1[keep], y1[keep], top[keep]], axis=1).astype(np.float64)
+    return (low + high) / 2, high - low
+
+
+def _rasterise(i0, i1, j0, j1, level, grid_x: int, grid_y: int) -> np.ndarray:
+    """
+    (GX, GY) int32 grid of the highest level of the cell rectangles [i0, i1] x [j0, j1].
+
+    Most quads touch at most 2 x 2 cells: those go in four scatter passes; larger ones
+    (at occlusion edges) are expanded cell by cell.
+    """
+    levels = np.zeros(grid_x * grid_y, np.int32)
+    # the second row / column of a quad's 2 x 2 cells, or its first when it has only one
+    i_next = np.minimum(i1, i0 + 1) * grid_y
+    j_next = np.minimum(j1, j0 + 1)
+    i_first = i0 * grid_y
+    for cells in (i_first + j0, i_first + j_next, i_next + j0, i_next + j_next):
+        np.maximum.at(levels, cells, level)
+    large = np.flatnonzero((i1 - i0 > 1) | (j1 - j0 > 1))
+    if len(large):
+        span_i = (i1[large] - i0[large] + 1).astype(np.int64)
+        span_j = (j1[large] - j0[large] + 1).astype(np.int64)
+        per_quad = span_i * span_j
+        owner = np.repeat(np.arange(len(large)), per_quad)
+        offset = np.arange(len(owner)) - np.repeat(np.cumsum(per_quad) - per_quad, per_quad)
+        row, col = np.divmod(offset, span_j[owner])
+        cells = (i0[large][owner] + row) * grid_y + j0[large][owner] + col
+        np.maximum.at(levels, cells, level[large][owner])
+    return levels.reshape(grid_x, grid_y)
+
+
+def _runs_to_boxes(levels: np.ndarray) -> tuple[np.ndarray, ...]:
+    """
+    Greedy merge of a (GX, GY) integer height grid; 0 = empty.
+
+    Return per box: first and last row, first and last column (inclusive) and level.
+    """
+    rows, cols = levels.shape
+    starts = np.ones((rows, cols), bool)
+    starts[:, 1:] = levels[:, 1:] != levels[:, :-1]
+    row_of, col_of = np.nonzero(starts)
+    run_level = levels[row_of, col_of]
+    flat_start = row_of * cols + col_of
+    run_end = np.empty_like(flat_start)
+    run_end[:-1] = flat_start[1:] - 1
+    run_end[-1] = rows * cols - 1
+    end_col = np.minimum(run_end, row_of * cols + cols - 1) - row_of * cols
+    keep = run_level > 0
+    row_of, col_of, end_col, run_level = row_of[keep], col_of[keep], end_col[keep], \
+        run_level[keep]
+    if len(row_of) == 0:
+        empty = np.zeros(0, np.int64)
+        return empty, empty, empty, empty, empty
+    order = np.lexsort((row_of, run_level, end_col, col_of))
+    row_of, col_of, end_col, run_level = (row_of[order], col_of[order], end_col[order],
+                                          run_level[order])
+    new_box = np.ones(len(row_of), bool)
+    new_box[1:] = ((col_of[1:] != col_of[:-1]) | (end_col[1:] != end_col[:-1])
+                   | (run_level[1:] != run_level[:-1]) | (row_of[1:] != row_of[:-1] + 1))
+    first = np.flatnonzero(new_box)
+    last = np.empty_like(first)
+    last[:-1] = first[1:] - 1
+    last[-1] = len(row_of) - 1
+    return row_of[first], row_of[last], col_of[first], end_col[first], run_level[first]
+
+
+def estimate_obstacles(planes, mask, container: Container | None = None,
+                       config: ObstacleConfig | None = None) -> ObstacleMap:
+    """
+    Return the merged obstacle boxes of an organized world cloud.
+
+    planes: (3, H, W) float32 world x, y, z [m]; mask: (H, W) bool, points to use;
+    container: appended as known boxes when config.include_container (None: no container).
+    """
+    config = config if config is not None else ObstacleConfig()
+    planes = organized_planes(planes)
+    mask = organized_mask(mask, planes.shape[1:], 'mask')
+    centers, sizes = [], []
+    merged = blocks = 0
+    if mask.any():
+        extents = _quad_extents(planes, mask, config.inflation, config.quad_block)
+        x0, x1, y0, y1, top, valid = extents
+        keep = valid & (top > np.float32(config.floor_height))
+        blocks = int(np.count_nonzero(keep))
+    if blocks:
+        x0, x1, y0, y1, top = (values[keep] for values in (x0, x1, y0, y1, top))
+        cell = config.cell_size
+        # the guard keeps float32 rounding from uncovering a point
+        origin_x = np.floor((float(x0.min()) - _GUARD) / cell) * cell
+        origin_y = np.floor((float(y0.min()) - _GUARD) / cell) * cell
+        scale = np.float32(1.0 / cell)
+        guard = np.float32(_GUARD)
+        i0 = np.floor((x0 - np.float32(origin_x + _GUARD)) * scale).astype(np.int32)
+        i1 = np.floor((x1 - np.float32(origin_x - _GUARD)) * scale).astype(np.int32)
+        j0 = np.floor((y0 - np.float32(origin_y + _GUARD)) * scale).astype(np.int32)
+        j1 = np.floor((y1 - np.float32(origin_y - _GUARD)) * scale).astype(np.int32)
+        np.maximum(i0, 0, out=i0)
+        np.maximum(j0, 0, out=j0)
+        level = np.ceil((top + guard - np.float32(config.floor_height))
+                        * np.float32(1.0 / config.height_step)).astype(np.int32)
+        np.maximum(level, 1, out=level)
+        grid_x, grid_y = int(i1.max()) + 1, int(j1.max()) + 1
+        levels = _rasterise(i0, i1, j0, j1, level, grid_x, grid_y)
+        first_i, last_i, first_j, last_j, box_level = _runs_to_boxes(
+            levels)
+        low = np.stack([origin_x + first_i * cell, origin_y + first_j * cell,
+                        np.full(len(first_i), config.floor_height)], axis=1)
+        high = np.stack([origin_x + (last_i + 1) * cell, origin_y + (last_j + 1) * cell,
+                         config.floor_height + box_level * config.height_step], axis=1)
+        centers.append((low + high) / 2)
+        sizes.append(high - low)
+        merged = len(low)
+    if config.include_container and container is not None:
+        known_centers, known_sizes = container.boxes()
+        centers.append(known_centers)
+        sizes.append(known_sizes)
+    if not centers:
+        return ObstacleMap(np.zeros((0, 3)), np.zeros((0, 3)), 0, 0)
+    return ObstacleMap(np.concatenate(centers), np.concatenate(sizes), blocks, merged)
+
+
+def points_inside_boxes(points, centers, sizes, tolerance: float = 1e-6) -> np.ndarray:
+    """
+    Return (P,) bool: which (P, 3) points lie inside at least one (N, 3) box (+ tolerance).
+
+    For checks and tests; boxes are axis-aligned, centres and full edge lengths [m].
+    """
+    points = np.asarray(points, np.float64).reshape(-1, 3)
+    centers = np.asarray(centers, np.float64).reshape(-1, 3)
+    half = np.asarray(sizes, np.float64).reshape(-1, 3) / 2 + tolerance
+    order = np.argsort(points[:, 0], kind='stable')
+    xs = points[order, 0]
+    low = np.searchsorted(xs, centers[:, 0] - half[:, 0], side='left')
+    high = np.searchsorted(xs, centers[:, 0] + half[:, 0], side='right')
+    inside = np.zeros(len(points), bool)
+    for box in range(len(centers)):
+        if high[box] <= low[box]:
+            continue
+        chosen = order[low[box]:high[box]]
+        gap = np.abs(points[chosen, 1:] - centers[box, 1:]) <= half[box, 1:]
+        inside[chosen[gap.all(axis=1)]] = True
+    return inside
