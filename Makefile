@@ -20,8 +20,10 @@ fuzz: setup
 bags: setup
 	@$(ENV) python -m placing_sim.generate --out bags/ --force
 
+# make demo [BAG=bags/semi_filled] [OBJECT=water_bottles] [BUDGET=1.0] [CANDIDATES=3]
 demo: setup
-	@$(ENV) python scripts/demo.py $(DEMO_ARGS)
+	@$(ENV) python -m placing_tools.demo $(if $(BAG),--bag $(BAG)) $(if $(OBJECT),--object $(OBJECT)) \
+	  $(if $(BUDGET),--budget $(BUDGET)) $(if $(CANDIDATES),--candidates $(CANDIDATES)) $(DEMO_ARGS)
 
 clean:
 	rm -rf .venv env.sh build install log

@@ -40,8 +40,9 @@ def test_second_bootstrap_is_a_quick_no_op():
         '.placing-bootstrap.stamp')
     if not stamp.exists():
         pytest.skip('the environment was not made by scripts/bootstrap.sh')
+    bootstrap = [str(REPO / 'scripts' / 'bootstrap.sh')]
+    subprocess.run(bootstrap, capture_output=True, check=True, timeout=600)  # may update
     start = time.monotonic()
-    done = subprocess.run([str(REPO / 'scripts' / 'bootstrap.sh')], capture_output=True,
-                          text=True, check=True, timeout=60)
+    done = subprocess.run(bootstrap, capture_output=True, text=True, check=True, timeout=60)
     assert 'up to date' in done.stdout
     assert time.monotonic() - start < 5.0

@@ -1,0 +1,365 @@
+# Copyright 2026 The placing authors.
+# Licensed under the Apache License, Version 2.0.
+"""
+Arm motion to a placement: OMPL RRTConnect in joint space, then a straight vertical descent.
+
+1. Descent: from the placement configuration the tool is lifted straight up by approach_height
+   in descent_step increments, solving IK at each step from the previous solution; every step
+   and the joint-space segments between them are checked (the held object with its contact slab
+   left out, as in the placement check, since it ends resting on its support).
+2. Transit: RRTConnect (OMPL 2, python-fcl state validity, edges checked every `resolution`
+   rad) from the start (pre-place) configuration to the top of the descent, shortcut by OMPL's
+   path simplifier and re-checked densely.
+3. Timing: transit edges and the descent are time-parameterised (placing_planner.timing).
+
+OMPL draws its samples from its own generator (not seeded here): the motion may differ between
+runs; the placement does not depend on it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+import math
+import time
+
+import numpy as np
+import ompl.base as ob
+import ompl.geometric as og
+import ompl.util as ou
+
+from placing_common.place import JointTrajectory
+from placing_planner.collision import CollisionWorld
+from placing_planner.errors import ConfigError
+from placing_planner.robot import IkConfig, RobotModel
+from placing_planner.timing import time_parameterise, TimingConfig
+from placing_planner.validation import check_number
+
+__all__ = ['MotionConfig', 'MotionResult', 'MotionPlanner', 'check_path', 'interpolate_path']
+
+_LOG_LEVELS = ('debug', 'info', 'warn', 'error', 'none')
+
+
+@dataclass(frozen=True)
+class MotionConfig:
+    """
+    Motion planning settings.
+
+    planning_time: RRTConnect budget per call [s]; range: RRTConnect's step (0: OMPL's
+    default, 20 % of the space's extent) [rad]; resolution: largest joint-space distance
+    between two states OMPL checks along an edge [rad]; padding: OMPL checks against obstacles
+    grown by this on each side [m], so that a coarse edge check does not graze them;
+    check_resolution: joint spacing of the final re-check of the whole path against the real
+    obstacles [rad]; simplify_time: shortcutting budget [s];
+    approach_height: shortest vertical descent onto the placement [m]; the descent starts
+    higher when needed, with the object's bottom approach_clearance [m] above every obstacle
+    (container walls included) within approach_margin [m] of its footprint, so that RRTConnect
+    never has to thread the object into a gap; descent_step: IK spacing along it [m];
+    max_joint_jump: largest joint change between descent steps [rad];
+    descent_speed: tool speed limit on the descent [m/s]; log_level: OMPL's console output.
+    """
+
+    planning_time: float = 0.15
+    range: float = 0.0  # noqa: A003 - OMPL's name for the RRTConnect step
+    resolution: float = 0.03
+    padding: float = 0.01
+    check_resolution: float = 0.01
+    simplify_time: float = 0.02
+    approach_height: float = 0.05
+    approach_clearance: float = 0.02
+    approach_margin: float = 0.03
+    descent_step: float = 0.01
+    max_joint_jump: float = 0.15
+    descent_speed: float = 0.10
+    log_level: str = 'error'
+    timing: TimingConfig = field(default_factory=TimingConfig)
+
+    def __post_init__(self) -> None:
+        """Validate and normalise the fields."""
+        object.__setattr__(self, 'padding', check_number('padding', self.padding, 0.0, 0.1))
+        for name, low, high in (('planning_time', 0.0, 600.0), ('resolution', 0.0, 1.0),
+                                ('check_resolution', 0.0, 1.0),
+                                ('approach_height', 0.0, 0.5), ('descent_step', 0.0, 0.1),
+                                ('max_joint_jump', 0.0, math.pi),
+                                ('descent_speed', 0.0, 2.0)):
+            object.__setattr__(self, name, check_number(name, getattr(self, name), low, high,
+                                                        low_open=True))
+        object.__setattr__(self, 'range', check_number('range', self.range, 0.0, 10.0))
+        for name in ('approach_clearance', 'approach_margin'):
+            object.__setattr__(self, name, check_number(name, getattr(self, name), 0.0, 0.5))
+        object.__setattr__(self, 'simplify_time',
+                           check_number('simplify_time', self.simplify_time, 0.0, 60.0))
+        if self.log_level not in _LOG_LEVELS:
+            raise ConfigError(f'log_level must be one of {_LOG_LEVELS}, got {self.log_level!r}')
+        if isinstance(self.timing, dict):
+            object.__setattr__(self, 'timing', TimingConfig(**self.timing))
+
+
+@dataclass(frozen=True, eq=False)
+class MotionResult:
+    """
+    A planned motion, or why there is none.
+
+    success, reason; path: (W, n) joint waypoints [rad] from start to placement (transit then
+    descent); descent_index: index in path where the straight descent begins; trajectory;
+    planning_time: transit planning wall time [s]; checks: collision queries.
+    """
+
+    success: bool
+    reason: str
+    path: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
+    trajectory: JointTrajectory = field(default_factory=JointTrajectory)
+    planning_time: float = 0.0
+    checks: int = 0
+    descent_index: int = 0
+
+
+def interpolate_path(path: np.ndarray, resolution: float) -> np.ndarray:
+    """
+    Return path (W, n) with states inserted at most resolution [rad] apart.
+
+    Distances are Euclidean in joint space.
+    """
+    path = np.asarray(path, dtype=np.float64)
+    if len(path) < 2:
+        return path
+    out = [path[:1]]
+    for a, b in zip(path[:-1], path[1:]):
+        count = max(1, int(math.ceil(np.linalg.norm(b - a) / resolution)))
+        t = np.arange(1, count + 1)[:, None] / count
+        out.append(a + t * (b - a))
+    return np.vstack(out)
+
+
+def check_path(world: CollisionWorld, path: np.ndarray, resolution: float,
+               attached: bool = True) -> str:
+    """
+    Return '' when the whole path (W, n) is free, else what is wrong where.
+
+    The path is re-sampled every resolution [rad]; every state must be collision-free and
+    inside the joint limits.
+    """
+    for index, q in enumerate(interpolate_path(path, resolution)):
+        if not world.robot.within_limits(q):
+            return f'state {index} is outside the joint limits'
+        hit = world.arm_collision(q, attached=attached)
+        if hit:
+            return f'state {index}: {hit}'
+    return ''
+
+
+class MotionPlanner:
+    """
+    Plans motions of one RobotModel.
+
+    OMPL objects are built per call and released after it (so that nanobind finds nothing
+    leaked at exit).
+    """
+
+    def __init__(self, robot: RobotModel, config: MotionConfig = MotionConfig(),
+                 ik_config: IkConfig = IkConfig()) -> None:
+        """Initialise; see the class docstring."""
+        self.robot = robot
+        self.config = config
+        self.ik_config = ik_config
+        levels = {'debug': ou.LogLevel.LOG_DEBUG, 'info': ou.LogLevel.LOG_INFO,
+                  'warn': ou.LogLevel.LOG_WARN, 'error': ou.LogLevel.LOG_ERROR,
+                  'none': ou.LogLevel.LOG_NONE}
+        ou.setLogLevel(levels[config.log_level])
+
+    # -- descent ------------------------------------------------------------------------------
+
+    def descent_height(self, world: CollisionWorld, hull_world: np.ndarray | None) -> float:
+        """
+        Return how far above the placement the straight descent starts [m].
+
+        hull_world: (V, 3) the held object's hull at the placement (world frame) or None.
+        """
+        config = self.config
+        if hull_world is None or not len(hull_world):
+            return config.approach_height
+        low = hull_world[:, :2].min(axis=0) - config.approach_margin
+        high = hull_world[:, :2].max(axis=0) + config.approach_margin
+        centres, sizes = world.obstacle_centers, world.obstacle_sizes
+        overlap = np.all((centres[:, :2] + sizes[:, :2] / 2 > low)
+                         & (centres[:, :2] - sizes[:, :2] / 2 < high), axis=1)
+        bottom = float(hull_world[:, 2].min())
+        tops = centres[overlap, 2] + sizes[overlap, 2] / 2
+        needed = float(tops.max()) + config.approach_clearance - bottom if len(tops) else 0.0
+        return max(config.approach_height, needed)
+
+    def descent(self, world: CollisionWorld, placement_q: np.ndarray,
+                rng: np.random.Generator, height: float | None = None
+                ) -> tuple[np.ndarray | None, str]:
+        """
+        Return the straight descent onto placement_q: ((W, n) states, '') or (None, reason).
+
+        It starts height [m] (default approach_height) above the placement.
+        """
+        robot, config = self.robot, self.config
+        height = config.approach_height if height is None else float(height)
+        bottom = robot.tool_pose(placement_q)
+        steps = max(1, int(math.ceil(height / config.descent_step)))
+        states = [np.asarray(placement_q, dtype=np.float64)]
+        ik = IkConfig(time_limit=max(self.ik_config.time_limit, 0.005),
+                      max_iterations=self.ik_config.max_iterations, restarts=0,
+                      position_tolerance=self.ik_config.position_tolerance,
+                      orientation_tolerance=self.ik_config.orientation_tolerance)
+        for step in range(1, steps + 1):
+            target = bottom.copy()
+            target[2, 3] += height * step / steps
+            solution = robot.ik(target, states[-1], rng, ik)
+            if not solution.success:
+                return None, f'no IK {target[2, 3] - bottom[2, 3]:.3f} m above the placement'
+            if np.max(np.abs(solution.q - states[-1])) > config.max_joint_jump:
+                return None, 'the arm would flip on the descent'
+            states.append(solution.q)
+        path = np.array(states[::-1])
+        hit = check_path(world, path, config.check_resolution)
+        if hit:
+            return None, f'descent blocked: {hit}'
+        return path, ''
+
+    # -- transit ------------------------------------------------------------------------------
+
+    def transit(self, world: CollisionWorld, start: np.ndarray, goal: np.ndarray,
+                planning_time: float) -> tuple[np.ndarray | None, str, int]:
+        """
+        Return ((W, n) path, '', checks) from start to goal, or (None, reason, checks).
+
+        Planned against the world padded by config.padding (unless start or goal are not free
+        there); the result is not re-checked against the real world (plan() does that).
+        """
+        robot, config = self.robot, self.config
+        padded = world.padded(config.padding)
+        if padded is not world and (padded.arm_collision(start) or padded.arm_collision(goal)):
+            padded = world
+        world = padded
+        dof = robot.dof
+        space = ob.RealVectorStateSpace(dof)
+        bounds = ob.RealVectorBounds(dof)
+        for j in range(dof):
+            bounds.setLow(j, float(robot.lower[j]))
+            bounds.setHigh(j, float(robot.upper[j]))
+        space.setBounds(bounds)
+        info = ob.SpaceInformation(space)
+        checker = _Validity(info, world, dof)
+        info.setStateValidityChecker(checker)
+        info.setStateValidityCheckingResolution(
+            min(1.0, config.resolution / space.getMaximumExtent()))
+        info.setup()
+        setup = og.SimpleSetup(info)
+        start_state, goal_state = space.allocState(), space.allocState()
+        for j in range(dof):
+            start_state[j] = float(start[j])
+            goal_state[j] = float(goal[j])
+        if info.checkMotion(start_state, goal_state):
+            checks = checker.count
+            del checker, info, space, start_state, goal_state, bounds, setup
+            return np.array([start, goal], dtype=np.float64), '', checks
+        setup.setStartAndGoalStates(start_state, goal_state)
+        planner = og.RRTConnect(info)
+        if config.range > 0:
+            planner.setRange(config.range)
+        setup.setPlanner(planner)
+        path = None
+        reason = ''
+        try:
+            setup.solve(float(planning_time))
+            if setup.haveExactSolutionPath():
+                if config.simplify_time > 0:
+                    setup.simplifySolution(config.simplify_time)
+                solution = setup.getSolutionPath()
+                path = np.array([[state[j] for j in range(dof)]
+                                 for state in solution.getStates()])
+            else:
+                reason = f'RRTConnect found no path in {planning_time:.3f} s'
+        finally:
+            checks = checker.count
+            setup.clear()
+            del planner, setup, checker, info, space, start_state, goal_state, bounds
+        return path, reason, checks
+
+    # -- all of it ----------------------------------------------------------------------------
+
+    def plan(self, world: CollisionWorld, start: np.ndarray, placement_q: np.ndarray,
+             rng: np.random.Generator, deadline: float = math.inf,
+             full_shape=None, contact_shape=None, tool_T_object=None,
+             hull=None) -> MotionResult:
+        """
+        Plan from start (n,) to placement_q (n,) [rad] before deadline [perf_counter s].
+
+        full_shape / contact_shape: fcl geometry of the held object without / with its contact
+        slab cut off, at tool_T_object (4, 4); hull: (V, 3) its vertices in the object frame
+        (sets the descent's height); None plans for the bare arm.
+        """
+        config = self.config
+        checks_before = world.checks
+        start = np.asarray(start, dtype=np.float64)
+        world.attach(full_shape, tool_T_object)
+        hit = world.arm_collision(start, explain=True)
+        if hit:
+            return MotionResult(False, f'start configuration in collision: {hit}')
+        hull_world = None
+        if hull is not None and tool_T_object is not None:
+            world_T_object = self.robot.tool_pose(placement_q) @ tool_T_object
+            hull_world = np.asarray(hull) @ world_T_object[:3, :3].T + world_T_object[:3, 3]
+        world.attach(contact_shape if contact_shape is not None else full_shape, tool_T_object)
+        path_down, reason = self.descent(world, placement_q, rng,
+                                         self.descent_height(world, hull_world))
+        world.attach(full_shape, tool_T_object)
+        if path_down is None:
+            return MotionResult(False, reason, checks=world.checks - checks_before)
+        hit = world.arm_collision(path_down[0], explain=True)
+        if hit:
+            return MotionResult(False, f'top of the descent in collision: {hit}',
+                                checks=world.checks - checks_before)
+        remaining = deadline - time.perf_counter()
+        budget = min(config.planning_time, remaining)
+        if budget <= 0:
+            return MotionResult(False, 'no time left for motion planning',
+                                checks=world.checks - checks_before)
+        began = time.perf_counter()
+        path_over, reason, _ = self.transit(world, start, path_down[0], budget)
+        planning_time = time.perf_counter() - began
+        if path_over is None:
+            return MotionResult(False, reason, planning_time=planning_time,
+                                checks=world.checks - checks_before)
+        hit = check_path(world, path_over, config.check_resolution)
+        if hit:
+            return MotionResult(False, f'simplified path invalid: {hit}',
+                                planning_time=planning_time,
+                                checks=world.checks - checks_before)
+        segments = [np.array([a, b]) for a, b in zip(path_over[:-1], path_over[1:])]
+        segments.append(path_down)
+        height = float(np.linalg.norm(self.robot.tool_pose(path_down[0])[:3, 3]
+                                      - self.robot.tool_pose(path_down[-1])[:3, 3]))
+        descent_time = 1.5 * height / config.descent_speed
+        trajectory = time_parameterise(segments, self.robot.joint_names,
+                                       self.robot.velocity_limits, config.timing,
+                                       [0.0] * (len(segments) - 1) + [descent_time])
+        path = np.vstack([path_over, path_down[1:]])
+        return MotionResult(True, '', path, trajectory, planning_time,
+                            world.checks - checks_before, len(path_over) - 1)
+
+
+class _Validity(ob.StateValidityChecker):
+    """OMPL state validity from the collision world (joint limits are the space's bounds)."""
+
+    def __init__(self, information, world: CollisionWorld, dof: int) -> None:
+        """Initialise; see the class docstring."""
+        super().__init__(information)
+        self.count = 0
+        self.world = world
+        self.q = np.zeros(dof)
+        self.dof = dof
+
+    def isValid(self, state) -> bool:  # noqa: N802 - OMPL's name
+        """Return True when the arm (and what it holds) is collision-free at state."""
+        self.count += 1
+        q = self.q
+        for j in range(self.dof):
+            q[j] = state[j]
+        try:
+            return self.world.arm_collision(q) == ''
+        except Exception:  # noqa: BLE001 - an exception must not cross into OMPL
+            return False

@@ -1,0 +1,253 @@
+# Copyright 2026 The placing authors.
+# Licensed under the Apache License, Version 2.0.
+"""
+One candidate placement: where object, tool and arm end up; which constraints hold.
+
+The hard constraints are reachability, arm and object collision and support; plus the
+objective.
+
+A placement is sampled as (x, y) of the placement face's centroid, the height of the surface it
+rests on, and the object's yaw about world +z. The grasp (tool_T_object) fixes the rest: the
+tool points straight down, so the object's orientation is Rz(yaw) @ world_R_object at yaw 0.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+import math
+
+import fcl
+import numpy as np
+
+from placing_common.geometry import Pose
+from placing_planner.collision import CollisionWorld, convex_shape
+from placing_planner.errors import InputError
+from placing_planner.object_model import ObjectModel
+from placing_planner.objective import Objective
+from placing_planner.robot import IkConfig, RobotModel, tool_down_matrix
+from placing_planner.support import SupportChecker
+from placing_planner.validation import check_number
+
+__all__ = ['PlacementConfig', 'PlacementProblem', 'Evaluation', 'PlacementEvaluator']
+
+
+@dataclass(frozen=True)
+class PlacementConfig:
+    """
+    Placement geometry settings.
+
+    release_clearance: the placement face is put this far above the surface [m] (the gripper
+    lets go there; keeps sensor noise from pressing the object into its support).
+    contact_tolerance: the object's lowest slab of this height is left out of its collision
+    check: the obstacle cuboid it stands on reaches up to the noisy surface, and the support
+    check owns that contact [m]. A 0.08 rad tilted region (the thesis's limit) rises 1 cm over
+    12 cm.
+    object_margin: the object must clear obstacles by this at the placement [m] (the motion
+    checks keep half of it, so the arm need not touch a wall the placement hugs).
+    max_face_tilt: the grasp must hold one of the object's faces this close to level [rad].
+    """
+
+    release_clearance: float = 0.002
+    contact_tolerance: float = 0.01
+    object_margin: float = 0.005
+    max_face_tilt: float = 0.035
+
+    def __post_init__(self) -> None:
+        """Validate and normalise the fields."""
+        object.__setattr__(self, 'release_clearance', check_number(
+            'release_clearance', self.release_clearance, 0.0, 0.05))
+        object.__setattr__(self, 'contact_tolerance', check_number(
+            'contact_tolerance', self.contact_tolerance, 0.0, 0.05))
+        object.__setattr__(self, 'object_margin', check_number(
+            'object_margin', self.object_margin, 0.0, 0.05))
+        object.__setattr__(self, 'max_face_tilt', check_number(
+            'max_face_tilt', self.max_face_tilt, 0.0, 0.5))
+
+
+def _rot_z(yaw: float) -> np.ndarray:
+    c, s = math.cos(yaw), math.sin(yaw)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+class PlacementProblem:
+    """
+    The geometry of one request: the object, how it is held, and the face it rests on.
+
+    Raises InputError when the grasp holds no stable face level (see PlacementConfig).
+    """
+
+    def __init__(self, model: ObjectModel, grasp: Pose,
+                 config: PlacementConfig = PlacementConfig()) -> None:
+        """Initialise; see the class docstring."""
+        self.model = model
+        self.config = config
+        self.tool_T_object = grasp.matrix()
+        self.object_T_tool = np.linalg.inv(self.tool_T_object)
+        self.rotation0 = tool_down_matrix(np.zeros(3), 0.0)[:3, :3] @ self.tool_T_object[:3, :3]
+        face, tilt = model.resting_face(self.rotation0)
+        if face is None:
+            raise InputError(f'{model.name} has no face its centre of mass projects into')
+        if tilt > config.max_face_tilt:
+            raise InputError(f'the grasp holds {model.name} tilted by {math.degrees(tilt):.1f} '
+                             f'deg; no face rests level (limit '
+                             f'{math.degrees(config.max_face_tilt):.1f} deg)')
+        self.face = face
+        self.tilt = tilt
+        face_world0 = face.vertices @ self.rotation0.T
+        self._face_centroid0 = np.array([*face_world0[:, :2].mean(axis=0),
+                                         face_world0[:, 2].min()])
+        if float(np.ptp(face_world0[:, 2])) + config.contact_tolerance >= float(
+                np.ptp(model.hull @ self.rotation0[:, 2])):
+            raise InputError(f'{model.name} is thinner than the contact tolerance')
+        margin = config.object_margin
+        # Placement check: grown by the margin, the lowest contact_tolerance slab cut off.
+        self.check_shape = self._shape(margin, face_world0, cut=True)
+        # Motion: half the margin, so that the IK steps of the descent (1e-4 m apart from
+        # the checked placement) never touch what the placement check cleared.
+        self.descent_shape = self._shape(margin / 2, face_world0, cut=True)
+        self.full_shape = self._shape(margin / 2, face_world0, cut=False)
+        self.check_object = fcl.CollisionObject(self.check_shape, fcl.Transform())
+
+    def _shape(self, margin: float, face_world0: np.ndarray, cut: bool):
+        """
+        Return the hull grown by margin [m] (Minkowski sum with a cube, object frame).
+
+        cut: raise every vertex below the face's contact_tolerance slab onto it (measured in
+        the world-aligned frame at yaw 0, so independent of the yaw).
+        """
+        corners = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)])
+        grown = (self.model.hull[:, None, :] + margin * corners[None]).reshape(-1, 3)
+        world0 = grown @ self.rotation0.T
+        if cut:
+            floor = face_world0[:, 2].min() + self.config.contact_tolerance
+            world0[:, 2] = np.maximum(world0[:, 2], floor)
+        return convex_shape(world0 @ self.rotation0)
+
+    def object_pose(self, x: float, y: float, surface_z: float, yaw: float) -> np.ndarray:
+        """
+        Return world_T_object (4, 4) of a placement.
+
+        The face centroid lies over (x, y) [m], the face's lowest vertex release_clearance
+        above surface_z [m], the object rotated by yaw about +z [rad].
+        """
+        rotation = _rot_z(yaw) @ self.rotation0
+        out = np.eye(4)
+        out[:3, :3] = rotation
+        target = np.array([x, y, surface_z + self.config.release_clearance])
+        out[:3, 3] = target - _rot_z(yaw) @ self._face_centroid0
+        return out
+
+    def tool_pose(self, world_T_object: np.ndarray) -> np.ndarray:
+        """Return world_T_tool (4, 4) holding the object at world_T_object."""
+        return world_T_object @ self.object_T_tool
+
+    def footprint(self, world_T_object: np.ndarray) -> np.ndarray:
+        """Return the placement face's vertices (K, 3) in the world [m]."""
+        return self.face.vertices @ world_T_object[:3, :3].T + world_T_object[:3, 3]
+
+    def com(self, world_T_object: np.ndarray) -> np.ndarray:
+        """Return the centre of mass (3,) in the world [m]."""
+        return world_T_object[:3, :3] @ self.model.com + world_T_object[:3, 3]
+
+
+@dataclass(frozen=True, eq=False)
+class Evaluation:
+    """
+    A checked placement.
+
+    region_index: index into Scene.regions; yaw [rad]; world_T_object: (4, 4);
+    reachable: IK found q (n,) [rad] (empty otherwise); arm_free, object_free, stable: the
+    hard constraints (False when not evaluated); objective: xi (higher is better);
+    bottom_z: height of the bottom face [m]; reason: first failed constraint or ''.
+    """
+
+    region_index: int
+    yaw: float
+    world_T_object: np.ndarray
+    reachable: bool
+    q: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    arm_free: bool = False
+    object_free: bool = False
+    stable: bool = False
+    objective: float = -math.inf
+    bottom_z: float = math.nan
+    reason: str = ''
+
+    @property
+    def feasible(self) -> bool:
+        """All hard constraints hold."""
+        return self.reachable and self.arm_free and self.object_free and self.stable
+
+
+class PlacementEvaluator:
+    """
+    Checks placements of one problem in one scene; counts what it ran.
+
+    regions: the scene's regions (tuple of Region); seed: IK seed configuration (n,) [rad].
+    """
+
+    def __init__(self, robot: RobotModel, world: CollisionWorld, support: SupportChecker,
+                 problem: PlacementProblem, objective: Objective, regions: tuple,
+                 ik_config: IkConfig = IkConfig(), seed: np.ndarray | None = None) -> None:
+        """Initialise; see the class docstring."""
+        self.robot = robot
+        self.world = world
+        self.support = support
+        self.problem = problem
+        self.objective = objective
+        self.regions = tuple(regions)
+        self.ik_config = ik_config
+        self.seed = robot.preplace if seed is None else np.asarray(seed, dtype=np.float64)
+        self.ik_calls = 0
+        self.object_checks = 0
+        self.evaluations = 0
+        world.attach(problem.full_shape, problem.tool_T_object)
+        heights = [r.height for r in self.regions]
+        lowest = (min(heights) if heights else 0.0) + problem.config.release_clearance
+        self.objective_bound = objective.upper_bound(lowest)
+
+    def region_bounds(self) -> np.ndarray:
+        """Return (R,) upper bounds of the objective on each region (by its height)."""
+        clearance = self.problem.config.release_clearance
+        return np.array([self.objective.upper_bound(r.height + clearance)
+                         for r in self.regions])
+
+    def evaluate(self, region_index: int, x: float, y: float, yaw: float,
+                 rng: np.random.Generator) -> Evaluation:
+        """Check the placement on region region_index at (x, y) [m], yaw [rad]."""
+        if not 0 <= region_index < len(self.regions):
+            raise InputError(f'region index {region_index} out of range')
+        self.evaluations += 1
+        problem = self.problem
+        height = self.regions[region_index].height
+        pose = problem.object_pose(x, y, height, yaw)
+        footprint = problem.footprint(pose)
+        bottom = float(footprint[:, 2].min())
+        objective = self.objective.value(footprint, bottom)
+        self.ik_calls += 1
+        solution = self.robot.ik(problem.tool_pose(pose), self.seed, rng, self.ik_config)
+        if not solution.success:
+            return Evaluation(region_index, yaw, pose, False, objective=objective,
+                              bottom_z=bottom, reason=f'no IK ({solution.status.value})')
+        self.object_checks += 1
+        object_free = not self.world.object_collides(problem.check_object, pose)
+        support = self.support.check(footprint, problem.com(pose), height)
+        arm_hit = self.world.arm_collision(solution.q, attached=False)
+        if arm_hit == '' and object_free:
+            # The held object against the arm's non-gripper links.
+            arm_hit = self.world.held_object_hits_arm(solution.q)
+        reasons = [text for text, bad in ((arm_hit, bool(arm_hit)),
+                                          ('the object hits the scene', not object_free),
+                                          (support.reason, not support.stable)) if bad]
+        return Evaluation(region_index, yaw, pose, True, solution.q, not arm_hit, object_free,
+                          support.stable, objective, bottom, '; '.join(reasons))
+
+    @property
+    def collision_checks(self) -> int:
+        """Collision queries answered by the world so far."""
+        return self.world.checks
+
+    @property
+    def support_checks(self) -> int:
+        """Support checks run so far."""
+        return self.support.checks

@@ -1,0 +1,384 @@
+# Copyright 2026 The placing authors.
+# Licensed under the Apache License, Version 2.0.
+"""
+The placement planner: a Scene and a PlaceRequest -> a PlaceResult.
+
+1. Validate the request (object by catalog name or box size, grasp, budget, candidates).
+2. Build (once per scene) the collision world and the support cloud's KD-tree.
+3. Search placements until the search's share of the budget is spent (Monte Carlo tree search
+   by default; uniform random sampling or an exhaustive grid for benchmarks).
+4. Rank the distinct feasible placements; plan the arm motion to the best one, falling back to
+   the next ones when no motion is found.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, fields, replace
+import math
+import pathlib
+import time
+
+import numpy as np
+from placing_common.cell import Cell
+from placing_common.geometry import Pose
+from placing_common.place import (JointTrajectory, PlacementCandidate, PlaceRequest,
+                                  PlaceResult, PlaceStatus, PlanningStatistics)
+from placing_common.scene import Scene
+from placing_planner.baselines import GridConfig, run_grid, run_random
+from placing_planner.catalog import DEFAULT_CATALOG_FILE, load_catalog
+from placing_planner.collision import ArmShapes, CollisionConfig, CollisionWorld
+from placing_planner.errors import ConfigError, InputError
+from placing_planner.mcts import MctsConfig, run_mcts
+from placing_planner.motion import MotionConfig, MotionPlanner
+from placing_planner.object_model import box_object, MAX_OBJECT_EDGE, ObjectModel
+from placing_planner.objective import make_objective, ObjectiveConfig
+from placing_planner.outcome import SearchOutcome
+from placing_planner.placement import PlacementConfig, PlacementEvaluator, PlacementProblem
+from placing_planner.robot import IkConfig, RobotConfig, RobotModel
+from placing_planner.search_tree import SearchSpace, SearchTreeConfig
+from placing_planner.support import SupportChecker, SupportConfig
+from placing_planner.timing import TimingConfig
+from placing_planner.validation import check_int, check_number, config_from_mapping
+import yaml
+
+__all__ = ['PlannerConfig', 'PlacementPlanner', 'load_planner_config', 'METHODS',
+           'DEFAULT_PLANNER_FILE', 'MAX_TIME_BUDGET', 'MAX_CANDIDATES']
+
+METHODS = ('mcts', 'random', 'grid')
+MAX_TIME_BUDGET = 600.0
+MAX_CANDIDATES = 100
+DEFAULT_PLANNER_FILE = pathlib.Path(__file__).resolve().parents[1] / 'config' / 'planner.yaml'
+_SECTIONS = {'robot': RobotConfig, 'ik': IkConfig, 'collision': CollisionConfig,
+             'support': SupportConfig, 'placement': PlacementConfig, 'tree': SearchTreeConfig,
+             'mcts': MctsConfig, 'objective': ObjectiveConfig, 'motion': MotionConfig,
+             'grid': GridConfig}
+
+
+@dataclass(frozen=True)
+class PlannerConfig:
+    """
+    All of the planner's settings; see each section's dataclass for its fields and units.
+
+    method: one of METHODS; motion_fraction: share of a request's budget kept for motion
+    planning [1], at most max_motion_time [s]; max_motion_attempts: candidates tried for a
+    motion [1]; candidate_separation: two candidates on one region must be this far apart [m];
+    default_mass: mass of a box given by its size [kg]; conclusive_rollouts: a search that
+    checked this many placements without a feasible one answers NO_PLACEMENT, one stopped by
+    the budget before that TIMEOUT (a sampling search cannot prove that nothing fits) [1];
+    catalog: objects file ('' = the package's config/objects.yaml).
+    """
+
+    robot: RobotConfig = field(default_factory=RobotConfig)
+    ik: IkConfig = field(default_factory=IkConfig)
+    collision: CollisionConfig = field(default_factory=CollisionConfig)
+    support: SupportConfig = field(default_factory=SupportConfig)
+    placement: PlacementConfig = field(default_factory=PlacementConfig)
+    tree: SearchTreeConfig = field(default_factory=SearchTreeConfig)
+    mcts: MctsConfig = field(default_factory=MctsConfig)
+    objective: ObjectiveConfig = field(default_factory=ObjectiveConfig)
+    motion: MotionConfig = field(default_factory=MotionConfig)
+    grid: GridConfig = field(default_factory=GridConfig)
+    method: str = 'mcts'
+    motion_fraction: float = 0.3
+    max_motion_time: float = 5.0
+    max_motion_attempts: int = 3
+    candidate_separation: float = 0.02
+    default_mass: float = 1.0
+    conclusive_rollouts: int = 200
+    catalog: str = ''
+
+    def __post_init__(self) -> None:
+        """Validate and normalise the fields."""
+        if self.method not in METHODS:
+            raise ConfigError(f'method must be one of {METHODS}, got {self.method!r}')
+        object.__setattr__(self, 'motion_fraction',
+                           check_number('motion_fraction', self.motion_fraction, 0.0, 0.9))
+        object.__setattr__(self, 'max_motion_time', check_number(
+            'max_motion_time', self.max_motion_time, 0.0, MAX_TIME_BUDGET))
+        object.__setattr__(self, 'max_motion_attempts',
+                           check_int('max_motion_attempts', self.max_motion_attempts, 1, 100))
+        object.__setattr__(self, 'candidate_separation', check_number(
+            'candidate_separation', self.candidate_separation, 0.0, 1.0))
+        object.__setattr__(self, 'default_mass', check_number(
+            'default_mass', self.default_mass, 0.0, 1000.0, low_open=True))
+        object.__setattr__(self, 'conclusive_rollouts',
+                           check_int('conclusive_rollouts', self.conclusive_rollouts, 0))
+
+    @classmethod
+    def from_mapping(cls, data: dict | None) -> PlannerConfig:
+        """Build from {section: {field: value}, method: ..., ...} (see config/planner.yaml)."""
+        data = dict(data or {})
+        values = {}
+        for name, section in _SECTIONS.items():
+            if name in data:
+                entry = dict(data.pop(name) or {})
+                if name == 'motion' and isinstance(entry.get('timing'), dict):
+                    entry['timing'] = config_from_mapping(TimingConfig, entry['timing'],
+                                                          'motion.timing')
+                values[name] = config_from_mapping(section, entry, name)
+        plain = {f.name for f in fields(cls)} - set(_SECTIONS)
+        unknown = sorted(set(data) - plain)
+        if unknown:
+            raise ConfigError(f'planner config: unknown keys {unknown}')
+        return cls(**values, **data)
+
+
+def load_planner_config(path: str | pathlib.Path = DEFAULT_PLANNER_FILE) -> PlannerConfig:
+    """Read a planner config file (see config/planner.yaml)."""
+    try:
+        with open(path, encoding='utf-8') as stream:
+            data = yaml.safe_load(stream) or {}
+    except (OSError, yaml.YAMLError) as err:
+        raise ConfigError(f'cannot read {path}: {err}') from err
+    return PlannerConfig.from_mapping(data.get('planner', data))
+
+
+class _SceneData:
+    """What is built once per scene: the collision world and the support KD-tree."""
+
+    def __init__(self, scene: Scene, world: CollisionWorld, support: SupportChecker) -> None:
+        """Initialise; see the class docstring."""
+        self.scene = scene
+        self.world = world
+        self.support = support
+
+
+class PlacementPlanner:
+    """
+    Plans placements in the given cell; build once, call plan() per request.
+
+    Not thread-safe: one request at a time.
+    """
+
+    def __init__(self, config: PlannerConfig = PlannerConfig(), cell: Cell = Cell(),
+                 catalog: dict | None = None) -> None:
+        """Initialise; see the class docstring."""
+        self.config = config
+        self.cell = cell
+        self.robot = RobotModel(config.robot, cell.robot_base)
+        self.shapes = ArmShapes(self.robot)
+        self.motion = MotionPlanner(self.robot, config.motion, config.ik)
+        if catalog is None:
+            catalog = load_catalog(config.catalog or DEFAULT_CATALOG_FILE,
+                                   config.support.com_margin)
+        self.catalog = dict(catalog)
+        self._scene_data = None
+
+    # -- per scene ----------------------------------------------------------------------------
+
+    def scene_data(self, scene: Scene) -> _SceneData:
+        """Return the collision world and support checker of scene (cached for the last one)."""
+        if self._scene_data is None or self._scene_data.scene is not scene:
+            world = CollisionWorld(self.robot, self.shapes, scene.obstacle_centers,
+                                   scene.obstacle_sizes, self.cell.container,
+                                   self.config.collision)
+            self._scene_data = _SceneData(scene, world, SupportChecker(scene.support_points,
+                                                                       self.config.support))
+        return self._scene_data
+
+    # -- the request --------------------------------------------------------------------------
+
+    def object_for(self, request: PlaceRequest) -> ObjectModel:
+        """Return the request's object (catalog name or box size); InputError if invalid."""
+        if request.object_name:
+            if request.object_name not in self.catalog:
+                raise InputError(f'unknown object {request.object_name!r}; the catalog has '
+                                 f'{sorted(self.catalog)}')
+            return self.catalog[request.object_name]
+        size = np.asarray(request.object_size, dtype=np.float64)
+        if size.shape != (3,) or not np.all(np.isfinite(size)) or np.any(size <= 0):
+            raise InputError(f'object_size must be three positive finite lengths [m], got '
+                             f'{size.tolist()}')
+        if np.any(size > MAX_OBJECT_EDGE):
+            raise InputError(f'object_size {size.tolist()} m: edges above {MAX_OBJECT_EDGE} m '
+                             'are not plausible')
+        return box_object(size, self.config.default_mass, None, 'box',
+                          self.config.support.com_margin)
+
+    def _validate(self, request: PlaceRequest, world: CollisionWorld
+                  ) -> tuple[PlacementProblem, int]:
+        budget = request.time_budget
+        if not math.isfinite(budget) or budget <= 0 or budget > MAX_TIME_BUDGET:
+            raise InputError(f'time_budget must be in (0, {MAX_TIME_BUDGET:.0f}] s, got {budget}')
+        wanted = request.max_candidates or 1
+        if not 1 <= wanted <= MAX_CANDIDATES:
+            raise InputError(f'max_candidates must be in [0, {MAX_CANDIDATES}], got '
+                             f'{request.max_candidates}')
+        model = self.object_for(request)
+        problem = PlacementProblem(model, request.grasp, self.config.placement)
+        if world.hand_overlaps(problem.full_shape, problem.tool_T_object):
+            raise InputError('the grasp puts the object through the gripper: it overlaps the '
+                             'hand; move it along the tool z axis (e.g. placing_planner.'
+                             'object_model.top_grasp)')
+        return problem, wanted
+
+    # -- planning -----------------------------------------------------------------------------
+
+    def plan(self, scene: Scene, request: PlaceRequest, rng: np.random.Generator) -> PlaceResult:
+        """Answer one request for scene; never raises for bad requests (INVALID_REQUEST)."""
+        started = time.perf_counter()
+        stamp = scene.stamp_ns
+        frame = self.cell.world_frame
+        if scene.frame_id and scene.frame_id != frame:
+            return PlaceResult(PlaceStatus.NO_SCENE, f'the scene is in frame {scene.frame_id!r}, '
+                               f'the planner works in {frame!r}', frame, stamp)
+        data = self.scene_data(scene)
+        try:
+            problem, wanted = self._validate(request, data.world)
+        except InputError as err:
+            return PlaceResult(PlaceStatus.INVALID_REQUEST, str(err), frame, stamp,
+                               statistics=PlanningStatistics(total_time=_since(started)))
+        deadline = started + request.time_budget
+        motion_reserve = min(self.config.motion_fraction * request.time_budget,
+                             self.config.max_motion_time)
+        data.world.attach(problem.full_shape, problem.tool_T_object)
+        start_hit = data.world.arm_collision(self.robot.preplace, explain=True)
+        if start_hit:
+            return PlaceResult(PlaceStatus.NO_MOTION, 'the pre-place configuration is in '
+                               f'collision: {start_hit}', frame, stamp,
+                               statistics=PlanningStatistics(total_time=_since(started)))
+        if not scene.regions:
+            return PlaceResult(PlaceStatus.NO_PLACEMENT, 'the scene has no horizontal regions',
+                               frame, stamp,
+                               statistics=PlanningStatistics(total_time=_since(started)))
+        checks_before = data.world.checks
+        support_before = data.support.checks
+        outcome, evaluator = self.search(scene, problem, rng, deadline - motion_reserve,
+                                         wanted=wanted)
+        search_time = outcome.elapsed
+        ranked = self.rank(outcome.feasible)
+        counts = {'rollouts': outcome.rollouts, 'ik_calls': evaluator.ik_calls,
+                  'support_checks': data.support.checks - support_before,
+                  'feasible_placements': len(outcome.feasible)}
+        if not ranked:
+            stats = PlanningStatistics(search_time=search_time, total_time=_since(started),
+                                       collision_checks=data.world.checks - checks_before,
+                                       **counts)
+            conclusive = (outcome.stopped != 'budget'
+                          or outcome.rollouts >= self.config.conclusive_rollouts)
+            if conclusive:
+                return PlaceResult(PlaceStatus.NO_PLACEMENT,
+                                   f'no feasible placement: {outcome.summary()}', frame, stamp,
+                                   statistics=stats)
+            return PlaceResult(PlaceStatus.TIMEOUT, 'the budget ran out before a feasible '
+                               f'placement was found: {outcome.summary()}', frame, stamp,
+                               statistics=stats)
+        motion_began = time.perf_counter()
+        chosen, trajectory, reasons, timed_out = None, JointTrajectory(), [], False
+        tried = set()
+        for index, found in enumerate(ranked[:self.config.max_motion_attempts]):
+            if time.perf_counter() >= deadline:
+                timed_out = True
+                break
+            tried.add(index)
+            result = self.motion.plan(
+                data.world, self.robot.preplace, found.evaluation.q, rng, deadline,
+                problem.full_shape, problem.descent_shape, problem.tool_T_object,
+                problem.model.hull)
+            if result.success:
+                chosen, trajectory = index, result.trajectory
+                break
+            reasons.append(result.reason)
+            timed_out = timed_out or 'no time left' in result.reason or (
+                time.perf_counter() >= deadline)
+        motion_time = _since(motion_began)
+        stats_best = ranked[chosen] if chosen is not None else ranked[0]
+        stats = PlanningStatistics(
+            time_to_first_feasible=outcome.first.time if outcome.first else -1.0,
+            time_to_best=stats_best.time, search_time=search_time, motion_time=motion_time,
+            total_time=_since(started), collision_checks=data.world.checks - checks_before,
+            **counts)
+        if chosen is None:
+            status = PlaceStatus.TIMEOUT if timed_out else PlaceStatus.NO_MOTION
+            what = 'the budget ran out' if timed_out else 'no motion found'
+            return PlaceResult(status, f'{len(ranked)} placements found, {what}: '
+                               + '; '.join(reasons), frame, stamp,
+                               candidates=self._candidates(ranked, None, tried, wanted),
+                               statistics=stats)
+        candidates = self._candidates(ranked, chosen, tried, wanted)
+        reason = (f'placed on region {candidates[0].region_id} at objective '
+                  f'{candidates[0].objective:.4f}; {outcome.summary()}')
+        return PlaceResult(PlaceStatus.SUCCESS, reason, frame, stamp, candidates, trajectory,
+                           stats)
+
+    def search(self, scene: Scene, problem: PlacementProblem, rng: np.random.Generator,
+               deadline: float, method: str | None = None, wanted: int = 1
+               ) -> tuple[SearchOutcome, PlacementEvaluator]:
+        """
+        Run the configured (or the given) search method until deadline [perf_counter s].
+
+        wanted: candidates asked for (the tree search may stop once it has them).
+        """
+        data = self.scene_data(scene)
+        objective = make_objective(self.config.objective, data.world.obstacle_centers,
+                                   data.world.obstacle_sizes, self.cell.container)
+        evaluator = PlacementEvaluator(self.robot, data.world, data.support, problem, objective,
+                                       scene.regions, self.config.ik)
+        method = method or self.config.method
+        tolerance = self.config.mcts.improvement_tolerance
+        if method == 'random':
+            outcome = run_random(scene.regions, scene.support_points, evaluator, deadline, rng,
+                                 self.config.mcts.max_rollouts, tolerance)
+        elif method == 'grid':
+            outcome = run_grid(scene.regions, scene.support_points, evaluator, rng,
+                               self.config.grid, deadline, tolerance)
+        else:
+            space = SearchSpace(scene.regions, scene.support_points, self.config.tree)
+            outcome = run_mcts(space, evaluator, deadline, rng, self.config.mcts, wanted)
+        return outcome, evaluator
+
+    def rank(self, feasible: list) -> list:
+        """
+        Return distinct feasible placements (list of Found), best objective first.
+
+        Two placements are distinct when they stand on different regions or their positions
+        are more than candidate_separation apart.
+        """
+        order = sorted(range(len(feasible)),
+                       key=lambda i: (-feasible[i].evaluation.objective, i))
+        kept = []
+        separation = self.config.candidate_separation
+        for index in order:
+            found = feasible[index]
+            position = found.evaluation.world_T_object[:2, 3]
+            region = found.evaluation.region_index
+            if all(other.evaluation.region_index != region
+                   or np.linalg.norm(other.evaluation.world_T_object[:2, 3] - position)
+                   > separation for other in kept):
+                kept.append(found)
+        return kept
+
+    def _candidates(self, ranked: list, chosen: int | None, tried: set, wanted: int) -> tuple:
+        """Candidates for the result: the one with a motion first, then untried ones."""
+        order = ([chosen] if chosen is not None else []) + [
+            i for i in range(len(ranked)) if i != chosen and (i not in tried or chosen is None)]
+        out = []
+        for index in order[:wanted]:
+            evaluation = ranked[index].evaluation
+            region = self._region_id(evaluation.region_index)
+            out.append(PlacementCandidate(Pose.from_matrix(evaluation.world_T_object),
+                                          evaluation.objective, region, evaluation.q))
+        return tuple(out)
+
+    def _region_id(self, index: int) -> int:
+        scene = self._scene_data.scene if self._scene_data else None
+        return int(scene.regions[index].id) if scene is not None else int(index)
+
+    def with_config(self, **changes) -> PlacementPlanner:
+        """
+        Return a planner with some search settings replaced (for benchmarks).
+
+        It shares this one's robot, motion planner and scene cache, so only method, mcts, tree,
+        grid, objective, ik, support and placement may change.
+        """
+        if 'robot' in changes or 'motion' in changes or 'collision' in changes:
+            raise ConfigError('with_config cannot change robot, motion or collision settings')
+        other = object.__new__(PlacementPlanner)
+        other.__dict__.update(self.__dict__)
+        other.config = replace(self.config, **changes)
+        other._scene_data = self._scene_data
+        return other
+
+
+def _since(start: float) -> float:
+    return time.perf_counter() - start

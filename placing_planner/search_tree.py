@@ -1,0 +1,256 @@
+# Copyright 2026 The placing authors.
+# Licensed under the Apache License, Version 2.0.
+"""
+The placement search space as a tree (thesis 2.5 and 3.4, Haustein et al. 2019).
+
+Level one holds the scene's horizontal regions, each with the whole yaw range [-pi, pi). A child
+takes one of the four quadrants of its parent's points - split by the signs of their coordinates
+along the region's two principal axes about the parent's centroid (thesis Fig. 3.12) - and one of
+k equal parts of its parent's yaw interval, so a node has up to 4 k children. Splitting stops at
+a resolution: a node whose yaw interval or spatial extent is at most the configured resolution,
+or that holds too few points, is a leaf. Children are created lazily in random order.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+import math
+
+import numpy as np
+
+from placing_planner.validation import check_int, check_number
+
+__all__ = ['SearchTreeConfig', 'SearchNode', 'SearchSpace']
+
+
+@dataclass(frozen=True)
+class SearchTreeConfig:
+    """
+    Search tree settings.
+
+    yaw_splits: k parts per level [1]; yaw_resolution: a node with a yaw interval this narrow
+    is a leaf [rad] (2 pi / 256: four levels of k = 4, as Haustein et al.);
+    position_resolution: a node whose points span at most this along both axes is a leaf [m];
+    min_points: a node with fewer points is a leaf [1];
+    position_jitter: a sample is a random point of its leaf moved uniformly within this radius,
+    about half the cloud's spacing, so samples are not tied to the pixel grid [m].
+    """
+
+    yaw_splits: int = 4
+    yaw_resolution: float = 2 * math.pi / 256
+    position_resolution: float = 0.02
+    min_points: int = 4
+    position_jitter: float = 0.003
+
+    def __post_init__(self) -> None:
+        """Validate and normalise the fields."""
+        object.__setattr__(self, 'yaw_splits', check_int('yaw_splits', self.yaw_splits, 1, 64))
+        object.__setattr__(self, 'yaw_resolution', check_number(
+            'yaw_resolution', self.yaw_resolution, 0.0, 2 * math.pi, low_open=True))
+        object.__setattr__(self, 'position_resolution', check_number(
+            'position_resolution', self.position_resolution, 0.0, 1.0, low_open=True))
+        object.__setattr__(self, 'min_points', check_int('min_points', self.min_points, 1))
+        object.__setattr__(self, 'position_jitter', check_number(
+            'position_jitter', self.position_jitter, 0.0, 0.05))
+
+
+class _Cell:
+    """Points of one node of the spatial quadtree and their split (cached by quadrant path)."""
+
+    __slots__ = ('indices', 'extent', 'quadrants')
+
+    def __init__(self, indices: np.ndarray, extent: float) -> None:
+        """Initialise; see the class docstring."""
+        self.indices = indices
+        self.extent = extent
+        self.quadrants = None
+
+
+class SearchNode:
+    """
+    A node of the search tree.
+
+    region (index into the scene's regions, -1 at the root), quadrant path, yaw interval
+    [yaw_low, yaw_high) [rad], and the MCTS statistics (visits, reward sum).
+    """
+
+    __slots__ = ('region', 'path', 'yaw_low', 'yaw_high', 'depth', 'parent', 'children',
+                 'untried', 'visits', 'reward', 'leaf', 'cell')
+
+    def __init__(self, region: int, path: tuple, yaw_low: float, yaw_high: float, depth: int,
+                 parent: SearchNode | None, cell: _Cell | None, leaf: bool) -> None:
+        """Initialise; see the class docstring."""
+        self.region = region
+        self.path = path
+        self.yaw_low = yaw_low
+        self.yaw_high = yaw_high
+        self.depth = depth
+        self.parent = parent
+        self.children = []
+        self.untried = None
+        self.visits = 0
+        self.reward = 0.0
+        self.leaf = leaf
+        self.cell = cell
+
+    @property
+    def point_count(self) -> int:
+        """Support points in this node (0 at the root)."""
+        return 0 if self.cell is None else len(self.cell.indices)
+
+
+class SearchSpace:
+    """
+    The tree over a scene's regions.
+
+    regions: tuple of Region (their point_indices index support_points (P, 3), world frame);
+    regions without points are left out.
+    """
+
+    def __init__(self, regions: tuple, support_points: np.ndarray,
+                 config: SearchTreeConfig = SearchTreeConfig()) -> None:
+        """Initialise; see the class docstring."""
+        self.config = config
+        self.regions = tuple(regions)
+        self.points = np.asarray(support_points, dtype=np.float64)
+        self._axes = []
+        self._cells = {}
+        for index, region in enumerate(self.regions):
+            self._axes.append(_axes(region, self.points))
+            ids = np.asarray(region.point_indices, dtype=np.int64)
+            if len(ids):
+                self._cells[(index,)] = self._make_cell(index, ids)
+        self.root = SearchNode(-1, (), -math.pi, math.pi, 0, None, None, False)
+        self.region_indices = tuple(i for i in range(len(self.regions)) if (i,) in self._cells)
+        self.closed = set()
+        self.region_priority = None
+
+    def set_region_priority(self, priority) -> None:
+        """Open the root's region children in decreasing priority (R,) instead of randomly."""
+        self.region_priority = None if priority is None else np.asarray(priority, float)
+
+    def close_region(self, region: int) -> None:
+        """Exclude a region from the search (e.g. it cannot improve the objective)."""
+        self.closed.add(int(region))
+
+    def is_open(self, node: SearchNode) -> bool:
+        """Return False for nodes of closed regions."""
+        return node.region not in self.closed
+
+    def _make_cell(self, region: int, ids: np.ndarray) -> _Cell:
+        coords = self.points[ids, :2] @ self._axes[region].T
+        extent = float(np.max(np.ptp(coords, axis=0))) if len(ids) else 0.0
+        return _Cell(ids, extent)
+
+    def _quadrants(self, region: int, path: tuple) -> list:
+        """Return the non-empty (quadrant, cell) splits of the cell at (region, path)."""
+        cell = self._cells[(region, *path)]
+        if cell.quadrants is None:
+            ids = cell.indices
+            coords = self.points[ids, :2] @ self._axes[region].T
+            signs = coords >= coords.mean(axis=0)
+            codes = signs[:, 0].astype(np.int64) + 2 * signs[:, 1].astype(np.int64)
+            quadrants = []
+            for quadrant in range(4):
+                child_ids = ids[codes == quadrant]
+                if len(child_ids):
+                    key = (region, *path, quadrant)
+                    if key not in self._cells:
+                        self._cells[key] = self._make_cell(region, child_ids)
+                    quadrants.append(quadrant)
+            cell.quadrants = quadrants
+        return cell.quadrants
+
+    def _is_leaf(self, cell: _Cell, yaw_width: float) -> bool:
+        config = self.config
+        return (yaw_width <= config.yaw_resolution * (1 + 1e-6)
+                or cell.extent <= config.position_resolution
+                or len(cell.indices) < config.min_points)
+
+    def child_keys(self, node: SearchNode) -> list:
+        """
+        Return every possible child key of node.
+
+        Region indices at the root, else (quadrant, yaw part) pairs; empty for a leaf.
+        """
+        if node.region < 0:
+            return [i for i in self.region_indices if i not in self.closed]
+        if node.leaf:
+            return []
+        quadrants = self._quadrants(node.region, node.path)
+        return [(q, j) for q in quadrants for j in range(self.config.yaw_splits)]
+
+    def make_child(self, node: SearchNode, key) -> SearchNode:
+        """Build (without attaching) node's child for key."""
+        if node.region < 0:
+            cell = self._cells[(key,)]
+            return SearchNode(key, (), -math.pi, math.pi, 1, node, cell,
+                              self._is_leaf(cell, 2 * math.pi))
+        quadrant, part = key
+        path = (*node.path, quadrant)
+        cell = self._cells[(node.region, *path)]
+        width = (node.yaw_high - node.yaw_low) / self.config.yaw_splits
+        low = node.yaw_low + part * width
+        return SearchNode(node.region, path, low, low + width, node.depth + 1, node, cell,
+                          self._is_leaf(cell, width))
+
+    def possible_children(self, node: SearchNode) -> int:
+        """Return the number of open children node can have."""
+        return len(self.child_keys(node))
+
+    def open_children(self, node: SearchNode) -> list:
+        """Return node's attached children that belong to open regions."""
+        if node.region < 0 and self.closed:
+            return [child for child in node.children if child.region not in self.closed]
+        return node.children
+
+    def add_child(self, node: SearchNode, rng: np.random.Generator) -> SearchNode:
+        """Attach node's next untried child (random order) and return it."""
+        if node.untried is None:
+            keys = self.child_keys(node)
+            order = rng.permutation(len(keys))
+            if node.region < 0 and self.region_priority is not None:
+                # Most promising region last (popped first); ties keep the random order.
+                order = sorted(order, key=lambda i: self.region_priority[keys[i]])
+            node.untried = [keys[i] for i in order]
+        key = node.untried.pop()
+        while node.region < 0 and key in self.closed:
+            key = node.untried.pop()
+        child = self.make_child(node, key)
+        node.children.append(child)
+        return child
+
+    def random_leaf(self, node: SearchNode, rng: np.random.Generator) -> SearchNode:
+        """Descend from node through random children to a leaf (nothing is attached)."""
+        while not node.leaf:
+            keys = self.child_keys(node)
+            node = self.make_child(node, keys[int(rng.integers(len(keys)))])
+        return node
+
+    def sample(self, leaf: SearchNode, rng: np.random.Generator) -> tuple:
+        """Return (region index, x [m], y [m], yaw [rad]) drawn from leaf."""
+        ids = leaf.cell.indices
+        point = self.points[ids[int(rng.integers(len(ids)))]]
+        jitter = self.config.position_jitter
+        x, y = float(point[0]), float(point[1])
+        if jitter > 0:
+            radius = jitter * math.sqrt(rng.random())
+            angle = rng.uniform(-math.pi, math.pi)
+            x += radius * math.cos(angle)
+            y += radius * math.sin(angle)
+        yaw = float(rng.uniform(leaf.yaw_low, leaf.yaw_high))
+        return leaf.region, x, y, yaw
+
+
+def _axes(region, points: np.ndarray) -> np.ndarray:
+    """Return the region's (2, 2) horizontal principal axes (rows: major, minor)."""
+    major = np.asarray(region.major_axis, dtype=np.float64)[:2]
+    minor = np.asarray(region.minor_axis, dtype=np.float64)[:2]
+    if np.linalg.norm(major) > 0.5 and np.linalg.norm(minor) > 0.5:
+        return np.stack([major / np.linalg.norm(major), minor / np.linalg.norm(minor)])
+    ids = np.asarray(region.point_indices, dtype=np.int64)
+    if len(ids) < 2:
+        return np.eye(2)
+    xy = points[ids, :2] - points[ids, :2].mean(axis=0)
+    _, vectors = np.linalg.eigh(xy.T @ xy)
+    return vectors[:, ::-1].T

@@ -1,0 +1,80 @@
+# Copyright 2026 The placing authors.
+# Licensed under the Apache License, Version 2.0.
+"""Shared checks for config values, and building frozen config dataclasses from mappings."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import typing
+
+from placing_planner.errors import ConfigError
+
+__all__ = ['check_number', 'check_int', 'check_vector', 'config_from_mapping']
+
+
+def check_number(name: str, value, low: float = -math.inf, high: float = math.inf,
+                 low_open: bool = False, high_open: bool = False) -> float:
+    """
+    Return value as a float, or raise ConfigError unless low <= value <= high.
+
+    low_open / high_open make that bound strict. NaN is always refused; inf only where a bound
+    allows it.
+    """
+    if isinstance(value, bool):
+        raise ConfigError(f'{name} must be a number, got {value!r}')
+    try:
+        number = float(value)
+    except (TypeError, ValueError) as err:
+        raise ConfigError(f'{name} must be a number, got {value!r}') from err
+    too_low = number <= low if low_open else number < low
+    too_high = number >= high if high_open else number > high
+    if math.isnan(number) or too_low or too_high:
+        left = '(' if low_open else '['
+        right = ')' if high_open else ']'
+        raise ConfigError(f'{name} must be in {left}{low}, {high}{right}, got {value!r}')
+    return number
+
+
+def check_int(name: str, value, low: int, high: int | None = None) -> int:
+    """Return value as an int, or raise ConfigError unless integral and low <= value <= high."""
+    try:
+        integral = not isinstance(value, bool) and float(value).is_integer()
+    except (TypeError, ValueError, OverflowError):
+        integral = False
+    if not integral:
+        raise ConfigError(f'{name} must be an integer, got {value!r}')
+    number = int(value)
+    if number < low or (high is not None and number > high):
+        bound = f'[{low}, {high}]' if high is not None else f'>= {low}'
+        raise ConfigError(f'{name} must be in {bound}, got {value!r}')
+    return number
+
+
+def check_vector(name: str, values, size: int | None = None, finite: bool = True) -> tuple:
+    """Return values as a tuple of floats, or raise ConfigError (wrong length, not numbers)."""
+    try:
+        numbers = tuple(float(v) for v in values)
+    except (TypeError, ValueError) as err:
+        raise ConfigError(f'{name} must be a list of numbers, got {values!r}') from err
+    if size is not None and len(numbers) != size:
+        raise ConfigError(f'{name} must have {size} values, got {len(numbers)}')
+    if finite and not all(math.isfinite(v) for v in numbers):
+        raise ConfigError(f'{name} must be finite, got {values!r}')
+    return numbers
+
+
+def config_from_mapping(cls, data: typing.Mapping | None, name: str = ''):
+    """
+    Build the frozen dataclass cls from a mapping of its field names.
+
+    Missing keys keep their defaults; unknown keys raise ConfigError (a typo must not pass
+    silently).
+    """
+    data = dict(data or {})
+    fields = {field.name for field in dataclasses.fields(cls)}
+    unknown = sorted(set(data) - fields)
+    if unknown:
+        label = name or cls.__name__
+        raise ConfigError(f'{label}: unknown keys {unknown}; known: {sorted(fields)}')
+    return cls(**data)

@@ -1,0 +1,118 @@
+# Copyright 2026 The placing authors.
+# Licensed under the Apache License, Version 2.0.
+"""CollisionWorld against coal (Pinocchio's own collision library) as an independent oracle."""
+
+import numpy as np
+import pinocchio as pin
+from placing_common.cell import Container
+from placing_planner.collision import convex_shape
+from placing_planner.object_model import box_object, top_grasp
+from placing_planner.placement import PlacementProblem
+import pytest
+
+coal = pytest.importorskip('coal')
+
+
+def random_configurations(robot, rng, count, spread=1.2):
+    return [np.clip(robot.preplace + rng.normal(0.0, spread, robot.dof), robot.lower,
+                    robot.upper) for _ in range(count)]
+
+
+def coal_oracle(robot, pairs, boxes=()):
+    """Return a Pinocchio GeometryModel of the arm, fixed boxes (base frame) and pairs."""
+    model = robot.geometry.copy()
+    model.removeAllCollisionPairs()
+    arm = len(model.geometryObjects)
+    for k, (centre, size) in enumerate(boxes):
+        placement = pin.SE3(np.eye(3), np.asarray(centre, float))
+        model.addGeometryObject(pin.GeometryObject(f'box{k}', 0, 0, placement,
+                                                   coal.Box(*size)))
+    for i, j in pairs:
+        model.addCollisionPair(pin.CollisionPair(i, j))
+    for k in range(len(boxes)):
+        for g in range(arm):
+            if robot.geometry_joints[g] != 0:
+                model.addCollisionPair(pin.CollisionPair(g, arm + k))
+    return model, model.createData()
+
+
+def test_self_collision_agrees_with_coal(robot, make_world):
+    world = make_world()
+    model, data = coal_oracle(robot, robot.self_collision_pairs)
+    rng = np.random.default_rng(11)
+    ours, theirs = [], []
+    for q in random_configurations(robot, rng, 400, spread=1.5):
+        ours.append(world.arm_collision(q, attached=False) != '')
+        theirs.append(pin.computeCollisions(robot.model, robot.data, model, data, q, True))
+    ours, theirs = np.array(ours), np.array(theirs)
+    assert theirs.sum() >= 20                     # the sample does fold the arm onto itself
+    assert np.all(ours[theirs])                   # every coal contact is found
+    assert (ours & ~theirs).sum() <= 0.05 * len(ours)   # merged finger hulls are a bit larger
+
+
+def test_environment_collision_agrees_with_coal(robot, make_world):
+    rng = np.random.default_rng(5)
+    boxes = [(rng.uniform([-0.3, -0.4, 0.1], [0.3, 0.4, 0.7]), rng.uniform(0.05, 0.3, 3))
+             for _ in range(25)]
+    centres = np.array([c for c, _ in boxes])
+    sizes = np.array([s for _, s in boxes])
+    world = make_world(centres, sizes)
+    base = np.linalg.inv(robot.world_T_base)
+    local = [(base[:3, :3] @ c + base[:3, 3], s) for c, s in boxes]
+    model, data = coal_oracle(robot, [], local)
+    ours, theirs = [], []
+    for q in random_configurations(robot, rng, 300):
+        hit = world.arm_collision(q, attached=False)
+        ours.append(hit == 'the arm hits the scene')
+        theirs.append(pin.computeCollisions(robot.model, robot.data, model, data, q, True))
+        if hit and hit != 'the arm hits the scene':
+            ours[-1] = None                        # self-collision answered first: skip
+    keep = np.array([o is not None for o in ours])
+    ours = np.array([bool(o) for o in ours])[keep]
+    theirs = np.array(theirs)[keep]
+    assert theirs.sum() >= 20 and (~theirs).sum() >= 20
+    assert np.all(ours[theirs])
+    assert (ours & ~theirs).sum() <= 0.05 * len(ours)
+
+
+def test_a_box_at_the_hand_collides_and_one_away_does_not(robot, make_world):
+    tool = robot.tool_pose(robot.preplace)[:3, 3]
+    world = make_world([tool + [0, 0, 0.05]], [[0.05, 0.05, 0.05]])
+    assert 'panda_hand' in world.arm_collision(robot.preplace, explain=True)
+    world = make_world([tool + [0.0, 0.5, 0.0]], [[0.05, 0.05, 0.05]])
+    assert world.arm_collision(robot.preplace) == ''
+
+
+def test_held_object_collides_with_the_container_wall(robot, make_world):
+    model = box_object([0.26, 0.205, 0.12])
+    problem = PlacementProblem(model, top_grasp(model))
+    world = make_world(container=Container())
+    world.attach(problem.full_shape, problem.tool_T_object)
+    assert world.arm_collision(robot.preplace) == ''
+    inside = problem.object_pose(0.0, 0.0, 0.0, 0.0)
+    assert not world.object_collides(problem.check_object, inside)
+    into_wall = problem.object_pose(0.25, 0.0, 0.0, 0.0)      # 26 cm long, wall at x = 0.30
+    assert world.object_collides(problem.check_object, into_wall)
+    # The object must clear the wall (inner face at x = 0.30) by object_margin = 5 mm.
+    margin = problem.config.object_margin
+    assert world.object_collides(problem.check_object,
+                                 problem.object_pose(0.30 - 0.13 - 0.6 * margin, 0, 0, 0))
+    assert not world.object_collides(problem.check_object,
+                                     problem.object_pose(0.30 - 0.13 - 1.6 * margin, 0, 0, 0))
+    # The contact slab: resting on the floor is no collision, sunk 2 cm into it is.
+    sunk = problem.object_pose(0.0, 0.0, -0.02, 0.0)
+    assert world.object_collides(problem.check_object, sunk)
+
+
+def test_hand_overlap_detects_an_object_through_the_gripper(robot, make_world):
+    model = box_object([0.26, 0.205, 0.12])
+    world = make_world()
+    problem = PlacementProblem(model, top_grasp(model))
+    assert not world.hand_overlaps(problem.full_shape, problem.tool_T_object)
+    centred = np.eye(4)                              # box centre at the tool: 6 cm up into it
+    assert world.hand_overlaps(problem.full_shape, centred)
+
+
+def test_convex_shape_refuses_flat_input():
+    with pytest.raises(ValueError):
+        convex_shape(np.zeros((3, 3)))

@@ -1,0 +1,129 @@
+# Copyright 2026 The placing authors.
+# Licensed under the Apache License, Version 2.0.
+"""Motion: RRTConnect paths and descents are valid along their whole length; timing limits."""
+
+import pathlib
+import subprocess
+import sys
+import time
+
+import numpy as np
+from placing_common.cell import Container
+from placing_planner.motion import check_path, MotionConfig, MotionPlanner
+from placing_planner.object_model import top_grasp
+from placing_planner.placement import PlacementProblem
+from placing_planner.synthetic import two_box_scene
+from placing_planner.timing import time_parameterise, TimingConfig
+import pytest
+
+DENSE = 0.005   # [rad], a quarter of OMPL's edge resolution
+
+
+@pytest.fixture(scope='module')
+def placements(planner):
+    """Return a few feasible placements of the 26 x 20.5 box on the two-box scene."""
+    scene = two_box_scene()
+    model = planner.catalog['box_26x20']
+    problem = PlacementProblem(model, top_grasp(model))
+    fast = planner.with_config(mcts=planner.config.mcts.__class__(stop_at_bound=False,
+                                                                  max_rollouts=300))
+    outcome, _ = fast.search(scene, problem, np.random.default_rng(4), time.perf_counter() + 10)
+    ranked = fast.rank(outcome.feasible)
+    regions = {}
+    for found in ranked:
+        regions.setdefault(found.evaluation.region_index, found.evaluation)
+    assert len(regions) >= 2
+    return scene, problem, list(regions.values())
+
+
+def test_motion_to_placements_is_valid_along_its_length(planner, placements):
+    scene, problem, evaluations = placements
+    world = planner.scene_data(scene).world
+    rng = np.random.default_rng(0)
+    for evaluation in evaluations:
+        result = planner.motion.plan(world, planner.robot.preplace, evaluation.q, rng,
+                                     time.perf_counter() + 5.0, problem.full_shape,
+                                     problem.descent_shape, problem.tool_T_object,
+                                     problem.model.hull)
+        assert result.success, result.reason
+        path = result.path
+        np.testing.assert_allclose(path[0], planner.robot.preplace)
+        np.testing.assert_allclose(path[-1], evaluation.q)
+        world.attach(problem.full_shape, problem.tool_T_object)
+        assert check_path(world, path[:result.descent_index + 1], DENSE) == ''
+        world.attach(problem.descent_shape, problem.tool_T_object)
+        assert check_path(world, path[result.descent_index:], DENSE) == ''
+        # The descent is straight down: the tool keeps its x, y and orientation.
+        tools = np.array([planner.robot.tool_pose(q) for q in path[result.descent_index:]])
+        assert np.abs(tools[:, :2, 3] - tools[-1, :2, 3]).max() < 1e-3
+        assert np.all(np.diff(tools[:, 2, 3]) < 0)
+        check_trajectory(result.trajectory, planner.robot, path)
+
+
+def check_trajectory(trajectory, robot, path):
+    config = TimingConfig()
+    assert trajectory.joint_names == robot.joint_names
+    np.testing.assert_allclose(trajectory.positions[0], path[0])
+    np.testing.assert_allclose(trajectory.positions[-1], path[-1], atol=1e-9)
+    assert np.all(np.diff(trajectory.time_from_start) > 0)
+    limit = robot.velocity_limits * config.velocity_scale
+    assert np.all(np.abs(trajectory.velocities) <= limit * (1 + 1e-6))
+    np.testing.assert_allclose(trajectory.velocities[[0, -1]], 0.0, atol=1e-9)
+
+
+def test_rrt_connect_goes_around_an_obstacle(planner, make_world):
+    robot = planner.robot
+    start = robot.preplace
+    goal = start + np.array([1.2, 0.3, 0.0, 0.3, 0.0, -0.2, 0.0])
+    middle = robot.tool_pose((start + goal) / 2)[:3, 3]
+    world = make_world([middle], [[0.12, 0.12, 0.12]], Container())
+    assert world.arm_collision(start) == '' and world.arm_collision(goal) == ''
+    assert world.arm_collision((start + goal) / 2) != ''
+    motion = MotionPlanner(robot, MotionConfig(planning_time=2.0))
+    for _ in range(5):
+        path, reason, checks = motion.transit(world, start, goal, 2.0)
+        assert path is not None, reason
+        assert len(path) > 2 and checks > 0       # not the straight line
+        np.testing.assert_allclose(path[[0, -1]], [start, goal])
+        assert check_path(world, path, DENSE) == ''
+
+
+def test_time_parameterisation_respects_limits():
+    velocity = np.array([1.0, 2.0])
+    config = TimingConfig(velocity_scale=1.0, acceleration_scale=1.0,
+                          acceleration_limits=(4.0, 4.0), sample_period=0.001)
+    segments = [np.array([[0.0, 0.0], [1.0, 0.5]]), np.array([[1.0, 0.5], [1.0, -1.5]])]
+    trajectory = time_parameterise(segments, ('a', 'b'), velocity, config)
+    t, q, v = trajectory.time_from_start, trajectory.positions, trajectory.velocities
+    assert np.all(np.abs(v) <= velocity * (1 + 1e-9))
+    accel = np.diff(v, axis=0) / np.diff(t)[:, None]
+    assert np.all(np.abs(accel) <= 4.0 * 1.01)
+    # Reported velocities match the positions' finite differences.
+    np.testing.assert_allclose(np.diff(q, axis=0) / np.diff(t)[:, None],
+                               (v[1:] + v[:-1]) / 2, atol=2e-3)
+    # The second segment needs its full 2 rad on joint b: at least 1.5 * 2 / 2 = 1.5 s.
+    assert trajectory.duration >= 1.5 + 1.5 * 1.0 / 1.0 - 1e-9
+
+
+def test_no_nanobind_leak_warnings_at_exit(tmp_path):
+    script = tmp_path / 'plan_once.py'
+    script.write_text(
+        'import numpy as np\n'
+        'from placing_planner.robot import RobotModel\n'
+        'from placing_planner.collision import ArmShapes, CollisionWorld\n'
+        'from placing_planner.motion import MotionPlanner\n'
+        'from placing_common.cell import Cell\n'
+        'cell = Cell()\n'
+        'robot = RobotModel(base=cell.robot_base)\n'
+        'world = CollisionWorld(robot, ArmShapes(robot), np.zeros((0, 3)), np.zeros((0, 3)),'
+        ' cell.container)\n'
+        'goal = robot.preplace + np.array([0.8, 0.2, 0, 0.3, 0, -0.2, 0])\n'
+        'path, reason, _ = MotionPlanner(robot).transit(world, robot.preplace, goal, 1.0)\n'
+        'assert path is not None, reason\n'
+        'print("ok")\n')
+    repo = pathlib.Path(__file__).resolve().parents[2]
+    done = subprocess.run([sys.executable, str(script)], cwd=repo, capture_output=True,
+                          text=True, timeout=60)
+    assert done.returncode == 0, done.stderr
+    assert 'ok' in done.stdout
+    assert 'leaked' not in done.stderr

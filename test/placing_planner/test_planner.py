@@ -1,0 +1,135 @@
+# Copyright 2026 The placing authors.
+# Licensed under the Apache License, Version 2.0.
+"""PlacementPlanner end to end: request validation, statuses, candidates, trajectories."""
+
+import math
+
+import numpy as np
+from placing_common.geometry import Pose
+from placing_common.place import PlaceRequest, PlaceStatus
+from placing_planner.errors import ConfigError
+from placing_planner.object_model import top_grasp
+from placing_planner.planner import load_planner_config, PlannerConfig
+from placing_planner.synthetic import box_scene, platform_scene, SceneBox, two_box_scene
+import pytest
+
+
+def request_for(planner, name='box_26x20', **kwargs):
+    grasp = top_grasp(planner.catalog[name])
+    values = {'object_name': name, 'grasp': grasp, 'time_budget': 1.0}
+    values.update(kwargs)
+    return PlaceRequest(**values)
+
+
+@pytest.mark.parametrize('changes, words', [
+    ({'object_name': '', 'object_size': [0.0, 0.1, 0.1]}, 'object_size'),
+    ({'object_name': '', 'object_size': [np.nan, 0.1, 0.1]}, 'object_size'),
+    ({'object_name': '', 'object_size': [np.inf, 0.1, 0.1]}, 'object_size'),
+    ({'object_name': '', 'object_size': [2.5, 0.1, 0.1]}, 'not plausible'),
+    ({'object_name': '', 'object_size': [0.1, 0.1]}, 'object_size'),
+    ({'object_name': 'piano'}, 'unknown object'),
+    ({'time_budget': 0.0}, 'time_budget'),
+    ({'time_budget': -1.0}, 'time_budget'),
+    ({'time_budget': 601.0}, 'time_budget'),
+    ({'time_budget': math.nan}, 'time_budget'),
+    ({'max_candidates': 101}, 'max_candidates'),
+    ({'grasp': Pose()}, 'through the gripper'),
+    ({'grasp': Pose([0, 0, 0.06], [0.3826834, 0, 0, 0.9238795])}, 'tilted'),
+])
+def test_invalid_requests_get_a_reason(planner, changes, words):
+    result = planner.plan(two_box_scene(), request_for(planner, **changes),
+                          np.random.default_rng(0))
+    assert result.status is PlaceStatus.INVALID_REQUEST
+    assert words in result.reason
+    assert not result.candidates and result.trajectory.duration == 0.0
+
+
+def test_a_box_by_size_is_placed_lowest_first(planner):
+    scene = two_box_scene()
+    size = [0.26, 0.205, 0.12]
+    grasp = Pose([0, 0, 0.06], [1.0, 0, 0, 0])
+    result = planner.plan(scene, PlaceRequest(object_size=size, grasp=grasp, time_budget=2.0,
+                                              max_candidates=4), np.random.default_rng(1))
+    assert result.status is PlaceStatus.SUCCESS, result.reason
+    best = result.candidates[0]
+    # The floor (z = 0) is free and reachable: the lowest possible placement.
+    floor = min(r.height for r in scene.regions)
+    assert abs(best.objective - (-(floor + 0.002))) < 1e-6
+    assert abs(best.pose.position[2] - (0.002 + 0.06)) < 1e-6    # box centre above its bottom
+    # Candidates: ranked, distinct.
+    objectives = [c.objective for c in result.candidates]
+    assert objectives == sorted(objectives, reverse=True)
+    for i, a in enumerate(result.candidates):
+        for b in result.candidates[i + 1:]:
+            assert a.region_id != b.region_id or np.linalg.norm(
+                a.pose.position[:2] - b.pose.position[:2]) > 0.02
+    # The arm configuration holds the object at the placement.
+    robot = planner.robot
+    world_T_object = robot.tool_pose(best.joint_positions) @ grasp.matrix()
+    np.testing.assert_allclose(world_T_object, best.pose.matrix(), atol=5e-4)
+    # The trajectory goes from the pre-place configuration to it.
+    trajectory = result.trajectory
+    np.testing.assert_allclose(trajectory.positions[0], robot.preplace)
+    np.testing.assert_allclose(trajectory.positions[-1], best.joint_positions, atol=1e-9)
+    stats = result.statistics
+    assert 0 <= stats.time_to_first_feasible <= stats.time_to_best <= stats.search_time
+    assert stats.total_time <= 2.0 + 0.1
+    assert stats.rollouts > 0 and stats.ik_calls > 0 and stats.collision_checks > 0
+    assert stats.feasible_placements >= len(result.candidates)
+
+
+def test_no_region_fits_the_can_package(planner):
+    # Narrow platforms at different heights cover the floor: no 40 x 27 cm surface anywhere.
+    scene = platform_scene((0.10, 0.22, 0.14, 0.26))
+    result = planner.plan(scene, request_for(planner, 'can_package', time_budget=0.6),
+                          np.random.default_rng(2))
+    assert result.status is PlaceStatus.NO_PLACEMENT, result.reason
+    assert 'no feasible placement' in result.reason
+    assert result.statistics.rollouts >= planner.config.conclusive_rollouts
+    # Too short a budget to conclude anything: TIMEOUT.
+    short = planner.plan(scene, request_for(planner, 'can_package', time_budget=0.02),
+                         np.random.default_rng(2))
+    assert short.status is PlaceStatus.TIMEOUT and 'budget ran out' in short.reason
+
+
+def test_a_blocked_start_gives_no_motion(planner):
+    tool = planner.robot.tool_pose(planner.robot.preplace)[:3, 3]
+    scene = box_scene([SceneBox(0.0, -0.1, (0.4, 0.4, 0.1))])
+    blocked = box_scene([SceneBox(0.0, -0.1, (0.4, 0.4, 0.1)),
+                         SceneBox(tool[0], tool[1] + 0.12, (0.05, 0.05, 0.1), tool[2])])
+    assert planner.plan(scene, request_for(planner, 'small_box', time_budget=0.5),
+                        np.random.default_rng(3)).status is PlaceStatus.SUCCESS
+    result = planner.plan(blocked, request_for(planner, 'small_box', time_budget=0.5),
+                          np.random.default_rng(3))
+    assert result.status is PlaceStatus.NO_MOTION and 'pre-place' in result.reason
+
+
+def test_an_empty_scene_has_no_placement(planner):
+    result = planner.plan(box_scene([], min_region_points=10 ** 9),
+                          request_for(planner), np.random.default_rng(0))
+    assert result.status is PlaceStatus.NO_PLACEMENT and 'no horizontal regions' in result.reason
+
+
+def test_baselines_find_placements_with_the_same_checks(planner):
+    scene = platform_scene((0.25, 0.12))
+    for method in ('random', 'grid'):
+        other = planner.with_config(method=method)
+        if method == 'grid':
+            other = other.with_config(grid=other.config.grid.__class__(step=0.08, yaw_steps=4))
+        result = other.plan(scene, request_for(other, 'box_26x16', time_budget=1.5),
+                            np.random.default_rng(5))
+        assert result.status is PlaceStatus.SUCCESS, (method, result.reason)
+        assert method in result.reason
+        assert abs(result.candidates[0].objective + 0.122) < 1e-6
+
+
+def test_planner_yaml_loads_and_refuses_typos(tmp_path):
+    config = load_planner_config()
+    assert config.method == 'mcts' and config.support.radius == PlannerConfig().support.radius
+    assert config.motion.timing.velocity_scale == PlannerConfig().motion.timing.velocity_scale
+    bad = tmp_path / 'planner.yaml'
+    bad.write_text('planner:\n  mcts:\n    exploraton: 0.5\n')
+    with pytest.raises(ConfigError):
+        load_planner_config(bad)
+    with pytest.raises(ConfigError):
+        PlannerConfig(method='annealing')

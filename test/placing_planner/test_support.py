@@ -1,0 +1,73 @@
+# Copyright 2026 The placing authors.
+# Licensed under the Apache License, Version 2.0.
+"""Support check on hand-built clouds: full support, overhangs, the centre of mass."""
+
+import numpy as np
+from placing_planner.support import SupportChecker, SupportConfig
+import pytest
+
+
+def grid(x0, x1, y0, y1, z, step=0.006):
+    xs, ys = np.meshgrid(np.arange(x0, x1 + 1e-9, step), np.arange(y0, y1 + 1e-9, step))
+    return np.column_stack([xs.ravel(), ys.ravel(), np.full(xs.size, z)])
+
+
+def footprint(cx, cy, sx, sy, z):
+    """Return a box's bottom face (4, 3), counter-clockwise."""
+    return np.array([[cx - sx / 2, cy - sy / 2, z], [cx + sx / 2, cy - sy / 2, z],
+                     [cx + sx / 2, cy + sy / 2, z], [cx - sx / 2, cy + sy / 2, z]])
+
+
+@pytest.fixture
+def plate():
+    """Return a 0.4 x 0.3 m support at z = 0.1 m, x in [0, 0.4], y in [0, 0.3]."""
+    return SupportChecker(grid(0.0, 0.4, 0.0, 0.3, 0.1).astype(np.float32))
+
+
+def test_a_box_inside_the_plate_is_stable(plate):
+    result = plate.check(footprint(0.2, 0.15, 0.2, 0.1, 0.102), [0.2, 0.15, 0.15], 0.1)
+    assert result.stable, result.reason
+    assert np.all(result.vertex_counts >= 3)
+    assert result.com_distance > 0.04
+
+
+def test_an_overhang_fails_and_a_small_one_passes(plate):
+    # 3 cm past the plate's +x edge: two vertices have no support within 1.5 cm.
+    over = plate.check(footprint(0.33, 0.15, 0.2, 0.1, 0.1), [0.33, 0.15, 0.15], 0.1)
+    assert not over.stable and 'vertex' in over.reason
+    assert (over.vertex_counts == 0).sum() == 2
+    # 5 mm past the edge: still within the radius of the edge's points.
+    small = plate.check(footprint(0.305, 0.15, 0.2, 0.1, 0.1), [0.305, 0.15, 0.15], 0.1)
+    assert small.stable, small.reason
+
+
+def test_support_at_another_height_does_not_count(plate):
+    # The same footprint 3 cm above the plate (e.g. spanning a higher stack): no support.
+    result = plate.check(footprint(0.2, 0.15, 0.2, 0.1, 0.13), [0.2, 0.15, 0.2], 0.13)
+    assert not result.stable
+
+
+def test_centre_of_mass_outside_the_support_polygon_fails():
+    # Support under the -x half of a 0.2 x 0.1 footprint, plus small pads just outside its +x
+    # corners: every vertex has neighbours, but nothing supports the +x half from below.
+    half = grid(-0.1, 0.0, -0.05, 0.05, 0.0)
+    pads = np.vstack([grid(0.103, 0.112, y - 0.004, y + 0.004, 0.0, 0.003)
+                      for y in (-0.05, 0.05)])
+    checker = SupportChecker(np.vstack([half, pads]))
+    face = footprint(0.0, 0.0, 0.2, 0.1, 0.0)
+    centred = checker.check(face, [-0.05, 0.0, 0.05], 0.0)
+    assert centred.stable, centred.reason
+    offset = checker.check(face, [0.06, 0.0, 0.05], 0.0)
+    assert np.all(offset.vertex_counts >= 3)
+    assert not offset.stable and 'centre of mass' in offset.reason
+    assert offset.com_distance < 0
+
+
+def test_more_points_are_needed_with_a_larger_n(plate):
+    strict = SupportChecker(plate.points, SupportConfig(min_points=40))
+    assert not strict.check(footprint(0.2, 0.15, 0.2, 0.1, 0.1), [0.2, 0.15, 0.1], 0.1).stable
+
+
+def test_an_empty_cloud_supports_nothing():
+    empty = SupportChecker(np.zeros((0, 3)))
+    assert not empty.check(footprint(0, 0, 0.1, 0.1, 0), [0, 0, 0.05], 0.0).stable
