@@ -72,3 +72,5 @@
       max_curvature: 0.02
       # smallest region outline area [m^2] (0.0 .. 10.0)
       min_area: 0.0015
+      # regions lower than this world z are ignored (-1: none below the floor) [m] (-1.0 .. 5.0)
+      min_height: -1.0

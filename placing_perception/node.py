@@ -101,6 +101,8 @@ PARAMETERS = [
                   '', 0.0, 0.3333),
     ParameterSpec('regions.min_area', 0.0015, 'smallest region outline area', 'm^2', 0.0,
                   10.0),
+    ParameterSpec('regions.min_height', -1.0, 'regions lower than this world z are ignored '
+                  '(-1: none below the floor)', 'm', -1.0, 5.0),
 ]
 
 
@@ -135,7 +137,8 @@ def perception_config(values: dict, stride_in_adapter: bool = False) -> Percepti
                         connectivity=values['hope.connectivity']),
         regions=RegionFilterConfig(max_tilt=values['regions.max_tilt'],
                                    max_curvature=values['regions.max_curvature'],
-                                   min_area=values['regions.min_area']))
+                                   min_area=values['regions.min_area'],
+                                   min_height=values['regions.min_height']))
 
 
 @dataclass

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from placing_common.scene import Region
-from placing_perception.errors import InputShapeError
+from placing_perception.errors import ConfigError, InputShapeError
 from placing_perception.validation import check_number, organized_planes
 from scipy.spatial import ConvexHull
 from scipy.spatial import QhullError
@@ -38,12 +38,14 @@ class RegionFilterConfig:
 
     max_tilt: plane tilt [rad] (thesis 0.08); max_curvature: surface variation [1] (thesis
     0.02); min_area: outline area [m^2] (0.0015: a 4 x 4 cm face, smaller than a can's top of
-    radius 2.5 cm).
+    radius 2.5 cm); min_height: regions lower than this world z are dropped [m] (-inf: none;
+    the thesis's single-object experiments ignore the layer of boxes the object stands on).
     """
 
     max_tilt: float = 0.08
     max_curvature: float = 0.02
     min_area: float = 0.0015
+    min_height: float = -np.inf
 
     def __post_init__(self) -> None:
         object.__setattr__(self, 'max_tilt',
@@ -51,6 +53,8 @@ class RegionFilterConfig:
         object.__setattr__(self, 'max_curvature',
                            check_number('max_curvature', self.max_curvature, 0.0, 1.0 / 3.0))
         object.__setattr__(self, 'min_area', check_number('min_area', self.min_area, 0.0))
+        if np.isnan(self.min_height):
+            raise ConfigError('min_height must be a number (-inf: no limit)')
 
 
 @dataclass(frozen=True)
@@ -59,8 +63,8 @@ class RegionCandidate:
     One HoPE region and the post-filter's verdict.
 
     label, points, tilt [rad], curvature [1], area [m^2] (nan when not computed), accepted,
-    reason ('' when accepted; else 'degenerate' (points on a line), 'tilt', 'curvature',
-    'outline' (no hull) or 'area').
+    reason ('' when accepted; else 'degenerate' (points on a line), 'height' (below
+    min_height), 'tilt', 'curvature', 'outline' (no hull) or 'area').
     """
 
     label: int
@@ -164,6 +168,10 @@ def describe_regions(planes, labels, point_index, config: RegionFilterConfig | N
         if values[k, 1] <= 1e-9 * max(total[k], 1e-30):
             candidates.append(RegionCandidate(area=0.0, accepted=False, reason='degenerate',
                                               **common))
+            continue
+        if mean[k, 2] < config.min_height:
+            candidates.append(RegionCandidate(area=float('nan'), accepted=False,
+                                              reason='height', **common))
             continue
         if tilt[k] > config.max_tilt:
             candidates.append(RegionCandidate(area=float('nan'), accepted=False,

@@ -121,3 +121,18 @@ def test_config_validation():
         RegionFilterConfig(max_tilt=-0.1)
     with pytest.raises(ConfigError):
         RegionFilterConfig(max_curvature=0.5)
+
+
+def test_min_height_drops_lower_regions():
+    from placing_perception.regions import describe_regions, RegionFilterConfig
+    ys, xs = np.mgrid[0:20, 0:40].astype(np.float32) * 0.01
+    z = np.where(xs < 0.2, 0.0, 0.2).astype(np.float32)
+    planes = np.stack([xs, ys, z])
+    labels = np.where(xs < 0.2, 1, 2).astype(np.int32)
+    index = np.arange(labels.size).reshape(labels.shape)
+    both, _ = describe_regions(planes, labels, index, RegionFilterConfig())
+    upper, candidates = describe_regions(planes, labels, index,
+                                         RegionFilterConfig(min_height=0.1))
+    assert sorted(round(r.height, 3) for r in both) == [0.0, 0.2]
+    assert [round(r.height, 3) for r in upper] == [0.2]
+    assert [c.reason for c in candidates if not c.accepted] == ['height']
