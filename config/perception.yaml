@@ -21,6 +21,8 @@
     max_age: 0.0
     # publish ~/markers for RViz
     publish_markers: true
+    # shortest time between two reports of the same kind of bad input (the others are counted) [s] (0.0 .. 3600.0)
+    error_log_period: 2.0
     decimation:
       # keep one pixel in factor x factor (thesis: 4) (1 .. 8)
       factor: 4

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import collections
 from dataclasses import dataclass
+import math
 import pathlib
 import threading
 import time
@@ -62,6 +63,8 @@ PARAMETERS = [
     ParameterSpec('max_age', 0.0, 'drop clouds whose stamp is older than this against the '
                   'node clock; 0 disables (recorded bags carry old stamps)', 's', 0.0, 3600.0),
     ParameterSpec('publish_markers', True, 'publish ~/markers for RViz'),
+    ParameterSpec('error_log_period', 2.0, 'shortest time between two reports of the same '
+                  'kind of bad input (the others are counted)', 's', 0.0, 3600.0),
     ParameterSpec('decimation.factor', 4, 'keep one pixel in factor x factor (thesis: 4)', '',
                   1, 8),
     ParameterSpec('decimation.method', 'subsample', 'subsample (thesis Eq. 3.1) or '
@@ -172,6 +175,7 @@ class PerceptionNode(Node):
         self._last_shape: tuple = ()
         self._stop = False
         self._busy = False
+        self._log_state: dict = {}
 
         latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                              durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -204,8 +208,8 @@ class PerceptionNode(Node):
         self.counters.received += 1
         points = int(msg.height) * int(msg.width)
         if points > self.values['max_points']:
-            self._reject(f'cloud of {msg.width} x {msg.height} = {points} points exceeds '
-                         f'max_points {self.values["max_points"]}')
+            self._reject('size', f'cloud of {msg.width} x {msg.height} = {points} points '
+                         f'exceeds max_points {self.values["max_points"]}')
             return
         with self._lock:
             if self.values['process_latest_only']:
@@ -217,10 +221,18 @@ class PerceptionNode(Node):
             self._queue.append(msg)
             self._lock.notify()
 
-    def _reject(self, reason: str) -> None:
+    def _reject(self, kind: str, reason: str) -> None:
+        """Count a dropped cloud; report each kind of problem at most every error_log_period."""
         self.counters.rejected += 1
-        self.get_logger().error(f'dropped a cloud: {reason}; still serving the last good scene',
-                                throttle_duration_sec=2.0)
+        now = time.monotonic()
+        last, suppressed = self._log_state.get(kind, (-math.inf, 0))
+        if now - last < self.values['error_log_period']:
+            self._log_state[kind] = (last, suppressed + 1)
+            return
+        more = f' ({suppressed} more like it since the last report)' if suppressed else ''
+        self._log_state[kind] = (now, 0)
+        self.get_logger().error(f'dropped a cloud: {reason}; still serving the last good '
+                                f'scene{more}')
 
     # Processing ------------------------------------------------------------------------------
     def _work(self) -> None:
@@ -236,10 +248,11 @@ class PerceptionNode(Node):
             try:
                 self._process(msg, pipeline)
             except Exception as err:  # noqa: B902 - a frame must never stop the node
-                self._reject(f'unexpected {type(err).__name__}: {err}')
+                self._reject('internal', f'unexpected {type(err).__name__}: {err}')
             finally:
                 with self._lock:
                     self._busy = False
+        self._log_state: dict = {}
 
     def _stride(self) -> int:
         return (self.values['decimation.factor']
@@ -249,14 +262,14 @@ class PerceptionNode(Node):
         try:
             cloud = pointcloud2_to_organized(msg, with_rgb=False, stride=self._stride())
         except AdapterError as err:
-            self._reject(str(err))
+            self._reject(type(err).__name__, str(err))
             return
         expected = self.values['expected_frame_id'] or self.cell.camera_frame
         if cloud.frame_id != expected:
-            self._reject(f'frame_id {cloud.frame_id!r}, expected {expected!r}')
+            self._reject('frame', f'frame_id {cloud.frame_id!r}, expected {expected!r}')
             return
         if cloud.stamp_ns < self._last_stamp_ns:
-            self._reject(f'stamp went backwards by '
+            self._reject('stamp', f'stamp went backwards by '
                          f'{(self._last_stamp_ns - cloud.stamp_ns) / 1e9:.3f} s; the temporal '
                          'filter starts again from the next frame')
             pipeline.reset()
@@ -266,7 +279,7 @@ class PerceptionNode(Node):
         if max_age > 0:
             age = (self.get_clock().now().nanoseconds - cloud.stamp_ns) / 1e9
             if age > max_age:
-                self._reject(f'stale cloud: {age:.2f} s old, max_age {max_age:.2f} s')
+                self._reject('stale', f'stale cloud: {age:.2f} s old, max_age {max_age:.2f} s')
                 return
         self._last_stamp_ns = cloud.stamp_ns
         shape = (int(msg.height), int(msg.width))
@@ -277,7 +290,7 @@ class PerceptionNode(Node):
             pipeline.reset()
         self._last_shape = shape
         if not cloud.valid.any():
-            self._reject('every point of the cloud is invalid (no depth)')
+            self._reject('invalid', 'every point of the cloud is invalid (no depth)')
             return
         result = pipeline.process(np.asarray(cloud.xyz), cloud.valid, cloud.stamp_ns,
                                   cloud.frame_id)
