@@ -42,8 +42,8 @@ def good_frames():
 
 
 def points_of(msg):
-    return np.frombuffer(bytes(msg.data), dtype=np.uint8).reshape(msg.height, msg.width,
-                                                                 msg.point_step)
+    flat = np.frombuffer(bytes(msg.data), dtype=np.uint8)
+    return flat.reshape(msg.height, msg.width, msg.point_step)
 
 
 def with_data(msg, data, **fields):
@@ -160,8 +160,10 @@ def test_bad_cloud(ros_context, capfd, name, breaker, processed, words):
         scene = msg_to_scene(seen[-1])
         assert scene.stamp_ns == (stamp_ns(bad) if processed else good_stamp)
         assert scene.regions
-        graph.publish(frames[2] if name == 'stamp backwards' else restamp(frames[2],
-                                                                         stamp_ns(bad) + 1))
+        follow_up = restamp(frames[2], stamp_ns(bad) + 1)
+        if name == 'stamp backwards':
+            follow_up = frames[2]
+        graph.publish(follow_up)
         assert graph.node.counters.published == (4 if processed else 3)
     finally:
         graph.close()
