@@ -12,6 +12,7 @@ STATUS_TIMEOUT. Every answer carries a status and a reason; no request can stop 
 from __future__ import annotations
 
 from dataclasses import replace
+import itertools
 import pathlib
 import queue
 import threading
@@ -70,12 +71,14 @@ class PlannerNode(Node):
         self._scene = None
         self._scene_received = 0.0
         self._scene_lock = threading.Lock()
-        self.requests = 0
+        self._request_numbers = itertools.count(1)
         latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                              durability=DurabilityPolicy.TRANSIENT_LOCAL)
         self.create_subscription(SceneMsg, self.values['scene_topic'], self._on_scene, latched,
                                  callback_group=MutuallyExclusiveCallbackGroup())
+        # Deeper than the default 10, so that a burst of requests is queued, not overwritten.
         self.create_service(PlaceObject, '~/place', self._on_place,
+                            qos_profile=QoSProfile(depth=100),
                             callback_group=ReentrantCallbackGroup())
         self.marker_publisher = self.create_publisher(MarkerArray, '~/markers', latched)
         self.get_logger().info(
@@ -97,7 +100,6 @@ class PlannerNode(Node):
 
     def _answer(self, request_msg) -> PlaceResult:
         started = time.perf_counter()
-        self.requests += 1
         frame = self.cell.world_frame
         try:
             request = msg_to_request(request_msg)
@@ -148,6 +150,7 @@ class PlannerNode(Node):
             result.frame_id, result.stamp_ns, faces, [c.objective for c in result.candidates]))
 
     def _on_place(self, request_msg, response_msg):
+        number = next(self._request_numbers)
         started = time.perf_counter()
         try:
             result = self._answer(request_msg)
@@ -161,7 +164,7 @@ class PlannerNode(Node):
                                  result.candidates, result.trajectory,
                                  PlanningStatistics(total_time=time.perf_counter() - started))
         self.get_logger().info(
-            f'request {self.requests}: {result.status.name}: {result.reason} '
+            f'request {number}: {result.status.name}: {result.reason} '
             f'({1e3 * (time.perf_counter() - started):.0f} ms)')
         return result_to_msg(result)
 

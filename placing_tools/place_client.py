@@ -57,7 +57,8 @@ class PlaceClient:
     def __init__(self, node, service: str = SERVICE) -> None:
         from placing_interfaces.srv import PlaceObject
         self.node = node
-        self.client = node.create_client(PlaceObject, service)
+        from rclpy.qos import QoSProfile
+        self.client = node.create_client(PlaceObject, service, qos_profile=QoSProfile(depth=100))
         self.service = service
 
     def place(self, object_name: str = '', object_size=(0.0, 0.0, 0.0), grasp: Pose | None = None,

@@ -32,7 +32,8 @@ class Graph:
         latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                              durability=DurabilityPolicy.TRANSIENT_LOCAL)
         self.scenes = self.helper.create_publisher(Scene, '/perception_node/scene', latched)
-        self.client = self.helper.create_client(PlaceObject, '/planner_node/place')
+        self.client = self.helper.create_client(PlaceObject, '/planner_node/place',
+                                                qos_profile=QoSProfile(depth=100))
         self.executor = MultiThreadedExecutor(num_threads=12, context=context)
         self.executor.add_node(self.node)
         self.executor.add_node(self.helper)
