@@ -3,7 +3,7 @@ SHELL := /bin/bash
 ENV := source ./env.sh &&
 PYTEST_WORKERS ?= 2
 
-.PHONY: setup test demo lint fuzz bags clean
+.PHONY: setup test demo lint fuzz bags soak clean
 
 setup:
 	@scripts/bootstrap.sh
@@ -16,6 +16,9 @@ lint: setup
 
 fuzz: setup
 	@$(ENV) PLACING_FUZZ_EXAMPLES=$${PLACING_FUZZ_EXAMPLES:-10000} python -m pytest -q test/msg_adapters/test_fuzz.py
+
+soak: setup
+	@$(ENV) python -m placing_tools.soak --minutes $${SOAK_MINUTES:-10}
 
 bags: setup
 	@$(ENV) python -m placing_sim.generate --out bags/ --force
