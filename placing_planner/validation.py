@@ -8,6 +8,7 @@ import dataclasses
 import math
 import typing
 
+import placing_common.validation as common
 from placing_planner.errors import ConfigError
 
 __all__ = ['check_number', 'check_int', 'check_vector', 'config_from_mapping']
@@ -15,40 +16,13 @@ __all__ = ['check_number', 'check_int', 'check_vector', 'config_from_mapping']
 
 def check_number(name: str, value, low: float = -math.inf, high: float = math.inf,
                  low_open: bool = False, high_open: bool = False) -> float:
-    """
-    Return value as a float, or raise ConfigError unless low <= value <= high.
-
-    low_open / high_open make that bound strict. NaN is always refused; inf only where a bound
-    allows it.
-    """
-    if isinstance(value, bool):
-        raise ConfigError(f'{name} must be a number, got {value!r}')
-    try:
-        number = float(value)
-    except (TypeError, ValueError) as err:
-        raise ConfigError(f'{name} must be a number, got {value!r}') from err
-    too_low = number <= low if low_open else number < low
-    too_high = number >= high if high_open else number > high
-    if math.isnan(number) or too_low or too_high:
-        left = '(' if low_open else '['
-        right = ')' if high_open else ']'
-        raise ConfigError(f'{name} must be in {left}{low}, {high}{right}, got {value!r}')
-    return number
+    """Return value as a float, or raise ConfigError unless low <= value <= high."""
+    return common.check_number(name, value, low, high, low_open, high_open, error=ConfigError)
 
 
 def check_int(name: str, value, low: int, high: int | None = None) -> int:
     """Return value as an int, or raise ConfigError unless integral and low <= value <= high."""
-    try:
-        integral = not isinstance(value, bool) and float(value).is_integer()
-    except (TypeError, ValueError, OverflowError):
-        integral = False
-    if not integral:
-        raise ConfigError(f'{name} must be an integer, got {value!r}')
-    number = int(value)
-    if number < low or (high is not None and number > high):
-        bound = f'[{low}, {high}]' if high is not None else f'>= {low}'
-        raise ConfigError(f'{name} must be in {bound}, got {value!r}')
-    return number
+    return common.check_int(name, value, low, high, error=ConfigError)
 
 
 def check_vector(name: str, values, size: int | None = None, finite: bool = True) -> tuple:
