@@ -3,7 +3,7 @@ SHELL := /bin/bash
 ENV := source ./env.sh &&
 PYTEST_WORKERS ?= 2
 
-.PHONY: setup test demo lint fuzz bags soak clean
+.PHONY: setup test demo lint fuzz bags soak bench-perception eval-perception figures clean
 
 setup:
 	@scripts/bootstrap.sh
@@ -16,6 +16,16 @@ lint: setup
 
 fuzz: setup
 	@$(ENV) PLACING_FUZZ_EXAMPLES=$${PLACING_FUZZ_EXAMPLES:-10000} python -m pytest -q test/msg_adapters/test_fuzz.py
+
+bench-perception: setup
+	@$(ENV) python -m placing_perception.bench $(ARGS)
+
+eval-perception: setup
+	@$(ENV) python -m placing_perception.evaluate $(ARGS)
+
+figures: setup
+	@$(ENV) python -m placing_perception.figures --bag bags/semi_filled --frame 9 --out out/figures
+	@$(ENV) python -m placing_perception.figures --calibration --out out/figures
 
 soak: setup
 	@$(ENV) python -m placing_tools.soak --minutes $${SOAK_MINUTES:-10}

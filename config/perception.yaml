@@ -59,8 +59,8 @@
       # largest window radius [pixels] (1 .. 64)
       max_radius: 4
     hope:
-      # largest normal tilt of a horizontal point (thesis: 0.531) [rad] (0.0 .. 1.5707963)
-      theta_max: 0.531
+      # largest normal tilt of a horizontal point (99th percentile on a flat floor at 0.85 m; thesis set-up: 0.531) [rad] (0.0 .. 1.5707963)
+      theta_max: 0.28
       # largest height step between joined neighbours [m] (0.0001 .. 0.1)
       dz_max: 0.005
       # smallest region [points] (1 .. 1000000)
@@ -73,6 +73,6 @@
       # largest surface variation (thesis: 0.02) (0.0 .. 0.3333)
       max_curvature: 0.02
       # smallest region outline area [m^2] (0.0 .. 10.0)
-      min_area: 0.0015
+      min_area: 0.0003
       # regions lower than this world z are ignored (-1: none below the floor) [m] (-1.0 .. 5.0)
       min_height: -1.0

@@ -91,8 +91,9 @@ PARAMETERS = [
     ParameterSpec('normals.depth_change_factor', 0.02, 'depth edge where a neighbour step '
                   'exceeds this times z^2 (no smoothing across it)', '1/m', 0.0001, 1.0),
     ParameterSpec('normals.max_radius', 4, 'largest window radius', 'pixels', 1, 64),
-    ParameterSpec('hope.theta_max', 0.531, 'largest normal tilt of a horizontal point '
-                  '(thesis: 0.531)', 'rad', 0.0, 1.5707963),
+    ParameterSpec('hope.theta_max', 0.28, 'largest normal tilt of a horizontal point (99th '
+                  'percentile on a flat floor at 0.85 m; thesis set-up: 0.531)', 'rad', 0.0,
+                  1.5707963),
     ParameterSpec('hope.dz_max', 0.005, 'largest height step between joined neighbours', 'm',
                   0.0001, 0.1),
     ParameterSpec('hope.min_points', 20, 'smallest region', 'points', 1, 1_000_000),
@@ -102,7 +103,7 @@ PARAMETERS = [
                   1.5707963),
     ParameterSpec('regions.max_curvature', 0.02, 'largest surface variation (thesis: 0.02)',
                   '', 0.0, 0.3333),
-    ParameterSpec('regions.min_area', 0.0015, 'smallest region outline area', 'm^2', 0.0,
+    ParameterSpec('regions.min_area', 0.0003, 'smallest region outline area', 'm^2', 0.0,
                   10.0),
     ParameterSpec('regions.min_height', -1.0, 'regions lower than this world z are ignored '
                   '(-1: none below the floor)', 'm', -1.0, 5.0),

@@ -30,6 +30,7 @@ import numpy as np
 from placing_common.cell import Container
 from placing_perception.validation import (check_int, check_number, organized_mask,
                                            organized_planes)
+from scipy.ndimage import maximum_filter
 
 __all__ = ['ObstacleConfig', 'ObstacleMap', 'quad_cuboids', 'estimate_obstacles',
            'points_inside_boxes']
@@ -48,7 +49,10 @@ class ObstacleConfig:
     include_container: append the container's floor and wall boxes;
     quad_block: quads merged into their common bounding box before rasterising, per side
     (1 = every Alg. 5 quad on its own; 2 = 2 x 2 quads, a quarter of the work, boxes of about
-    one 1 cm cell at 0.85 m; conservative either way).
+    one 1 cm cell at 0.85 m; conservative either way);
+    shadow_margin: the height grid is grown by this much in x and y (a max filter) [m]: beside
+    a tall object the D435 measures nothing in a band of about baseline x step / depth (its
+    stereo shadow, 2-2.5 cm for a 0.2 m step at 0.85 m), so the volume there is unknown.
     """
 
     inflation: float = 1.10
@@ -57,6 +61,7 @@ class ObstacleConfig:
     floor_height: float = 0.0
     include_container: bool = True
     quad_block: int = 2
+    shadow_margin: float = 0.025
 
     def __post_init__(self) -> None:
         object.__setattr__(self, 'quad_block', check_int('quad_block', self.quad_block, 1, 8))
@@ -68,6 +73,8 @@ class ObstacleConfig:
         object.__setattr__(self, 'floor_height',
                            check_number('floor_height', self.floor_height, -10.0, 10.0))
         object.__setattr__(self, 'include_container', bool(self.include_container))
+        object.__setattr__(self, 'shadow_margin',
+                           check_number('shadow_margin', self.shadow_margin, 0.0, 0.5))
 
 
 @dataclass(frozen=True, eq=False)
@@ -254,6 +261,11 @@ def estimate_obstacles(planes, mask, container: Container | None = None,
         np.maximum(level, 1, out=level)
         grid_x, grid_y = int(i1.max()) + 1, int(j1.max()) + 1
         levels = _rasterise(i0, i1, j0, j1, level, grid_x, grid_y)
+        grow = int(np.ceil(config.shadow_margin / cell - 1e-9))
+        if grow:
+            levels = maximum_filter(np.pad(levels, grow), size=2 * grow + 1, mode='constant')
+            origin_x -= grow * cell
+            origin_y -= grow * cell
         first_i, last_i, first_j, last_j, box_level = _runs_to_boxes(
             levels)
         low = np.stack([origin_x + first_i * cell, origin_y + first_j * cell,

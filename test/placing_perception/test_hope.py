@@ -64,8 +64,11 @@ def test_normal_gate_and_small_regions():
     assert result.count == 1 and result.labels[18:21, 18:21].max() == 0
     tilted, _ = segment(np.arange(40)[None, :].repeat(40, 0) * SPACING * np.tan(0.6))
     assert tilted.count == 0 and not tilted.horizontal.any()
-    gentle, _ = segment(np.arange(40)[None, :].repeat(40, 0) * SPACING * np.tan(0.4))
+    gentle, _ = segment(np.arange(40)[None, :].repeat(40, 0) * SPACING * np.tan(0.2))
     assert gentle.count == 1
+    ramp = np.arange(40)[None, :].repeat(40, 0) * SPACING * np.tan(0.4)
+    assert segment(ramp)[0].count == 0  # above the default theta_max of 0.28 rad
+    assert segment(ramp, HopeConfig(theta_max=0.531))[0].count == 1
 
 
 def test_eight_connectivity_joins_diagonals():
