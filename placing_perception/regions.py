@@ -39,7 +39,8 @@ class RegionFilterConfig:
     max_tilt: plane tilt [rad] (thesis 0.08); max_curvature: surface variation [1] (thesis
     0.02); min_area: outline area [m^2] (0.0003: the r = 2.5 cm can lids of 4.1.2 are perceived
     as 4-9 cm^2 through the film); min_height: regions lower than this world z are dropped [m]
-    (-inf: none; the thesis's single-object experiments ignore the layer of boxes the object stands on).
+    (-inf: none; the thesis's single-object experiments ignore the layer of boxes the object
+    stands on).
     """
 
     max_tilt: float = 0.08
