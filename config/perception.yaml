@@ -51,6 +51,8 @@
       cell_size: 0.01
       # box heights rounded up to this [m] (0.0001 .. 0.2)
       height_step: 0.01
+      # heights grown by this in x and y, over what the sensor's stereo shadow hides beside tall objects [m] (0.0 .. 0.5)
+      shadow_margin: 0.015
     normals:
       # integral-image window radius at 1 m [pixels] (0.5 .. 64.0)
       window_radius: 2.5

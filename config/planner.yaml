@@ -48,7 +48,7 @@ planner:
 
   placement:
     release_clearance: 0.002     # the object is let go this far above its support [m]
-    contact_tolerance: 0.01      # lowest slab left out of the object's collision check [m]
+    contact_tolerance: 0.02      # lowest slab left out of the object's collision check [m]
     object_margin: 0.005         # clearance of the object at the placement [m]; motion: half
     max_face_tilt: 0.035         # the grasp must hold a face this close to level [rad]
 

@@ -86,6 +86,8 @@ PARAMETERS = [
     ParameterSpec('obstacles.cell_size', 0.01, 'merge grid cell edge', 'm', 0.001, 0.2),
     ParameterSpec('obstacles.height_step', 0.01, 'box heights rounded up to this', 'm',
                   0.0001, 0.2),
+    ParameterSpec('obstacles.shadow_margin', 0.015, 'heights grown by this in x and y, over '
+                  "what the sensor's stereo shadow hides beside tall objects", 'm', 0.0, 0.5),
     ParameterSpec('normals.window_radius', 2.5, 'integral-image window radius at 1 m',
                   'pixels', 0.5, 64.0),
     ParameterSpec('normals.depth_change_factor', 0.02, 'depth edge where a neighbour step '
@@ -132,7 +134,8 @@ def perception_config(values: dict, stride_in_adapter: bool = False) -> Percepti
                                    margin=values['volume.margin']),
         obstacles=ObstacleConfig(inflation=values['obstacles.inflation'],
                                  cell_size=values['obstacles.cell_size'],
-                                 height_step=values['obstacles.height_step']),
+                                 height_step=values['obstacles.height_step'],
+                                 shadow_margin=values['obstacles.shadow_margin']),
         normals=NormalConfig(window_radius=values['normals.window_radius'],
                              max_radius=values['normals.max_radius'],
                              depth_change_factor=values['normals.depth_change_factor']),

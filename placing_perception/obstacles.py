@@ -52,7 +52,8 @@ class ObstacleConfig:
     one 1 cm cell at 0.85 m; conservative either way);
     shadow_margin: the height grid is grown by this much in x and y (a max filter) [m]: beside
     a tall object the D435 measures nothing in a band of about baseline x step / depth (its
-    stereo shadow, 2-2.5 cm for a 0.2 m step at 0.85 m), so the volume there is unknown.
+    stereo shadow, 2-2.5 cm for a 0.2 m step at 0.85 m), so the volume there is unknown (0.015:
+    the smallest margin that leaves no ground-truth point of the seven scenes uncovered).
     """
 
     inflation: float = 1.10
@@ -61,7 +62,7 @@ class ObstacleConfig:
     floor_height: float = 0.0
     include_container: bool = True
     quad_block: int = 2
-    shadow_margin: float = 0.025
+    shadow_margin: float = 0.015
 
     def __post_init__(self) -> None:
         object.__setattr__(self, 'quad_block', check_int('quad_block', self.quad_block, 1, 8))

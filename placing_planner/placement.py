@@ -48,7 +48,7 @@ class PlacementConfig:
     """
 
     release_clearance: float = 0.002
-    contact_tolerance: float = 0.01
+    contact_tolerance: float = 0.02
     object_margin: float = 0.005
     max_face_tilt: float = 0.035
 

@@ -169,15 +169,16 @@ def _rounded(t: np.ndarray, plateau: float) -> np.ndarray:
 
 
 def pet_food_bag(rng: np.random.Generator, size: tuple = (0.42, 0.26), height: float = 0.10,
-                 plateau: tuple = (0.34, 0.18), bump_amplitude: float = 0.003,
+                 plateau: tuple = (0.34, 0.17), bump_amplitude: float = 0.003,
                  bumps: int = 14) -> ObjectDesign:
     """
     Return a soft bag of pet food, 42 x 26 cm, curved at the sides, bumpy (4.1.3).
 
     The top is a height field: a plateau of plateau (x, y) [m] that falls to a 1.5 cm seam at
-    the border as a quarter ellipse (so a 26 x 20.5 cm box cannot rest on the flat part, a
-    26 x 16 cm one can), with Gaussian bumps of bump_amplitude [m] drawn from rng and a slight
-    overall doming. The surface 'top' ('soft') is the plateau at its mean height.
+    the border as a quarter ellipse (17 cm wide, so a 26 x 20.5 cm box cannot rest on the flat
+    part, a 26 x 16 cm one can: the thesis's outcome of 4.1.3 sets the width), with Gaussian
+    bumps of bump_amplitude [m] drawn from rng and a slight overall doming. The surface 'top'
+    ('soft') is the plateau at its mean height.
     """
     ax, ay = size[0] / 2, size[1] / 2
     xs = np.linspace(-ax, ax, 85)

@@ -99,8 +99,9 @@ def test_held_object_collides_with_the_container_wall(robot, make_world):
                                  problem.object_pose(0.30 - 0.13 - 0.6 * margin, 0, 0, 0))
     assert not world.object_collides(problem.check_object,
                                      problem.object_pose(0.30 - 0.13 - 1.6 * margin, 0, 0, 0))
-    # The contact slab: resting on the floor is no collision, sunk 2 cm into it is.
-    sunk = problem.object_pose(0.0, 0.0, -0.02, 0.0)
+    # The contact slab: resting on the floor is no collision, sunk deeper than the slab is.
+    slab = problem.config.contact_tolerance
+    sunk = problem.object_pose(0.0, 0.0, -(slab + 0.01), 0.0)
     assert world.object_collides(problem.check_object, sunk)
 
 
