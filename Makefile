@@ -3,7 +3,7 @@ SHELL := /bin/bash
 ENV := source ./env.sh &&
 PYTEST_WORKERS ?= 2
 
-.PHONY: setup test demo lint fuzz bags soak bench-perception eval-perception figures clean
+.PHONY: setup test demo lint fuzz bags soak bench-perception eval-perception bench-planner eval-planner figures clean
 
 setup:
 	@scripts/bootstrap.sh
@@ -22,6 +22,12 @@ bench-perception: setup
 
 eval-perception: setup
 	@$(ENV) python -m placing_perception.evaluate $(ARGS)
+
+bench-planner: setup
+	@$(ENV) python -m placing_planner.bench_chapter4 $(ARGS)
+
+eval-planner: setup
+	@$(ENV) python -m placing_planner.physics $(ARGS)
 
 figures: setup
 	@$(ENV) python -m placing_perception.figures --bag bags/semi_filled --frame 9 --out out/figures
