@@ -133,10 +133,14 @@ def run_soak(bag: pathlib.Path, seconds: float, call_every: float, rate: float,
 
 
 def _figures(samples, latencies, statuses, sent, received, elapsed) -> dict:
+    # After a warm-up of a fifth of the run, compare the median of the first and the last
+    # quarter of the samples: one sample swings by the few 8-25 MB frame buffers in flight.
     warm = [s for s in samples if s[0] >= 0.2 * elapsed] or samples
+    quarter = max(1, len(warm) // 4)
     growth = {}
     for name in samples[0][1]:
-        first, last = warm[0][1][name], warm[-1][1][name]
+        first = statistics.median(s[1][name] for s in warm[:quarter])
+        last = statistics.median(s[1][name] for s in warm[-quarter:])
         growth[name] = {'rss_mib_start': round(first, 1), 'rss_mib_end': round(last, 1),
                         'growth_percent': round(100.0 * (last - first) / first, 2)}
     third = elapsed / 3
