@@ -208,17 +208,8 @@ def polygon_iou(a, b, cell: float = 0.002, holes_a=(), holes_b=()) -> float:
 
 def bag_clouds(path: str | pathlib.Path, limit: int | None = None):
     """Yield the organized clouds (msg_adapters OrganizedCloud) of a bag, at most limit."""
-    from msg_adapters.pointcloud import pointcloud2_to_organized
-    from rosbags.highlevel import AnyReader
-
-    with AnyReader([pathlib.Path(path)]) as reader:
-        connections = [c for c in reader.connections
-                       if c.msgtype == 'sensor_msgs/msg/PointCloud2']
-        for count, (connection, _, raw) in enumerate(reader.messages(connections=connections)):
-            if limit is not None and count >= limit:
-                return
-            yield pointcloud2_to_organized(reader.deserialize(raw, connection.msgtype),
-                                           with_rgb=False)
+    from msg_adapters.bags import organized_clouds
+    yield from organized_clouds(path, limit)
 
 
 @dataclass(frozen=True, eq=False)

@@ -201,17 +201,8 @@ def read_clouds(bag: str | pathlib.Path, limit: int | None = None):
     Each is a msg_adapters.pointcloud.OrganizedCloud: xyz (H, W, 3) float32 in the optical
     frame [m], valid (H, W) bool, frame_id, stamp_ns.
     """
-    from msg_adapters.pointcloud import pointcloud2_to_organized
-    from rosbags.highlevel import AnyReader
-
-    with AnyReader([pathlib.Path(bag)]) as reader:
-        connections = [c for c in reader.connections
-                       if c.msgtype == 'sensor_msgs/msg/PointCloud2']
-        for count, (connection, _, raw) in enumerate(reader.messages(connections=connections)):
-            if limit is not None and count >= limit:
-                return
-            yield pointcloud2_to_organized(reader.deserialize(raw, connection.msgtype),
-                                           with_rgb=False)
+    from msg_adapters.bags import organized_clouds
+    yield from organized_clouds(bag, limit)
 
 
 def perceived_scene(bag: str | pathlib.Path, config=None, cell=None):

@@ -49,10 +49,8 @@ def restamped(raw: bytes, stamp_ns: int) -> bytes:
 
 
 def _bag_frames(bag: pathlib.Path) -> list[bytes]:
-    from rosbags.highlevel import AnyReader
-    with AnyReader([bag]) as reader:
-        connections = [c for c in reader.connections if c.topic == TOPIC]
-        return [bytes(raw) for _, _, raw in reader.messages(connections=connections)]
+    from msg_adapters.bags import raw_clouds
+    return [raw for raw, _ in raw_clouds(bag, topic=TOPIC)]
 
 
 def run_soak(bag: pathlib.Path, seconds: float, call_every: float, rate: float,
