@@ -26,6 +26,8 @@ def raw_clouds(bag: str | pathlib.Path, limit: int | None = None,
     with AnyReader([pathlib.Path(bag)]) as reader:
         connections = [c for c in reader.connections if c.msgtype == POINTCLOUD2
                        and (topic is None or c.topic == topic)]
+        if not connections:  # rosbags reads every connection when given none
+            return
         for count, (connection, _, raw) in enumerate(reader.messages(connections=connections)):
             if limit is not None and count >= limit:
                 return
