@@ -13,7 +13,6 @@ import math
 import time
 
 from msg_adapters.place import msg_to_result, request_to_msg
-from msg_adapters.scene import msg_to_scene
 import numpy as np
 from placing_common.place import PlaceRequest, PlaceStatus
 from placing_planner import experiments
@@ -91,14 +90,22 @@ class Cell:
         self.perception._pipeline.reset()
         self.perception._last_stamp_ns = -1
         before = self.perception.counters.published
-        for raw in frames:
+        for raw in frames[:-1]:
             self.camera.publish(raw)
+        # A replayed bag repeats its stamps: only a scene that arrives after the last frame was
+        # sent, with that frame's stamp, is this replay's last scene.
+        sent_last = time.monotonic()
+        self.camera.publish(frames[-1])
         assert self.spin_until(
             lambda: self.perception.counters.published == before + len(frames))
-        last = self.scenes[-1].header.stamp
-        assert self.spin_until(lambda: self.planner._latest_scene()[0] is not None
-                               and self.planner._latest_scene()[0].stamp_ns
-                               == last.sec * 10**9 + last.nanosec)
+        assert self.spin_until(lambda: self.scenes)
+        last_ns = self.perception._last_stamp_ns
+
+        def planner_has_it():
+            scene, age = self.planner._latest_scene()
+            return (scene is not None and scene.stamp_ns == last_ns
+                    and time.monotonic() - age > sent_last)
+        assert self.spin_until(planner_has_it)
 
     def place(self, object_name: str, candidates: int = 3):
         model = load_catalog()[object_name]
@@ -147,7 +154,7 @@ def test_chapter4_outcome(cell, entry):
     for candidate in result.candidates:
         footprint = experiments.box_footprint(model.size, candidate.pose.matrix())
         assert not experiments.spans_stacks(footprint, stacks), 'placed across the can stacks'
-    scene = msg_to_scene(cell.scenes[-1])
+    scene = cell.planner._latest_scene()[0]  # the one it planned in
     bottom = result.placement.position[2] - model.size[2] / 2
     chosen = {r.id: r for r in scene.regions}[result.candidates[0].region_id]
     assert math.isclose(bottom, chosen.height, abs_tol=0.03)
