@@ -175,8 +175,7 @@ def main(argv=None) -> int:
                         help='apply the proposed parameter changes (experiments.PROPOSED)')
     args = parser.parse_args(argv)
     warnings.filterwarnings('ignore', category=DeprecationWarning)
-    entries = ([ex.experiment(n.strip()) for n in args.pairs.split(',') if n.strip()]
-               if args.pairs else list(ex.EXPERIMENTS))
+    entries = ex.select(args.pairs)
     cell = load_cell()
     config = load_planner_config()
     perception = None

@@ -26,7 +26,7 @@ import pathlib
 import numpy as np
 
 __all__ = ['Experiment', 'EXPERIMENTS', 'FOUND', 'NONE', 'OUTCOMES', 'LAYER_CLEARANCE',
-           'BAGS_DIR', 'experiment', 'bag_path', 'load_truth', 'layer_top', 'min_height',
+           'BAGS_DIR', 'experiment', 'select', 'bag_path', 'load_truth', 'layer_top', 'min_height',
            'perception_config', 'read_clouds', 'perceived_scene', 'experiment_scene',
            'box_footprint', 'polygon_overlap', 'stack_footprints', 'spans_stacks',
            'PROPOSED', 'proposed_perception', 'proposed_planner']
@@ -146,6 +146,12 @@ def experiment(name: str) -> Experiment:
         if entry.name == name:
             return entry
     raise KeyError(f'no experiment {name!r}; known: {[e.name for e in EXPERIMENTS]}')
+
+
+def select(names: str = '') -> list:
+    """Return the experiments named in a comma-separated '<scene>/<object>' list ('': all)."""
+    chosen = [experiment(name.strip()) for name in names.split(',') if name.strip()]
+    return chosen or list(EXPERIMENTS)
 
 
 def bag_path(scene: str) -> pathlib.Path:

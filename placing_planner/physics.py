@@ -592,8 +592,7 @@ def main(argv=None) -> int:
                         help='apply the proposed parameter changes (experiments.PROPOSED)')
     args = parser.parse_args(argv)
     warnings.filterwarnings('ignore', category=DeprecationWarning)
-    entries = ([ex.experiment(n.strip()) for n in args.pairs.split(',') if n.strip()]
-               if args.pairs else list(ex.EXPERIMENTS))
+    entries = ex.select(args.pairs)
     began = time.perf_counter()
     out = evaluate(entries, args.seeds, args.budget, args.candidates, proposed=args.proposed)
     for scene, notes in out['shape_notes'].items():
