@@ -18,30 +18,30 @@ fuzz: setup
 	@$(ENV) PLACING_FUZZ_EXAMPLES=$${PLACING_FUZZ_EXAMPLES:-10000} python -m pytest -q test/msg_adapters/test_fuzz.py
 
 bench-perception: setup
-	@$(ENV) python -m placing_perception.bench $(ARGS)
+	@$(ENV) python -m placing_eval.perception.bench $(ARGS)
 
 eval-perception: setup
-	@$(ENV) python -m placing_perception.evaluate $(ARGS)
+	@$(ENV) python -m placing_eval.perception.evaluate $(ARGS)
 
 bench-planner: setup
-	@$(ENV) python -m placing_planner.bench_chapter4 $(ARGS)
+	@$(ENV) python -m placing_eval.planner.bench_chapter4 $(ARGS)
 
 eval-planner: setup
-	@$(ENV) python -m placing_planner.physics $(ARGS)
+	@$(ENV) python -m placing_eval.planner.physics $(ARGS)
 
 figures: setup
-	@$(ENV) python -m placing_perception.figures --bag bags/semi_filled --frame 9 --out out/figures
-	@$(ENV) python -m placing_perception.figures --calibration --out out/figures
+	@$(ENV) python -m placing_eval.perception.figures --bag bags/semi_filled --frame 9 --out out/figures
+	@$(ENV) python -m placing_eval.perception.figures --calibration --out out/figures
 
 soak: setup
-	@$(ENV) python -m placing_tools.soak --minutes $${SOAK_MINUTES:-10}
+	@$(ENV) python -m placing_eval.tools.soak --minutes $${SOAK_MINUTES:-10}
 
 bags: setup
-	@$(ENV) python -m placing_sim.generate --out bags/ --force
+	@$(ENV) python -m placing_eval.sim.generate --out bags/ --force
 
 # make demo [BAG=bags/semi_filled] [OBJECT=water_bottles] [BUDGET=1.0] [CANDIDATES=3]
 demo: setup
-	@$(ENV) python -m placing_tools.demo $(if $(BAG),--bag $(BAG)) $(if $(OBJECT),--object $(OBJECT)) \
+	@$(ENV) python -m placing_eval.tools.demo $(if $(BAG),--bag $(BAG)) $(if $(OBJECT),--object $(OBJECT)) \
 	  $(if $(BUDGET),--budget $(BUDGET)) $(if $(CANDIDATES),--candidates $(CANDIDATES)) $(DEMO_ARGS)
 
 clean:

@@ -1,8 +1,9 @@
 # Copyright 2026 The placing authors.
 # Licensed under the Apache License, Version 2.0.
-"""ament_python package placing: perception, planner, message adapters and tools."""
+"""ament_python package placing: the runtime (nodes, cores, adapters, tools) and its evaluation."""
 
 from glob import glob
+import os
 
 from setuptools import find_packages, setup
 
@@ -17,7 +18,10 @@ setup(
         ('share/' + package_name, ['package.xml']),
         ('share/' + package_name + '/config', glob('config/*')),
         ('share/' + package_name + '/launch', glob('launch/*.py')),
-    ],
+        ('share/' + package_name + '/bags', [p for p in glob('bags/*') if os.path.isfile(p)]),
+    ] + [('share/' + package_name + '/' + folder, glob(folder + '/*'))
+         for folder in sorted(glob('bags/*'))
+         if os.path.isdir(folder) and os.path.basename(folder) != 'generated'],
     install_requires=['setuptools'],
     zip_safe=True,
     maintainer='placing maintainers',
@@ -31,7 +35,7 @@ setup(
             'planner_node = placing_planner.node:main',
             'bag_player = placing_tools.bag_player:main',
             'place_client = placing_tools.place_client:main',
-            'demo = placing_tools.demo:main',
+            'demo = placing_eval.tools.demo:main',
         ],
     },
 )

@@ -1,7 +1,6 @@
 # Placement planner settings (placing_planner.planner.load_planner_config). Every key is optional:
 # a missing one keeps the default written here; an unknown one is refused. Units in brackets.
 planner:
-  method: mcts                   # mcts | random | grid (the baselines are for benchmarks)
   motion_fraction: 0.3           # share of a request's time budget kept for motion planning [1]
   max_motion_time: 5.0           # at most this much of it [s]
   max_motion_attempts: 3         # ranked placements tried for a motion [1]
@@ -95,7 +94,3 @@ planner:
       acceleration_scale: 0.5    # of acceleration_limits [1]
       acceleration_limits: [15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0]   # Panda [rad/s^2]
       sample_period: 0.05        # [s]
-
-  grid:                          # the exhaustive baseline
-    step: 0.01                   # [m]
-    yaw_steps: 16                # [1]

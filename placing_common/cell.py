@@ -9,11 +9,12 @@ import pathlib
 
 import numpy as np
 from placing_common.geometry import Pose
+from placing_common.resources import config_file
 import yaml
 
 __all__ = ['Cell', 'Container', 'DEFAULT_CELL_FILE', 'load_cell']
 
-DEFAULT_CELL_FILE = pathlib.Path(__file__).resolve().parents[1] / 'config' / 'cell.yaml'
+DEFAULT_CELL_FILE = config_file('cell.yaml')
 
 
 @dataclass(frozen=True)

@@ -50,8 +50,8 @@ class HopeConfig:
 
     theta_max: largest normal tilt from +z [rad] (0.28: the 99th percentile of one raw
     frame's normal tilt on a flat floor at the cell's 0.85 m with this sensor model, from
-    placing_perception.figures --calibration; 0.47 at 1.5 m: recalibrate for a deeper cell; the
-    thesis's 0.531 is the same percentile for its set-up); dz_max: largest height difference
+    placing_eval.perception.figures --calibration; 0.47 at 1.5 m: recalibrate for a deeper cell;
+    the thesis's 0.531 is the same percentile for its set-up); dz_max: largest height difference
     between joined neighbours [m] (see the module docstring); connectivity: 4 or 8 grid
     neighbours; min_points: smallest region [points].
     """

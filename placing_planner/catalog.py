@@ -6,13 +6,14 @@ from __future__ import annotations
 
 import pathlib
 
+from placing_common.resources import config_file
 from placing_planner.errors import CatalogError, InputError
 from placing_planner.object_model import box_object, mesh_object_from_file, ObjectModel
 import yaml
 
 __all__ = ['DEFAULT_CATALOG_FILE', 'load_catalog', 'catalog_from_mapping']
 
-DEFAULT_CATALOG_FILE = pathlib.Path(__file__).resolve().parents[1] / 'config' / 'objects.yaml'
+DEFAULT_CATALOG_FILE = config_file('objects.yaml')
 _KEYS = {'size', 'mass', 'com', 'mesh', 'scale', 'note'}
 
 

@@ -17,14 +17,15 @@ from dataclasses import dataclass, field, fields, replace
 import math
 import pathlib
 import time
+from typing import Callable
 
 import numpy as np
 from placing_common.cell import Cell
 from placing_common.geometry import Pose
 from placing_common.place import (JointTrajectory, PlacementCandidate, PlaceRequest,
                                   PlaceResult, PlaceStatus, PlanningStatistics)
+from placing_common.resources import config_file
 from placing_common.scene import Scene
-from placing_planner.baselines import GridConfig, run_grid, run_random
 from placing_planner.catalog import DEFAULT_CATALOG_FILE, load_catalog
 from placing_planner.collision import ArmShapes, CollisionConfig, CollisionWorld
 from placing_planner.errors import ConfigError, InputError
@@ -41,17 +42,18 @@ from placing_planner.timing import TimingConfig
 from placing_planner.validation import check_int, check_number, config_from_mapping
 import yaml
 
-__all__ = ['PlannerConfig', 'PlacementPlanner', 'load_planner_config', 'METHODS',
+__all__ = ['PlannerConfig', 'PlacementPlanner', 'load_planner_config', 'Searcher',
            'DEFAULT_PLANNER_FILE', 'MAX_TIME_BUDGET', 'MAX_CANDIDATES']
 
-METHODS = ('mcts', 'random', 'grid')
+# A placement search: (scene, evaluator, deadline [perf_counter s], rng, wanted) -> outcome.
+# The planner runs the tree search; benchmarks hand it another one (placing_eval's baselines).
+Searcher = Callable[[Scene, PlacementEvaluator, float, np.random.Generator, int], SearchOutcome]
 MAX_TIME_BUDGET = 600.0
 MAX_CANDIDATES = 100
-DEFAULT_PLANNER_FILE = pathlib.Path(__file__).resolve().parents[1] / 'config' / 'planner.yaml'
+DEFAULT_PLANNER_FILE = config_file('planner.yaml')
 _SECTIONS = {'robot': RobotConfig, 'ik': IkConfig, 'collision': CollisionConfig,
              'support': SupportConfig, 'placement': PlacementConfig, 'tree': SearchTreeConfig,
-             'mcts': MctsConfig, 'objective': ObjectiveConfig, 'motion': MotionConfig,
-             'grid': GridConfig}
+             'mcts': MctsConfig, 'objective': ObjectiveConfig, 'motion': MotionConfig}
 
 
 @dataclass(frozen=True)
@@ -59,7 +61,7 @@ class PlannerConfig:
     """
     All of the planner's settings; see each section's dataclass for its fields and units.
 
-    method: one of METHODS; motion_fraction: share of a request's budget kept for motion
+    motion_fraction: share of a request's budget kept for motion
     planning [1], at most max_motion_time [s]; max_motion_attempts: candidates tried for a
     motion [1]; candidate_separation: two candidates on one region must be this far apart [m];
     default_mass: mass of a box given by its size [kg]; conclusive_rollouts: a search that
@@ -77,8 +79,6 @@ class PlannerConfig:
     mcts: MctsConfig = field(default_factory=MctsConfig)
     objective: ObjectiveConfig = field(default_factory=ObjectiveConfig)
     motion: MotionConfig = field(default_factory=MotionConfig)
-    grid: GridConfig = field(default_factory=GridConfig)
-    method: str = 'mcts'
     motion_fraction: float = 0.3
     max_motion_time: float = 5.0
     max_motion_attempts: int = 3
@@ -89,8 +89,6 @@ class PlannerConfig:
 
     def __post_init__(self) -> None:
         """Validate and normalise the fields."""
-        if self.method not in METHODS:
-            raise ConfigError(f'method must be one of {METHODS}, got {self.method!r}')
         object.__setattr__(self, 'motion_fraction',
                            check_number('motion_fraction', self.motion_fraction, 0.0, 0.9))
         object.__setattr__(self, 'max_motion_time', check_number(
@@ -162,6 +160,7 @@ class PlacementPlanner:
             catalog = load_catalog(config.catalog or DEFAULT_CATALOG_FILE,
                                    config.support.com_margin)
         self.catalog = dict(catalog)
+        self.searcher: Searcher | None = None
         self._scene_data = None
 
     # -- per scene ----------------------------------------------------------------------------
@@ -302,29 +301,25 @@ class PlacementPlanner:
                            stats)
 
     def search(self, scene: Scene, problem: PlacementProblem, rng: np.random.Generator,
-               deadline: float, method: str | None = None, wanted: int = 1
+               deadline: float, wanted: int = 1, searcher: Searcher | None = None
                ) -> tuple[SearchOutcome, PlacementEvaluator]:
         """
-        Run the configured (or the given) search method until deadline [perf_counter s].
+        Search placements until deadline: the given searcher, this planner's, or the tree.
 
-        wanted: candidates asked for (the tree search may stop once it has them).
+        deadline: time.perf_counter() value [s]; wanted: candidates asked for (the tree search
+        may stop once it has them).
         """
         data = self.scene_data(scene)
         objective = make_objective(self.config.objective, data.world.obstacle_centers,
                                    data.world.obstacle_sizes, self.cell.container)
         evaluator = PlacementEvaluator(self.robot, data.world, data.support, problem, objective,
                                        scene.regions, self.config.ik)
-        method = method or self.config.method
-        tolerance = self.config.mcts.improvement_tolerance
-        if method == 'random':
-            outcome = run_random(scene.regions, scene.support_points, evaluator, deadline, rng,
-                                 self.config.mcts.max_rollouts, tolerance)
-        elif method == 'grid':
-            outcome = run_grid(scene.regions, scene.support_points, evaluator, rng,
-                               self.config.grid, deadline, tolerance)
-        else:
+        searcher = searcher or self.searcher
+        if searcher is None:
             space = SearchSpace(scene.regions, scene.support_points, self.config.tree)
             outcome = run_mcts(space, evaluator, deadline, rng, self.config.mcts, wanted)
+        else:
+            outcome = searcher(scene, evaluator, deadline, rng, wanted)
         return outcome, evaluator
 
     def rank(self, feasible: list) -> list:
@@ -368,8 +363,8 @@ class PlacementPlanner:
         """
         Return a planner with some search settings replaced (for benchmarks).
 
-        It shares this one's robot, motion planner and scene cache, so only method, mcts, tree,
-        grid, objective, ik, support and placement may change.
+        It shares this one's robot, motion planner and scene cache, so only mcts, tree,
+        objective, ik, support and placement may change.
         """
         if 'robot' in changes or 'motion' in changes or 'collision' in changes:
             raise ConfigError('with_config cannot change robot, motion or collision settings')
@@ -377,6 +372,12 @@ class PlacementPlanner:
         other.__dict__.update(self.__dict__)
         other.config = replace(self.config, **changes)
         other._scene_data = self._scene_data
+        return other
+
+    def with_searcher(self, searcher: Searcher | None) -> PlacementPlanner:
+        """Return a planner that searches with searcher (None: the tree search)."""
+        other = self.with_config()
+        other.searcher = searcher
         return other
 
 

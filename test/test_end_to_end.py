@@ -3,7 +3,7 @@
 """
 The chapter-4 experiments end to end through a live graph.
 
-For every scene/object pair of placing_planner.experiments, the recorded bag's frames go to
+For every scene/object pair of placing_eval.planner.experiments, the recorded bag's frames go to
 perception_node, its latched scenes to planner_node, and a task executive calls ~/place. The
 test asserts the thesis's outcomes: where a placement is found and where none is, that nothing
 is placed across the two can stacks, and that the lowest layer is chosen.
@@ -15,7 +15,7 @@ import time
 from msg_adapters.place import msg_to_result, request_to_msg
 import numpy as np
 from placing_common.place import PlaceRequest, PlaceStatus
-from placing_planner import experiments
+from placing_eval.planner import experiments
 from placing_planner.catalog import load_catalog
 from placing_planner.object_model import top_grasp
 import pytest

@@ -9,7 +9,7 @@ import pytest
 
 REPO = pathlib.Path(__file__).resolve().parents[1]
 PYTHON_DIRS = ('msg_adapters', 'placing_common', 'placing_perception', 'placing_planner',
-               'placing_sim', 'placing_tools', 'launch', 'scripts', 'test')
+               'placing_eval', 'placing_tools', 'launch', 'scripts', 'test')
 
 
 def python_paths() -> list[str]:

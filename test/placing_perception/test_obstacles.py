@@ -6,10 +6,10 @@ from __future__ import annotations
 
 import numpy as np
 from placing_common.cell import Cell
+from placing_eval.sim.synthetic import add_depth_noise, CameraModel, cluttered_scene, render
 from placing_perception.errors import ConfigError
 from placing_perception.obstacles import (estimate_obstacles, ObstacleConfig,
                                           points_inside_boxes, quad_cuboids)
-from placing_perception.synthetic import add_depth_noise, CameraModel, cluttered_scene, render
 from placing_perception.transform import to_world
 import pytest
 

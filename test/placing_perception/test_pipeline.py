@@ -7,12 +7,12 @@ from __future__ import annotations
 import numpy as np
 from placing_common.cell import Cell
 from placing_common.geometry import Pose
+from placing_eval.sim.synthetic import (add_depth_noise, CameraModel, cluttered_scene,
+                                        container_scene, render)
 from placing_perception.errors import ConfigError
 from placing_perception.obstacles import points_inside_boxes
 from placing_perception.pipeline import (PerceptionConfig, PerceptionPipeline, PerceptionStatus,
                                          STAGES)
-from placing_perception.synthetic import (add_depth_noise, CameraModel, cluttered_scene,
-                                          container_scene, render)
 import pytest
 from scipy.spatial.transform import Rotation
 

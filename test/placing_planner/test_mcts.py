@@ -6,12 +6,12 @@ import time
 
 import numpy as np
 from placing_common.geometry import Pose
+from placing_eval.planner.synthetic import platform_scene
 from placing_planner.mcts import MctsConfig, relaxation_reward
 from placing_planner.object_model import box_object, top_grasp
 from placing_planner.placement import Evaluation, PlacementProblem
 from placing_planner.planner import PlannerConfig
 from placing_planner.robot import IkConfig
-from placing_planner.synthetic import platform_scene
 
 
 def search(planner, scene, seed, size=(0.20, 0.12, 0.08), **mcts):

@@ -9,10 +9,10 @@ import time
 
 import numpy as np
 from placing_common.cell import Container
+from placing_eval.planner.synthetic import two_box_scene
 from placing_planner.motion import check_path, MotionConfig, MotionPlanner
 from placing_planner.object_model import top_grasp
 from placing_planner.placement import PlacementProblem
-from placing_planner.synthetic import two_box_scene
 from placing_planner.timing import time_parameterise, TimingConfig
 import pytest
 

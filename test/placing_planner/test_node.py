@@ -7,9 +7,9 @@ import time
 from msg_adapters.place import msg_to_result, request_to_msg
 from msg_adapters.scene import scene_to_msg
 from placing_common.place import PlaceRequest, PlaceStatus
+from placing_eval.planner.synthetic import two_box_scene
 from placing_planner.catalog import load_catalog
 from placing_planner.object_model import top_grasp
-from placing_planner.synthetic import two_box_scene
 import pytest
 
 rclpy = pytest.importorskip('rclpy')

@@ -8,7 +8,7 @@ import pathlib
 from placing_common.geometry import Pose
 from placing_common.place import PlaceRequest, PlaceStatus
 from placing_common.scene import Scene
-from placing_planner.synthetic import two_box_scene
+from placing_eval.planner.synthetic import two_box_scene
 import pytest
 
 rclpy = pytest.importorskip('rclpy')

@@ -7,10 +7,10 @@ import math
 import numpy as np
 from placing_common.geometry import Pose
 from placing_common.place import PlaceRequest, PlaceStatus
+from placing_eval.planner.synthetic import box_scene, platform_scene, SceneBox, two_box_scene
 from placing_planner.errors import ConfigError
 from placing_planner.object_model import top_grasp
 from placing_planner.planner import load_planner_config, PlannerConfig
-from placing_planner.synthetic import box_scene, platform_scene, SceneBox, two_box_scene
 import pytest
 
 
@@ -110,26 +110,15 @@ def test_an_empty_scene_has_no_placement(planner):
     assert result.status is PlaceStatus.NO_PLACEMENT and 'no horizontal regions' in result.reason
 
 
-def test_baselines_find_placements_with_the_same_checks(planner):
-    scene = platform_scene((0.25, 0.12))
-    for method in ('random', 'grid'):
-        other = planner.with_config(method=method)
-        if method == 'grid':
-            other = other.with_config(grid=other.config.grid.__class__(step=0.08, yaw_steps=4))
-        result = other.plan(scene, request_for(other, 'box_26x16', time_budget=1.5),
-                            np.random.default_rng(5))
-        assert result.status is PlaceStatus.SUCCESS, (method, result.reason)
-        assert method in result.reason
-        assert abs(result.candidates[0].objective + 0.122) < 1e-6
-
-
 def test_planner_yaml_loads_and_refuses_typos(tmp_path):
     config = load_planner_config()
-    assert config.method == 'mcts' and config.support.radius == PlannerConfig().support.radius
+    assert config.support.radius == PlannerConfig().support.radius
     assert config.motion.timing.velocity_scale == PlannerConfig().motion.timing.velocity_scale
     bad = tmp_path / 'planner.yaml'
     bad.write_text('planner:\n  mcts:\n    exploraton: 0.5\n')
     with pytest.raises(ConfigError):
         load_planner_config(bad)
-    with pytest.raises(ConfigError):
-        PlannerConfig(method='annealing')
+    baseline = tmp_path / 'baseline.yaml'
+    baseline.write_text('planner:\n  method: random\n')
+    with pytest.raises(ConfigError, match='method'):
+        load_planner_config(baseline)

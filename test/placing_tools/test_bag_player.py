@@ -9,7 +9,7 @@ import time
 from msg_adapters.factories import RosbagsFactory
 from msg_adapters.pointcloud import organized_to_pointcloud2, pointcloud2_to_organized
 import numpy as np
-from placing_sim.bag_io import MSGTYPE, TOPIC, typestore, write_bag
+from placing_eval.sim.bag_io import MSGTYPE, TOPIC, typestore, write_bag
 import pytest
 
 rclpy = pytest.importorskip('rclpy')

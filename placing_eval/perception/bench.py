@@ -1,0 +1,253 @@
+# Copyright 2026 The placing authors.
+# Licensed under the Apache License, Version 2.0.
+"""
+Benchmark: the pipeline against the Open3D baseline on the same frames of the chapter-4 bags.
+
+    python -m placing_eval.perception.bench [--frames 3] [--scenes toolbox ...] [--repeat 2]
+        [--resolutions 1280x720 848x480] [--generated bags/generated] [--no-baseline]
+        [--set decimation.factor=8 ...]
+
+848 x 480 frames come from the committed bags (bags/); 1280 x 720 frames from bags/generated, made
+on the fly with placing_eval.sim.generate when a scene is missing there, has another resolution or
+too few frames (the output says so; about 25 s per scene). Frames are decoded first (not timed);
+then, per repeat and scene, a fresh pipeline and the baseline process the same frames one after the
+other, frame by frame, so that machine noise hits both. One warm-up frame per resolution is not
+counted.
+
+Prints per resolution the per-stage medians and 90th percentiles of both, the median totals and
+the speed-up (baseline median / pipeline median), and where the pipeline's time goes; the last
+lines are one JSON object per resolution: resolution, median_ms, p90_ms, baseline_median_ms,
+speedup, stages (stage -> median ms), baseline_stages, frames, targets.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import pathlib
+import sys
+import time
+
+import numpy as np
+from placing_eval.perception.evaluate import apply_overrides, REPO_ROOT, SCENES, truth_cell
+from placing_perception.pipeline import PerceptionConfig, PerceptionPipeline, STAGES
+
+__all__ = ['TARGET_MS', 'TARGET_SPEEDUP', 'ensure_bags', 'load_frames', 'run_resolution',
+           'main']
+
+TARGET_MS = 5.0  # [ms] median per 1280 x 720 frame on a 2-core machine
+TARGET_SPEEDUP = 30.0  # [1] baseline median / pipeline median
+
+
+def _bag_state(bag: pathlib.Path) -> tuple[str, int] | None:
+    """Return (resolution, frames) of a bag's ground truth, None when there is none."""
+    from placing_eval.sim.ground_truth import load
+
+    if not (bag / 'metadata.yaml').is_file():
+        return None
+    try:
+        recording = load(bag).recording
+    except ValueError:
+        return None
+    return str(recording.get('resolution')), int(recording.get('frames', 0))
+
+
+def ensure_bags(folder: pathlib.Path, scenes, resolution: str, frames: int,
+                log=print) -> list[str]:
+    """
+    Make sure folder holds every scene at resolution with at least frames frames.
+
+    Missing or unsuitable bags are generated (placing_eval.sim.generate, seed 0, no picture);
+    return the scenes generated.
+    """
+    from placing_eval.sim.camera import CameraModel, parse_resolution
+    from placing_eval.sim.generate import generate_scene, GeneratorOptions
+
+    made = []
+    width, height = parse_resolution(resolution)
+    for scene in scenes:
+        state = _bag_state(folder / scene)
+        if state is not None and state[0] == resolution and state[1] >= frames:
+            continue
+        why = 'missing' if state is None else f'has {state[1]} frames at {state[0]}'
+        log(f'generating {folder / scene} ({why}): {frames} frames at {resolution} ...')
+        began = time.perf_counter()
+        generate_scene(scene, folder, GeneratorOptions(frames=frames,
+                                                       camera=CameraModel(width, height),
+                                                       png=False), force=True)
+        log(f'  done in {time.perf_counter() - began:.0f} s')
+        made.append(scene)
+    return made
+
+
+def load_frames(bag: pathlib.Path, count: int) -> tuple[list, dict]:
+    """
+    Decode the first count frames of a bag into contiguous (xyz, valid) arrays.
+
+    Also time the message adapter (msg_adapters.pointcloud.pointcloud2_to_organized, full
+    resolution and with stride 4) on the frames; return (frames, {'adapter': [ms], ...}).
+    """
+    from msg_adapters.pointcloud import pointcloud2_to_organized
+    from rosbags.highlevel import AnyReader
+
+    frames, adapter = [], {'adapter': [], 'adapter_stride4': []}
+    with AnyReader([bag]) as reader:
+        connections = [c for c in reader.connections
+                       if c.msgtype == 'sensor_msgs/msg/PointCloud2']
+        for index, (connection, _, raw) in enumerate(reader.messages(connections=connections)):
+            if index >= count:
+                break
+            msg = reader.deserialize(raw, connection.msgtype)
+            tick = time.perf_counter_ns()
+            cloud = pointcloud2_to_organized(msg, with_rgb=False)
+            adapter['adapter'].append((time.perf_counter_ns() - tick) / 1e6)
+            tick = time.perf_counter_ns()
+            pointcloud2_to_organized(msg, with_rgb=False, stride=4)
+            adapter['adapter_stride4'].append((time.perf_counter_ns() - tick) / 1e6)
+            frames.append((np.ascontiguousarray(cloud.xyz), cloud.valid.copy()))
+    return frames, adapter
+
+
+def _stats(values) -> tuple[float, float]:
+    values = np.asarray(values, float)
+    return float(np.median(values)), float(np.percentile(values, 90))
+
+
+def run_resolution(folder: pathlib.Path, scenes, frames: int, repeat: int, baseline: bool,
+                   config: PerceptionConfig | None = None, log=print) -> dict:
+    """Time the pipeline (and the baseline) on frames of every scene in folder; see main()."""
+    from placing_eval.sim.ground_truth import load
+
+    config = config if config is not None else PerceptionConfig()
+    data = []
+    adapter = {'adapter': [], 'adapter_stride4': []}
+    resolution = None
+    for scene in scenes:
+        truth = load(folder / scene)
+        resolution = f'{truth.camera.width}x{truth.camera.height}'
+        loaded, times = load_frames(folder / scene, frames)
+        for key in adapter:
+            adapter[key] += times[key]
+        data.append((scene, truth_cell(truth), loaded))
+    base = None
+    if baseline:
+        from placing_eval.perception.baseline_open3d import BASELINE_STAGES, BaselineOpen3D
+    pipe_rows, base_rows, points = [], [], []
+    # one warm-up frame of each method (imports, caches, Open3D's thread pool)
+    scene, cell, loaded = data[0]
+    PerceptionPipeline(config, cell).process(*loaded[0])
+    if baseline:
+        BaselineOpen3D(cell=cell, rng=np.random.default_rng(0)).process(*loaded[0])
+    for run in range(repeat):
+        for scene, cell, loaded in data:
+            pipeline = PerceptionPipeline(config, cell)
+            if baseline:
+                base = BaselineOpen3D(cell=cell, rng=np.random.default_rng(run))
+            for xyz, valid in loaded:
+                result = pipeline.process(xyz, valid)
+                pipe_rows.append([result.timings_ms[s] for s in STAGES + ('total',)])
+                points.append(result.points_in_volume)
+                if base is not None:
+                    other = base.process(xyz, valid)
+                    base_rows.append([other.timings_ms[s] for s in BASELINE_STAGES + ('total',)])
+    pipe = np.array(pipe_rows)
+    out = {'resolution': resolution, 'frames': len(pipe_rows), 'scenes': list(scenes),
+           'repeat': repeat, 'points_in_volume_median': float(np.median(points))}
+    out['median_ms'], out['p90_ms'] = _stats(pipe[:, -1])
+    out['stages'] = {s: float(np.median(pipe[:, i])) for i, s in enumerate(STAGES)}
+    out['stages_p90'] = {s: float(np.percentile(pipe[:, i], 90)) for i, s in enumerate(STAGES)}
+    out['adapter_ms_median'] = float(np.median(adapter['adapter']))
+    out['adapter_stride4_ms_median'] = float(np.median(adapter['adapter_stride4']))
+    out['baseline_median_ms'] = out['baseline_p90_ms'] = out['speedup'] = None
+    out['baseline_stages'] = {}
+    if base_rows:
+        table = np.array(base_rows)
+        out['baseline_median_ms'], out['baseline_p90_ms'] = _stats(table[:, -1])
+        out['baseline_stages'] = {s: float(np.median(table[:, i]))
+                                  for i, s in enumerate(BASELINE_STAGES)}
+        out['speedup'] = out['baseline_median_ms'] / out['median_ms']
+        out['speedup_per_frame_median'] = float(np.median(table[:, -1] / pipe[:, -1]))
+    return out
+
+
+def _print_result(result: dict) -> None:
+    print(f'\n== {result["resolution"]}: {result["frames"]} frames ({len(result["scenes"])} '
+          f'scenes x {result["frames"] // max(len(result["scenes"]) * result["repeat"], 1)} '
+          f'x {result["repeat"]} repeats), median {result["points_in_volume_median"]:.0f} '
+          'points in the volume after decimation')
+    total = result['median_ms']
+    print(f'  {"pipeline stage":<16} {"median ms":>9} {"p90 ms":>8} {"share":>6}')
+    for stage, value in result['stages'].items():
+        print(f'  {stage:<16} {value:>9.3f} {result["stages_p90"][stage]:>8.3f} '
+              f'{value / total:>6.0%}')
+    print(f'  {"total":<16} {total:>9.3f} {result["p90_ms"]:>8.3f}')
+    print(f'  (message adapter before it, not in the total: {result["adapter_ms_median"]:.3f} ms'
+          f' full resolution, {result["adapter_stride4_ms_median"]:.3f} ms with stride 4)')
+    if result['baseline_median_ms'] is not None:
+        print(f'  {"baseline stage":<16} {"median ms":>9}')
+        for stage, value in result['baseline_stages'].items():
+            print(f'  {stage:<16} {value:>9.2f}')
+        print(f'  {"total":<16} {result["baseline_median_ms"]:>9.2f} (p90 '
+              f'{result["baseline_p90_ms"]:.2f})')
+        print(f'  speed-up {result["speedup"]:.1f} x (median of per-frame ratios '
+              f'{result["speedup_per_frame_median"]:.1f} x)')
+
+
+def main(argv=None) -> int:
+    """Run the benchmark; the last lines are one JSON object per resolution."""
+    parser = argparse.ArgumentParser(prog='python -m placing_eval.perception.bench',
+                                     description=__doc__.strip().splitlines()[0])
+    parser.add_argument('--frames', type=int, default=3, help='frames per scene (default 3)')
+    parser.add_argument('--scenes', nargs='+', default=list(SCENES), metavar='SCENE')
+    parser.add_argument('--repeat', type=int, default=2,
+                        help='passes over all frames (default 2)')
+    parser.add_argument('--resolutions', nargs='+', default=['1280x720', '848x480'])
+    parser.add_argument('--bags', type=pathlib.Path, default=REPO_ROOT / 'bags',
+                        help='committed 848 x 480 bags')
+    parser.add_argument('--generated', type=pathlib.Path,
+                        default=REPO_ROOT / 'bags' / 'generated',
+                        help='where 1280 x 720 bags are found or generated')
+    parser.add_argument('--no-baseline', action='store_true', help='time the pipeline only')
+    parser.add_argument('--set', action='append', default=[], metavar='STAGE.FIELD=VALUE',
+                        help='override a PerceptionConfig field, e.g. decimation.factor=8')
+    args = parser.parse_args(argv)
+    if args.frames < 1 or args.repeat < 1:
+        parser.error('--frames and --repeat must be at least 1')
+    try:
+        config = apply_overrides(PerceptionConfig(), args.set)
+    except (TypeError, ValueError) as err:
+        parser.error(str(err))
+    load = os.getloadavg() if hasattr(os, 'getloadavg') else (float('nan'),) * 3
+    print(f'{os.cpu_count()} CPUs, load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}; '
+          f'targets: <= {TARGET_MS:g} ms median per 1280x720 frame, >= {TARGET_SPEEDUP:g} x '
+          'faster than the baseline')
+    results = []
+    for resolution in args.resolutions:
+        folder = args.bags
+        state = _bag_state(folder / args.scenes[0])
+        if state is None or state[0] != resolution:
+            folder = args.generated
+            ensure_bags(folder, args.scenes, resolution, args.frames)
+        else:
+            for scene in args.scenes:
+                state = _bag_state(folder / scene)
+                if state is None or state[0] != resolution or state[1] < args.frames:
+                    print(f'error: {folder / scene} is not a {resolution} bag with '
+                          f'{args.frames} frames', file=sys.stderr)
+                    return 2
+        result = run_resolution(folder, args.scenes, args.frames, args.repeat,
+                                not args.no_baseline, config)
+        result['settings'] = args.set
+        result['targets'] = {'median_ms': TARGET_MS, 'speedup': TARGET_SPEEDUP}
+        result['machine'] = {'cpus': os.cpu_count(), 'load_average': list(load)}
+        results.append(result)
+        _print_result(result)
+    print()
+    for result in results:
+        print(json.dumps(result))
+    return 0
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

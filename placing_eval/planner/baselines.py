@@ -1,0 +1,108 @@
+# Copyright 2026 The placing authors.
+# Licensed under the Apache License, Version 2.0.
+"""
+Baselines with the same checks as the tree search.
+
+Uniform random sampling, and an exhaustive grid (the reference optimum for benchmarks). They
+are not options of the runtime planner: hand one to it with
+`planner.with_searcher(random_searcher())` or `planner.search(..., searcher=grid_searcher())`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+import math
+import time
+
+import numpy as np
+
+from placing_planner.outcome import Recorder, SearchOutcome
+from placing_planner.placement import PlacementEvaluator
+from placing_planner.planner import Searcher
+from placing_planner.validation import check_int, check_number
+
+__all__ = ['GridConfig', 'run_random', 'run_grid', 'random_searcher', 'grid_searcher']
+
+
+@dataclass(frozen=True)
+class GridConfig:
+    """step: grid spacing over each region's points [m]; yaw_steps: yaws over [-pi, pi) [1]."""
+
+    step: float = 0.01
+    yaw_steps: int = 16
+
+    def __post_init__(self) -> None:
+        """Validate and normalise the fields."""
+        object.__setattr__(self, 'step', check_number('step', self.step, 0.0, 1.0,
+                                                      low_open=True))
+        object.__setattr__(self, 'yaw_steps', check_int('yaw_steps', self.yaw_steps, 1, 4096))
+
+
+def run_random(regions: tuple, support_points: np.ndarray, evaluator: PlacementEvaluator,
+               deadline: float, rng: np.random.Generator, max_rollouts: int = 0,
+               improvement_tolerance: float = 1e-4) -> SearchOutcome:
+    """Sample a region (probability by point count), one of its points and a yaw uniformly."""
+    recorder = Recorder('random', improvement_tolerance)
+    points = np.asarray(support_points, dtype=np.float64)
+    indices = [np.asarray(r.point_indices, dtype=np.int64) for r in regions]
+    counts = np.array([len(i) for i in indices], dtype=np.float64)
+    if counts.sum() == 0:
+        return recorder.finish('exhausted')
+    weights = counts / counts.sum()
+    stopped = 'budget'
+    while time.perf_counter() < deadline:
+        if max_rollouts and recorder.outcome.rollouts >= max_rollouts:
+            stopped = 'rollouts'
+            break
+        region = int(rng.choice(len(indices), p=weights))
+        point = points[indices[region][int(rng.integers(len(indices[region])))]]
+        yaw = float(rng.uniform(-math.pi, math.pi))
+        recorder.record(evaluator.evaluate(region, float(point[0]), float(point[1]), yaw, rng))
+    return recorder.finish(stopped)
+
+
+def grid_positions(points_xy: np.ndarray, step: float) -> np.ndarray:
+    """
+    Return (G, 2) grid nodes (spacing step [m]) near the points points_xy (M, 2).
+
+    A node is kept when a point lies within half a step of it.
+    """
+    cells = np.unique(np.round(points_xy / step).astype(np.int64), axis=0)
+    return cells.astype(np.float64) * step
+
+
+def run_grid(regions: tuple, support_points: np.ndarray, evaluator: PlacementEvaluator,
+             rng: np.random.Generator, config: GridConfig = GridConfig(),
+             deadline: float = math.inf, improvement_tolerance: float = 1e-4) -> SearchOutcome:
+    """Check every grid position of every region at every grid yaw (until the deadline)."""
+    recorder = Recorder('grid', improvement_tolerance)
+    points = np.asarray(support_points, dtype=np.float64)
+    yaws = -math.pi + 2 * math.pi * np.arange(config.yaw_steps) / config.yaw_steps
+    for region_index, region in enumerate(regions):
+        ids = np.asarray(region.point_indices, dtype=np.int64)
+        if not len(ids):
+            continue
+        for x, y in grid_positions(points[ids, :2], config.step):
+            for yaw in yaws:
+                if time.perf_counter() >= deadline:
+                    return recorder.finish('budget')
+                recorder.record(evaluator.evaluate(region_index, float(x), float(y),
+                                                   float(yaw), rng))
+    return recorder.finish('exhausted')
+
+
+def random_searcher(max_rollouts: int = 0, improvement_tolerance: float = 1e-4) -> Searcher:
+    """Return uniform random sampling as a placing_planner.planner.Searcher."""
+    def search(scene, evaluator, deadline, rng, wanted):
+        return run_random(scene.regions, scene.support_points, evaluator, deadline, rng,
+                          max_rollouts, improvement_tolerance)
+    return search
+
+
+def grid_searcher(config: GridConfig = GridConfig(),
+                  improvement_tolerance: float = 1e-4) -> Searcher:
+    """Return the exhaustive grid as a placing_planner.planner.Searcher."""
+    def search(scene, evaluator, deadline, rng, wanted):
+        return run_grid(scene.regions, scene.support_points, evaluator, rng, config, deadline,
+                        improvement_tolerance)
+    return search

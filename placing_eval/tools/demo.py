@@ -1,0 +1,162 @@
+# Copyright 2026 The placing authors.
+# Licensed under the Apache License, Version 2.0.
+"""
+The end-to-end demo: a recorded bag through perception_node and planner_node, then a place call.
+
+Starts perception_node and planner_node as processes, plays the bag with bag_player, waits for
+the last scene, asks for a placement like a task executive, prints the answer, writes pictures
+(scene, placement, arm path) into a folder it names, and stops every process it started.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import pathlib
+import random
+import signal
+import subprocess
+import sys
+import time
+
+from msg_adapters.scene import msg_to_scene
+from placing_common.cell import load_cell
+from placing_common.resources import share_dir, source_root
+from placing_tools.place_client import format_result, PlaceClient
+
+__all__ = ['main']
+
+REPO = source_root() or share_dir()
+CAMERA_TOPIC = '/camera/camera/depth/color/points'
+
+
+def _start(name: str, module: str, arguments: list, log_folder: pathlib.Path, env: dict):
+    log = open(log_folder / f'{name}.log', 'w', encoding='utf-8')
+    process = subprocess.Popen([sys.executable, '-m', module, '--ros-args', *arguments],
+                               stdout=log, stderr=subprocess.STDOUT, env=env)
+    return process, log
+
+
+def _stop(processes: list) -> None:
+    for process, _ in processes:
+        if process.poll() is None:
+            process.send_signal(signal.SIGINT)
+    deadline = time.monotonic() + 5.0
+    for process, log in processes:
+        try:
+            process.wait(timeout=max(0.1, deadline - time.monotonic()))
+        except subprocess.TimeoutExpired:
+            process.kill()
+            process.wait()
+        log.close()
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
+    parser.add_argument('--bag', default=str(REPO / 'bags' / 'semi_filled'),
+                        help='rosbag2 folder to play (default: bags/semi_filled)')
+    parser.add_argument('--object', default='water_bottles',
+                        help='catalog object to place (config/objects.yaml)')
+    parser.add_argument('--budget', type=float, default=1.0, help='planning budget [s]')
+    parser.add_argument('--candidates', type=int, default=3, help='ranked candidates wanted')
+    parser.add_argument('--out', default='', help='folder for pictures and logs '
+                        '(default: out/demo/<bag>_<object>)')
+    return parser
+
+
+def _wait(what: str, done, spin, timeout: float, processes: list) -> None:
+    deadline = time.monotonic() + timeout
+    while not done():
+        for process, log in processes:
+            if process.poll() is not None:
+                raise RuntimeError(f'{pathlib.Path(log.name).stem} exited with '
+                                   f'{process.returncode} while waiting for {what}; see '
+                                   f'{log.name}')
+        if time.monotonic() > deadline:
+            raise TimeoutError(f'timed out after {timeout:.0f} s waiting for {what}')
+        spin(0.05)
+
+
+def run(args) -> int:
+    """Run the demo; return the process exit code."""
+    import rclpy
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    from placing_interfaces.msg import Scene
+    bag = pathlib.Path(args.bag)
+    if not (bag / 'metadata.yaml').is_file():
+        print(f'demo: no rosbag2 at {bag} (regenerate: python -m placing_eval.sim.generate --out '
+              'bags)', file=sys.stderr)
+        return 2
+    out = pathlib.Path(args.out or REPO / 'out' / 'demo' / f'{bag.name}_{args.object}')
+    out.mkdir(parents=True, exist_ok=True)
+    env = dict(os.environ)
+    env.setdefault('ROS_DOMAIN_ID', str(random.randint(1, 101)))
+    env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    os.environ.update({k: env[k] for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE')})
+    started = time.monotonic()
+    processes = []
+    rclpy.init()
+    node = rclpy.create_node('demo_executive')
+    scenes = []
+    latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    node.create_subscription(Scene, '/perception_node/scene', scenes.append, latched)
+
+    def spin(seconds: float) -> None:
+        rclpy.spin_once(node, timeout_sec=seconds)
+
+    try:
+        print(f'demo: ROS_DOMAIN_ID {env["ROS_DOMAIN_ID"]}; logs in {out}')
+        processes.append(_start('perception_node', 'placing_perception.node',
+                                ['-p', 'process_latest_only:=false'], out, env))
+        processes.append(_start('planner_node', 'placing_planner.node', [], out, env))
+        client = PlaceClient(node)
+        _wait('perception_node to subscribe', lambda: node.count_subscribers(CAMERA_TOPIC) > 0,
+              spin, 60.0, processes)
+        _wait('planner_node to offer ~/place', client.client.service_is_ready, spin, 60.0,
+              processes)
+        print(f'demo: nodes up after {time.monotonic() - started:.1f} s; playing {bag}')
+        player = _start('bag_player', 'placing_tools.bag_player', ['-p', f'bag:={bag}'], out,
+                        env)
+        _wait('the bag to finish playing', lambda: player[0].poll() is not None, spin, 120.0,
+              processes)
+        player[1].close()
+        if player[0].returncode != 0:
+            raise RuntimeError(f'bag_player failed; see {player[1].name}')
+        _wait('a scene', lambda: scenes, spin, 30.0, processes)
+        spin(1.0)  # the last frames of the bag
+        scene = msg_to_scene(scenes[-1])
+        print(f'demo: scene with {len(scene.regions)} regions and '
+              f'{len(scene.obstacle_centers)} obstacle boxes ({len(scenes)} scenes received)')
+        result = client.place(args.object, time_budget=args.budget,
+                              max_candidates=args.candidates)
+        print(format_result(result, args.object))
+        from placing_planner.catalog import load_catalog
+        from placing_eval.tools.figures import write_all
+        catalog = load_catalog()
+        size = catalog[args.object].size if args.object in catalog else (0.1, 0.1, 0.1)
+        written = write_all(out, scene, result, size, load_cell(),
+                            f'{bag.name}, {args.object}')
+        print('demo: pictures: ' + ', '.join(str(p) for p in written))
+        print(f'demo: finished in {time.monotonic() - started:.1f} s')
+        return 0 if result.status.name == 'SUCCESS' else 1
+    finally:
+        _stop(processes)
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+def main(argv=None) -> int:
+    """Entry point of `make demo` and `ros2 run placing demo`."""
+    args = _parser().parse_args(argv)
+    try:
+        return run(args)
+    except (RuntimeError, TimeoutError) as err:
+        print(f'demo: {err}', file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        return 130
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,168 @@
+# Copyright 2026 The placing authors.
+# Licensed under the Apache License, Version 2.0.
+"""Tests of the evaluation against ground truth, its IoU scorer and the real-data loaders."""
+
+from __future__ import annotations
+
+import pathlib
+
+import numpy as np
+from placing_common.scene import Scene
+from placing_eval.perception.evaluate import (apply_overrides, evaluate_bag, evaluate_realdata,
+                                              EvaluationConfig, Grid, mask_iou, polygon_iou,
+                                              polygon_mask, region_footprint, score_scene,
+                                              truth_obstacle_points)
+from placing_eval.perception.realdata import (level_pose, load_pcl_table, load_tum_desk,
+                                              read_organized_pcd, REALDATA_DIR)
+from placing_perception.errors import ConfigError, PerceptionError
+from placing_perception.pipeline import PerceptionConfig
+import pytest
+
+REPO = pathlib.Path(__file__).resolve().parents[3]
+BAG = REPO / 'bags' / 'semi_filled'
+
+
+def square(x0, y0, side):
+    return np.array([[x0, y0], [x0 + side, y0], [x0 + side, y0 + side], [x0, y0 + side]])
+
+
+def test_iou_exact_partial_disjoint():
+    a = square(0.0, 0.0, 0.1)
+    assert polygon_iou(a, a) == pytest.approx(1.0)
+    # half overlap along x: intersection 0.5, union 1.5
+    assert polygon_iou(a, square(0.05, 0.0, 0.1)) == pytest.approx(1 / 3, abs=0.01)
+    # a quarter of a inside b
+    assert polygon_iou(a, square(0.05, 0.05, 0.1)) == pytest.approx(1 / 7, abs=0.01)
+    assert polygon_iou(a, square(0.2, 0.2, 0.1)) == 0.0
+    # orientation does not matter
+    assert polygon_iou(a, a[::-1]) == pytest.approx(1.0)
+
+
+def test_iou_with_a_hole_and_a_triangle():
+    outer = square(0.0, 0.0, 0.2)
+    hole = square(0.05, 0.05, 0.1)  # a quarter of the area
+    assert polygon_iou(outer, outer, holes_a=[hole]) == pytest.approx(0.75, abs=0.01)
+    triangle = np.array([[0.0, 0.0], [0.2, 0.0], [0.0, 0.2]])
+    assert polygon_iou(outer, triangle) == pytest.approx(0.5, abs=0.01)
+
+
+def test_polygon_mask_area_and_empty_cases():
+    grid = Grid.around((-0.1, -0.1), (0.3, 0.3), 0.002)
+    mask = polygon_mask(grid, square(0.0, 0.0, 0.1))
+    assert mask.sum() * grid.cell_area == pytest.approx(0.01, rel=0.02)
+    assert not polygon_mask(grid, square(0.0, 0.0, 0.1)[:2]).any()
+    assert mask_iou(np.zeros((3, 3), bool), np.zeros((3, 3), bool)) == 0.0
+
+
+def test_region_footprint_fills_a_lattice():
+    grid = Grid.around((-0.05, -0.05), (0.15, 0.15), 0.002)
+    u, v = np.meshgrid(np.arange(0.0, 0.1001, 0.01), np.arange(0.0, 0.1001, 0.01))
+    points = np.column_stack([u.ravel(), v.ravel(), np.zeros(u.size)])
+    foot = region_footprint(grid, points)
+    truth = polygon_mask(grid, square(-0.005, -0.005, 0.11))  # each point owns a 1 cm cell
+    assert mask_iou(foot, truth) > 0.9
+    # a region of two blobs has a footprint with a gap between them
+    far = points.copy()
+    far[:, 0] += np.where(far[:, 0] > 0.05, 0.03, 0.0)
+    gap = region_footprint(grid, far)
+    column = int(round((0.075 - grid.x0) / grid.cell))
+    assert not gap[column].any()
+
+
+def test_apply_overrides():
+    config = apply_overrides(PerceptionConfig(), ['hope.dz_max=0.008',
+                                                  'temporal.enabled=false'])
+    assert config.hope.dz_max == 0.008
+    assert config.temporal.enabled is False
+    assert config.regions == PerceptionConfig().regions
+    with pytest.raises(ConfigError):
+        apply_overrides(PerceptionConfig(), ['hope.no_such_field=1'])
+    with pytest.raises(ConfigError):
+        apply_overrides(PerceptionConfig(), ['hope.dz_max'])
+    with pytest.raises(ConfigError):
+        apply_overrides(PerceptionConfig(), ['hope.dz_max=-1'])
+    with pytest.raises(ConfigError):
+        EvaluationConfig(iou_threshold=0.0)
+
+
+@pytest.fixture(scope='module')
+def semi_filled():
+    return evaluate_bag(BAG, frames=4)
+
+
+def test_evaluation_of_a_committed_bag(semi_filled):
+    score, result = semi_filled
+    assert score.frames == 4
+    expected = {p.name for p in score.expected}
+    assert 'container/floor#0' in expected
+    # soft (bag), film (cans) and small solid pieces (lids) are never expected
+    assert all(p.surface.kind == 'solid' for p in score.expected)
+    assert not any('lid' in name for name in expected)
+    matched = len(score.matched) / len(score.expected)
+    verdicts = [r.verdict for r in score.regions]
+    precision = sum(v != 'false' for v in verdicts) / len(verdicts)
+    assert 0.0 <= matched <= 1.0 and 0.0 <= precision <= 1.0
+    # the floor is found at its height (the temporal filter's truncation costs ~1 mm)
+    region_id, error, iou = score.piece_matches['container/floor#0']
+    floor = next(r for r in result.scene.regions if r.id == region_id)
+    assert abs(floor.height) < 0.005 and error < 0.005 and iou >= 0.5
+    assert 0 <= score.uncovered_points <= score.truth_points
+    assert score.truth_points > 10000
+
+
+def test_scoring_an_empty_scene_finds_nothing(semi_filled):
+    from placing_eval.sim.ground_truth import load
+
+    truth = load(BAG)
+    score = score_scene(truth, Scene())
+    assert not score.matched and not score.regions
+    assert score.uncovered_points == score.truth_points > 0
+    points = truth_obstacle_points(truth)
+    half = np.array(truth.container.inner_size) / 2 + 0.011
+    assert np.all(np.abs(points.opaque[:, :2]) <= half)
+    assert len(points.opaque) == len(points.opaque_pixel) == score.truth_points
+
+
+def test_tum_loader_sizes():
+    frame = load_tum_desk()
+    assert frame.xyz.shape == (480, 640, 3) and frame.valid.shape == (480, 640)
+    # README: about 32 % of the pixels have no depth, range 0.71-3.09 m
+    assert 0.64 <= frame.valid_fraction <= 0.72
+    depth = frame.xyz[..., 2][frame.valid]
+    assert depth.min() == pytest.approx(0.71, abs=0.01)
+    assert depth.max() == pytest.approx(3.09, abs=0.01)
+    assert np.all(frame.xyz[~frame.valid] == 0)
+    assert frame.world_T_optical.position[2] == pytest.approx(1.3959)
+
+
+def test_pcl_loader_keeps_the_organized_layout():
+    frame = load_pcl_table()
+    assert frame.xyz.shape == (480, 640, 3)
+    assert frame.valid_fraction == pytest.approx(0.68, abs=0.01)
+    depth = frame.xyz[..., 2][frame.valid]
+    assert 0.68 <= depth.min() and depth.max() <= 2.6
+    # organized: x / z is linear in the column index (a pinhole camera)
+    rows, cols = np.nonzero(frame.valid)
+    ratio = frame.xyz[rows, cols, 0] / frame.xyz[rows, cols, 2]
+    fit = np.polyfit(cols, ratio, 1)
+    assert np.abs(np.polyval(fit, cols) - ratio).max() < 1e-3
+    with pytest.raises(PerceptionError):
+        read_organized_pcd(REALDATA_DIR / 'no_such.pcd')
+
+
+def test_level_pose_puts_the_table_at_zero():
+    frame = load_pcl_table()
+    pose, normal, share = level_pose(frame.xyz, frame.valid, np.random.default_rng(0))
+    assert share > 0.4 and pose.position[2] > 0.2
+    world = frame.xyz[frame.valid].astype(float) @ pose.matrix()[:3, :3].T + pose.position
+    on_plane = np.abs(world[:, 2]) < 0.01
+    assert on_plane.mean() == pytest.approx(share, abs=0.05)
+    assert np.linalg.norm(normal) == pytest.approx(1.0)
+
+
+def test_realdata_evaluation_finds_the_table_and_the_desk():
+    data = evaluate_realdata()
+    table = data['pcl_table_scene_mug_stereo']['regions']
+    assert table and abs(table[0]['height']) < 0.005 and table[0]['area'] > 0.1
+    tum = data['tum_fr1_desk']
+    assert tum['desk_height_m'] is not None and 0.5 < tum['desk_height_m'] < 1.0

@@ -1,0 +1,110 @@
+# Copyright 2026 The placing authors.
+# Licensed under the Apache License, Version 2.0.
+"""MuJoCo drop tests of placements on ground-truth geometry."""
+
+import math
+
+import numpy as np
+from placing_common.cell import load_cell
+from placing_common.geometry import Pose
+from placing_common.place import PlaceRequest, PlaceStatus
+from placing_eval.planner import experiments as ex
+from placing_eval.planner.physics import DropTester, PhysicsConfig, truth_shapes
+from placing_eval.sim.meshes import box_mesh
+from placing_eval.sim.model import Part, SceneObject
+from placing_planner.object_model import top_grasp
+from placing_planner.planner import load_planner_config, PlacementPlanner
+import pytest
+
+pytest.importorskip('mujoco')
+
+SIZE = np.array([0.20, 0.10, 0.06])
+MASS = 0.5
+TOP = 0.20  # top of the static table [m]
+
+
+@pytest.fixture(scope='module')
+def table():
+    """Return a drop tester over a 0.4 x 0.3 m box with its top at TOP, centred at the origin."""
+    size = (0.4, 0.3, TOP)
+    vertices, triangles = box_mesh(size)
+    part = Part('box', 'cardboard', vertices, triangles,
+                {'type': 'box', 'center': [0.0, 0.0, TOP / 2], 'size': list(size)})
+    shapes = truth_shapes([SceneObject('table', 'carton_box', Pose(), (part,), 'container')])
+    return DropTester(shapes, SIZE, MASS)
+
+
+def pose_at(x: float, y: float, bottom: float, yaw: float = 0.0) -> np.ndarray:
+    out = Pose.from_xyz_yaw([x, y, bottom + SIZE[2] / 2], yaw).matrix()
+    return out
+
+
+def test_box_resting_on_a_flat_surface_stays(table):
+    result = table.drop(pose_at(0.02, -0.03, TOP, 0.4))
+    assert result.ok, result.reason
+    assert result.penetration < 1e-4 and result.displacement < 0.004
+    assert result.tilt < math.radians(0.5)
+    assert result.supports == ('table/box',)
+
+
+def test_box_half_over_an_edge_tips(table):
+    # The centre of mass 3 cm beyond the table's edge at x = 0.2.
+    result = table.drop(pose_at(0.23, 0.0, TOP))
+    assert not result.penetrating
+    assert not result.stable and result.tilt > math.radians(30), result
+    # Just inside the edge it stays.
+    assert table.drop(pose_at(0.17, 0.0, TOP)).ok
+
+
+def test_box_sunk_into_the_surface_is_penetrating(table):
+    result = table.drop(pose_at(0.0, 0.0, TOP - 0.005))
+    assert result.penetrating and result.touching == 'table/box'
+    assert abs(result.penetration - 0.005) < 5e-4
+    assert 'penetrates' in result.reason
+    # Within the tolerance it does not count.
+    assert not table.drop(pose_at(0.0, 0.0, TOP - 0.0005)).penetrating
+    with pytest.raises(ValueError):
+        table.drop(np.full((4, 4), np.nan))
+
+
+def test_height_field_bag_becomes_convex_prisms():
+    truth = ex.load_truth('pet_food')
+    config = PhysicsConfig()
+    shapes = [s for s in truth_shapes(truth.objects, config) if s.name.startswith('bag/')]
+    assert len(shapes) > 100 and all(s.kind == 'mesh' for s in shapes)
+    bag = truth.object_named('bag')
+    top = bag.world_vertices(bag.parts[0])
+    pieces = np.vstack([s.vertices @ s.rotation.T + s.position for s in shapes])
+    # Every tile vertex is a vertex of the truth's mesh; together they cover it.
+    assert np.allclose(np.ptp(pieces, axis=0), np.ptp(top, axis=0))
+    overshoot = float(shapes[0].note.split('at most ')[1].split(' mm')[0])
+    assert overshoot < 0.2
+    # A box set down on the plateau's highest point under it rests there.
+    surface = truth.surface('bag/top')
+    size = np.array([0.26, 0.16, 0.10])
+    tester = DropTester(truth_shapes(truth.objects, config), size, 0.8, config)
+    inside = top[(np.abs(top[:, 0]) < 0.08) & (np.abs(top[:, 1]) < 0.13)]
+    pose = Pose.from_xyz_yaw([0.0, 0.0, inside[:, 2].max() + size[2] / 2 + 1e-4],
+                             math.pi / 2).matrix()
+    result = tester.drop(pose)
+    assert result.ok, result.reason
+    assert abs(result.final[2, 3] - size[2] / 2 - surface.height) < surface.tolerance + 0.002
+
+
+def test_toolbox_placement_passes_the_physics_check():
+    entry = ex.experiment('toolbox/small_box')
+    truth = ex.load_truth(entry.scene)
+    cell = load_cell()
+    scene = ex.experiment_scene(entry, None, cell, truth)
+    assert scene.regions and min(r.height for r in scene.regions) > ex.min_height(entry, truth)
+    planner = PlacementPlanner(load_planner_config(), cell)
+    model = planner.catalog[entry.object_name]
+    request = PlaceRequest(object_name=entry.object_name, grasp=top_grasp(model),
+                           time_budget=1.0, max_candidates=3)
+    result = planner.plan(scene, request, np.random.default_rng(0))
+    assert result.status is PlaceStatus.SUCCESS, result.reason
+    tester = DropTester(truth_shapes(truth.objects), model.size, model.mass)
+    for candidate in result.candidates:
+        drop = tester.drop(candidate.pose.matrix())
+        assert drop.ok, drop.reason
+        assert drop.supports == ('toolbox/shell',)
