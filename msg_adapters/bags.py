@@ -8,6 +8,8 @@ import pathlib
 from typing import Iterator
 
 from msg_adapters.pointcloud import OrganizedCloud, pointcloud2_to_organized
+from rosbags.highlevel import AnyReader
+from rosbags.typesys import get_typestore, Stores
 
 __all__ = ['raw_clouds', 'organized_clouds', 'POINTCLOUD2']
 
@@ -22,7 +24,6 @@ def raw_clouds(bag: str | pathlib.Path, limit: int | None = None,
     topic: only that topic (None: every PointCloud2 topic). The bytes can be published as
     they are (rclpy accepts serialized messages) or deserialized with the connection's type.
     """
-    from rosbags.highlevel import AnyReader
     with AnyReader([pathlib.Path(bag)]) as reader:
         connections = [c for c in reader.connections if c.msgtype == POINTCLOUD2
                        and (topic is None or c.topic == topic)]
@@ -37,7 +38,6 @@ def raw_clouds(bag: str | pathlib.Path, limit: int | None = None,
 def organized_clouds(bag: str | pathlib.Path, limit: int | None = None,
                      topic: str | None = None) -> Iterator[OrganizedCloud]:
     """Yield a bag's PointCloud2 messages as OrganizedClouds (without rgb), at most limit."""
-    from rosbags.typesys import get_typestore, Stores
     typestore = get_typestore(Stores.ROS2_JAZZY)
     for raw, _ in raw_clouds(bag, limit, topic):
         yield pointcloud2_to_organized(typestore.deserialize_cdr(raw, POINTCLOUD2),

@@ -11,8 +11,11 @@ from __future__ import annotations
 
 import array
 
+from builtin_interfaces.msg import Time
 from msg_adapters.errors import MessageContentError
 import numpy as np
+from sensor_msgs.msg import PointCloud2, PointField
+from std_msgs.msg import Header
 
 __all__ = ['RclpyFactory', 'RosbagsFactory', 'stamp_to_ns', 'ns_to_stamp', 'RCLPY']
 
@@ -37,9 +40,6 @@ class RclpyFactory:
     """Builds rclpy messages (sensor_msgs, std_msgs, builtin_interfaces)."""
 
     def __init__(self) -> None:
-        from builtin_interfaces.msg import Time
-        from sensor_msgs.msg import PointCloud2, PointField
-        from std_msgs.msg import Header
         self._time, self._header = Time, Header
         self._cloud, self._field = PointCloud2, PointField
 

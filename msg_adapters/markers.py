@@ -6,8 +6,12 @@ from __future__ import annotations
 
 import colorsys
 
+from builtin_interfaces.msg import Time
+from geometry_msgs.msg import Point
 import numpy as np
 from placing_common.scene import Scene
+from std_msgs.msg import ColorRGBA, Header
+from visualization_msgs.msg import Marker, MarkerArray
 
 __all__ = ['scene_markers', 'footprint_markers', 'region_colour']
 
@@ -19,14 +23,11 @@ def region_colour(region_id: int) -> tuple[float, float, float]:
 
 
 def _header(frame_id: str, stamp_ns: int):
-    from builtin_interfaces.msg import Time
-    from std_msgs.msg import Header
     return Header(stamp=Time(sec=stamp_ns // 1_000_000_000, nanosec=stamp_ns % 1_000_000_000),
                   frame_id=frame_id)
 
 
 def _delete_all(header):
-    from visualization_msgs.msg import Marker
     return Marker(header=header, action=Marker.DELETEALL)
 
 
@@ -37,9 +38,6 @@ def scene_markers(scene: Scene, max_boxes: int = 2000):
     The array starts with DELETEALL so that boxes and regions of an older scene disappear.
     At most max_boxes cuboids are drawn.
     """
-    from geometry_msgs.msg import Point
-    from std_msgs.msg import ColorRGBA
-    from visualization_msgs.msg import Marker, MarkerArray
     header = _header(scene.frame_id, scene.stamp_ns)
     markers = [_delete_all(header)]
     for index, (center, size) in enumerate(zip(scene.obstacle_centers[:max_boxes],
@@ -73,9 +71,6 @@ def footprint_markers(frame_id: str, stamp_ns: int, corners: list, scores: list)
     corners: per candidate a (4, 3) array of the object's bottom face corners in the world
     frame [m]; scores: objective values, best first (the best is drawn thickest, in green).
     """
-    from geometry_msgs.msg import Point
-    from std_msgs.msg import ColorRGBA
-    from visualization_msgs.msg import Marker, MarkerArray
     header = _header(frame_id, stamp_ns)
     markers = [_delete_all(header)]
     for index, (face, _) in enumerate(zip(corners, scores)):

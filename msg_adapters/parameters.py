@@ -13,6 +13,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Callable
 
+from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
+                                SetParametersResult)
+
 __all__ = ['ParameterSpec', 'declare_parameters']
 
 
@@ -50,7 +53,6 @@ class ParameterSpec:
 
 
 def _descriptor(spec: ParameterSpec):
-    from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
     text = spec.description + (f' [{spec.unit}]' if spec.unit else '')
     if spec.choices:
         text += f' (one of: {", ".join(map(str, spec.choices))})'
@@ -76,7 +78,6 @@ def declare_parameters(node, specs: list[ParameterSpec],
     Accepted values are written into the returned dict, so it always holds the current values.
     A value out of range at start-up (from a parameter file) raises ValueError.
     """
-    from rcl_interfaces.msg import SetParametersResult
     by_name = {spec.name: spec for spec in specs}
     values = {}
     for spec in specs:

@@ -6,12 +6,19 @@ from __future__ import annotations
 
 import array
 
+from builtin_interfaces.msg import Duration, Time
+from geometry_msgs.msg import Point, Pose as PoseMsg, PoseStamped, Quaternion, Vector3
 from msg_adapters.errors import MessageContentError
 from msg_adapters.factories import ns_to_stamp, stamp_to_ns
 import numpy as np
 from placing_common.geometry import Pose
-from placing_common.place import (JointTrajectory, PlacementCandidate, PlaceRequest,
-                                  PlaceResult, PlaceStatus, PlanningStatistics)
+from placing_common.place import (JointTrajectory, PlacementCandidate, PlaceRequest, PlaceResult,
+                                  PlaceStatus, PlanningStatistics)
+from placing_interfaces.msg import (PlacementCandidate as CandidateMsg,
+                                    PlanningStatistics as StatisticsMsg)
+from placing_interfaces.srv import PlaceObject
+from std_msgs.msg import Header
+from trajectory_msgs.msg import JointTrajectory as TrajectoryMsg, JointTrajectoryPoint
 
 __all__ = ['pose_to_msg', 'msg_to_pose', 'request_to_msg', 'msg_to_request', 'result_to_msg',
            'msg_to_result', 'trajectory_to_msg', 'msg_to_trajectory']
@@ -21,7 +28,6 @@ _NS = 1_000_000_000
 
 def pose_to_msg(pose: Pose):
     """Return a geometry_msgs/Pose."""
-    from geometry_msgs.msg import Point, Pose as PoseMsg, Quaternion
     p, q = pose.position, pose.orientation
     return PoseMsg(position=Point(x=float(p[0]), y=float(p[1]), z=float(p[2])),
                    orientation=Quaternion(x=float(q[0]), y=float(q[1]), z=float(q[2]),
@@ -39,8 +45,6 @@ def msg_to_pose(msg) -> Pose:
 
 def request_to_msg(request: PlaceRequest):
     """Return a PlaceObject.Request."""
-    from geometry_msgs.msg import Vector3
-    from placing_interfaces.srv import PlaceObject
     size = np.asarray(request.object_size, dtype=np.float64).reshape(3)
     return PlaceObject.Request(
         object_name=request.object_name,
@@ -59,16 +63,12 @@ def msg_to_request(msg) -> PlaceRequest:
 
 
 def _duration(seconds: float):
-    from builtin_interfaces.msg import Duration
     nanoseconds = int(round(float(seconds) * _NS))
     return Duration(sec=nanoseconds // _NS, nanosec=nanoseconds % _NS)
 
 
 def trajectory_to_msg(trajectory: JointTrajectory, frame_id: str, stamp_ns: int):
     """Return a trajectory_msgs/JointTrajectory."""
-    from builtin_interfaces.msg import Time
-    from std_msgs.msg import Header
-    from trajectory_msgs.msg import JointTrajectory as TrajectoryMsg, JointTrajectoryPoint
     sec, nanosec = ns_to_stamp(stamp_ns)
     points = []
     for index, seconds in enumerate(trajectory.time_from_start):
@@ -100,7 +100,6 @@ def msg_to_trajectory(msg) -> JointTrajectory:
 
 
 def _candidate_to_msg(candidate: PlacementCandidate):
-    from placing_interfaces.msg import PlacementCandidate as CandidateMsg
     msg = CandidateMsg(pose=pose_to_msg(candidate.pose), objective=float(candidate.objective),
                        region_id=int(candidate.region_id))
     msg.joint_positions = array.array('d', candidate.joint_positions.tobytes())
@@ -113,11 +112,6 @@ def _statistics_fields() -> tuple:
 
 def result_to_msg(result: PlaceResult):
     """Return a PlaceObject.Response."""
-    from builtin_interfaces.msg import Time
-    from geometry_msgs.msg import PoseStamped
-    from placing_interfaces.msg import PlanningStatistics as StatisticsMsg
-    from placing_interfaces.srv import PlaceObject
-    from std_msgs.msg import Header
     sec, nanosec = ns_to_stamp(result.stamp_ns)
     header = Header(stamp=Time(sec=sec, nanosec=nanosec), frame_id=result.frame_id)
     placement = PoseStamped(header=header)

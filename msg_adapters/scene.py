@@ -6,11 +6,15 @@ from __future__ import annotations
 
 import array
 
+from builtin_interfaces.msg import Time
+from geometry_msgs.msg import Point, Point32, Vector3
 from msg_adapters.errors import AdapterError, MessageContentError
 from msg_adapters.factories import ns_to_stamp, RCLPY, stamp_to_ns
 from msg_adapters.pointcloud import pointcloud2_to_points, points_to_pointcloud2
 import numpy as np
 from placing_common.scene import Region, Scene
+from placing_interfaces.msg import HorizontalRegion, Scene as SceneMsg
+from std_msgs.msg import Header
 
 __all__ = ['scene_to_msg', 'msg_to_scene', 'region_to_msg', 'msg_to_region']
 
@@ -41,8 +45,6 @@ def _vector(msg_vector) -> np.ndarray:
 
 def region_to_msg(region: Region):
     """Return a placing_interfaces/HorizontalRegion for a Region."""
-    from geometry_msgs.msg import Point, Point32, Vector3
-    from placing_interfaces.msg import HorizontalRegion
     height = float(region.height)
     return HorizontalRegion(
         id=int(region.id), height=height,
@@ -72,9 +74,6 @@ def msg_to_region(msg) -> Region:
 
 def scene_to_msg(scene: Scene, factory=RCLPY):
     """Return a placing_interfaces/Scene (rclpy) for a Scene."""
-    from builtin_interfaces.msg import Time
-    from placing_interfaces.msg import Scene as SceneMsg
-    from std_msgs.msg import Header
     sec, nanosec = ns_to_stamp(scene.stamp_ns)
     msg = SceneMsg(
         header=Header(stamp=Time(sec=sec, nanosec=nanosec), frame_id=scene.frame_id),

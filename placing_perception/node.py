@@ -25,13 +25,13 @@ from msg_adapters.pointcloud import pointcloud2_to_organized
 from msg_adapters.scene import scene_to_msg
 import numpy as np
 from placing_common.cell import DEFAULT_CELL_FILE, load_cell
+from placing_interfaces.msg import Scene as SceneMsg
 from placing_perception.decimation import DecimationConfig, METHODS
 from placing_perception.errors import PerceptionError
 from placing_perception.hope import HopeConfig
 from placing_perception.normals import NormalConfig
 from placing_perception.obstacles import ObstacleConfig
-from placing_perception.pipeline import (PerceptionConfig, PerceptionPipeline,
-                                         PerceptionStatus)
+from placing_perception.pipeline import PerceptionConfig, PerceptionPipeline, PerceptionStatus
 from placing_perception.regions import RegionFilterConfig
 from placing_perception.temporal_filter import TemporalFilterConfig
 from placing_perception.transform import WorkingVolumeConfig
@@ -39,6 +39,8 @@ import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import PointCloud2
+from visualization_msgs.msg import MarkerArray
 
 __all__ = ['PerceptionNode', 'PARAMETERS', 'main', 'perception_config']
 
@@ -165,9 +167,6 @@ class PerceptionNode(Node):
 
     def __init__(self, **kwargs) -> None:
         super().__init__('perception_node', **kwargs)
-        from placing_interfaces.msg import Scene as SceneMsg
-        from sensor_msgs.msg import PointCloud2
-        from visualization_msgs.msg import MarkerArray
         self.values = declare_parameters(self, PARAMETERS, self._check_parameters)
         cell_file = self.values['cell_file'] or DEFAULT_CELL_FILE
         self.cell = load_cell(pathlib.Path(cell_file))

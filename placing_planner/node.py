@@ -26,14 +26,16 @@ from msg_adapters.scene import msg_to_scene
 import numpy as np
 from placing_common.cell import DEFAULT_CELL_FILE, load_cell
 from placing_common.place import PlaceResult, PlaceStatus, PlanningStatistics
+from placing_interfaces.msg import Scene as SceneMsg
+from placing_interfaces.srv import PlaceObject
 from placing_planner.errors import PlannerError
-from placing_planner.planner import (DEFAULT_PLANNER_FILE, load_planner_config,
-                                     PlacementPlanner)
+from placing_planner.planner import DEFAULT_PLANNER_FILE, load_planner_config, PlacementPlanner
 import rclpy
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from visualization_msgs.msg import MarkerArray
 
 __all__ = ['PlannerNode', 'PARAMETERS', 'main']
 
@@ -59,9 +61,6 @@ class PlannerNode(Node):
 
     def __init__(self, **kwargs) -> None:
         super().__init__('planner_node', **kwargs)
-        from placing_interfaces.msg import Scene as SceneMsg
-        from placing_interfaces.srv import PlaceObject
-        from visualization_msgs.msg import MarkerArray
         self.values = declare_parameters(self, PARAMETERS)
         self.cell = load_cell(pathlib.Path(self.values['cell_file'] or DEFAULT_CELL_FILE))
         config = load_planner_config(self.values['planner_file'] or DEFAULT_PLANNER_FILE)

@@ -28,7 +28,11 @@ from msg_adapters.place import msg_to_result, request_to_msg
 import numpy as np
 from placing_common.geometry import Pose
 from placing_common.place import PlaceRequest, PlaceResult, PlaceStatus
+from placing_interfaces.srv import PlaceObject
+from placing_planner.catalog import load_catalog
+from placing_planner.object_model import box_object, top_grasp
 import rclpy
+from rclpy.qos import QoSProfile
 from scipy.spatial.transform import Rotation
 
 __all__ = ['PlaceClient', 'format_result', 'default_grasp', 'main']
@@ -38,8 +42,6 @@ SERVICE = '/planner_node/place'
 
 def default_grasp(object_name: str, object_size) -> Pose:
     """Return tool_T_object for a top-down grasp on the centre of the object's top face."""
-    from placing_planner.catalog import load_catalog
-    from placing_planner.object_model import box_object, top_grasp
     if object_name:
         catalog = load_catalog()
         if object_name in catalog:
@@ -55,9 +57,7 @@ class PlaceClient:
     """A blocking client of the place service for task executives."""
 
     def __init__(self, node, service: str = SERVICE) -> None:
-        from placing_interfaces.srv import PlaceObject
         self.node = node
-        from rclpy.qos import QoSProfile
         self.client = node.create_client(PlaceObject, service, qos_profile=QoSProfile(depth=100))
         self.service = service
 

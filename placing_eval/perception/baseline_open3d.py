@@ -22,6 +22,7 @@ import math
 import time
 
 import numpy as np
+import open3d
 from placing_common.cell import Cell
 from placing_common.scene import Scene
 from placing_perception.pipeline import PerceptionResult, PerceptionStatus
@@ -76,7 +77,6 @@ class BaselineOpen3D:
 
     def __init__(self, config: Open3DBaselineConfig | None = None, cell: Cell | None = None,
                  rng: np.random.Generator | None = None) -> None:
-        import open3d
         self._o3d = open3d
         self.config = config if config is not None else Open3DBaselineConfig()
         self.cell = cell if cell is not None else Cell()

@@ -29,9 +29,14 @@ import pathlib
 import sys
 import time
 
+from msg_adapters.pointcloud import pointcloud2_to_organized
 import numpy as np
 from placing_eval.perception.evaluate import apply_overrides, REPO_ROOT, SCENES, truth_cell
+from placing_eval.sim.camera import CameraModel, parse_resolution
+from placing_eval.sim.generate import generate_scene, GeneratorOptions
+from placing_eval.sim.ground_truth import load
 from placing_perception.pipeline import PerceptionConfig, PerceptionPipeline, STAGES
+from rosbags.highlevel import AnyReader
 
 __all__ = ['TARGET_MS', 'TARGET_SPEEDUP', 'ensure_bags', 'load_frames', 'run_resolution',
            'main']
@@ -42,8 +47,6 @@ TARGET_SPEEDUP = 30.0  # [1] baseline median / pipeline median
 
 def _bag_state(bag: pathlib.Path) -> tuple[str, int] | None:
     """Return (resolution, frames) of a bag's ground truth, None when there is none."""
-    from placing_eval.sim.ground_truth import load
-
     if not (bag / 'metadata.yaml').is_file():
         return None
     try:
@@ -61,9 +64,6 @@ def ensure_bags(folder: pathlib.Path, scenes, resolution: str, frames: int,
     Missing or unsuitable bags are generated (placing_eval.sim.generate, seed 0, no picture);
     return the scenes generated.
     """
-    from placing_eval.sim.camera import CameraModel, parse_resolution
-    from placing_eval.sim.generate import generate_scene, GeneratorOptions
-
     made = []
     width, height = parse_resolution(resolution)
     for scene in scenes:
@@ -88,9 +88,6 @@ def load_frames(bag: pathlib.Path, count: int) -> tuple[list, dict]:
     Also time the message adapter (msg_adapters.pointcloud.pointcloud2_to_organized, full
     resolution and with stride 4) on the frames; return (frames, {'adapter': [ms], ...}).
     """
-    from msg_adapters.pointcloud import pointcloud2_to_organized
-    from rosbags.highlevel import AnyReader
-
     frames, adapter = [], {'adapter': [], 'adapter_stride4': []}
     with AnyReader([bag]) as reader:
         connections = [c for c in reader.connections
@@ -117,8 +114,6 @@ def _stats(values) -> tuple[float, float]:
 def run_resolution(folder: pathlib.Path, scenes, frames: int, repeat: int, baseline: bool,
                    config: PerceptionConfig | None = None, log=print) -> dict:
     """Time the pipeline (and the baseline) on frames of every scene in folder; see main()."""
-    from placing_eval.sim.ground_truth import load
-
     config = config if config is not None else PerceptionConfig()
     data = []
     adapter = {'adapter': [], 'adapter_stride4': []}

@@ -22,7 +22,10 @@ import time
 from msg_adapters.scene import msg_to_scene
 from placing_common.cell import load_cell
 from placing_common.resources import share_dir, source_root
+from placing_interfaces.msg import Scene
 from placing_tools.place_client import format_result, PlaceClient
+import rclpy
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 __all__ = ['main']
 
@@ -79,9 +82,6 @@ def _wait(what: str, done, spin, timeout: float, processes: list) -> None:
 
 def run(args) -> int:
     """Run the demo; return the process exit code."""
-    import rclpy
-    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-    from placing_interfaces.msg import Scene
     bag = pathlib.Path(args.bag)
     if not (bag / 'metadata.yaml').is_file():
         print(f'demo: no rosbag2 at {bag} (regenerate: python -m placing_eval.sim.generate --out '

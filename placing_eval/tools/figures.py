@@ -23,6 +23,7 @@ import numpy as np  # noqa: E402
 from placing_common.cell import Cell  # noqa: E402
 from placing_common.place import PlaceResult  # noqa: E402
 from placing_common.scene import Scene  # noqa: E402
+from placing_planner.robot import RobotConfig, RobotModel  # noqa: E402
 
 __all__ = ['footprint', 'scene_figure', 'placement_figure', 'arm_path_figure', 'write_all']
 
@@ -108,7 +109,6 @@ def arm_path_figure(result: PlaceResult, cell: Cell, title: str):
     trajectory = result.trajectory
     if len(trajectory.time_from_start) < 2:
         return None
-    from placing_planner.robot import RobotConfig, RobotModel
     robot = RobotModel(RobotConfig(), cell.robot_base)
     names = list(trajectory.joint_names)
     dense = np.linspace(0.0, trajectory.duration, 120)

@@ -25,7 +25,13 @@ import subprocess
 import sys
 import time
 
+from msg_adapters.bags import raw_clouds
 from placing_common.resources import share_dir, source_root
+from placing_interfaces.msg import Scene
+from placing_tools.place_client import PlaceClient
+import rclpy
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import PointCloud2
 
 __all__ = ['main', 'run_soak', 'rss_mib']
 
@@ -51,18 +57,12 @@ def restamped(raw: bytes, stamp_ns: int) -> bytes:
 
 
 def _bag_frames(bag: pathlib.Path) -> list[bytes]:
-    from msg_adapters.bags import raw_clouds
     return [raw for raw, _ in raw_clouds(bag, topic=TOPIC)]
 
 
 def run_soak(bag: pathlib.Path, seconds: float, call_every: float, rate: float,
              log_folder: pathlib.Path) -> dict:
     """Run the soak for seconds; return the figures."""
-    import rclpy
-    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-    from placing_interfaces.msg import Scene
-    from sensor_msgs.msg import PointCloud2
-    from placing_tools.place_client import PlaceClient
     frames = _bag_frames(bag)
     log_folder.mkdir(parents=True, exist_ok=True)
     env = dict(os.environ)
