@@ -1,13 +1,13 @@
-# Defaults of perception_node (ros2 run placing perception_node --ros-args --params-file
-# config/perception.yaml). Units and ranges: `ros2 param describe /perception_node <name>`
-# or the README.
-/perception_node:
+# Generated from placing_perception/parameters.py by `python -m placing_tools.params --write`: edit the schema, not this file.
+# The defaults of perception_node: ros2 run placing perception_node --ros-args --params-file <share>/config/perception.yaml
+# `/**/perception_node` matches the node in any namespace. Units and ranges: `ros2 param describe`.
+/**/perception_node:
   ros__parameters:
-    # organized PointCloud2 of the D435 (realsense-ros with pointcloud.ordered_pc:=true)
+    # organized PointCloud2 of the D435 (realsense-ros with pointcloud.ordered_pc:=true) (read-only)
     input_topic: '/camera/camera/depth/color/points'
-    # QoS reliability of the subscription; reliable matches realsense-ros and delivers large clouds through Fast DDS
-    input_reliability: reliable
-    # cell description (world frame, container, camera extrinsic); empty: the package config/cell.yaml
+    # QoS reliability of the subscription; reliable matches realsense-ros and delivers large clouds through Fast DDS (reliable, best_effort) (read-only)
+    input_reliability: 'reliable'
+    # cell description (world frame, container, camera extrinsic); empty: the package config/cell.yaml (read-only)
     cell_file: ''
     # drop queued frames and process only the newest (true), or every frame in order (false)
     process_latest_only: true
@@ -26,8 +26,8 @@
     decimation:
       # keep one pixel in factor x factor (thesis: 4) (1 .. 8)
       factor: 4
-      # subsample (thesis Eq. 3.1) or librealsense's block median / mean
-      method: subsample
+      # subsample (thesis Eq. 3.1) or librealsense's block median / mean (subsample, librealsense)
+      method: 'subsample'
     temporal:
       # run the temporal filter
       enabled: true
@@ -67,7 +67,7 @@
       dz_max: 0.005
       # smallest region [points] (1 .. 1000000)
       min_points: 20
-      # grid neighbours joined (4 .. 8)
+      # grid neighbours joined (4, 8)
       connectivity: 4
     regions:
       # largest plane tilt (thesis: 0.08) [rad] (0.0 .. 1.5707963)

@@ -53,7 +53,7 @@ planner:
 
   tree:
     yaw_splits: 4                # k [1]
-    yaw_resolution: 0.0245436926   # 2 pi / 256 [rad]
+    yaw_resolution: 0.02454369260617026   # 2 pi / 256 [rad]
     position_resolution: 0.02    # [m]
     min_points: 4                # [1]
     position_jitter: 0.003       # [m]

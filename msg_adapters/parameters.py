@@ -3,53 +3,21 @@
 """
 ROS parameters <-> plain values: declared with descriptions, units and ranges, validated on set.
 
-A node lists its parameters as ParameterSpec rows, declares them with declare_parameters and
-gets a dict of values; a set request that breaks a range, a choice or the node's own check (for
-example building its frozen config dataclass) is refused with the reason.
+A node's parameters are one placing_common.parameters.ParameterSchema (or a list of
+ParameterSpec rows); declare_parameters declares them and returns a dict of values; a set
+request that breaks a type, a range, a choice or the node's own check (for example building its
+frozen config dataclass) is refused with the reason.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Callable
+from typing import Callable, Iterable
 
+from placing_common.parameters import ParameterSpec
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 SetParametersResult)
 
 __all__ = ['ParameterSpec', 'declare_parameters']
-
-
-@dataclass(frozen=True)
-class ParameterSpec:
-    """
-    One ROS parameter.
-
-    name: dotted parameter name; default: its value (its type fixes the parameter's type);
-    description: what it does; unit: e.g. 'm', 'rad', 's' or '' for none; low, high: inclusive
-    range for numbers; choices: allowed strings; read_only: cannot change after start.
-    """
-
-    name: str
-    default: object
-    description: str
-    unit: str = ''
-    low: float | None = None
-    high: float | None = None
-    choices: tuple = ()
-    read_only: bool = False
-
-    def check(self, value) -> str | None:
-        """Return why value is not allowed, or None when it is."""
-        if self.choices and value not in self.choices:
-            return f'{self.name} must be one of {", ".join(map(str, self.choices))}, got {value!r}'
-        if isinstance(value, (int, float)) and not isinstance(value, bool):
-            if self.low is not None and value < self.low:
-                return f'{self.name} must be >= {self.low} {self.unit}, got {value}'.replace(
-                    '  ', ' ')
-            if self.high is not None and value > self.high:
-                return f'{self.name} must be <= {self.high} {self.unit}, got {value}'.replace(
-                    '  ', ' ')
-        return None
 
 
 def _descriptor(spec: ParameterSpec):
@@ -68,7 +36,7 @@ def _descriptor(spec: ParameterSpec):
     return descriptor
 
 
-def declare_parameters(node, specs: list[ParameterSpec],
+def declare_parameters(node, specs: Iterable[ParameterSpec],
                        on_change: Callable[[dict], str | None] | None = None) -> dict:
     """
     Declare specs on node and return {name: value}.
@@ -78,6 +46,7 @@ def declare_parameters(node, specs: list[ParameterSpec],
     Accepted values are written into the returned dict, so it always holds the current values.
     A value out of range at start-up (from a parameter file) raises ValueError.
     """
+    specs = list(specs)
     by_name = {spec.name: spec for spec in specs}
     values = {}
     for spec in specs:

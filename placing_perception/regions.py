@@ -39,14 +39,14 @@ class RegionFilterConfig:
     max_tilt: plane tilt [rad] (thesis 0.08); max_curvature: surface variation [1] (thesis
     0.02); min_area: outline area [m^2] (0.0003: the r = 2.5 cm can lids of 4.1.2 are perceived
     as 4-9 cm^2 through the film); min_height: regions lower than this world z are dropped [m]
-    (-inf: none; the thesis's single-object experiments ignore the layer of boxes the object
-    stands on).
+    (-1: none, the floor being z = 0; the thesis's single-object experiments ignore the layer
+    of boxes the object stands on).
     """
 
     max_tilt: float = 0.08
     max_curvature: float = 0.02
     min_area: float = 0.0003
-    min_height: float = -np.inf
+    min_height: float = -1.0
 
     def __post_init__(self) -> None:
         object.__setattr__(self, 'max_tilt',
@@ -55,7 +55,7 @@ class RegionFilterConfig:
                            check_number('max_curvature', self.max_curvature, 0.0, 1.0 / 3.0))
         object.__setattr__(self, 'min_area', check_number('min_area', self.min_area, 0.0))
         if np.isnan(self.min_height):
-            raise ConfigError('min_height must be a number (-inf: no limit)')
+            raise ConfigError('min_height must be a number (-1: none below the floor)')
 
 
 @dataclass(frozen=True)

@@ -60,9 +60,9 @@ class MotionConfig:
 
     planning_time: float = 0.15
     range: float = 0.0  # noqa: A003 - OMPL's name for the RRTConnect step
-    resolution: float = 0.03
+    resolution: float = 0.04
     padding: float = 0.01
-    check_resolution: float = 0.01
+    check_resolution: float = 0.015
     simplify_time: float = 0.02
     approach_height: float = 0.05
     approach_clearance: float = 0.02

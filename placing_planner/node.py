@@ -20,7 +20,7 @@ import time
 
 from msg_adapters.errors import AdapterError
 from msg_adapters.markers import footprint_markers
-from msg_adapters.parameters import declare_parameters, ParameterSpec
+from msg_adapters.parameters import declare_parameters
 from msg_adapters.place import msg_to_request, result_to_msg
 from msg_adapters.scene import msg_to_scene
 import numpy as np
@@ -29,6 +29,7 @@ from placing_common.place import PlaceResult, PlaceStatus, PlanningStatistics
 from placing_interfaces.msg import Scene as SceneMsg
 from placing_interfaces.srv import PlaceObject
 from placing_planner.errors import PlannerError
+from placing_planner.parameters import SCHEMA
 from placing_planner.planner import DEFAULT_PLANNER_FILE, load_planner_config, PlacementPlanner
 import rclpy
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
@@ -37,23 +38,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from visualization_msgs.msg import MarkerArray
 
-__all__ = ['PlannerNode', 'PARAMETERS', 'main']
-
-PARAMETERS = [
-    ParameterSpec('scene_topic', '/perception_node/scene', 'Scene messages to plan in',
-                  read_only=True),
-    ParameterSpec('cell_file', '', 'cell description; empty: the package config/cell.yaml',
-                  read_only=True),
-    ParameterSpec('planner_file', '', 'planner settings; empty: the package '
-                  'config/planner.yaml', read_only=True),
-    ParameterSpec('max_scene_age', 10.0, 'a scene received longer ago than this is stale; '
-                  '0 never', 's', 0.0, 86400.0),
-    ParameterSpec('seed', 0, 'seed of the random generator of every request (same seed, '
-                  'scene and request: same placement)', '', 0, 2**31 - 1),
-    ParameterSpec('planners', 2, 'requests planned at the same time (one planner each)', '',
-                  1, 16, read_only=True),
-    ParameterSpec('publish_markers', True, 'publish candidate footprints on ~/markers'),
-]
+__all__ = ['PlannerNode', 'main']
 
 
 class PlannerNode(Node):
@@ -61,7 +46,7 @@ class PlannerNode(Node):
 
     def __init__(self, **kwargs) -> None:
         super().__init__('planner_node', **kwargs)
-        self.values = declare_parameters(self, PARAMETERS)
+        self.values = declare_parameters(self, SCHEMA)
         self.cell = load_cell(pathlib.Path(self.values['cell_file'] or DEFAULT_CELL_FILE))
         config = load_planner_config(self.values['planner_file'] or DEFAULT_PLANNER_FILE)
         self._pool: queue.Queue = queue.Queue()
@@ -73,8 +58,9 @@ class PlannerNode(Node):
         self._request_numbers = itertools.count(1)
         latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                              durability=DurabilityPolicy.TRANSIENT_LOCAL)
-        self.create_subscription(SceneMsg, self.values['scene_topic'], self._on_scene, latched,
-                                 callback_group=MutuallyExclusiveCallbackGroup())
+        self._scene_subscription = self.create_subscription(
+            SceneMsg, self.values['scene_topic'], self._on_scene, latched,
+            callback_group=MutuallyExclusiveCallbackGroup())
         # Deeper than the default 10, so that a burst of requests is queued, not overwritten.
         self.create_service(PlaceObject, '~/place', self._on_place,
                             qos_profile=QoSProfile(depth=100),
@@ -82,7 +68,7 @@ class PlannerNode(Node):
         self.marker_publisher = self.create_publisher(MarkerArray, '~/markers', latched)
         self.get_logger().info(
             f'serving {self.get_fully_qualified_name()}/place with {self.values["planners"]} '
-            f'planner(s); scenes from {self.values["scene_topic"]}')
+            f'planner(s); scenes from {self._scene_subscription.topic_name}')
 
     def _on_scene(self, msg) -> None:
         try:
@@ -107,7 +93,7 @@ class PlannerNode(Node):
         scene, age = self._latest_scene()
         if scene is None:
             return PlaceResult(PlaceStatus.NO_SCENE, 'no scene received yet on '
-                               f'{self.values["scene_topic"]}', frame)
+                               f'{self._scene_subscription.topic_name}', frame)
         max_age = self.values['max_scene_age']
         if max_age > 0 and age > max_age:
             return PlaceResult(PlaceStatus.STALE_SCENE, f'the latest scene arrived {age:.1f} s '

@@ -117,7 +117,8 @@ class PlannerConfig:
         plain = {f.name for f in fields(cls)} - set(_SECTIONS)
         unknown = sorted(set(data) - plain)
         if unknown:
-            raise ConfigError(f'planner config: unknown keys {unknown}')
+            raise ConfigError(f'planner config: unknown keys {unknown}; known: '
+                              f'{sorted(plain | set(_SECTIONS))}')
         return cls(**values, **data)
 
 

@@ -3,11 +3,15 @@
 """Plain shared types: poses, the cell file, scene validation."""
 
 import numpy as np
-from placing_common.cell import Container, DEFAULT_CELL_FILE, load_cell
+from placing_common.cell import cell_from_mapping, Container, DEFAULT_CELL_FILE, load_cell, Table
+from placing_common.errors import CellError
 from placing_common.geometry import Pose
+from placing_common.resources import config_file
 from placing_common.scene import Region, Scene
 import pytest
 from scipy.spatial.transform import Rotation
+
+CELL_TABLE_FILE = config_file('cell_table.yaml')
 
 
 def test_pose_matrix_round_trip():
@@ -53,3 +57,28 @@ def test_scene_refuses_inconsistent_arrays():
                     np.zeros((3, 2)), [5])
     with pytest.raises(ValueError, match='beyond'):
         Scene(regions=(region,), support_points=np.zeros((2, 3)))
+
+
+def test_cell_file_refuses_unknown_keys_and_names_the_valid_ones(tmp_path):
+    path = tmp_path / 'cell.yaml'
+    path.write_text('camera:\n  postion: [0.0, 0.0, 1.0]\n')
+    with pytest.raises(CellError, match=r"unknown key \['postion'\] in 'camera'; valid: "
+                                        r"\['frame_id', 'orientation', 'position'\]"):
+        load_cell(path)
+    with pytest.raises(CellError, match='not both'):
+        cell_from_mapping({'container': {}, 'table': {}})
+    with pytest.raises(CellError, match='table size must be two positive lengths'):
+        cell_from_mapping({'table': {'size': [1.0, -0.5]}})
+    with pytest.raises(CellError, match='cannot read'):
+        load_cell(tmp_path / 'missing.yaml')
+
+
+def test_a_table_cell_has_a_top_plate_and_no_walls():
+    cell = load_cell(CELL_TABLE_FILE)
+    table = cell.container
+    assert isinstance(table, Table)
+    centers, sizes = table.boxes()
+    assert centers.shape == (1, 3)
+    np.testing.assert_allclose(centers[0, 2] + sizes[0, 2] / 2, 0.0)  # top at z = 0
+    np.testing.assert_allclose(sizes[0, :2], table.inner_size)
+    assert table.contains_xy([[0.0, 0.0], [table.inner_size[0], 0.0]]).tolist() == [True, False]

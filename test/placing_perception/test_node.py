@@ -8,6 +8,7 @@ import time
 from msg_adapters.pointcloud import organized_to_pointcloud2
 from msg_adapters.scene import msg_to_scene
 import numpy as np
+from placing_perception.parameters import SCHEMA
 import pytest
 
 rclpy = pytest.importorskip('rclpy')
@@ -17,6 +18,7 @@ from rclpy.executors import MultiThreadedExecutor  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
 from rosbags.highlevel import AnyReader  # noqa: E402
+import yaml  # noqa: E402
 
 BAGS = pathlib.Path(__file__).resolve().parents[2] / 'bags'
 TOPIC = '/camera/camera/depth/color/points'
@@ -119,10 +121,8 @@ def test_bad_clouds_are_refused_and_the_node_keeps_going(ros_context):
 
 
 def test_parameter_file_holds_the_declared_defaults():
-    import yaml
-    from placing_perception.node import PARAMETERS
     path = pathlib.Path(__file__).resolve().parents[2] / 'config' / 'perception.yaml'
-    tree = yaml.safe_load(path.read_text())['/perception_node']['ros__parameters']
+    tree = yaml.safe_load(path.read_text())['/**/perception_node']['ros__parameters']
 
     def flatten(prefix, branch):
         for key, value in branch.items():
@@ -132,5 +132,4 @@ def test_parameter_file_holds_the_declared_defaults():
             else:
                 yield name, value
 
-    values = dict(flatten('', tree))
-    assert values == {spec.name: spec.default for spec in PARAMETERS}
+    assert dict(flatten('', tree)) == SCHEMA.defaults()

@@ -112,8 +112,7 @@ def test_an_empty_scene_has_no_placement(planner):
 
 def test_planner_yaml_loads_and_refuses_typos(tmp_path):
     config = load_planner_config()
-    assert config.support.radius == PlannerConfig().support.radius
-    assert config.motion.timing.velocity_scale == PlannerConfig().motion.timing.velocity_scale
+    assert config == PlannerConfig(), 'config/planner.yaml and the dataclass defaults differ'
     bad = tmp_path / 'planner.yaml'
     bad.write_text('planner:\n  mcts:\n    exploraton: 0.5\n')
     with pytest.raises(ConfigError):

@@ -1,0 +1,128 @@
+# Copyright 2026 The placing authors.
+# Licensed under the Apache License, Version 2.0.
+"""
+perception_node's parameter schema and the PerceptionConfig built from its values.
+
+SCHEMA is the one table of the node's parameters: the node declares it, config/perception.yaml
+and the README's table are generated from it (python -m placing_tools.params --write; the tests
+compare), and perception_config(SCHEMA.defaults()) equals PerceptionConfig().
+"""
+
+from __future__ import annotations
+
+from placing_common.parameters import ParameterSchema, ParameterSpec
+from placing_perception.decimation import DecimationConfig, METHODS
+from placing_perception.hope import HopeConfig
+from placing_perception.normals import NormalConfig
+from placing_perception.obstacles import ObstacleConfig
+from placing_perception.pipeline import PerceptionConfig
+from placing_perception.regions import RegionFilterConfig
+from placing_perception.temporal_filter import TemporalFilterConfig
+from placing_perception.transform import WorkingVolumeConfig
+
+__all__ = ['SCHEMA', 'D435_TOPIC', 'perception_config']
+
+D435_TOPIC = '/camera/camera/depth/color/points'
+
+SCHEMA = ParameterSchema('perception_node', [
+    ParameterSpec('input_topic', D435_TOPIC, 'organized PointCloud2 of the D435 '
+                  '(realsense-ros with pointcloud.ordered_pc:=true)', read_only=True),
+    ParameterSpec('input_reliability', 'reliable', 'QoS reliability of the subscription; '
+                  'reliable matches realsense-ros and delivers large clouds through Fast DDS',
+                  choices=('reliable', 'best_effort'), read_only=True),
+    ParameterSpec('cell_file', '', 'cell description (world frame, container, camera '
+                  'extrinsic); empty: the package config/cell.yaml', read_only=True),
+    ParameterSpec('process_latest_only', True, 'drop queued frames and process only the '
+                  'newest (true), or every frame in order (false)'),
+    ParameterSpec('queue_depth', 10, 'frames kept waiting when processing every frame', '',
+                  1, 1000),
+    ParameterSpec('expected_frame_id', '', 'frame the clouds must be in; empty: the cell '
+                  'camera frame'),
+    ParameterSpec('max_points', 4_000_000, 'largest cloud accepted (height x width)',
+                  'points', 1, 100_000_000),
+    ParameterSpec('max_age', 0.0, 'drop clouds whose stamp is older than this against the '
+                  'node clock; 0 disables (recorded bags carry old stamps)', 's', 0.0, 3600.0),
+    ParameterSpec('publish_markers', True, 'publish ~/markers for RViz'),
+    ParameterSpec('error_log_period', 2.0, 'shortest time between two reports of the same '
+                  'kind of bad input (the others are counted)', 's', 0.0, 3600.0),
+    ParameterSpec('decimation.factor', 4, 'keep one pixel in factor x factor (thesis: 4)', '',
+                  1, 8),
+    ParameterSpec('decimation.method', 'subsample', 'subsample (thesis Eq. 3.1) or '
+                  "librealsense's block median / mean", choices=METHODS),
+    ParameterSpec('temporal.enabled', True, 'run the temporal filter'),
+    ParameterSpec('temporal.alpha', 0.4, 'weight of the current frame (librealsense: 0.4)',
+                  '', 0.0, 1.0),
+    ParameterSpec('temporal.delta', 20.0, 'largest change still smoothed (librealsense: 20)',
+                  'depth units (mm)', 0.001, 10000.0),
+    ParameterSpec('temporal.persistence', 3, 'hole filling: librealsense persistency index '
+                  '(3: valid in 2 of the last 4)', '', 0, 8),
+    ParameterSpec('volume.min_depth', 0.1, 'nearest depth kept', 'm', 0.0, 10.0),
+    ParameterSpec('volume.max_depth', 1.5, 'farthest depth kept (thesis: 1.5)', 'm', 0.05,
+                  10.0),
+    ParameterSpec('volume.margin', 0.01, 'growth of the container inside footprint kept', 'm',
+                  0.0, 0.5),
+    ParameterSpec('obstacles.inflation', 1.10, 'cuboid base inflation k (thesis: 1.10)', '',
+                  1.0, 3.0),
+    ParameterSpec('obstacles.cell_size', 0.01, 'merge grid cell edge', 'm', 0.001, 0.2),
+    ParameterSpec('obstacles.height_step', 0.01, 'box heights rounded up to this', 'm',
+                  0.0001, 0.2),
+    ParameterSpec('obstacles.shadow_margin', 0.015, 'heights grown by this in x and y, over '
+                  "what the sensor's stereo shadow hides beside tall objects", 'm', 0.0, 0.5),
+    ParameterSpec('normals.window_radius', 2.5, 'integral-image window radius at 1 m',
+                  'pixels', 0.5, 64.0),
+    ParameterSpec('normals.depth_change_factor', 0.02, 'depth edge where a neighbour step '
+                  'exceeds this times z^2 (no smoothing across it)', '1/m', 0.0001, 1.0),
+    ParameterSpec('normals.max_radius', 4, 'largest window radius', 'pixels', 1, 64),
+    ParameterSpec('hope.theta_max', 0.28, 'largest normal tilt of a horizontal point (99th '
+                  'percentile on a flat floor at 0.85 m; thesis set-up: 0.531)', 'rad', 0.0,
+                  1.5707963),
+    ParameterSpec('hope.dz_max', 0.005, 'largest height step between joined neighbours', 'm',
+                  0.0001, 0.1),
+    ParameterSpec('hope.min_points', 20, 'smallest region', 'points', 1, 1_000_000),
+    ParameterSpec('hope.connectivity', 4, 'grid neighbours joined', '', 4, 8,
+                  choices=(4, 8)),
+    ParameterSpec('regions.max_tilt', 0.08, 'largest plane tilt (thesis: 0.08)', 'rad', 0.0,
+                  1.5707963),
+    ParameterSpec('regions.max_curvature', 0.02, 'largest surface variation (thesis: 0.02)',
+                  '', 0.0, 0.3333),
+    ParameterSpec('regions.min_area', 0.0003, 'smallest region outline area', 'm^2', 0.0,
+                  10.0),
+    ParameterSpec('regions.min_height', -1.0, 'regions lower than this world z are ignored '
+                  '(-1: none below the floor)', 'm', -1.0, 5.0),
+])
+
+
+def perception_config(values: dict, stride_in_adapter: bool = False) -> PerceptionConfig:
+    """
+    Build the frozen PerceptionConfig from parameter values.
+
+    With stride_in_adapter the plain subsampling happens while reading the message (no copy),
+    and the pipeline's decimation factor is 1.
+    """
+    factor = values['decimation.factor']
+    method = values['decimation.method']
+    if stride_in_adapter and method == 'subsample':
+        factor = 1
+    return PerceptionConfig(
+        decimation=DecimationConfig(factor=factor, method=method),
+        temporal=TemporalFilterConfig(alpha=values['temporal.alpha'],
+                                      delta=values['temporal.delta'],
+                                      persistence=values['temporal.persistence'],
+                                      enabled=values['temporal.enabled']),
+        volume=WorkingVolumeConfig(min_depth=values['volume.min_depth'],
+                                   max_depth=values['volume.max_depth'],
+                                   margin=values['volume.margin']),
+        obstacles=ObstacleConfig(inflation=values['obstacles.inflation'],
+                                 cell_size=values['obstacles.cell_size'],
+                                 height_step=values['obstacles.height_step'],
+                                 shadow_margin=values['obstacles.shadow_margin']),
+        normals=NormalConfig(window_radius=values['normals.window_radius'],
+                             max_radius=values['normals.max_radius'],
+                             depth_change_factor=values['normals.depth_change_factor']),
+        hope=HopeConfig(theta_max=values['hope.theta_max'], dz_max=values['hope.dz_max'],
+                        min_points=values['hope.min_points'],
+                        connectivity=values['hope.connectivity']),
+        regions=RegionFilterConfig(max_tilt=values['regions.max_tilt'],
+                                   max_curvature=values['regions.max_curvature'],
+                                   min_area=values['regions.min_area'],
+                                   min_height=values['regions.min_height']))
