@@ -16,6 +16,8 @@ from typing import Callable, Iterable
 from placing_common.parameters import ParameterSpec
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 SetParametersResult)
+from rclpy.exceptions import ParameterUninitializedException
+from rclpy.parameter import Parameter
 
 __all__ = ['ParameterSpec', 'declare_parameters']
 
@@ -36,6 +38,25 @@ def _descriptor(spec: ParameterSpec):
     return descriptor
 
 
+def _plain(spec: ParameterSpec, value):
+    if isinstance(spec.default, tuple):
+        return tuple(value or ())
+    return value
+
+
+def _declare(node, spec: ParameterSpec):
+    """Declare one parameter; return its value (a string array as a tuple)."""
+    if isinstance(spec.default, tuple) and not spec.default:
+        # An empty list has no type of its own: declare the type, and read an unset one as ().
+        node.declare_parameter(spec.name, Parameter.Type.STRING_ARRAY, _descriptor(spec))
+        try:
+            return _plain(spec, node.get_parameter(spec.name).value)
+        except ParameterUninitializedException:
+            return ()
+    default = list(spec.default) if isinstance(spec.default, tuple) else spec.default
+    return _plain(spec, node.declare_parameter(spec.name, default, _descriptor(spec)).value)
+
+
 def declare_parameters(node, specs: Iterable[ParameterSpec],
                        on_change: Callable[[dict], str | None] | None = None) -> dict:
     """
@@ -50,8 +71,7 @@ def declare_parameters(node, specs: Iterable[ParameterSpec],
     by_name = {spec.name: spec for spec in specs}
     values = {}
     for spec in specs:
-        parameter = node.declare_parameter(spec.name, spec.default, _descriptor(spec))
-        value = parameter.value
+        value = _declare(node, spec)
         reason = spec.check(value)
         if reason:
             raise ValueError(reason)
@@ -67,10 +87,11 @@ def declare_parameters(node, specs: Iterable[ParameterSpec],
             spec = by_name.get(parameter.name)
             if spec is None:
                 continue
-            reason = spec.check(parameter.value)
+            value = _plain(spec, parameter.value)
+            reason = spec.check(value)
             if reason:
                 return SetParametersResult(successful=False, reason=reason)
-            proposed[parameter.name] = parameter.value
+            proposed[parameter.name] = value
         reason = on_change(proposed) if on_change is not None else None
         if reason:
             return SetParametersResult(successful=False, reason=reason)

@@ -21,7 +21,8 @@ import math
 
 __all__ = ['ParameterSpec', 'ParameterSchema', 'SchemaError']
 
-_TYPES = {bool: 'bool', int: 'int', float: 'double', str: 'string'}
+_TYPES = {bool: 'bool', int: 'int', float: 'double', str: 'string',
+          tuple: 'string_array'}
 
 
 class SchemaError(ValueError):
@@ -33,10 +34,10 @@ class ParameterSpec:
     """
     One ROS parameter.
 
-    name: dotted parameter name; default: its value (its Python type, bool, int, float or str,
-    is the parameter's type); description: what it does; unit: e.g. 'm', 'rad', 's', '' for
-    none; low, high: inclusive range of a number; choices: the allowed values; read_only: fixed
-    after start.
+    name: dotted parameter name; default: its value (its Python type, bool, int, float, str or
+    a tuple of str, is the parameter's type); description: what it does; unit: e.g. 'm', 'rad',
+    's', '' for none; low, high: inclusive range of a number; choices: the allowed values;
+    read_only: fixed after start.
     """
 
     name: str
@@ -51,8 +52,8 @@ class ParameterSpec:
     def __post_init__(self) -> None:
         """Refuse a row whose default breaks its own range or choices."""
         if type(self.default) not in _TYPES:
-            raise SchemaError(f'{self.name}: default {self.default!r} is not bool, int, float '
-                              'or str')
+            raise SchemaError(f'{self.name}: default {self.default!r} is not bool, int, float, '
+                              'str or a tuple of str')
         reason = self.check(self.default)
         if reason:
             raise SchemaError(f'the default of {reason}')
@@ -67,6 +68,11 @@ class ParameterSpec:
         kind = type(self.default)
         if kind is float and isinstance(value, int) and not isinstance(value, bool):
             value = float(value)
+        if kind is tuple and isinstance(value, list):
+            value = tuple(value)
+        if kind is tuple and not (isinstance(value, tuple)
+                                  and all(isinstance(v, str) for v in value)):
+            return f'{self.name} must be a list of strings, got {value!r}'
         if type(value) is not kind:
             return (f'{self.name} must be a {self.type_name}, got {value!r} '
                     f'({type(value).__name__})')
@@ -131,7 +137,9 @@ class ParameterSchema:
             reason = self.spec(name).check(value)
             if reason:
                 raise SchemaError(reason)
-            out[name] = float(value) if isinstance(self.spec(name).default, float) else value
+            default = self.spec(name).default
+            out[name] = (float(value) if isinstance(default, float)
+                         else tuple(value) if isinstance(default, tuple) else value)
         return out
 
     def to_params_yaml(self, header: str = '') -> str:
@@ -172,6 +180,8 @@ def _number(value: float) -> str:
 
 
 def _yaml_value(value) -> str:
+    if isinstance(value, tuple):
+        return '[' + ', '.join(_yaml_value(v) for v in value) + ']'
     if isinstance(value, bool):
         return 'true' if value else 'false'
     if isinstance(value, str):

@@ -15,10 +15,12 @@ import collections
 from dataclasses import dataclass
 import math
 import pathlib
+import sys
 import threading
 import time
 
 from msg_adapters.errors import AdapterError
+from msg_adapters.executables import run_node
 from msg_adapters.markers import scene_markers
 from msg_adapters.parameters import declare_parameters
 from msg_adapters.pointcloud import pointcloud2_to_organized
@@ -30,7 +32,6 @@ from placing_perception.errors import PerceptionError
 from placing_perception.parameters import perception_config, SCHEMA
 from placing_perception.pipeline import PerceptionPipeline, PerceptionStatus
 import rclpy
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import PointCloud2
@@ -222,20 +223,10 @@ class PerceptionNode(Node):
         super().destroy_node()
 
 
-def main(args=None) -> None:
+def main(args=None) -> int:
     """Run the node until Ctrl-C or shutdown."""
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = PerceptionNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+    return run_node(PerceptionNode, rclpy.spin, (PerceptionError, ValueError), args)
 
 
 if __name__ == '__main__':
-    main()
+    sys.exit(main())

@@ -15,10 +15,12 @@ from dataclasses import replace
 import itertools
 import pathlib
 import queue
+import sys
 import threading
 import time
 
 from msg_adapters.errors import AdapterError
+from msg_adapters.executables import run_node
 from msg_adapters.markers import footprint_markers
 from msg_adapters.parameters import declare_parameters
 from msg_adapters.place import msg_to_request, result_to_msg
@@ -31,9 +33,8 @@ from placing_interfaces.srv import PlaceObject
 from placing_planner.errors import PlannerError
 from placing_planner.parameters import SCHEMA
 from placing_planner.planner import DEFAULT_PLANNER_FILE, load_planner_config, PlacementPlanner
-import rclpy
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from visualization_msgs.msg import MarkerArray
@@ -154,22 +155,14 @@ class PlannerNode(Node):
         return result_to_msg(result)
 
 
-def main(args=None) -> None:
+def main(args=None) -> int:
     """Run the node on a multi-threaded executor until Ctrl-C or shutdown."""
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = PlannerNode()
+    def spin(node):
         executor = MultiThreadedExecutor(num_threads=node.values['planners'] + 8)
         executor.add_node(node)
         executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+    return run_node(PlannerNode, spin, (PlannerError, ValueError), args)
 
 
 if __name__ == '__main__':
-    main()
+    sys.exit(main())

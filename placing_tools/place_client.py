@@ -37,7 +37,7 @@ from scipy.spatial.transform import Rotation
 
 __all__ = ['PlaceClient', 'format_result', 'default_grasp', 'main']
 
-SERVICE = '/planner_node/place'
+SERVICE = 'planner_node/place'  # relative: resolved in the calling node's namespace
 
 
 def default_grasp(object_name: str, object_size) -> Pose:
@@ -59,7 +59,7 @@ class PlaceClient:
     def __init__(self, node, service: str = SERVICE) -> None:
         self.node = node
         self.client = node.create_client(PlaceObject, service, qos_profile=QoSProfile(depth=100))
-        self.service = service
+        self.service = self.client.service_name  # resolved in the node's namespace
 
     def place(self, object_name: str = '', object_size=(0.0, 0.0, 0.0), grasp: Pose | None = None,
               time_budget: float = 1.0, max_candidates: int = 3, executor=None,
@@ -129,7 +129,9 @@ def _parser() -> argparse.ArgumentParser:
                         help='box edge lengths [m], instead of --object')
     parser.add_argument('--budget', type=float, default=1.0, help='time budget [s]')
     parser.add_argument('--candidates', type=int, default=3, help='ranked candidates wanted')
-    parser.add_argument('--service', default=SERVICE)
+    parser.add_argument('--service', default=SERVICE,
+                        help='place service; relative names resolve in the namespace '
+                        '(--ros-args -r __ns:=/cell1)')
     parser.add_argument('--json', action='store_true', help='print the result as JSON too')
     return parser
 
@@ -150,11 +152,11 @@ def result_summary(result: PlaceResult) -> dict:
 
 def main(argv=None) -> int:
     """Call the service once and print the answer; exit 0 on success, 1 otherwise."""
-    argv = rclpy.utilities.remove_ros_args(sys.argv if argv is None else argv)[1:]
-    args = _parser().parse_args(argv)
+    raw = sys.argv if argv is None else argv
+    args = _parser().parse_args(rclpy.utilities.remove_ros_args(raw)[1:])
     if not args.object and args.size is None:
         _parser().error('name an --object or give a --size')
-    rclpy.init()
+    rclpy.init(args=raw)  # --ros-args (a namespace, remaps) apply to the client's node
     node = rclpy.create_node('place_client')
     try:
         result = PlaceClient(node, args.service).place(

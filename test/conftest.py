@@ -41,3 +41,9 @@ def ros_context():
 def repo_root() -> pathlib.Path:
     """Return the repository root."""
     return REPO
+
+
+@pytest.fixture
+def ros_domain() -> int:
+    """Return this test process's ROS_DOMAIN_ID, for the processes a test starts."""
+    return int(os.environ['ROS_DOMAIN_ID'])

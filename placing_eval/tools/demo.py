@@ -3,8 +3,9 @@
 """
 The end-to-end demo: a recorded bag through perception_node and planner_node, then a place call.
 
-Starts perception_node and planner_node as processes, plays the bag with bag_player, waits for
-the last scene, asks for a placement like a task executive, prints the answer, writes pictures
+Starts perception_node and planner_node as processes, plays the bag with bag_player in a loop
+(stamps shifted each round) until a scene of the whole recording has arrived, whatever the
+machine's load, asks for a placement like a task executive, prints the answer, writes pictures
 (scene, placement, arm path) into a folder it names, and stops every process it started.
 """
 
@@ -19,10 +20,14 @@ import subprocess
 import sys
 import time
 
+from msg_adapters.bags import BagSource
+from msg_adapters.factories import stamp_to_ns
 from msg_adapters.scene import msg_to_scene
 from placing_common.cell import load_cell
 from placing_common.resources import share_dir, source_root
+from placing_eval.tools.figures import write_all
 from placing_interfaces.msg import Scene
+from placing_planner.catalog import load_catalog
 from placing_tools.place_client import format_result, PlaceClient
 import rclpy
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
@@ -67,16 +72,24 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _tail(path: str, lines: int = 15) -> str:
+    with open(path, encoding='utf-8', errors='replace') as stream:
+        return ''.join(stream.readlines()[-lines:])
+
+
 def _wait(what: str, done, spin, timeout: float, processes: list) -> None:
+    """Spin until done(); a process that exits, or the timeout, is an error naming its log."""
     deadline = time.monotonic() + timeout
     while not done():
         for process, log in processes:
             if process.poll() is not None:
                 raise RuntimeError(f'{pathlib.Path(log.name).stem} exited with '
                                    f'{process.returncode} while waiting for {what}; see '
-                                   f'{log.name}')
+                                   f'{log.name}:\n{_tail(log.name)}')
         if time.monotonic() > deadline:
-            raise TimeoutError(f'timed out after {timeout:.0f} s waiting for {what}')
+            logs = '\n'.join(f'--- {log.name}\n{_tail(log.name)}' for _, log in processes)
+            raise TimeoutError(f'timed out after {timeout:.0f} s waiting for {what}; the '
+                               f"processes' logs end with:\n{logs}")
         spin(0.05)
 
 
@@ -115,24 +128,28 @@ def run(args) -> int:
               spin, 60.0, processes)
         _wait('planner_node to offer ~/place', client.client.service_is_ready, spin, 60.0,
               processes)
-        print(f'demo: nodes up after {time.monotonic() - started:.1f} s; playing {bag}')
-        player = _start('bag_player', 'placing_tools.bag_player', ['-p', f'bag:={bag}'], out,
-                        env)
-        _wait('the bag to finish playing', lambda: player[0].poll() is not None, spin, 120.0,
-              processes)
-        player[1].close()
+        print(f'demo: nodes up after {time.monotonic() - started:.1f} s; playing {bag} in a loop')
+        with BagSource(bag, [CAMERA_TOPIC]) as source:
+            last_recorded = source.end_ns
+        # Replay (stamps shifted each round) until a scene of the bag's last frame or later:
+        # the temporal filter has then seen the whole recording once, whatever the load.
+        player = _start('bag_player', 'placing_tools.bag_player',
+                        ['-p', f'bag:={bag}', '-p', 'loop:=true'], out, env)
+        processes.append(player)
+        _wait('a scene of the whole recording',
+              lambda: scenes and stamp_to_ns(scenes[-1].header.stamp) >= last_recorded,
+              spin, 120.0, processes)
+        _stop([player])
+        processes.remove(player)
         if player[0].returncode != 0:
-            raise RuntimeError(f'bag_player failed; see {player[1].name}')
-        _wait('a scene', lambda: scenes, spin, 30.0, processes)
-        spin(1.0)  # the last frames of the bag
+            raise RuntimeError(f'bag_player exited with {player[0].returncode}; see '
+                               f'{player[1].name}:\n{_tail(player[1].name)}')
         scene = msg_to_scene(scenes[-1])
         print(f'demo: scene with {len(scene.regions)} regions and '
               f'{len(scene.obstacle_centers)} obstacle boxes ({len(scenes)} scenes received)')
         result = client.place(args.object, time_budget=args.budget,
                               max_candidates=args.candidates)
         print(format_result(result, args.object))
-        from placing_planner.catalog import load_catalog
-        from placing_eval.tools.figures import write_all
         catalog = load_catalog()
         size = catalog[args.object].size if args.object in catalog else (0.1, 0.1, 0.1)
         written = write_all(out, scene, result, size, load_cell(),

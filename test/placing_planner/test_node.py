@@ -7,7 +7,7 @@ import time
 from msg_adapters.place import msg_to_result, request_to_msg
 from msg_adapters.scene import scene_to_msg
 from placing_common.place import PlaceRequest, PlaceStatus
-from placing_eval.planner.synthetic import two_box_scene
+from placing_eval.planner.synthetic import platform_scene, two_box_scene
 from placing_planner.catalog import load_catalog
 from placing_planner.object_model import top_grasp
 import pytest
@@ -110,3 +110,42 @@ def test_eight_requests_at_once_all_get_an_answer(ros_context):
         assert after.status is PlaceStatus.SUCCESS
     finally:
         graph.close()
+
+
+def test_two_cells_in_one_graph_each_plan_in_their_own_scene(ros_context):
+    from placing_interfaces.msg import Scene
+    from placing_interfaces.srv import PlaceObject
+    from placing_planner.node import PlannerNode
+    heights = {'/cell1': 0.20, '/cell2': 0.12}
+    planners = [PlannerNode(context=ros_context, namespace=ns) for ns in heights]
+    helper = rclpy.create_node('executive', context=ros_context)
+    latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    executor = MultiThreadedExecutor(num_threads=12, context=ros_context)
+    for node in planners + [helper]:
+        executor.add_node(node)
+    try:
+        assert [p._scene_subscription.topic_name for p in planners] == [
+            '/cell1/perception_node/scene', '/cell2/perception_node/scene']
+        clients = {}
+        for ns, height in heights.items():
+            publisher = helper.create_publisher(Scene, f'{ns}/perception_node/scene', latched)
+            publisher.publish(scene_to_msg(platform_scene((height,))))
+            clients[ns] = helper.create_client(PlaceObject, f'{ns}/planner_node/place')
+        deadline = time.monotonic() + 30.0
+        while time.monotonic() < deadline and not all(
+                p._latest_scene()[0] is not None for p in planners):
+            executor.spin_once(timeout_sec=0.02)
+        futures = {ns: client.call_async(request_to_msg(small_box()))
+                   for ns, client in clients.items()}
+        deadline = time.monotonic() + 60.0
+        while time.monotonic() < deadline and not all(f.done() for f in futures.values()):
+            executor.spin_once(timeout_sec=0.02)
+        for ns, future in futures.items():
+            result = msg_to_result(future.result())
+            assert result.status is PlaceStatus.SUCCESS, (ns, result.reason)
+            assert abs(result.candidates[0].objective + heights[ns]) < 0.01, ns
+    finally:
+        executor.shutdown()
+        for node in planners + [helper]:
+            node.destroy_node()

@@ -109,6 +109,10 @@ def test_player_remaps_and_loops(ros_context, tmp_path):
             executor.spin_once(timeout_sec=0.05)
         assert len(received) >= 7  # more than two rounds of three
         assert player.rounds >= 2 and not player.finished.done()
+        stamps = [pointcloud2_to_organized(msg).stamp_ns for msg in received]
+        # Each round continues the stream: stamps grow by one recorded period throughout.
+        np.testing.assert_array_equal(np.diff(stamps), PERIOD_NS)
+        assert player.round_ns == 3 * PERIOD_NS
     finally:
         executor.shutdown()
         player.destroy_node()
@@ -123,12 +127,26 @@ def test_player_refuses_bad_parameters(ros_context, tmp_path):
         BagPlayer(context=ros_context, parameter_overrides=[
             Parameter('bag', value=str(tmp_path / 'bag')),
             Parameter('topics', value=['/nothing'])])
-    with pytest.raises(BagPlayerError, match='cannot open'):
+    with pytest.raises(BagPlayerError, match='does not exist'):
         BagPlayer(context=ros_context, parameter_overrides=[
             Parameter('bag', value=str(tmp_path / 'missing'))])
+    with pytest.raises(Exception, match='rate'):
+        BagPlayer(context=ros_context, parameter_overrides=[
+            Parameter('bag', value=str(tmp_path / 'bag')), Parameter('rate', value=0.0)])
 
 
 def test_parse_remaps():
     assert parse_remaps(['/a:=/b', ' /c := /d ']) == {'/a': '/b', '/c': '/d'}
     with pytest.raises(BagPlayerError):
         parse_remaps(['/a=/b'])
+
+
+def test_restamp_sets_the_current_time(ros_context, tmp_path):
+    _make_bag(tmp_path / 'bag', frames=3)
+    before = rclpy.clock.Clock().now().nanoseconds
+    _, received, _ = _play(ros_context, tmp_path / 'bag', [Parameter('rate', value=10.0),
+                                                           Parameter('restamp', value=True)])
+    after = rclpy.clock.Clock().now().nanoseconds
+    stamps = [pointcloud2_to_organized(msg).stamp_ns for msg in received]
+    assert len(stamps) == 3 and all(before <= s <= after for s in stamps)
+    assert stamps == sorted(stamps)
