@@ -4,11 +4,12 @@
 Robot-cell launch: perception_node and planner_node, optionally the RealSense D435 driver.
 
     ros2 launch placing placing.launch.py camera:=true cell_file:=/path/to/my_cell.yaml
+    ros2 launch placing placing.launch.py namespace:=cell1 planner_params:=/path/to/mine.yaml
 
-Arguments: camera (start realsense2_camera with an organized cloud), cell_file (world frame,
-container and camera extrinsic; default the package's config/cell.yaml), perception_params and
-planner_params (ROS parameter files; default the package's config/perception.yaml and an empty
-override), planner_file (planner settings, default config/planner.yaml).
+Every argument is declared below with its description (`ros2 launch placing placing.launch.py
+--show-args` lists them): camera, namespace, cell_file, perception_params, planner_params and
+planner_file. Both nodes get their parameter file (config/perception.yaml and
+config/planner_node.yaml, generated from the nodes' schemas) and the cell file.
 """
 
 import os
@@ -21,29 +22,38 @@ from launch.launch_description_sources import PythonLaunchDescriptionSource
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
+# name: (default below the package's config folder or a value, description)
+ARGUMENTS = {
+    'camera': ('false', 'start realsense2_camera (D435) with an organized cloud (true/false)'),
+    'namespace': ('', 'namespace of both nodes, e.g. cell1: topics and the place service '
+                  'move below /cell1'),
+    'cell_file': ('cell.yaml', 'cell description: world frame, container or table, camera '
+                  'extrinsic and robot base'),
+    'perception_params': ('perception.yaml', 'ROS parameter file of perception_node'),
+    'planner_params': ('planner_node.yaml', 'ROS parameter file of planner_node'),
+    'planner_file': ('planner.yaml', 'planner settings: robot, IK, support, tree search, '
+                     'motion'),
+}
+
 
 def generate_launch_description():
     """Return the launch description of a placing robot cell."""
-    share = get_package_share_directory('placing')
-    config = os.path.join(share, 'config')
-    arguments = [
-        DeclareLaunchArgument('camera', default_value='false',
-                              description='start realsense2_camera (D435, ordered cloud)'),
-        DeclareLaunchArgument('cell_file', default_value=os.path.join(config, 'cell.yaml')),
-        DeclareLaunchArgument('perception_params',
-                              default_value=os.path.join(config, 'perception.yaml')),
-        DeclareLaunchArgument('planner_file', default_value=os.path.join(config, 'planner.yaml')),
-    ]
-    perception = Node(
+    config = os.path.join(get_package_share_directory('placing'), 'config')
+    actions = [
+        DeclareLaunchArgument(name, default_value=(os.path.join(config, default)
+                                                   if default.endswith('.yaml') else default),
+                              description=description)
+        for name, (default, description) in ARGUMENTS.items()]
+    cell = {'cell_file': LaunchConfiguration('cell_file')}
+    actions.append(Node(
         package='placing', executable='perception_node', name='perception_node',
-        output='screen',
-        parameters=[LaunchConfiguration('perception_params'),
-                    {'cell_file': LaunchConfiguration('cell_file')}])
-    planner = Node(
-        package='placing', executable='planner_node', name='planner_node', output='screen',
-        parameters=[{'cell_file': LaunchConfiguration('cell_file'),
-                     'planner_file': LaunchConfiguration('planner_file')}])
-    actions = arguments + [perception, planner]
+        namespace=LaunchConfiguration('namespace'), output='screen',
+        parameters=[LaunchConfiguration('perception_params'), cell]))
+    actions.append(Node(
+        package='placing', executable='planner_node', name='planner_node',
+        namespace=LaunchConfiguration('namespace'), output='screen',
+        parameters=[LaunchConfiguration('planner_params'), cell,
+                    {'planner_file': LaunchConfiguration('planner_file')}]))
     if _has_package('realsense2_camera'):
         actions.append(IncludeLaunchDescription(
             PythonLaunchDescriptionSource(os.path.join(

@@ -37,10 +37,17 @@ def run_node(make_node: Callable, spin: Callable, errors: tuple = (), args=None)
         spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except errors as err:
-        name = node.get_name() if node is not None else sys.argv[0].rsplit('/', 1)[-1]
-        print(f'{name}: {err}', file=sys.stderr)
-        code = EXIT_BAD_INPUT
+    except Exception as err:  # noqa: B902 - sorted below
+        # A signal shuts the context down while the executor may be taking a message; what
+        # the executor raises then is the shutdown, not a fault.
+        if not rclpy.ok():
+            pass
+        elif isinstance(err, errors):
+            name = node.get_name() if node is not None else sys.argv[0].rsplit('/', 1)[-1]
+            print(f'{name}: {err}', file=sys.stderr)
+            code = EXIT_BAD_INPUT
+        else:
+            raise
     finally:
         _ignore_further_stops()
         if node is not None:

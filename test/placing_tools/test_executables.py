@@ -12,70 +12,51 @@ import sys
 import time
 
 from placing_eval.sim.bag_io import write_bag
+from placing_eval.tools.stops import READY, start_and_stop
 import pytest
 
 pytestmark = pytest.mark.ros
 
 REPO = pathlib.Path(__file__).resolve().parents[2]
 BAG = REPO / 'bags' / 'semi_filled'
-READY = {  # what each executable logs once it runs
-    'placing_perception.node': 'listening on',
-    'placing_planner.node': 'serving',
-    'placing_tools.bag_player': 'playing',
-}
+PLAYER = ['--ros-args', '-p', f'bag:={BAG}', '-p', 'loop:=true', '-p',
+          'wait_for_subscribers:=0.0']
+WAYS = {'SIGINT': (signal.SIGINT,), 'SIGTERM': (signal.SIGTERM,),
+        'SIGINT twice': (signal.SIGINT, signal.SIGINT)}
 
 
 def _env(domain: int) -> dict:
-    return dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
-                PYTHONUNBUFFERED='1')
+    return dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
 
 
-def _arguments(module: str) -> list:
-    if module == 'placing_tools.bag_player':
-        return ['--ros-args', '-p', f'bag:={BAG}', '-p', 'loop:=true',
-                '-p', 'wait_for_subscribers:=0.0']
-    return []
-
-
-def start_and_stop(module: str, sig: int, domain: int, timeout: float = 60.0):
-    """Start module, wait until it logs that it runs, send sig; return (rc, output, seconds)."""
-    process = subprocess.Popen([sys.executable, '-m', module, *_arguments(module)],
-                               stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                               env=_env(domain))
-    output = []
-    deadline = time.monotonic() + timeout
-    os.set_blocking(process.stdout.fileno(), False)
-    while not any(READY[module] in line for line in output):
-        if process.poll() is not None or time.monotonic() > deadline:
-            process.kill()
-            raise AssertionError(f'{module} did not start:\n' + ''.join(output)
-                                 + (process.stdout.read() or ''))
-        line = process.stdout.readline()
-        if line:
-            output.append(line)
-        else:
-            time.sleep(0.05)
-    time.sleep(0.5)
-    sent = time.monotonic()
-    process.send_signal(sig)
-    try:
-        process.wait(timeout=10.0)
-    except subprocess.TimeoutExpired:
-        process.kill()
-        process.wait()
-    stopped = time.monotonic() - sent
-    os.set_blocking(process.stdout.fileno(), True)
-    output.append(process.stdout.read())
-    return process.returncode, ''.join(output), stopped
-
-
-@pytest.mark.parametrize('module', sorted(READY))
-@pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM], ids=['SIGINT', 'SIGTERM'])
-def test_a_signal_stops_the_executable_cleanly(module, sig, ros_domain):
-    code, output, seconds = start_and_stop(module, sig, ros_domain)
+def _check(code, output, seconds):
     assert 'Traceback' not in output, output
     assert code == 0, output
-    assert seconds < 2.0, f'{module} took {seconds:.2f} s to stop'
+    assert seconds < 2.0, f'took {seconds:.2f} s to stop'
+
+
+@pytest.mark.parametrize('way', sorted(WAYS))
+@pytest.mark.parametrize('module', ['placing_planner.node', 'placing_tools.bag_player'])
+def test_a_signal_stops_the_executable_cleanly(module, way, ros_domain):
+    arguments = PLAYER if module == 'placing_tools.bag_player' else []
+    _check(*start_and_stop(module, WAYS[way], ros_domain, arguments))
+
+
+@pytest.mark.parametrize('way', sorted(WAYS))
+def test_perception_node_stops_cleanly_while_clouds_arrive(way, ros_domain):
+    player = subprocess.Popen([sys.executable, '-m', 'placing_tools.bag_player', *PLAYER],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                              env=_env(ros_domain))
+    try:
+        time.sleep(1.0)
+        code, output, seconds = start_and_stop('placing_perception.node', WAYS[way],
+                                               ros_domain, settle=1.0)
+    finally:
+        player.send_signal(signal.SIGINT)
+        player.wait(timeout=10.0)
+    assert READY['placing_perception.node'] in output
+    _check(code, output, seconds)
+    assert player.returncode == 0
 
 
 def _player(arguments: list, domain: int) -> subprocess.CompletedProcess:

@@ -1,0 +1,142 @@
+# Copyright 2026 The placing authors.
+# Licensed under the Apache License, Version 2.0.
+"""
+As a robot cell runs it: colcon build (plain install), then the installed executables.
+
+The workspace is built as the README says (`colcon build --base-paths src/placing
+src/placing/placing_interfaces`, no --symlink-install) into a temporary folder; the executables
+start from install/placing/lib/placing/ (what `ros2 run` executes) with the install's
+environment, from a folder outside the source tree. perception_node must publish a scene of the
+bag that the installed bag_player plays from the installed share folder, and planner_node must
+answer a place call.
+"""
+
+from __future__ import annotations
+
+import os
+import pathlib
+import shutil
+import signal
+import subprocess
+import time
+
+from msg_adapters.place import msg_to_result, request_to_msg
+from placing_common.place import PlaceRequest, PlaceStatus
+from placing_planner.catalog import load_catalog
+from placing_planner.object_model import top_grasp
+import pytest
+
+rclpy = pytest.importorskip('rclpy')
+pytestmark = pytest.mark.ros
+
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
+
+REPO = pathlib.Path(__file__).resolve().parents[1]
+
+
+def _install_env(workspace: pathlib.Path, domain: int) -> dict:
+    setup = workspace / 'install' / 'setup.bash'
+    dump = subprocess.run(['bash', '-c', f'source {setup} && env -0'], capture_output=True,
+                          check=True, env=dict(os.environ)).stdout
+    env = dict(item.split('=', 1) for item in dump.decode().split('\0') if '=' in item)
+    env.update(ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
+               PYTHONUNBUFFERED='1')
+    return env
+
+
+@pytest.fixture(scope='module')
+def workspace(tmp_path_factory):
+    colcon = shutil.which('colcon')
+    if colcon is None:
+        pytest.fail('colcon is not installed (requirements/test.txt names it)')
+    root = tmp_path_factory.mktemp('placing_ws')
+    (root / 'src').mkdir()
+    (root / 'src' / 'placing').symlink_to(REPO)
+    result = subprocess.run(
+        [colcon, 'build', '--base-paths', 'src/placing', 'src/placing/placing_interfaces',
+         '--event-handlers', 'console_cohesion-'], cwd=root, capture_output=True, text=True,
+        timeout=600)
+    assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
+    return root
+
+
+def test_the_install_is_used_not_the_source(workspace, ros_domain, tmp_path):
+    env = _install_env(workspace, ros_domain)
+    script = ('import placing_perception, placing_common.resources as r; '
+              'print(placing_perception.__file__); print(r.share_dir())')
+    lines = subprocess.run(['python3', '-c', script], cwd=tmp_path, env=env,
+                           capture_output=True, text=True, check=True).stdout.split()
+    install = str(workspace / 'install' / 'placing')
+    assert all(line.startswith(install) for line in lines), lines
+    for name in ('perception_node', 'planner_node', 'bag_player', 'place_client'):
+        assert (workspace / 'install' / 'placing' / 'lib' / 'placing' / name).is_file()
+    for name in ('config/cell.yaml', 'config/planner.yaml', 'config/objects.yaml',
+                 'config/perception.yaml', 'config/planner_node.yaml',
+                 'launch/placing.launch.py', 'bags/semi_filled/metadata.yaml'):
+        assert (workspace / 'install' / 'placing' / 'share' / 'placing' / name).is_file(), name
+
+
+def test_installed_nodes_perceive_a_replayed_bag_and_answer_a_place_call(
+        workspace, ros_domain, ros_context, tmp_path):
+    from placing_interfaces.msg import Scene
+    from placing_interfaces.srv import PlaceObject
+    env = _install_env(workspace, ros_domain)
+    lib = workspace / 'install' / 'placing' / 'lib' / 'placing'
+    bag = workspace / 'install' / 'placing' / 'share' / 'placing' / 'bags' / 'semi_filled'
+    logs, processes = {}, {}
+    commands = {
+        'perception_node': [str(lib / 'perception_node')],
+        'planner_node': [str(lib / 'planner_node')],
+        'bag_player': [str(lib / 'bag_player'), '--ros-args', '-p', f'bag:={bag}',
+                       '-p', 'loop:=true'],
+    }
+    node = rclpy.create_node('cell_executive', context=ros_context)
+    scenes = []
+    latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    node.create_subscription(Scene, '/perception_node/scene', scenes.append, latched)
+    client = node.create_client(PlaceObject, '/planner_node/place')
+    executor = rclpy.executors.SingleThreadedExecutor(context=ros_context)
+    executor.add_node(node)
+    try:
+        for name, command in commands.items():
+            logs[name] = open(tmp_path / f'{name}.log', 'w+', encoding='utf-8')
+            processes[name] = subprocess.Popen(command, cwd=tmp_path, env=env,
+                                               stdout=logs[name], stderr=subprocess.STDOUT)
+        deadline = time.monotonic() + 120.0
+        while not (scenes and client.service_is_ready()) and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.05)
+            for name, process in processes.items():
+                assert process.poll() is None, f'{name} exited: {_read(logs[name])}'
+        assert scenes, 'no scene: ' + _read(logs['perception_node'])
+        assert client.service_is_ready(), 'no place service: ' + _read(logs['planner_node'])
+        assert len(scenes[-1].regions) >= 5
+        model = load_catalog()['box_26x16']
+        future = client.call_async(request_to_msg(PlaceRequest(
+            object_name='box_26x16', grasp=top_grasp(model), time_budget=2.0)))
+        deadline = time.monotonic() + 60.0
+        while not future.done() and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.05)
+        result = msg_to_result(future.result())
+        assert result.status is PlaceStatus.SUCCESS, result.reason
+    finally:
+        for process in processes.values():
+            if process.poll() is None:
+                process.send_signal(signal.SIGINT)
+        for name, process in processes.items():
+            try:
+                process.wait(timeout=10.0)
+            except subprocess.TimeoutExpired:
+                process.kill()
+                process.wait()
+        executor.shutdown()
+        node.destroy_node()
+    for name, process in processes.items():
+        output = _read(logs[name])
+        assert process.returncode == 0 and 'Traceback' not in output, (name, output)
+
+
+def _read(log) -> str:
+    log.flush()
+    log.seek(0)
+    return log.read()[-4000:]
