@@ -13,6 +13,7 @@ answer a place call.
 
 from __future__ import annotations
 
+import json
 import os
 import pathlib
 import shutil
@@ -84,9 +85,12 @@ def test_installed_nodes_perceive_a_replayed_bag_and_answer_a_place_call(
     lib = workspace / 'install' / 'placing' / 'lib' / 'placing'
     bag = workspace / 'install' / 'placing' / 'share' / 'placing' / 'bags' / 'semi_filled'
     logs, processes = {}, {}
-    commands = {
-        'perception_node': [str(lib / 'perception_node')],
-        'planner_node': [str(lib / 'planner_node')],
+    share = workspace / 'install' / 'placing' / 'share' / 'placing'
+    commands = {  # as the README's robot-cell section runs them
+        'perception_node': [str(lib / 'perception_node'), '--ros-args', '--params-file',
+                            str(share / 'config' / 'perception.yaml')],
+        'planner_node': [str(lib / 'planner_node'), '--ros-args', '--params-file',
+                         str(share / 'config' / 'planner_node.yaml')],
         'bag_player': [str(lib / 'bag_player'), '--ros-args', '-p', f'bag:={bag}',
                        '-p', 'loop:=true'],
     }
@@ -111,14 +115,21 @@ def test_installed_nodes_perceive_a_replayed_bag_and_answer_a_place_call(
         assert scenes, 'no scene: ' + _read(logs['perception_node'])
         assert client.service_is_ready(), 'no place service: ' + _read(logs['planner_node'])
         assert len(scenes[-1].regions) >= 5
-        model = load_catalog()['box_26x16']
+        model = load_catalog()['small_box']
         future = client.call_async(request_to_msg(PlaceRequest(
-            object_name='box_26x16', grasp=top_grasp(model), time_budget=2.0)))
+            object_name='small_box', grasp=top_grasp(model), time_budget=5.0)))
         deadline = time.monotonic() + 60.0
         while not future.done() and time.monotonic() < deadline:
             executor.spin_once(timeout_sec=0.05)
         result = msg_to_result(future.result())
         assert result.status is PlaceStatus.SUCCESS, result.reason
+        # The task executive's call of the README, through the installed place_client.
+        called = subprocess.run([str(lib / 'place_client'), '--object', 'small_box',
+                                 '--budget', '5.0', '--candidates', '3', '--json'],
+                                cwd=tmp_path, env=env, capture_output=True, text=True,
+                                timeout=120)
+        assert called.returncode == 0, called.stdout + called.stderr
+        assert json.loads(called.stdout.splitlines()[-1])['status'] == 'SUCCESS'
     finally:
         for process in processes.values():
             if process.poll() is None:

@@ -20,12 +20,12 @@ import os
 import pathlib
 import random
 import statistics
-import struct
 import subprocess
 import sys
 import time
 
 from msg_adapters.bags import raw_clouds
+from msg_adapters.cdr import with_header_stamp
 from placing_common.resources import share_dir, source_root
 from placing_interfaces.msg import Scene
 from placing_tools.place_client import PlaceClient
@@ -46,14 +46,6 @@ def rss_mib(pid: int) -> float:
             if line.startswith('VmRSS:'):
                 return int(line.split()[1]) / 1024.0
     return float('nan')
-
-
-def restamped(raw: bytes, stamp_ns: int) -> bytes:
-    """Return a CDR PointCloud2 with header.stamp replaced (bytes 4-12 after the encapsulation)."""
-    sec, nanosec = divmod(int(stamp_ns), 1_000_000_000)
-    little = raw[1] == 1
-    packed = struct.pack('<iI' if little else '>iI', sec, nanosec)
-    return raw[:4] + packed + raw[12:]
 
 
 def _bag_frames(bag: pathlib.Path) -> list[bytes]:
@@ -99,7 +91,7 @@ def run_soak(bag: pathlib.Path, seconds: float, call_every: float, rate: float,
         while time.monotonic() - start < seconds:
             now = time.monotonic()
             if now >= next_frame:
-                camera.publish(restamped(frames[sent % len(frames)], time.time_ns()))
+                camera.publish(with_header_stamp(frames[sent % len(frames)], time.time_ns()))
                 sent += 1
                 next_frame += 1.0 / rate
             if now >= next_sample:
