@@ -160,7 +160,10 @@ def main(args=None) -> int:
     def spin(node):
         executor = MultiThreadedExecutor(num_threads=node.values['planners'] + 8)
         executor.add_node(node)
-        executor.spin()
+        # spin() can miss a shutdown that lands while it waits; a bounded wait cannot.
+        while node.context.ok():
+            executor.spin_once(timeout_sec=0.1)
+        executor.shutdown(timeout_sec=1.0)
     return run_node(PlannerNode, spin, (PlannerError, ValueError), args)
 
 
