@@ -153,10 +153,22 @@ def _rgb(msg, table: dict, buffer: np.ndarray, height: int, width: int, point_st
     return rgb
 
 
+_ONES = {np.dtype(np.float32): np.ones(3, np.float32), np.dtype(np.float64): np.ones(3)}
+
+
 def valid_mask(xyz: np.ndarray) -> np.ndarray:
-    """Return (...,) bool for (..., 3) points: finite and not realsense's (0, 0, 0)."""
-    finite = np.isfinite(xyz).all(axis=-1)
-    return finite & np.any(xyz != 0.0, axis=-1)
+    """
+    Return (...,) bool for (..., 3) points: finite and not realsense's (0, 0, 0).
+
+    One pass and a matrix-vector product: s = |x| + |y| + |z| is NaN or inf when a coordinate
+    is, and 0 only for (0, 0, 0), so a point is valid where 0 < s < inf (coordinates beyond
+    1e38 m, whose sum overflows, count as invalid too).
+    """
+    xyz = np.asarray(xyz)
+    if xyz.dtype not in _ONES:
+        xyz = xyz.astype(np.float64)
+    total = np.abs(xyz).reshape(-1, 3) @ _ONES[xyz.dtype]
+    return ((total > 0) & (total < np.inf)).reshape(xyz.shape[:-1])
 
 
 def _read(msg, with_rgb: bool, stride: int = 1):
@@ -181,8 +193,9 @@ def pointcloud2_to_organized(msg, *, with_rgb: bool = True, stride: int = 1) -> 
     """
     Return an organized PointCloud2 as an OrganizedCloud.
 
-    stride > 1 keeps every stride-th row and column (plain subsampling, still without a copy):
-    an H x W cloud becomes ceil(H / stride) x ceil(W / stride).
+    stride > 1 keeps every stride-th row and column (plain subsampling): an H x W cloud becomes
+    ceil(H / stride) x ceil(W / stride), gathered into a contiguous array of only those points
+    (nothing else of the message is copied). stride 1 returns a view of the message buffer.
 
     Raises UnorganizedCloudError for height 1 (realsense-ros publishes organized clouds only with
     pointcloud.ordered_pc:=true), CloudFieldError and CloudLayoutError for malformed messages.
@@ -197,6 +210,10 @@ def pointcloud2_to_organized(msg, *, with_rgb: bool = True, stride: int = 1) -> 
     if int(stride) < 1:
         raise AdapterError(f'stride must be a positive integer, got {stride}')
     xyz, rgb = _read(msg, with_rgb, int(stride))
+    if stride > 1:
+        # Gather the kept 1 / stride^2 of the points once; every later pass is then contiguous.
+        xyz = np.ascontiguousarray(xyz)
+        rgb = None if rgb is None else np.ascontiguousarray(rgb)
     return OrganizedCloud(xyz=xyz, valid=valid_mask(xyz), rgb=rgb,
                           frame_id=str(msg.header.frame_id),
                           stamp_ns=stamp_to_ns(msg.header.stamp))

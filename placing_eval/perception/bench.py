@@ -14,10 +14,14 @@ then, per repeat and scene, a fresh pipeline and the baseline process the same f
 other, frame by frame, so that machine noise hits both. One warm-up frame per resolution is not
 counted.
 
-Prints per resolution the per-stage medians and 90th percentiles of both, the median totals and
-the speed-up (baseline median / pipeline median), and where the pipeline's time goes; the last
-lines are one JSON object per resolution: resolution, median_ms, p90_ms, baseline_median_ms,
-speedup, stages (stage -> median ms), baseline_stages, frames, targets.
+The baseline runs on the same decimated input as the pipeline (`speedup`: the methods compared
+like with like) and on the full cloud (`speedup_full_input`), and the share of the pipeline's
+large regions that the baseline finds too is reported (`same_surfaces`), so that the ratio
+compares methods that see the same surfaces. Prints per resolution the per-stage medians and
+90th percentiles of both, the median totals, the stride-4 message read and the first frame of a
+new pipeline after start; then one JSON object per resolution, and last one JSON line with
+median_ms, read_ms_median, speedup, speedup_full_input, same_surfaces (per resolution) and
+first_frame_ms.
 """
 
 from __future__ import annotations
@@ -29,14 +33,17 @@ import pathlib
 import sys
 import time
 
+from msg_adapters.bags import POINTCLOUD2, raw_clouds
 from msg_adapters.pointcloud import pointcloud2_to_organized
 import numpy as np
+from placing_eval.perception.baseline_open3d import BASELINE_STAGES, BaselineOpen3D
 from placing_eval.perception.evaluate import apply_overrides, REPO_ROOT, SCENES, truth_cell
 from placing_eval.sim.camera import CameraModel, parse_resolution
 from placing_eval.sim.generate import generate_scene, GeneratorOptions
 from placing_eval.sim.ground_truth import load
 from placing_perception.pipeline import PerceptionConfig, PerceptionPipeline, STAGES
-from rosbags.highlevel import AnyReader
+from rosbags.typesys import get_typestore, Stores
+from shapely.geometry import Polygon
 
 __all__ = ['TARGET_MS', 'TARGET_SPEEDUP', 'ensure_bags', 'load_frames', 'run_resolution',
            'main']
@@ -89,20 +96,16 @@ def load_frames(bag: pathlib.Path, count: int) -> tuple[list, dict]:
     resolution and with stride 4) on the frames; return (frames, {'adapter': [ms], ...}).
     """
     frames, adapter = [], {'adapter': [], 'adapter_stride4': []}
-    with AnyReader([bag]) as reader:
-        connections = [c for c in reader.connections
-                       if c.msgtype == 'sensor_msgs/msg/PointCloud2']
-        for index, (connection, _, raw) in enumerate(reader.messages(connections=connections)):
-            if index >= count:
-                break
-            msg = reader.deserialize(raw, connection.msgtype)
-            tick = time.perf_counter_ns()
-            cloud = pointcloud2_to_organized(msg, with_rgb=False)
-            adapter['adapter'].append((time.perf_counter_ns() - tick) / 1e6)
-            tick = time.perf_counter_ns()
-            pointcloud2_to_organized(msg, with_rgb=False, stride=4)
-            adapter['adapter_stride4'].append((time.perf_counter_ns() - tick) / 1e6)
-            frames.append((np.ascontiguousarray(cloud.xyz), cloud.valid.copy()))
+    store = get_typestore(Stores.ROS2_JAZZY)
+    for raw, _ in raw_clouds(bag, limit=count):
+        msg = store.deserialize_cdr(raw, POINTCLOUD2)
+        tick = time.perf_counter_ns()
+        cloud = pointcloud2_to_organized(msg, with_rgb=False)
+        adapter['adapter'].append((time.perf_counter_ns() - tick) / 1e6)
+        tick = time.perf_counter_ns()
+        pointcloud2_to_organized(msg, with_rgb=False, stride=4)
+        adapter['adapter_stride4'].append((time.perf_counter_ns() - tick) / 1e6)
+        frames.append((np.ascontiguousarray(cloud.xyz), cloud.valid.copy()))
     return frames, adapter
 
 
@@ -111,10 +114,41 @@ def _stats(values) -> tuple[float, float]:
     return float(np.median(values)), float(np.percentile(values, 90))
 
 
+def same_surfaces(ours, theirs, min_area: float = 0.01, min_iou: float = 0.5) -> float:
+    """
+    Return the share of our regions of at least min_area [m^2] that one of theirs matches.
+
+    A match overlaps by IoU >= min_iou in the horizontal plane (outlines as shapely polygons)
+    and lies within 2 cm in height. 1.0 when we have no such region.
+    """
+    def polygons(scene):
+        return [(Polygon(r.outline[:, :2]), r.height) for r in scene.regions
+                if len(r.outline) >= 3]
+    mine = [(p, h) for p, h in polygons(ours) if p.area >= min_area]
+    other = polygons(theirs)
+    if not mine:
+        return 1.0
+    found = 0
+    for polygon, height in mine:
+        for candidate, other_height in other:
+            if abs(height - other_height) <= 0.02 and polygon.intersects(candidate):
+                union = polygon.union(candidate).area
+                if union > 0 and polygon.intersection(candidate).area / union >= min_iou:
+                    found += 1
+                    break
+    return found / len(mine)
+
+
 def run_resolution(folder: pathlib.Path, scenes, frames: int, repeat: int, baseline: bool,
                    config: PerceptionConfig | None = None, log=print) -> dict:
-    """Time the pipeline (and the baseline) on frames of every scene in folder; see main()."""
+    """
+    Time the pipeline and the baseline on frames of every scene in folder; see main().
+
+    The baseline runs twice per frame: on the pipeline's decimated input (the comparison of
+    the methods: `speedup`) and on the full cloud (`speedup_full_input`, the thesis's set-up).
+    """
     config = config if config is not None else PerceptionConfig()
+    factor = config.decimation.factor
     data = []
     adapter = {'adapter': [], 'adapter_stride4': []}
     resolution = None
@@ -125,36 +159,42 @@ def run_resolution(folder: pathlib.Path, scenes, frames: int, repeat: int, basel
         for key in adapter:
             adapter[key] += times[key]
         data.append((scene, truth_cell(truth), loaded))
-    base = None
-    if baseline:
-        from placing_eval.perception.baseline_open3d import BASELINE_STAGES, BaselineOpen3D
-    pipe_rows, base_rows, points = [], [], []
-    # one warm-up frame of each method (imports, caches, Open3D's thread pool)
     scene, cell, loaded = data[0]
+    tick = time.perf_counter_ns()
     PerceptionPipeline(config, cell).process(*loaded[0])
-    if baseline:
+    first_frame_ms = (time.perf_counter_ns() - tick) / 1e6
+    if baseline:  # one warm-up frame (imports, caches, Open3D's thread pool)
         BaselineOpen3D(cell=cell, rng=np.random.default_rng(0)).process(*loaded[0])
+    pipe_rows, base_rows, full_rows, points, matched = [], [], [], [], []
     for run in range(repeat):
         for scene, cell, loaded in data:
             pipeline = PerceptionPipeline(config, cell)
+            small = full = None
             if baseline:
-                base = BaselineOpen3D(cell=cell, rng=np.random.default_rng(run))
+                small = BaselineOpen3D(cell=cell, rng=np.random.default_rng(run))
+                full = BaselineOpen3D(cell=cell, rng=np.random.default_rng(run))
             for xyz, valid in loaded:
                 result = pipeline.process(xyz, valid)
                 pipe_rows.append([result.timings_ms[s] for s in STAGES + ('total',)])
                 points.append(result.points_in_volume)
-                if base is not None:
-                    other = base.process(xyz, valid)
-                    base_rows.append([other.timings_ms[s] for s in BASELINE_STAGES + ('total',)])
+                if small is None:
+                    continue
+                other = small.process(xyz[::factor, ::factor], valid[::factor, ::factor])
+                base_rows.append([other.timings_ms[s] for s in BASELINE_STAGES + ('total',)])
+                full_rows.append(full.process(xyz, valid).timings_ms['total'])
+                if run == 0:
+                    matched.append(same_surfaces(result.scene, other.scene))
     pipe = np.array(pipe_rows)
     out = {'resolution': resolution, 'frames': len(pipe_rows), 'scenes': list(scenes),
            'repeat': repeat, 'points_in_volume_median': float(np.median(points))}
     out['median_ms'], out['p90_ms'] = _stats(pipe[:, -1])
+    out['first_frame_ms'] = first_frame_ms
     out['stages'] = {s: float(np.median(pipe[:, i])) for i, s in enumerate(STAGES)}
     out['stages_p90'] = {s: float(np.percentile(pipe[:, i], 90)) for i, s in enumerate(STAGES)}
     out['adapter_ms_median'] = float(np.median(adapter['adapter']))
     out['adapter_stride4_ms_median'] = float(np.median(adapter['adapter_stride4']))
     out['baseline_median_ms'] = out['baseline_p90_ms'] = out['speedup'] = None
+    out['baseline_full_input_median_ms'] = out['speedup_full_input'] = None
     out['baseline_stages'] = {}
     if base_rows:
         table = np.array(base_rows)
@@ -163,6 +203,9 @@ def run_resolution(folder: pathlib.Path, scenes, frames: int, repeat: int, basel
                                   for i, s in enumerate(BASELINE_STAGES)}
         out['speedup'] = out['baseline_median_ms'] / out['median_ms']
         out['speedup_per_frame_median'] = float(np.median(table[:, -1] / pipe[:, -1]))
+        out['baseline_full_input_median_ms'] = float(np.median(full_rows))
+        out['speedup_full_input'] = out['baseline_full_input_median_ms'] / out['median_ms']
+        out['same_surfaces'] = float(np.mean(matched))
     return out
 
 
@@ -185,8 +228,13 @@ def _print_result(result: dict) -> None:
             print(f'  {stage:<16} {value:>9.2f}')
         print(f'  {"total":<16} {result["baseline_median_ms"]:>9.2f} (p90 '
               f'{result["baseline_p90_ms"]:.2f})')
-        print(f'  speed-up {result["speedup"]:.1f} x (median of per-frame ratios '
-              f'{result["speedup_per_frame_median"]:.1f} x)')
+        print(f'  speed-up {result["speedup"]:.1f} x on the same decimated input (median of '
+              f'per-frame ratios {result["speedup_per_frame_median"]:.1f} x); '
+              f'{result["speedup_full_input"]:.1f} x against the baseline on the full cloud '
+              f'({result["baseline_full_input_median_ms"]:.1f} ms)')
+        print(f'  regions of >= 100 cm^2 that the baseline also finds: '
+              f'{result["same_surfaces"]:.0%}')
+    print(f'  first frame of a new pipeline after start: {result["first_frame_ms"]:.1f} ms')
 
 
 def main(argv=None) -> int:
@@ -241,7 +289,18 @@ def main(argv=None) -> int:
     print()
     for result in results:
         print(json.dumps(result))
+    print(json.dumps(summary(results)))
     return 0
+
+
+def summary(results: list) -> dict:
+    """Return the last JSON line: the figures per resolution, keyed by name."""
+    def per(key):
+        return {r['resolution']: r.get(key) for r in results}
+    return {'median_ms': per('median_ms'), 'read_ms_median': per('adapter_stride4_ms_median'),
+            'speedup': per('speedup'), 'speedup_full_input': per('speedup_full_input'),
+            'same_surfaces': per('same_surfaces'),
+            'first_frame_ms': max(r['first_frame_ms'] for r in results)}
 
 
 if __name__ == '__main__':

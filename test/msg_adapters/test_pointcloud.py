@@ -6,7 +6,7 @@ from msg_adapters.errors import CloudFieldError, CloudLayoutError, UnorganizedCl
 from msg_adapters.factories import RosbagsFactory
 from msg_adapters.pointcloud import (organized_to_pointcloud2, pointcloud2_to_organized,
                                      pointcloud2_to_points, PointFieldType,
-                                     points_to_pointcloud2, REALSENSE_POINT_STEP)
+                                     points_to_pointcloud2, REALSENSE_POINT_STEP, valid_mask)
 import numpy as np
 import pytest
 from rosbags.typesys import get_typestore, Stores
@@ -139,8 +139,23 @@ def test_writer_marks_invalid_points_as_zero(points):
 
 
 def test_stride_is_plain_subsampling(points):
-    cloud = pointcloud2_to_organized(hand_built(points, row_pad=8), stride=4)
+    msg = hand_built(points, row_pad=8)
+    cloud = pointcloud2_to_organized(msg, stride=4)
     np.testing.assert_array_equal(cloud.xyz, points[::4, ::4])
+    # only the kept points are copied, into one contiguous array
+    assert cloud.xyz.flags.c_contiguous and not np.shares_memory(cloud.xyz, msg.data)
+    assert cloud.xyz.nbytes == points[::4, ::4].nbytes
+
+
+def test_valid_mask_matches_its_definition():
+    rng = np.random.default_rng(7)
+    xyz = rng.normal(size=(2000, 3)).astype(np.float32)
+    special = np.array([0.0, -0.0, np.nan, np.inf, -np.inf, 1e-30, 3.0], np.float32)
+    xyz[:1500] = rng.choice(special, size=(1500, 3))
+    expected = np.isfinite(xyz).all(axis=-1) & np.any(xyz != 0, axis=-1)
+    np.testing.assert_array_equal(valid_mask(xyz), expected)
+    np.testing.assert_array_equal(valid_mask(xyz.astype(np.float64)), expected)
+    np.testing.assert_array_equal(valid_mask(xyz.reshape(40, 50, 3)), expected.reshape(40, 50))
 
 
 def test_unorganized_cloud_is_refused_with_advice(points):
