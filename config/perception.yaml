@@ -42,8 +42,12 @@
       min_depth: 0.1
       # farthest depth kept (thesis: 1.5) [m] (0.05 .. 10.0)
       max_depth: 1.5
-      # growth of the container inside footprint kept [m] (0.0 .. 0.5)
+      # growth of the container (or table) footprint kept in x and y; negative shrinks it [m] (-0.2 .. 0.5)
       margin: 0.01
+      # how far below the floor (table top) points are kept (depth noise) [m] (0.0 .. 1.0)
+      floor_tolerance: 0.02
+      # highest world z kept; 0: no limit but the depth range [m] (0.0 .. 10.0)
+      max_height: 0.0
     obstacles:
       # cuboid base inflation k (thesis: 1.10) (1.0 .. 3.0)
       inflation: 1.1

@@ -10,6 +10,8 @@ compare), and perception_config(SCHEMA.defaults()) equals PerceptionConfig().
 
 from __future__ import annotations
 
+import math
+
 from placing_common.parameters import ParameterSchema, ParameterSpec
 from placing_perception.decimation import DecimationConfig, METHODS
 from placing_perception.hope import HopeConfig
@@ -59,8 +61,12 @@ SCHEMA = ParameterSchema('perception_node', [
     ParameterSpec('volume.min_depth', 0.1, 'nearest depth kept', 'm', 0.0, 10.0),
     ParameterSpec('volume.max_depth', 1.5, 'farthest depth kept (thesis: 1.5)', 'm', 0.05,
                   10.0),
-    ParameterSpec('volume.margin', 0.01, 'growth of the container inside footprint kept', 'm',
-                  0.0, 0.5),
+    ParameterSpec('volume.margin', 0.01, 'growth of the container (or table) footprint kept in '
+                  'x and y; negative shrinks it', 'm', -0.2, 0.5),
+    ParameterSpec('volume.floor_tolerance', 0.02, 'how far below the floor (table top) '
+                  'points are kept (depth noise)', 'm', 0.0, 1.0),
+    ParameterSpec('volume.max_height', 0.0, 'highest world z kept; 0: no limit but the depth '
+                  'range', 'm', 0.0, 10.0),
     ParameterSpec('obstacles.inflation', 1.10, 'cuboid base inflation k (thesis: 1.10)', '',
                   1.0, 3.0),
     ParameterSpec('obstacles.cell_size', 0.01, 'merge grid cell edge', 'm', 0.001, 0.2),
@@ -111,7 +117,9 @@ def perception_config(values: dict, stride_in_adapter: bool = False) -> Percepti
                                       enabled=values['temporal.enabled']),
         volume=WorkingVolumeConfig(min_depth=values['volume.min_depth'],
                                    max_depth=values['volume.max_depth'],
-                                   margin=values['volume.margin']),
+                                   margin=values['volume.margin'],
+                                   floor_tolerance=values['volume.floor_tolerance'],
+                                   max_height=values['volume.max_height'] or math.inf),
         obstacles=ObstacleConfig(inflation=values['obstacles.inflation'],
                                  cell_size=values['obstacles.cell_size'],
                                  height_step=values['obstacles.height_step'],
