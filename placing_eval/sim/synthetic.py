@@ -3,21 +3,22 @@
 """
 Synthetic organized clouds for tests, calibration and benchmarks: a ray-cast D435.
 
-A pinhole camera (no distortion) looks at a scene of a floor plane, oriented boxes and spheres
-given in the world frame; the depth gets the D435's stereo noise
-RMS(z) = z^2 * subpixel / (f_px * baseline), spatially correlated (a Gaussian-filtered white
-field, rescaled to unit variance), and is rounded to the depth unit.
+The camera is placing_eval.sim.camera's pinhole model (no distortion), the one of the
+recordings too; it looks at a scene of a floor plane, oriented boxes and spheres given in the
+world frame; the depth gets the D435's stereo noise RMS(z) = z^2 * subpixel / (f_px *
+baseline), spatially correlated (a Gaussian-filtered white field, rescaled to unit variance),
+and is rounded to the depth unit.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-import math
 
 import numpy as np
 from placing_common.cell import Container
 from placing_common.geometry import Pose
-from placing_perception.validation import check_int, check_number
+from placing_eval.sim.camera import CameraModel as PinholeModel
+from placing_perception.validation import check_number
 from scipy import ndimage
 
 __all__ = ['CameraModel', 'Box', 'Sphere', 'SyntheticScene', 'correlated_noise', 'render',
@@ -25,11 +26,11 @@ __all__ = ['CameraModel', 'Box', 'Sphere', 'SyntheticScene', 'correlated_noise',
 
 
 @dataclass(frozen=True)
-class CameraModel:
+class CameraModel(PinholeModel):
     """
-    A D435-like depth camera.
+    The D435 pinhole model of placing_eval.sim.camera with the stereo noise of Intel's formula.
 
-    width, height: image size [pixels]; hfov_deg: horizontal field of view [deg]; baseline:
+    width, height [pixels] (1280 x 720 here), hfov_deg [deg]: see PinholeModel; baseline:
     stereo baseline [m]; subpixel: disparity accuracy [pixels]; depth_unit [m].
     """
 
@@ -41,34 +42,17 @@ class CameraModel:
     depth_unit: float = 0.001
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, 'width', check_int('width', self.width, 2))
-        object.__setattr__(self, 'height', check_int('height', self.height, 2))
-        object.__setattr__(self, 'hfov_deg',
-                           check_number('hfov_deg', self.hfov_deg, 1.0, 170.0))
+        """Validate the noise parameters (the pinhole's own are checked by PinholeModel)."""
+        super().__post_init__()
         object.__setattr__(self, 'baseline',
                            check_number('baseline', self.baseline, 0.0, 1.0, low_open=True))
         object.__setattr__(self, 'subpixel', check_number('subpixel', self.subpixel, 0.0, 10.0))
         object.__setattr__(self, 'depth_unit',
                            check_number('depth_unit', self.depth_unit, 0.0, 1.0))
 
-    @property
-    def focal(self) -> float:
-        """Focal length [pixels]."""
-        return self.width / 2 / math.tan(math.radians(self.hfov_deg) / 2)
-
     def depth_rms(self, depth):
-        """RMS depth noise [m] at depth [m] (scalar or array)."""
-        return np.asarray(depth) ** 2 * self.subpixel / (self.focal * self.baseline)
-
-    def rays(self) -> np.ndarray:
-        """(H, W, 3) float64 ray directions in the optical frame, scaled to z = 1."""
-        u = (np.arange(self.width) + 0.5 - self.width / 2) / self.focal
-        v = (np.arange(self.height) + 0.5 - self.height / 2) / self.focal
-        rays = np.empty((self.height, self.width, 3))
-        rays[..., 0] = u[None, :]
-        rays[..., 1] = v[:, None]
-        rays[..., 2] = 1.0
-        return rays
+        """RMS depth noise [m] at depth [m] (scalar or array): z^2 subpixel / (fx baseline)."""
+        return np.asarray(depth) ** 2 * self.subpixel / (self.fx * self.baseline)
 
 
 @dataclass(frozen=True)
