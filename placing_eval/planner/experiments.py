@@ -25,6 +25,8 @@ import pathlib
 
 import numpy as np
 from placing_common.resources import bags_dir
+from shapely.geometry import Polygon
+from shapely.geometry.polygon import orient
 
 __all__ = ['Experiment', 'EXPERIMENTS', 'FOUND', 'NONE', 'OUTCOMES', 'LAYER_CLEARANCE',
            'BAGS_DIR', 'experiment', 'select', 'bag_path', 'load_truth', 'layer_top', 'min_height',
@@ -254,33 +256,14 @@ def box_footprint(size, world_T_object: np.ndarray) -> np.ndarray:
 
 
 def _counter_clockwise(polygon: np.ndarray) -> np.ndarray:
-    x, y = polygon[:, 0], polygon[:, 1]
-    signed = 0.5 * float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y))
-    return polygon if signed >= 0 else polygon[::-1].copy()
+    ring = orient(Polygon(polygon), sign=1.0).exterior.coords
+    return np.asarray(ring, dtype=np.float64)[:-1]
 
 
 def polygon_overlap(a: np.ndarray, b: np.ndarray) -> float:
-    """Return the area [m^2] shared by two convex polygons (K, 2) (clipping a by b)."""
-    out = _counter_clockwise(np.asarray(a, dtype=np.float64))
-    clip = _counter_clockwise(np.asarray(b, dtype=np.float64))
-    for start, end in zip(clip, np.roll(clip, -1, axis=0)):
-        if len(out) == 0:
-            return 0.0
-        edge = end - start
-        side = edge[0] * (out[:, 1] - start[1]) - edge[1] * (out[:, 0] - start[0])
-        kept = []
-        for i in range(len(out)):
-            j = (i + 1) % len(out)
-            if side[i] >= 0:
-                kept.append(out[i])
-            if (side[i] >= 0) != (side[j] >= 0):
-                t = side[i] / (side[i] - side[j])
-                kept.append(out[i] + t * (out[j] - out[i]))
-        out = np.array(kept).reshape(-1, 2)
-    if len(out) < 3:
-        return 0.0
-    x, y = out[:, 0], out[:, 1]
-    return abs(0.5 * float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y)))
+    """Return the area [m^2] shared by two polygons (K, 2) [m]."""
+    return float(Polygon(np.asarray(a, np.float64)).intersection(
+        Polygon(np.asarray(b, np.float64))).area)
 
 
 def stack_footprints(truth, kind: str = 'can_package') -> dict[str, np.ndarray]:

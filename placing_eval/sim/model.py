@@ -11,6 +11,7 @@ from placing_common.geometry import Pose
 from placing_eval.sim.errors import SceneBuildError
 from placing_eval.sim.materials import MATERIALS
 from placing_eval.sim.meshes import transform_vertices
+from shapely.geometry import Polygon
 
 
 __all__ = ['Part', 'SceneObject', 'SurfaceSpec', 'SceneModel', 'SURFACE_KINDS',
@@ -117,9 +118,7 @@ class SurfaceSpec:
         outline = np.asarray(self.outline, dtype=np.float64)
         if outline.ndim != 2 or outline.shape[1] != 2 or len(outline) < 3:
             raise SceneBuildError(f'surface {self.name}: outline must be K x 2 with K >= 3')
-        x, y = outline[:, 0], outline[:, 1]
-        signed = 0.5 * float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y))
-        if signed < 0:
+        if not Polygon(outline).exterior.is_ccw:
             outline = outline[::-1].copy()
         object.__setattr__(self, 'outline', outline)
         object.__setattr__(self, 'height', float(self.height))
