@@ -19,6 +19,7 @@ import sys
 import threading
 import time
 
+from msg_adapters.cdr import pointcloud2_from_cdr
 from msg_adapters.errors import AdapterError
 from msg_adapters.executables import run_node
 from msg_adapters.markers import scene_markers
@@ -76,8 +77,9 @@ class PerceptionNode(Node):
         self.marker_publisher = self.create_publisher(MarkerArray, '~/markers', latched)
         reliability = (ReliabilityPolicy.RELIABLE if self.values['input_reliability']
                        == 'reliable' else ReliabilityPolicy.BEST_EFFORT)
+        # Raw: the serialized bytes, read by msg_adapters.cdr without converting the data array.
         self.create_subscription(PointCloud2, self.values['input_topic'], self._on_cloud,
-                                 QoSProfile(depth=10, reliability=reliability))
+                                 QoSProfile(depth=10, reliability=reliability), raw=True)
         self._worker = threading.Thread(target=self._work, name='perception', daemon=True)
         self._worker.start()
         self.get_logger().info(
@@ -97,8 +99,13 @@ class PerceptionNode(Node):
         return None
 
     # Input -----------------------------------------------------------------------------------
-    def _on_cloud(self, msg) -> None:
+    def _on_cloud(self, raw: bytes) -> None:
         self.counters.received += 1
+        try:
+            msg = pointcloud2_from_cdr(raw)
+        except AdapterError as err:
+            self._reject(type(err).__name__, f'not a readable PointCloud2: {err}')
+            return
         points = int(msg.height) * int(msg.width)
         if points > self.values['max_points']:
             self._reject('size', f'cloud of {msg.width} x {msg.height} = {points} points '

@@ -121,7 +121,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--scene', default='semi_filled')
     parser.add_argument('--generated', type=pathlib.Path, default=bags_dir() / 'generated')
     parser.add_argument('--out', type=pathlib.Path, default=pathlib.Path('out') / 'live_rate')
+    parser.add_argument('--dds-profile', type=pathlib.Path, default=None,
+                        help='a Fast DDS profile for both sides, e.g. '
+                        'config/fastdds_large_clouds.xml')
     args = parser.parse_args(argv)
+    if args.dds_profile is not None:  # before rclpy starts its participant
+        os.environ['FASTRTPS_DEFAULT_PROFILES_FILE'] = str(args.dds_profile.resolve())
     ensure_bags(args.generated, [args.scene], args.resolution, 10)
     figures = run_live(args.generated / args.scene, args.seconds, args.rate,
                        args.out / 'perception_node.log')
