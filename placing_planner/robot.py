@@ -22,11 +22,12 @@ import pinocchio as pin
 
 from placing_common.geometry import Pose
 from placing_planner.errors import ConfigError, RobotModelError
-from placing_planner.validation import check_int, check_number, check_vector
+from placing_planner.validation import (check_int, check_number, check_vector,
+                                        config_from_mapping)
 from scipy.linalg import lapack
 
-__all__ = ['RobotConfig', 'IkConfig', 'IkStatus', 'IkResult', 'RobotModel', 'tool_down_matrix',
-           'robot_data_path']
+__all__ = ['RobotConfig', 'ToolPart', 'ToolConfig', 'IkConfig', 'IkStatus', 'IkResult',
+           'RobotModel', 'tool_down_matrix', 'robot_data_path']
 
 PANDA_ARM = tuple(f'panda_joint{i}' for i in range(1, 8))
 # Tool z pointing down at the container centre, 0.75 m above its floor, with the default cell
@@ -70,6 +71,85 @@ def tool_down_matrix(position, yaw: float) -> np.ndarray:
 
 
 @dataclass(frozen=True)
+class ToolPart:
+    """
+    One solid of a tool's collision model, stacked along the mount frame's +z.
+
+    name: the link name its geometry gets (named in hand_links / gripper_links);
+    radius, length: a cylinder about the mount's z axis [m]; size: (x, y, z) of a box instead
+        [m] (then radius and length are ignored and size z is its length along the stack).
+    """
+
+    name: str
+    radius: float = 0.0
+    length: float = 0.0
+    size: tuple = ()
+
+    def __post_init__(self) -> None:
+        """Validate and normalise the fields."""
+        object.__setattr__(self, 'name', str(self.name))
+        if self.size:
+            size = check_vector(f'tool part {self.name} size', self.size, 3)
+            if min(size) <= 0 or max(size) > 1.0:
+                raise ConfigError(f'tool part {self.name}: size must be in (0, 1] m, got {size}')
+            object.__setattr__(self, 'size', size)
+            return
+        for field_name in ('radius', 'length'):
+            object.__setattr__(self, field_name, check_number(
+                f'tool part {self.name} {field_name}', getattr(self, field_name), 0.0, 1.0,
+                low_open=True))
+
+    @property
+    def extent(self) -> float:
+        """Return the part's length along the stack (mount z) [m]."""
+        return float(self.size[2]) if self.size else float(self.length)
+
+
+@dataclass(frozen=True)
+class ToolConfig:
+    """
+    A tool mounted on the arm's flange, as a simple collision model (e.g. a vacuum gripper).
+
+    mount_frame: URDF frame it is bolted to, z pointing out of the flange (UR: tool0);
+    parts: ToolPart (or mappings of its fields), stacked from the flange outward along the
+        mount's +z; the tool centre point is the far face of the last part (a suction cup's
+        lip), z along the approach; tcp_frame: name of the frame added there (use it as
+        RobotConfig.tool_frame); mass: the tool's mass, counted against the payload [kg].
+    """
+
+    mount_frame: str = 'tool0'
+    tcp_frame: str = 'tool_tcp'
+    parts: tuple = ()
+    mass: float = 0.0
+
+    def __post_init__(self) -> None:
+        """Validate and normalise the fields."""
+        parts = []
+        for part in self.parts:
+            if isinstance(part, ToolPart):
+                parts.append(part)
+            elif hasattr(part, 'items'):
+                parts.append(config_from_mapping(ToolPart, part, 'robot.tool.parts'))
+            else:
+                raise ConfigError(f'tool parts must be mappings {{name, radius, length}} or '
+                                  f'{{name, size}}, got {part!r}')
+        if not parts:
+            raise ConfigError('a tool needs at least one part')
+        names = [part.name for part in parts]
+        if len(set(names)) != len(names):
+            raise ConfigError(f'tool part names must be distinct, got {names}')
+        object.__setattr__(self, 'parts', tuple(parts))
+        object.__setattr__(self, 'mount_frame', str(self.mount_frame))
+        object.__setattr__(self, 'tcp_frame', str(self.tcp_frame))
+        object.__setattr__(self, 'mass', check_number('tool mass', self.mass, 0.0, 100.0))
+
+    @property
+    def length(self) -> float:
+        """Return the distance from the mount frame to the tool centre point [m]."""
+        return float(sum(part.extent for part in self.parts))
+
+
+@dataclass(frozen=True)
 class RobotConfig:
     """
     Which robot, which joints move, and where it waits before placing.
@@ -81,10 +161,24 @@ class RobotConfig:
     locked_joints: ((name, value), ...) [rad or m] for locked joints; unlisted ones sit at 0.
         A mapping {name: value} is accepted too. Panda fingers default to fully open (0.04 m).
     limit_margin: kept clear of each URDF position limit [rad].
-    preplace_configuration: (n,) [rad] arm configuration at which the scene was seen; with the
-        default cell the tool looks down at (0, 0, 0.75) m.
+    joint_limits: ((name, lower, upper), ...) [rad or m] narrowing the URDF's position limits
+        of some arm joints (a mapping {name: [lower, upper]} is accepted too); they must lie
+        within the URDF's.
+    preplace_configuration: (n,) [rad] arm configuration at which the scene was seen; with
+        preplace_tool_pose set it is only the IK seed (it picks the arm's branch, e.g. elbow
+        up), and may be empty (then the middle of the limits).
+    preplace_tool_pose: () or (x, y, z, yaw) [m, rad]: the pre-place configuration is the IK
+        solution, found at start, of a tool pointing straight down (tool_down_matrix) at
+        (x, y, z) in the world frame with its x axis at yaw about world +z.
     hand_links: links whose geometry a grasped object must not overlap (the palm).
-    gripper_links: links allowed to touch the grasped object (palm and fingers).
+    gripper_links: links allowed to touch the grasped object (palm and fingers, suction cup).
+    payload: the robot's rated payload at the flange [kg]; the tool's mass counts against it,
+        and a heavier object is refused (RobotModel.max_object_mass).
+    tool: a ToolConfig (or a mapping of its fields) mounted on the flange; None for none (the
+        Panda's hand is part of its URDF).
+    allowed_collision_pairs: ((link, link), ...) never checked against each other, beside
+        the neighbouring links (pairs in contact in every configuration, for a robot without
+        an SRDF).
     """
 
     urdf: str = 'panda_description/urdf/panda.urdf'
@@ -96,9 +190,47 @@ class RobotConfig:
     preplace_configuration: tuple = PANDA_PREPLACE
     hand_links: tuple = ('panda_hand',)
     gripper_links: tuple = ('panda_hand', 'panda_leftfinger', 'panda_rightfinger')
+    joint_limits: tuple = ()
+    preplace_tool_pose: tuple = ()
+    payload: float = 3.0
+    tool: ToolConfig | None = None
+    allowed_collision_pairs: tuple = ()
 
     def __post_init__(self) -> None:
         """Validate and normalise the fields."""
+        limits = self.joint_limits
+        if hasattr(limits, 'items'):
+            limits = tuple((name, *bounds) for name, bounds in limits.items())
+        try:
+            limits = tuple((str(name), float(low), float(high)) for name, low, high in limits)
+        except (TypeError, ValueError) as err:
+            raise ConfigError(
+                f'joint_limits must be (name, lower, upper) entries, got {limits!r}') from err
+        for name, low, high in limits:
+            if name not in self.arm_joints or not low < high:
+                raise ConfigError(f'joint_limits {name}: needs an arm joint and lower < upper, '
+                                  f'got [{low}, {high}]')
+        object.__setattr__(self, 'joint_limits', limits)
+        pose = self.preplace_tool_pose
+        object.__setattr__(self, 'preplace_tool_pose', check_vector(
+            'preplace_tool_pose', pose, 4) if pose is not None and len(pose) else ())
+        object.__setattr__(self, 'payload',
+                           check_number('payload', self.payload, 0.0, 1000.0, low_open=True))
+        if self.tool is not None and not isinstance(self.tool, ToolConfig):
+            if not hasattr(self.tool, 'items'):
+                raise ConfigError(f'tool must be a mapping of ToolConfig fields, got '
+                                  f'{self.tool!r}')
+            object.__setattr__(self, 'tool',
+                               config_from_mapping(ToolConfig, self.tool, 'robot.tool'))
+        try:
+            pairs = tuple(frozenset(str(v) for v in pair) for pair in self.allowed_collision_pairs)
+        except TypeError as err:
+            raise ConfigError('allowed_collision_pairs must be [link, link] pairs') from err
+        if any(len(pair) != 2 for pair in pairs):
+            raise ConfigError(f'allowed_collision_pairs must name two links each, got '
+                              f'{self.allowed_collision_pairs!r}')
+        object.__setattr__(self, 'allowed_collision_pairs',
+                           tuple(tuple(sorted(pair)) for pair in pairs))
         locked = self.locked_joints
         if hasattr(locked, 'items'):
             locked = tuple(locked.items())
@@ -114,8 +246,11 @@ class RobotConfig:
             raise ConfigError('arm_joints must name at least one joint')
         object.__setattr__(self, 'limit_margin',
                            check_number('limit_margin', self.limit_margin, 0.0, 0.5))
-        object.__setattr__(self, 'preplace_configuration', check_vector(
-            'preplace_configuration', self.preplace_configuration, len(self.arm_joints)))
+        if self.preplace_tool_pose and not len(self.preplace_configuration):
+            object.__setattr__(self, 'preplace_configuration', ())
+        else:
+            object.__setattr__(self, 'preplace_configuration', check_vector(
+                'preplace_configuration', self.preplace_configuration, len(self.arm_joints)))
 
 
 @dataclass(frozen=True)
@@ -217,6 +352,8 @@ class RobotModel:
                 q_ref[joint.idx_q] = locked_values[name]
             lock_ids.append(full.getJointId(name))
         self.model, self.geometry = pin.buildReducedModel(full, geometry, lock_ids, q_ref)
+        if config.tool is not None:
+            _add_tool(self.model, self.geometry, config.tool, urdf.name)
         self.data = self.model.createData()
         self.geometry_data = self.geometry.createData()
         if not self.model.existFrame(config.tool_frame):
@@ -225,18 +362,34 @@ class RobotModel:
         self.joint_names = tuple(self.model.names[i] for i in range(1, self.model.njoints))
         self.dof = self.model.nq
         margin = config.limit_margin
-        self.lower = np.asarray(self.model.lowerPositionLimit, dtype=np.float64) + margin
-        self.upper = np.asarray(self.model.upperPositionLimit, dtype=np.float64) - margin
+        lower = np.asarray(self.model.lowerPositionLimit, dtype=np.float64).copy()
+        upper = np.asarray(self.model.upperPositionLimit, dtype=np.float64).copy()
+        for name, low, high in config.joint_limits:
+            index = self.model.joints[self.model.getJointId(name)].idx_q
+            if low < lower[index] - 1e-9 or high > upper[index] + 1e-9:
+                raise ConfigError(f'joint_limits {name} [{low}, {high}] exceed the URDF limits '
+                                  f'[{lower[index]}, {upper[index]}]')
+            lower[index], upper[index] = low, high
+        self.lower = lower + margin
+        self.upper = upper - margin
         self.velocity_limits = np.asarray(self.model.velocityLimit, dtype=np.float64).copy()
-        self.preplace = np.asarray(config.preplace_configuration, dtype=np.float64)
-        if not self.within_limits(self.preplace):
-            raise ConfigError('preplace_configuration is outside the joint limits '
-                              f'{self.lower} .. {self.upper}')
+        self.max_object_mass = config.payload - (config.tool.mass if config.tool else 0.0)
+        """Heaviest object the arm may carry: payload less the tool's mass [kg]."""
+        if self.max_object_mass <= 0:
+            raise ConfigError(f'the tool ({config.tool.mass} kg) is as heavy as the payload '
+                              f'({config.payload} kg)')
         self.geometry_names = tuple(g.name for g in self.geometry.geometryObjects)
         self.geometry_links = tuple(_link_name(full, g) for g in self.geometry.geometryObjects)
         self.geometry_joints = tuple(int(g.parentJoint) for g in self.geometry.geometryObjects)
         self.self_collision_pairs = self._self_collision_pairs(full)
         self.reach_centre, self.reach_radius = self._reach()
+        if config.preplace_tool_pose:
+            self.preplace = self._solve_preplace()
+        else:
+            self.preplace = np.asarray(config.preplace_configuration, dtype=np.float64)
+        if not self.within_limits(self.preplace):
+            raise ConfigError('preplace_configuration is outside the joint limits '
+                              f'{self.lower} .. {self.upper}')
 
     # -- kinematics ---------------------------------------------------------------------------
 
@@ -332,22 +485,71 @@ class RobotModel:
         """
         Return a sphere (base-frame centre (3,), radius [m]) holding every tool position.
 
-        Centre: the second joint's origin (fixed under the first joint for the Panda); radius:
-        the largest distance to it over a grid of 5 values per joint beyond the second, plus
-        3 % (a conservative estimate: IK refuses targets outside at once).
+        Centre: the point of the first joint's axis closest to the second joint's axis (their
+        intersection for the Panda and the UR arms); radius: the largest distance of the tool
+        from the second axis' closest point over a grid of 5 values per joint beyond the
+        second, plus the two axes' distance, plus 3 % (a conservative estimate: IK refuses
+        targets outside at once). Neither distance depends on the first two joints.
         """
         model, data, tool = self.model, self.data, self._tool
-        pin.forwardKinematics(model, data, self.preplace)
-        centre = np.array(data.oMi[min(2, model.njoints - 1)].translation)
+        q = np.clip(pin.neutral(model), self.lower, self.upper)
+        pin.computeJointJacobians(model, data, q)
+        lines = []
+        for joint in range(1, min(2, model.njoints - 1) + 1):
+            column = model.joints[joint].idx_v
+            twist = pin.getJointJacobian(model, data, joint, pin.WORLD)[:, column]
+            axis, moment = twist[3:], twist[:3]
+            norm = float(axis @ axis)
+            if norm < 1e-12:  # prismatic: the old estimate about the joint's origin
+                lines = []
+                break
+            # A revolute twist at the world origin is (c x w, w): c = w x v / |w|^2.
+            lines.append((np.cross(axis, moment) / norm, axis / math.sqrt(norm)))
+        if len(lines) == 2:
+            (c1, w1), (c2, w2) = lines
+            cross = np.cross(w1, w2)
+            if cross @ cross < 1e-12:
+                on_second = c2
+            else:
+                gap = c1 - c2
+                t = -(gap @ np.cross(w1, cross)) / (cross @ cross)
+                on_second = c2 + t * w2
+            centre = c1 + ((on_second - c1) @ w1) * w1
+            offset = float(np.linalg.norm(on_second - centre))
+        else:
+            pin.forwardKinematics(model, data, q)
+            on_second = centre = np.array(data.oMi[min(2, model.njoints - 1)].translation)
+            offset = 0.0
         grids = [np.linspace(low, high, 5) for low, high in zip(self.lower[2:], self.upper[2:])]
-        q = self.preplace.copy()
         radius = 0.0
         for values in itertools.product(*grids):
             q[2:] = values
             pin.forwardKinematics(model, data, q)
-            offset = pin.updateFramePlacement(model, data, tool).translation - centre
-            radius = max(radius, float(offset @ offset))
-        return centre, 1.03 * math.sqrt(radius)
+            arm = pin.updateFramePlacement(model, data, tool).translation - on_second
+            radius = max(radius, float(arm @ arm))
+        return centre, 1.03 * (math.sqrt(radius) + offset)
+
+    def _solve_preplace(self) -> np.ndarray:
+        """
+        Return the arm configuration (n,) [rad] of preplace_tool_pose (IK, deterministic).
+
+        Seeded from preplace_configuration (else the middle of the limits); restarts draw
+        from a generator with a fixed seed, so every start of the planner gets the same one.
+        """
+        x, y, z, yaw = self.config.preplace_tool_pose
+        target = tool_down_matrix((x, y, z), yaw)
+        if len(self.config.preplace_configuration):
+            seed = np.asarray(self.config.preplace_configuration, dtype=np.float64)
+        else:
+            seed = (self.lower + self.upper) / 2
+        config = IkConfig(time_limit=2.0, max_iterations=500, restarts=50,
+                          position_tolerance=1e-5, orientation_tolerance=1e-4)
+        result = self.ik(target, seed, np.random.default_rng(0), config)
+        if not result.success:
+            raise ConfigError(f'preplace_tool_pose {list(self.config.preplace_tool_pose)}: no '
+                              f'IK solution ({result.status.value}, position error '
+                              f'{result.position_error:.4f} m)')
+        return result.q
 
     def _dls(self, q, p_target, r_target, free_yaw, eye, config, deadline):
         """Run one damped least squares descent; return (q, errors, iterations, flags)."""
@@ -406,11 +608,13 @@ class RobotModel:
         Geometry index pairs to check for self-collision.
 
         Skipped: geometries on the same joint (rigidly connected in the reduced model), on a
-        joint and its parent (adjacent links), and pairs the SRDF disables.
+        joint and its parent (adjacent links), pairs the SRDF disables and the configured
+        allowed_collision_pairs.
         """
         disabled = set()
         if self.config.srdf:
             disabled = _srdf_disabled_pairs(robot_data_path(self.config.srdf))
+        allowed = {frozenset(pair) for pair in self.config.allowed_collision_pairs}
         parents = self.model.parents
         pairs = []
         count = len(self.geometry_names)
@@ -420,10 +624,39 @@ class RobotModel:
                 if a == b or parents[a] == b or parents[b] == a:
                     continue
                 links = frozenset((self.geometry_links[i], self.geometry_links[j]))
-                if links in disabled:
+                if links in disabled or links in allowed:
                     continue
                 pairs.append((i, j))
         return tuple(pairs)
+
+
+def _add_tool(model, geometry, tool: ToolConfig, urdf_name: str) -> None:
+    """
+    Add tool's parts (collision geometry) and its TCP frame to model and geometry, in place.
+
+    The parts are stacked along the mount frame's +z from its origin; the TCP frame sits on
+    the last part's far face with the mount's orientation (z along the approach).
+    """
+    import coal
+    if not model.existFrame(tool.mount_frame):
+        raise RobotModelError(f'tool mount frame {tool.mount_frame!r} is not in {urdf_name}')
+    if model.existFrame(tool.tcp_frame):
+        raise RobotModelError(f'tool frame {tool.tcp_frame!r} is already in {urdf_name}')
+    mount_id = model.getFrameId(tool.mount_frame)
+    mount = model.frames[mount_id]
+    offset = 0.0
+    for part in tool.parts:
+        if part.size:
+            shape = coal.Box(*part.size)
+        else:
+            shape = coal.Cylinder(part.radius, part.length)
+        local = pin.SE3(np.eye(3), np.array([0.0, 0.0, offset + part.extent / 2]))
+        geometry.addGeometryObject(pin.GeometryObject(
+            part.name, mount.parentJoint, mount_id, mount.placement * local, shape))
+        offset += part.extent
+    tcp = pin.SE3(np.eye(3), np.array([0.0, 0.0, offset]))
+    model.addFrame(pin.Frame(tool.tcp_frame, mount.parentJoint, mount_id,
+                             mount.placement * tcp, pin.FrameType.OP_FRAME))
 
 
 def _package_share(urdf: pathlib.Path) -> pathlib.Path:
