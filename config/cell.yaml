@@ -21,6 +21,10 @@ camera:
   orientation: [0.7071067811865476, 0.7071067811865476, 0.0, 0.0]
 
 robot:
-  # Pose of the robot's base link in the world [m, quaternion x y z w].
-  base_position: [-0.55, 0.0, 0.30]
+  # The default cell's robot: a UR10 with a vacuum tool (config/planner.yaml's robot section;
+  # config/cell_panda.yaml with config/planner_panda.yaml is the Panda cell).
+  # Pose of the robot's base link in the world [m, quaternion x y z w]: on a pedestal behind the
+  # container's -x wall, chosen by the share of the container floor reachable top-down at the
+  # height of the catalog's tallest object (python -m placing_planner.reach_figure --choose-base).
+  base_position: [-0.80, 0.0, 0.50]
   base_orientation: [0.0, 0.0, 0.0, 1.0]

@@ -11,19 +11,45 @@ planner:
                                  # fewer checks before the budget ran out: TIMEOUT
   catalog: ''                    # objects file; '' = this package's config/objects.yaml
 
+  # The robot of the cell. This file is the default cell (with config/cell.yaml): a UR10 with
+  # a vacuum tool. config/planner_panda.yaml (with config/cell_panda.yaml) is the second cell, a
+  # Franka Panda with its hand: a cell is chosen by giving both files, e.g. planner_node's
+  # planner_file and cell_file parameters. The base pose is the cell file's (robot section).
+  # The robot section is complete: a missing key falls back to the Panda's value
+  # (placing_planner.robot.RobotConfig), not to anything written here.
   robot:
     # Paths below example-robot-data's robots folder (or absolute).
-    urdf: panda_description/urdf/panda.urdf
-    srdf: panda_description/srdf/panda.srdf   # '' = no SRDF (neighbouring links only skipped)
-    tool_frame: panda_hand_tcp
-    arm_joints: [panda_joint1, panda_joint2, panda_joint3, panda_joint4, panda_joint5,
-                 panda_joint6, panda_joint7]
-    locked_joints: {panda_finger_joint1: 0.04, panda_finger_joint2: 0.04}   # fingers open [m]
-    limit_margin: 0.02           # kept clear of the URDF position limits [rad]
-    # Tool looking straight down at (0, 0, 0.75) m in the default cell [rad].
-    preplace_configuration: [0.0, -0.0416, 0.0, -1.8030, 0.0, 1.7614, 0.7854]
-    hand_links: [panda_hand]     # a grasped object must not overlap these
-    gripper_links: [panda_hand, panda_leftfinger, panda_rightfinger]   # may touch the object
+    urdf: ur_description/urdf/ur10_robot.urdf
+    srdf: ''                     # none ships for the UR10: neighbouring links only skipped
+    tool_frame: vacuum_tcp       # the tool's TCP (tool.tcp_frame): the suction cup's lip
+    arm_joints: [shoulder_pan_joint, shoulder_lift_joint, elbow_joint, wrist_1_joint,
+                 wrist_2_joint, wrist_3_joint]
+    locked_joints: {}
+    # The URDF allows +-2 pi on all but the elbow; +-pi keeps the search space (and the
+    # cables) to one turn [rad].
+    joint_limits: {shoulder_pan_joint: [-3.1416, 3.1416], shoulder_lift_joint: [-3.1416, 3.1416],
+                   wrist_1_joint: [-3.1416, 3.1416], wrist_2_joint: [-3.1416, 3.1416],
+                   wrist_3_joint: [-3.1416, 3.1416]}
+    limit_margin: 0.02           # kept clear of the position limits [rad]
+    # Pre-place: the tool looking straight down at (0, 0, 0.75) m, x axis at yaw 0 [m, m, m,
+    # rad], solved by IK at start from preplace_configuration (elbow up, wrist down) as the
+    # seed. Leave preplace_tool_pose empty ([]) to use preplace_configuration as it is.
+    preplace_tool_pose: [0.0, 0.0, 0.75, 0.0]
+    preplace_configuration: [0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0]
+    hand_links: [vacuum_body]    # a grasped object must not overlap these
+    gripper_links: [vacuum_cup]  # may touch the object
+    payload: 10.0                # rated payload at the flange [kg] (UR10); the tool counts
+    # Checked with 2000 random configurations (test_robot_ur10.py): no pair of non-neighbouring
+    # links touches in all of them, so none is allowed beside the neighbours.
+    allowed_collision_pairs: []
+    tool:                        # a vacuum gripper on the flange, as a simple collision model
+      mount_frame: tool0         # UR flange frame, z out of the flange
+      tcp_frame: vacuum_tcp      # added at the cup's lip, z along the approach
+      mass: 0.8                  # [kg]
+      parts:                     # cylinders about the flange's z, from the flange outward [m]
+        - {name: vacuum_flange, radius: 0.045, length: 0.02}   # adapter plate
+        - {name: vacuum_body, radius: 0.03, length: 0.10}      # ejector and extension
+        - {name: vacuum_cup, radius: 0.04, length: 0.03}       # bellows cup, 80 mm
 
   ik:                            # damped least squares
     time_limit: 0.005            # per call [s]
@@ -93,7 +119,9 @@ planner:
     timing:
       velocity_scale: 0.5        # of the URDF velocity limits [1]
       acceleration_scale: 0.5    # of acceleration_limits [1]
-      acceleration_limits: [15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0]   # Panda [rad/s^2]
+      # One per arm joint [rad/s^2]. The UR10 states none (only torques): 5.0 is the
+      # conservative value of Universal Robots' MoveIt configuration (ur_moveit_config).
+      acceleration_limits: [5.0, 5.0, 5.0, 5.0, 5.0, 5.0]
       sample_period: 0.05        # [s]
 
   grid:                          # the exhaustive baseline

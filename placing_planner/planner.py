@@ -205,6 +205,12 @@ class PlacementPlanner:
             raise InputError(f'max_candidates must be in [0, {MAX_CANDIDATES}], got '
                              f'{request.max_candidates}')
         model = self.object_for(request)
+        if model.mass > self.robot.max_object_mass:
+            tool = self.config.robot.tool
+            less = f" less the tool's {tool.mass:g} kg" if tool is not None and tool.mass else ''
+            raise InputError(f'the object {model.name!r} weighs {model.mass:g} kg, more than the '
+                             f'{self.robot.max_object_mass:g} kg the robot can carry (payload '
+                             f'{self.config.robot.payload:g} kg{less})')
         problem = PlacementProblem(model, request.grasp, self.config.placement)
         if world.hand_overlaps(problem.full_shape, problem.tool_T_object):
             raise InputError('the grasp puts the object through the gripper: it overlaps the '

@@ -78,7 +78,9 @@ def test_a_box_by_size_is_placed_lowest_first(planner):
     assert stats.feasible_placements >= len(result.candidates)
 
 
-def test_no_region_fits_the_can_package(planner):
+def test_no_region_fits_the_can_package(default_planner):
+    # The default cell's UR10 carries the 8.4 kg package (the Panda's 3 kg payload refuses it).
+    planner = default_planner
     # Narrow platforms at different heights cover the floor: no 40 x 27 cm surface anywhere.
     scene = platform_scene((0.10, 0.22, 0.14, 0.26))
     result = planner.plan(scene, request_for(planner, 'can_package', time_budget=0.6),
