@@ -25,11 +25,11 @@ planner:
     arm_joints: [shoulder_pan_joint, shoulder_lift_joint, elbow_joint, wrist_1_joint,
                  wrist_2_joint, wrist_3_joint]
     locked_joints: {}
-    # The URDF allows +-2 pi on all but the elbow; +-pi keeps the search space (and the
-    # cables) to one turn [rad].
-    joint_limits: {shoulder_pan_joint: [-3.1416, 3.1416], shoulder_lift_joint: [-3.1416, 3.1416],
-                   wrist_1_joint: [-3.1416, 3.1416], wrist_2_joint: [-3.1416, 3.1416],
-                   wrist_3_joint: [-3.1416, 3.1416]}
+    # {joint: [lower, upper]} narrowing the URDF's limits [rad]. None: the UR10's +-2 pi (the
+    # elbow +-pi). Clamped at +-pi, the planner's short IK from the pre-place seed failed on
+    # 14-24 % of top-down floor targets of random yaw (wrists at their limits); at +-2 pi on
+    # none of 800.
+    joint_limits: {}
     limit_margin: 0.02           # kept clear of the position limits [rad]
     # Pre-place: the tool looking straight down at (0, 0, 0.75) m, x axis at yaw 0 [m, m, m,
     # rad], solved by IK at start from preplace_configuration (elbow up, wrist down) as the

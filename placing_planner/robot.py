@@ -488,8 +488,9 @@ class RobotModel:
         Centre: the point of the first joint's axis closest to the second joint's axis (their
         intersection for the Panda and the UR arms); radius: the largest distance of the tool
         from the second axis' closest point over a grid of 5 values per joint beyond the
-        second, plus the two axes' distance, plus 3 % (a conservative estimate: IK refuses
-        targets outside at once). Neither distance depends on the first two joints.
+        second (8 over one turn for a joint that turns fully), plus the two axes' distance,
+        plus 3 % (a conservative estimate: IK refuses targets outside at once). Neither
+        distance depends on the first two joints.
         """
         model, data, tool = self.model, self.data, self._tool
         q = np.clip(pin.neutral(model), self.lower, self.upper)
@@ -520,7 +521,10 @@ class RobotModel:
             pin.forwardKinematics(model, data, q)
             on_second = centre = np.array(data.oMi[min(2, model.njoints - 1)].translation)
             offset = 0.0
-        grids = [np.linspace(low, high, 5) for low, high in zip(self.lower[2:], self.upper[2:])]
+        # A joint with a full turn or more of range: 8 values over one turn (the pose repeats).
+        grids = [np.linspace(low, high, 5) if high - low < 2 * math.pi
+                 else np.linspace(-math.pi, math.pi, 9)[:-1]
+                 for low, high in zip(self.lower[2:], self.upper[2:])]
         radius = 0.0
         for values in itertools.product(*grids):
             q[2:] = values

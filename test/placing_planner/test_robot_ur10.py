@@ -24,7 +24,7 @@ UR10_ARM = ('shoulder_pan_joint', 'shoulder_lift_joint', 'elbow_joint', 'wrist_1
 
 def test_the_ur10_has_six_joints_and_the_vacuum_tool(ur10, default_config):
     assert ur10.joint_names == UR10_ARM and ur10.dof == 6
-    assert np.all(ur10.lower >= -math.pi) and np.all(ur10.upper <= math.pi)
+    assert np.all(ur10.lower >= -2 * math.pi) and np.all(ur10.upper <= 2 * math.pi)
     tool = default_config.robot.tool
     assert [p.name for p in tool.parts] == ['vacuum_flange', 'vacuum_body', 'vacuum_cup']
     for part in tool.parts:
