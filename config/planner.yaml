@@ -48,7 +48,10 @@ planner:
       mass: 0.8                  # [kg]
       parts:                     # cylinders about the flange's z, from the flange outward [m]
         - {name: vacuum_flange, radius: 0.045, length: 0.02}   # adapter plate
-        - {name: vacuum_body, radius: 0.03, length: 0.10}      # ejector and extension
+        # A long extension keeps the wrist above the 0.45 m walls with the tool at the tallest
+        # object's height (0.17 m): with 0.10 m the planner's IK from the pre-place pose put
+        # the wrist into the near wall for a third of the floor (reach_figure, direct share).
+        - {name: vacuum_body, radius: 0.03, length: 0.20}      # ejector and extension
         - {name: vacuum_cup, radius: 0.04, length: 0.03}       # bellows cup, 80 mm
 
   ik:                            # damped least squares

@@ -10,12 +10,13 @@ For each cell (a cell file and a planner file) the floor grid is coloured by whe
 tool at the height of the catalog's tallest object reaches it free of collision
 (placing_planner.reachability); the share of the counted cells is printed, one JSON line per
 cell. --choose-base scans base poses behind the container's -x wall for the first cell and
-prints the share of each.
+prints the shares of each, at the tallest object's height and, to break ties, the lowest's.
 """
 
 from __future__ import annotations
 
 import argparse
+from dataclasses import replace
 import itertools
 import json
 import pathlib
@@ -48,7 +49,9 @@ def _setting(cell_file, planner_file, grid_step: float):
     config = load_planner_config(planner_file)
     catalog = load_catalog(config.catalog or DEFAULT_CATALOG_FILE, config.support.com_margin)
     height = tool_height(catalog, config.placement.release_clearance)
-    reach = ReachConfig(grid_step=grid_step, wall_margin=object_margin(catalog))
+    direct = replace(config.ik, time_limit=1.0)    # iteration-bound: independent of the load
+    reach = ReachConfig(grid_step=grid_step, wall_margin=object_margin(catalog),
+                        direct_ik=direct)
     return cell, config, height, reach
 
 
@@ -87,8 +90,10 @@ def draw(path: pathlib.Path, name: str, robot: RobotModel, found, container) -> 
     ax.set_xlabel('world y [m]')
     ax.set_ylabel('world x [m] (away from the robot)')
     ax.set_aspect('equal')
+    direct = (f"; the planner's IK alone: {100 * found.direct_share:.0f} % of yaws"
+              if found.direct is not None else '')
     ax.set_title(f'{name}: {100 * found.share:.1f} % of the floor reachable top-down\n'
-                 f'tool at {found.height:.3f} m, grid {100 * step:g} cm', fontsize=10)
+                 f'tool at {found.height:.3f} m, grid {100 * step:g} cm{direct}', fontsize=10)
     fig.legend(handles=[Patch(color='#2ca02c', label='reachable'),
                         Patch(color='#d62728', label='not reachable'),
                         Patch(color='#c8c8c8', label='no object fits (next to a wall)')],
@@ -101,14 +106,20 @@ def draw(path: pathlib.Path, name: str, robot: RobotModel, found, container) -> 
 
 def _choose(cell_file, planner_file, grid_step: float, rng: np.random.Generator) -> dict:
     cell, config, height, reach = _setting(cell_file, planner_file, grid_step)
+    catalog = load_catalog(config.catalog or DEFAULT_CATALOG_FILE, config.support.com_margin)
+    lowest = min(float(model.size[2]) for model in catalog.values())
+    heights = (height, lowest + config.placement.release_clearance)
     candidates = [Pose([x, 0.0, z]) for z, x in itertools.product(
         (0.3, 0.4, 0.5, 0.6, 0.7), (-0.6, -0.65, -0.7, -0.75, -0.8, -0.85, -0.9))]
-    chosen = choose_base(config.robot, cell.container, candidates, height, rng, reach,
+    chosen = choose_base(config.robot, cell.container, candidates, heights, rng, reach,
                          config.collision)
-    for pose, share in chosen.tried:
-        print(f'base {pose.position.tolist()}: {100 * share:.1f} %', flush=True)
-    return {'chosen_base': chosen.base.position.tolist(),
-            'share': round(chosen.reach.share, 4), 'grid_step_m': grid_step}
+    for pose, figures in chosen.tried:
+        print(f'base {pose.position.tolist()}: ' + ', '.join(
+            f'tool at {h:.3f} m {100 * share:.1f} % (planner IK {100 * (direct or 0.0):.1f} %)'
+            for h, (share, direct) in zip(heights, figures)), flush=True)
+    return {'chosen_base': chosen.base.position.tolist(), 'heights_m': heights,
+            'share': round(chosen.reach.share, 4),
+            'direct_share': round(chosen.reach.direct_share, 4), 'grid_step_m': grid_step}
 
 
 def main(argv=None) -> int:
@@ -133,6 +144,7 @@ def main(argv=None) -> int:
         path = args.out / f'reach_{name}.png'
         draw(path, name, robot, found, load_cell(cell_file).container)
         print(json.dumps({'cell': name, 'share': round(found.share, 4),
+                          'direct_share': round(found.direct_share, 4),
                           'share_whole_floor': round(found.share_all, 4),
                           'farthest_x_m': found.farthest_x(), 'tool_height_m': found.height,
                           'grid_step_m': args.grid, 'figure': str(path),

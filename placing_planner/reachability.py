@@ -44,7 +44,11 @@ class ReachConfig:
         cell's solution and the pre-place configuration, drawn uniformly within the limits
         (another branch of the arm may clear the walls) [1]; ik: the IK of each start;
     wall_margin: cells whose centre is closer than this to a wall are mapped but not counted
-        in the share [m] (object_margin of the catalog).
+        in the share [m] (object_margin of the catalog);
+    direct_ik: when set, also map the share of the yaws that this IK (the planner's) solves
+        free of collision from the pre-place configuration alone, as the placement search
+        does (ReachMap.direct); give it a large time_limit so that the map does not depend
+        on the machine's load.
     """
 
     grid_step: float = 0.02
@@ -53,6 +57,7 @@ class ReachConfig:
     wall_margin: float = 0.04
     ik: IkConfig = field(default_factory=lambda: IkConfig(
         time_limit=1.0, max_iterations=100, restarts=3))
+    direct_ik: IkConfig | None = None
 
     def __post_init__(self) -> None:
         """Validate and normalise the fields."""
@@ -64,6 +69,8 @@ class ReachConfig:
             'wall_margin', self.wall_margin, 0.0, 0.5))
         if not isinstance(self.ik, IkConfig):
             raise ConfigError(f'ik must be an IkConfig, got {self.ik!r}')
+        if self.direct_ik is not None and not isinstance(self.direct_ik, IkConfig):
+            raise ConfigError(f'direct_ik must be an IkConfig or None, got {self.direct_ik!r}')
 
 
 @dataclass(frozen=True, eq=False)
@@ -74,7 +81,8 @@ class ReachMap:
     xs (nx,), ys (ny,): cell centres along world x and y [m]; reachable (ny, nx) bool
     (row = y); counted (ny, nx) bool: cells at least wall_margin from the walls; height: tool
     centre point height above the floor [m]; reasons (ny, nx) str: '' for reachable cells,
-    else why not ('no IK' or the collision of the last solution).
+    else why not ('no IK' or the collision of the last solution); direct (ny, nx) float or
+    None: share of the yaws solved by ReachConfig.direct_ik from the pre-place configuration.
     """
 
     xs: np.ndarray
@@ -83,6 +91,7 @@ class ReachMap:
     counted: np.ndarray
     height: float
     reasons: np.ndarray
+    direct: np.ndarray | None = None
 
     @property
     def share(self) -> float:
@@ -90,6 +99,13 @@ class ReachMap:
         if not np.any(self.counted):
             return 0.0
         return float(np.mean(self.reachable[self.counted]))
+
+    @property
+    def direct_share(self) -> float | None:
+        """Return the mean direct share over the counted cells [1] (None if not mapped)."""
+        if self.direct is None or not np.any(self.counted):
+            return None
+        return float(np.mean(self.direct[self.counted]))
 
     @property
     def share_all(self) -> float:
@@ -177,39 +193,61 @@ def reach_map(robot: RobotModel, shapes: ArmShapes, container: Container, height
                 why = ''
                 break
             reasons[row, column] = why
-    return ReachMap(xs, ys, reachable, counted, float(height), reasons)
+    direct = None
+    if config.direct_ik is not None:
+        direct = np.zeros(reachable.shape)
+        for row, column in zip(*np.nonzero(reachable)):
+            solved = 0
+            for yaw in yaws:
+                target = tool_down_matrix((xs[column], ys[row], height), float(yaw))
+                result = robot.ik(target, robot.preplace, rng, config.direct_ik)
+                solved += result.success and not world.arm_collision(result.q, attached=False)
+            direct[row, column] = solved / len(yaws)
+    return ReachMap(xs, ys, reachable, counted, float(height), reasons, direct)
 
 
 @dataclass(frozen=True, eq=False)
 class BaseChoice:
-    """The base pose chosen, its reach map, and (pose, share) of every candidate tried."""
+    """
+    The base pose chosen, its reach map at the first height, and every candidate's figures.
+
+    tried: ((pose, ((share, direct share), ...) per height), ...).
+    """
 
     base: Pose
     reach: ReachMap
     tried: tuple
 
 
-def choose_base(robot_config: RobotConfig, container: Container, candidates, height: float,
+def choose_base(robot_config: RobotConfig, container: Container, candidates, heights,
                 rng: np.random.Generator, config: ReachConfig = ReachConfig(),
                 collision: CollisionConfig = CollisionConfig()) -> BaseChoice:
     """
-    Return the candidate base pose (Pose) whose floor map has the largest share.
+    Return the candidate base pose (Pose) whose floor maps have the largest shares.
 
-    Ties go to the earlier candidate, so list the preferred poses (e.g. lower, closer) first.
-    A candidate whose pre-place configuration cannot be solved counts as share 0.
+    heights: tool heights above the floor [m], the deciding one first (e.g. the tallest
+    object's, then the lowest object's to break ties). Candidates compare by, height after
+    height, the share rounded to a percent, then the direct share (when config maps it);
+    a remaining tie goes to the earlier candidate. A candidate whose pre-place configuration
+    cannot be solved counts as share 0.
     """
+    heights = tuple(float(h) for h in np.atleast_1d(heights))
     best = None
     tried = []
     for base in candidates:
         try:
             robot = RobotModel(robot_config, base)
         except ConfigError:
-            tried.append((base, 0.0))
+            tried.append((base, tuple((0.0, None) for _ in heights)))
             continue
-        found = reach_map(robot, ArmShapes(robot), container, height, rng, config, collision)
-        tried.append((base, found.share))
-        if best is None or found.share > best[1].share:
-            best = (base, found)
+        shapes = ArmShapes(robot)
+        maps = [reach_map(robot, shapes, container, height, rng, config, collision)
+                for height in heights]
+        figures = tuple((found.share, found.direct_share) for found in maps)
+        tried.append((base, figures))
+        key = tuple(v for share, direct in figures for v in (round(share, 2), direct or 0.0))
+        if best is None or key > best[2]:
+            best = (base, maps[0], key)
     if best is None:
         raise ConfigError('no candidate base pose gives a robot model')
     return BaseChoice(best[0], best[1], tuple(tried))

@@ -60,9 +60,9 @@ def test_the_panda_cell_reaches_less(robot, shapes, cell, panda_config, catalog)
 def test_a_base_inside_the_container_wall_reaches_nothing(default_config, default_cell, catalog):
     config = ReachConfig(grid_step=0.1, yaws=1, seeds=0)
     candidates = [Pose([-0.31, 0.0, 0.3]), Pose([-0.8, 0.0, 0.5])]
-    chosen = choose_base(default_config.robot, default_cell.container, candidates, 0.172,
+    chosen = choose_base(default_config.robot, default_cell.container, candidates, (0.172,),
                          np.random.default_rng(0), config)
-    shares = [share for _, share in chosen.tried]
+    shares = [figures[0][0] for _, figures in chosen.tried]
     assert shares[0] == 0.0 and shares[1] > 0.5
     np.testing.assert_allclose(chosen.base.position, [-0.8, 0.0, 0.5])
     robot = RobotModel(default_config.robot, Pose([-0.31, 0.0, 0.3]))

@@ -37,7 +37,7 @@ def test_the_ur10_has_six_joints_and_the_vacuum_tool(ur10, default_config):
     offset = np.linalg.inv(world_T_flange) @ ur10.tool_pose(q)
     np.testing.assert_allclose(offset[:3, :3], np.eye(3), atol=1e-12)
     np.testing.assert_allclose(offset[:3, 3], [0.0, 0.0, tool.length], atol=1e-12)
-    assert abs(tool.length - 0.15) < 1e-12
+    assert abs(tool.length - 0.25) < 1e-12
     # The carried mass: the rated payload less the tool.
     assert ur10.max_object_mass == pytest.approx(10.0 - 0.8)
 
@@ -50,17 +50,17 @@ def test_vacuum_tool_is_in_the_collision_world(ur10, ur10_shapes):
     def world_with(centre):
         return CollisionWorld(ur10, ur10_shapes, np.array([centre]), np.array([cube]), None)
 
-    # Cup: lip to 3 cm above it, radius 4 cm; body: 3-13 cm, radius 3 cm; flange: 13-15 cm,
+    # Cup: lip to 3 cm above it, radius 4 cm; body: 3-23 cm, radius 3 cm; flange: 23-25 cm,
     # radius 4.5 cm (above the lip, along -axis).
     inside = world_with(tool[:3, 3] - 0.015 * axis)
     assert inside.arm_collision(ur10.preplace, explain=True) == 'vacuum_cup hits the scene'
     assert world_with(tool[:3, 3] + 0.025 * axis).arm_collision(ur10.preplace) == ''
     side = tool[:3, 0]
-    body = tool[:3, 3] - 0.09 * axis
+    body = tool[:3, 3] - 0.13 * axis
     assert world_with(body + 0.035 * side).arm_collision(
         ur10.preplace, explain=True) == 'vacuum_body hits the scene'
     assert world_with(body + 0.052 * side).arm_collision(ur10.preplace) == ''
-    flange = tool[:3, 3] - 0.135 * axis
+    flange = tool[:3, 3] - 0.235 * axis
     assert world_with(flange + 0.05 * side).arm_collision(
         ur10.preplace, explain=True) == 'vacuum_flange hits the scene'
     assert world_with(flange + 0.07 * side).arm_collision(ur10.preplace) == ''
@@ -94,7 +94,7 @@ def test_ur10_reach_sphere_holds_every_sampled_tool_position(ur10):
     for q in rng.uniform(ur10.lower, ur10.upper, (500, ur10.dof)):
         tool = base_inverse @ ur10.tool_pose(q)
         assert np.linalg.norm(tool[:3, 3] - ur10.reach_centre) <= ur10.reach_radius
-    assert ur10.reach_radius < 1.3 + 0.15 + 0.1   # the UR10's reach plus the tool, not more
+    assert ur10.reach_radius < 1.3 + 0.25 + 0.1   # the UR10's reach plus the tool, not more
 
 
 def test_preplace_tool_pose_is_solved_at_start(ur10, default_config, default_cell):
