@@ -24,7 +24,10 @@ robot:
   # The default cell's robot: a UR10 with a vacuum tool (config/planner.yaml's robot section;
   # config/cell_panda.yaml with config/planner_panda.yaml is the Panda cell).
   # Pose of the robot's base link in the world [m, quaternion x y z w]: on a pedestal behind the
-  # container's -x wall, chosen by the share of the container floor reachable top-down at the
-  # height of the catalog's tallest object (python -m placing_planner.reach_figure --choose-base).
-  base_position: [-0.80, 0.0, 0.50]
+  # container's -x wall, chosen by the share of the container floor reachable top-down
+  # (python -m placing_planner.reach_figure --choose-base --grid 0.04: x -0.6 .. -0.9 m, z 0.3 ..
+  # 0.7 m). All 35 candidates reach 100 % with the tool at the tallest object's height; the tie
+  # went to the best share with the tool at the lowest object's (97.4 %, 65 % of the yaws by
+  # the planner's own IK from the pre-place pose).
+  base_position: [-0.60, 0.0, 0.40]
   base_orientation: [0.0, 0.0, 0.0, 1.0]
