@@ -30,7 +30,7 @@ __all__ = ['RobotConfig', 'ToolPart', 'ToolConfig', 'IkConfig', 'IkStatus', 'IkR
            'RobotModel', 'tool_down_matrix', 'robot_data_path']
 
 PANDA_ARM = tuple(f'panda_joint{i}' for i in range(1, 8))
-# Tool z pointing down at the container centre, 0.75 m above its floor, with the default cell
+# Tool z pointing down at the container centre, 0.75 m above its floor, with the Panda cell
 # (base at (-0.55, 0, 0.30)): found with RobotModel.ik from the SRDF's 'default' state, see
 # test_robot.py::test_preplace_configuration_looks_down_at_the_container.
 PANDA_PREPLACE = (0.0, -0.0416, 0.0, -1.8030, 0.0, 1.7614, 0.7854)
@@ -153,6 +153,9 @@ class ToolConfig:
 class RobotConfig:
     """
     Which robot, which joints move, and where it waits before placing.
+
+    The defaults are the Panda cell's (config/planner_panda.yaml); the default cell's UR10 with
+    its vacuum tool is config/planner.yaml's robot section.
 
     urdf, srdf: paths below example-robot-data's `robots` folder (or absolute); srdf '' uses no
         SRDF (then only links on the same or neighbouring joints skip self-collision).
