@@ -14,8 +14,9 @@
 #   can_package:   40 x 27 cm fits 6 x 4 standard 330 ml cans (66 mm diameter, 115 mm high,
 #                  about 0.35 kg full; the thesis's package holds 24 cans) -> 8.4 kg, 11.5 cm
 #                  plus tray and film -> 12 cm.
-# The Panda's rated payload is 3 kg: the bottles and the cans are heavier. The planner does not
-# enforce a payload; the thesis's own experiments reproduced the placements by hand.
+# The planner refuses an object heavier than the robot's payload less its tool (INVALID_REQUEST):
+# the default cell's UR10 carries 10 - 0.8 = 9.2 kg, all of these; the Panda cell's 3 kg is less
+# than the bottles and the cans.
 objects:
   small_box:
     size: [0.19, 0.08, 0.05]
