@@ -2,6 +2,7 @@
 # Licensed under the Apache License, Version 2.0.
 """Reachability of the container floor: the default cell reaches at least 95 % of it."""
 
+import json
 import time
 
 import numpy as np
@@ -69,3 +70,15 @@ def test_a_base_inside_the_container_wall_reaches_nothing(default_config, defaul
     inside = reach_map(robot, ArmShapes(robot), default_cell.container, 0.172,
                        np.random.default_rng(0), config)
     assert inside.share == 0.0 and set(inside.reasons.ravel()) == {'the base hits the container'}
+
+
+def test_reach_figure_writes_a_map_per_cell(tmp_path, capsys):
+    from placing_planner import reach_figure
+    assert reach_figure.main(['--out', str(tmp_path), '--grid', '0.1']) == 0
+    lines = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
+    assert [line['cell'] for line in lines] == ['ur10', 'panda']
+    for line in lines:
+        path = tmp_path / f'reach_{line["cell"]}.png'
+        assert path.is_file() and path.stat().st_size > 10000
+        assert 0.0 <= line['direct_share'] <= line['share'] <= 1.0
+    assert lines[0]['share'] > lines[1]['share']
