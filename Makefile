@@ -32,6 +32,7 @@ eval-planner: setup
 figures: setup
 	@$(ENV) python -m placing_eval.perception.figures --bag bags/semi_filled --frame 9 --out out/figures
 	@$(ENV) python -m placing_eval.perception.figures --calibration --out out/figures
+	@$(ENV) python -m placing_eval.planner.reach_figure --out out/figures
 
 soak: setup
 	@$(ENV) python -m placing_eval.tools.soak --minutes $${SOAK_MINUTES:-10}

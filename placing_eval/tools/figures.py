@@ -23,6 +23,7 @@ import numpy as np  # noqa: E402
 from placing_common.cell import Cell  # noqa: E402
 from placing_common.place import PlaceResult  # noqa: E402
 from placing_common.scene import Scene  # noqa: E402
+from placing_planner.planner import load_planner_config  # noqa: E402
 from placing_planner.robot import RobotConfig, RobotModel  # noqa: E402
 
 __all__ = ['footprint', 'scene_figure', 'placement_figure', 'arm_path_figure', 'write_all']
@@ -104,12 +105,19 @@ def placement_figure(scene: Scene, result: PlaceResult, size, cell: Cell, title:
     return figure
 
 
-def arm_path_figure(result: PlaceResult, cell: Cell, title: str):
-    """Return a figure of the tool's path (world x-y and y-z), or None without a trajectory."""
+def arm_path_figure(result: PlaceResult, cell: Cell, title: str,
+                    robot_config: RobotConfig | None = None):
+    """
+    Return a figure of the tool's path (world x-y and y-z), or None without a trajectory.
+
+    robot_config: the robot that planned it (None: the one of the package's planner file).
+    """
     trajectory = result.trajectory
     if len(trajectory.time_from_start) < 2:
         return None
-    robot = RobotModel(RobotConfig(), cell.robot_base)
+    if robot_config is None:
+        robot_config = load_planner_config().robot
+    robot = RobotModel(robot_config, cell.robot_base)
     names = list(trajectory.joint_names)
     dense = np.linspace(0.0, trajectory.duration, 120)
     joints = np.stack([np.interp(dense, trajectory.time_from_start, trajectory.positions[:, j])

@@ -2,6 +2,7 @@
 # Licensed under the Apache License, Version 2.0.
 """PlacementPlanner end to end: request validation, statuses, candidates, trajectories."""
 
+from dataclasses import replace
 import math
 
 import numpy as np
@@ -78,7 +79,9 @@ def test_a_box_by_size_is_placed_lowest_first(planner):
     assert stats.feasible_placements >= len(result.candidates)
 
 
-def test_no_region_fits_the_can_package(planner):
+def test_no_region_fits_the_can_package(default_planner):
+    # The default cell's UR10 carries the 8.4 kg package (the Panda's 3 kg payload refuses it).
+    planner = default_planner
     # Narrow platforms at different heights cover the floor: no 40 x 27 cm surface anywhere.
     scene = platform_scene((0.10, 0.22, 0.14, 0.26))
     result = planner.plan(scene, request_for(planner, 'can_package', time_budget=0.6),
@@ -112,7 +115,14 @@ def test_an_empty_scene_has_no_placement(planner):
 
 def test_planner_yaml_loads_and_refuses_typos(tmp_path):
     config = load_planner_config()
-    assert config == PlannerConfig(), 'config/planner.yaml and the dataclass defaults differ'
+    # Beside the robot (the UR10 cell's; the code defaults are the Panda cell's, see
+    # test_robot_ur10.py) and its acceleration limits, the shipped file holds the defaults.
+    default = PlannerConfig()
+    timing = replace(config.motion.timing,
+                     acceleration_limits=default.motion.timing.acceleration_limits)
+    assert replace(config, robot=default.robot,
+                   motion=replace(config.motion, timing=timing)) == default, (
+        'config/planner.yaml and the dataclass defaults differ')
     bad = tmp_path / 'planner.yaml'
     bad.write_text('planner:\n  mcts:\n    exploraton: 0.5\n')
     with pytest.raises(ConfigError):
