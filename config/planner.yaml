@@ -7,8 +7,9 @@ planner:
   max_motion_attempts: 3         # ranked placements tried for a motion [1]
   candidate_separation: 0.02     # candidates on one region are further apart than this [m]
   default_mass: 1.0              # mass of a box given only by its size [kg]
-  conclusive_rollouts: 200       # no feasible placement in this many checks: NO_PLACEMENT;
-                                 # fewer checks before the budget ran out: TIMEOUT
+  rollout_budget: 0              # 0: deadline mode (anytime); N > 0: the search checks N
+                                 # placements whatever the clock says (deterministic per seed)
+  deterministic_ik_time: 1.0     # IK time limit in rollout mode, so only iterations bind [s]
   catalog: ''                    # objects file; '' = this package's config/objects.yaml
 
   robot:
@@ -45,12 +46,16 @@ planner:
     min_points: 3                # n support points within r [1]
     com_margin: 0.01             # centre of mass inside the support polygon by [m]
     band: 0.0                    # height band of the support polygon's points [m]; 0 = radius
+    edge_spacing: 0.015          # edge points this far apart get the vertex test (overhang) [m]
+    mask_step: 0.005             # grid of the screening raster of the support test [m]
 
   placement:
     release_clearance: 0.002     # the object is let go this far above its support [m]
     contact_tolerance: 0.02      # lowest slab left out of the object's collision check [m]
     object_margin: 0.005         # clearance of the object at the placement [m]; motion: half
     max_face_tilt: 0.035         # the grasp must hold a face this close to level [rad]
+    screen: true                 # cheap vectorised tests before IK and FCL
+    check_approach: true         # the descent onto a placement must have IK and be free
 
   tree:
     yaw_splits: 4                # k [1]
@@ -58,6 +63,8 @@ planner:
     position_resolution: 0.02    # [m]
     min_points: 4                # [1]
     position_jitter: 0.003       # [m]
+    cell_step: 0.01              # cells the search accounts for (NO_PLACEMENT needs all) [m]
+    cell_yaws: 32                # yaw cells over [-pi, pi) [1]
 
   mcts:
     exploration: 0.5             # UCB1 c [1]
@@ -69,6 +76,10 @@ planner:
     max_rollouts: 0              # 0 = until the deadline
     stop_at_bound: true          # stop when nothing better can exist
     prune_regions: true          # close regions that cannot tie with the best placement
+    regions_by_bound: true       # open regions lowest first
+    batch: 8                     # samples per rollout, screened together [1]
+    sweep_chunk: 1024            # cells screened per sweep step while nothing is found [1]
+    area_prior: true             # weight the root's regions by their point count
 
   objective:
     kind: lowest                 # lowest | clearance | packing

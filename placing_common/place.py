@@ -25,6 +25,7 @@ class PlaceStatus(enum.IntEnum):
     NO_PLACEMENT = 4
     NO_MOTION = 5
     TIMEOUT = 6
+    INTERNAL_ERROR = 7
 
 
 @dataclass(frozen=True, eq=False)

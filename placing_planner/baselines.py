@@ -3,7 +3,9 @@
 """
 Baselines with the same checks as the tree search.
 
-Uniform random sampling, and an exhaustive grid (the reference optimum for benchmarks).
+Uniform random sampling, an exhaustive grid, and the fine reference: every cell of the tree
+search's own lattice (search_tree.Lattice: 1 cm x 2 pi / 32 by default), checked at its centre
+(the reference optimum for benchmarks).
 """
 
 from __future__ import annotations
@@ -16,9 +18,10 @@ import numpy as np
 
 from placing_planner.outcome import Recorder, SearchOutcome
 from placing_planner.placement import PlacementEvaluator
+from placing_planner.search_tree import Lattice
 from placing_planner.validation import check_int, check_number
 
-__all__ = ['GridConfig', 'run_random', 'run_grid']
+__all__ = ['GridConfig', 'run_random', 'run_grid', 'run_fine']
 
 
 @dataclass(frozen=True)
@@ -86,3 +89,30 @@ def run_grid(regions: tuple, support_points: np.ndarray, evaluator: PlacementEva
                 recorder.record(evaluator.evaluate(region_index, float(x), float(y),
                                                    float(yaw), rng))
     return recorder.finish('exhausted')
+
+
+def run_fine(lattice: Lattice, evaluator: PlacementEvaluator, rng: np.random.Generator,
+             deadline: float = math.inf, improvement_tolerance: float = 1e-4,
+             chunk: int = 512) -> SearchOutcome:
+    """Screen every open cell of lattice at its centre and check each survivor exactly."""
+    recorder = Recorder('fine', improvement_tolerance)
+    while True:
+        region, cells, xs, ys, yaws = lattice.next_open(chunk)
+        if region < 0:
+            break
+        codes = evaluator.screen(region, xs, ys, yaws)
+        recorder.record_screened(codes)
+        for index in np.flatnonzero(codes == 0):
+            if time.perf_counter() >= deadline:
+                outcome = recorder.finish('budget')
+                outcome.coverage, outcome.cells = lattice.covered(), lattice.size
+                return outcome
+            evaluation = evaluator.evaluate(region, float(xs[index]), float(ys[index]),
+                                            float(yaws[index]), rng, screen=False)
+            recorder.record(evaluation)
+            lattice.mark(int(cells[index]),
+                         Lattice.FEASIBLE if evaluation.feasible else Lattice.REFUTED)
+        lattice.refute(cells[codes > 0])
+    outcome = recorder.finish('exhausted')
+    outcome.coverage, outcome.cells = lattice.covered(), lattice.size
+    return outcome

@@ -23,7 +23,7 @@ from placing_planner.robot import RobotModel
 from placing_planner.validation import check_number
 from scipy.spatial import ConvexHull
 
-__all__ = ['CollisionConfig', 'CollisionWorld', 'convex_shape', 'ArmShapes']
+__all__ = ['ObstacleHeightmap', 'CollisionConfig', 'CollisionWorld', 'convex_shape', 'ArmShapes']
 
 
 @dataclass(frozen=True)
@@ -176,6 +176,55 @@ def _transform(matrix: np.ndarray) -> fcl.Transform:
     return fcl.Transform(matrix[:3, :3], matrix[:3, 3])
 
 
+class ObstacleHeightmap:
+    """
+    Conservative raster of the obstacle cuboids' tops, for screening many placements at once.
+
+    A cell of step x step [m] holds the highest top [m] of the cuboids standing on the floor
+    (bottom at most floor_z [m]) that cover the WHOLE cell, -inf where none does: an object
+    whose footprint contains a point of a cell reaches into such a cuboid whenever its bottom
+    lies below the cell's value. centres, sizes: (N, 3) world frame [m].
+    """
+
+    def __init__(self, centres: np.ndarray, sizes: np.ndarray, step: float = 0.005,
+                 floor_z: float = 0.005) -> None:
+        """Initialise; see the class docstring."""
+        centres = np.asarray(centres, dtype=np.float64).reshape(-1, 3)
+        sizes = np.asarray(sizes, dtype=np.float64).reshape(-1, 3)
+        self.step = float(step)
+        low = centres - sizes / 2
+        high = centres + sizes / 2
+        if len(centres):
+            self.low = low[:, :2].min(axis=0)
+            extent = high[:, :2].max(axis=0) - self.low
+        else:
+            self.low, extent = np.zeros(2), np.zeros(2)
+        self.shape = tuple(int(v) for v in np.ceil(extent / self.step).astype(int) + 1)
+        self.top = np.full(self.shape, -np.inf)
+        for lo, hi in zip(low, high):
+            if lo[2] > floor_z:
+                continue
+            first = np.ceil((lo[:2] - self.low) / self.step - 1e-9).astype(int)
+            last = np.floor((hi[:2] - self.low) / self.step + 1e-9).astype(int)
+            if np.any(last <= first):
+                continue
+            cells = self.top[first[0]:last[0], first[1]:last[1]]
+            np.maximum(cells, hi[2], out=cells)
+
+    def highest(self, points_xy: np.ndarray) -> np.ndarray:
+        """
+        Return (...) the largest cell value under each set of points [m] (-inf: none).
+
+        points_xy: (..., T, 2) world xy [m].
+        """
+        index = np.floor((np.asarray(points_xy) - self.low) / self.step).astype(np.int64)
+        inside = np.all((index >= 0) & (index < np.array(self.shape)), axis=-1)
+        ix = np.clip(index[..., 0], 0, self.shape[0] - 1)
+        iy = np.clip(index[..., 1], 0, self.shape[1] - 1)
+        values = np.where(inside, self.top[ix, iy], -np.inf)
+        return values.max(axis=-1)
+
+
 class CollisionWorld:
     """
     The environment of one scene and the arm, for placement and motion checks.
@@ -263,6 +312,14 @@ class CollisionWorld:
 
     def _base_pose(self, world_T: np.ndarray) -> np.ndarray:
         return self.base_T_world @ np.asarray(world_T, dtype=np.float64)
+
+    def heightmap(self, step: float = 0.005) -> ObstacleHeightmap:
+        """Return the ObstacleHeightmap of this world's standing cuboids (built once)."""
+        key = round(float(step), 9)
+        maps = self.__dict__.setdefault('_heightmaps', {})
+        if key not in maps:
+            maps[key] = ObstacleHeightmap(self.obstacle_centers, self.obstacle_sizes, step)
+        return maps[key]
 
     # -- the grasped object -------------------------------------------------------------------
 

@@ -14,6 +14,17 @@ back-propagates the reward to the root:
   w_stable [stable] + w_objective [object free, stable and improving]) / sum of the weights.
 The search is anytime: it runs until the deadline, a rollout cap, or (optionally) until the best
 placement reaches the objective's upper bound.
+
+Additions to Haustein et al.:
+- batched rollouts: a rollout draws `batch` samples from its leaf at once, runs the cheap
+  vectorised tests on all of them and the exact checks (IK, FCL) on the first that passes;
+- a root prior: at the root, UCB1's exploration term of a region (and the score for opening
+  one) is scaled by sqrt(R p) with p the region's share of the support points, so that many
+  tiny regions do not dilute the tree;
+- a sweep that refutes the search space cell by cell (search_tree.Lattice): while no feasible
+  placement is known, every iteration also screens the next `sweep_chunk` open cells (lowest
+  region first) and checks one survivor exactly. Every check marks its cell; when no cell is
+  left open the search is exhausted and NO_PLACEMENT is proven at that resolution.
 """
 
 from __future__ import annotations
@@ -27,7 +38,7 @@ import numpy as np
 from placing_planner.errors import ConfigError
 from placing_planner.outcome import Recorder, SearchOutcome
 from placing_planner.placement import Evaluation, PlacementEvaluator
-from placing_planner.search_tree import SearchNode, SearchSpace
+from placing_planner.search_tree import Lattice, SearchNode, SearchSpace
 from placing_planner.validation import check_int, check_number
 
 __all__ = ['MctsConfig', 'relaxation_reward', 'run_mcts']
@@ -40,14 +51,16 @@ class MctsConfig:
 
     exploration: c of UCB1 [1] (0.5 as Haustein et al.); *_weight: constraint relaxation
     weights [1]; improvement_tolerance: a better objective must exceed the best by this
-    [objective units]; max_rollouts: stop after this many (0: only the deadline);
+    [objective units]; max_rollouts: stop after this many iterations (0: only the deadline);
     stop_at_bound: stop once the best reaches the objective's upper bound;
     prune_regions: close a region once its objective bound cannot beat the best placement
     (for lowest-first: every region as high as the best one or higher; regions at the overall
     bound stay open for further candidates); an addition to
     Haustein et al., whose reward keeps returning to a solved region (0.75 for a feasible
     placement that does not improve); regions_by_bound: open the regions in order of their
-    objective bound (lowest first) rather than randomly (also an addition).
+    objective bound (lowest first) rather than randomly (also an addition); batch: samples
+    drawn per rollout and screened together [1]; sweep_chunk: open cells screened per sweep
+    step (0: no sweep) [1]; area_prior: weight the root's regions by their point count.
     """
 
     exploration: float = 0.5
@@ -60,6 +73,9 @@ class MctsConfig:
     stop_at_bound: bool = True
     prune_regions: bool = True
     regions_by_bound: bool = True
+    batch: int = 8
+    sweep_chunk: int = 1024
+    area_prior: bool = True
 
     def __post_init__(self) -> None:
         """Validate and normalise the fields."""
@@ -77,6 +93,9 @@ class MctsConfig:
         object.__setattr__(self, 'stop_at_bound', bool(self.stop_at_bound))
         object.__setattr__(self, 'prune_regions', bool(self.prune_regions))
         object.__setattr__(self, 'regions_by_bound', bool(self.regions_by_bound))
+        object.__setattr__(self, 'batch', check_int('batch', self.batch, 1, 4096))
+        object.__setattr__(self, 'sweep_chunk', check_int('sweep_chunk', self.sweep_chunk, 0))
+        object.__setattr__(self, 'area_prior', bool(self.area_prior))
 
 
 def relaxation_reward(evaluation: Evaluation, improved: bool, config: MctsConfig) -> float:
@@ -94,8 +113,12 @@ def relaxation_reward(evaluation: Evaluation, improved: bool, config: MctsConfig
 
 
 def _select(space: SearchSpace, node: SearchNode, c: float,
-            rng: np.random.Generator) -> SearchNode:
-    """Descend by UCB1 / open-a-child scores to an unvisited node or a leaf."""
+            rng: np.random.Generator, prior: np.ndarray | None = None) -> SearchNode:
+    """
+    Descend by UCB1 / open-a-child scores to an unvisited node or a leaf.
+
+    prior: (R,) weights of the regions at the root (mean 1 over them), or None.
+    """
     while node.region < 0 or (node.visits > 0 and not node.leaf):
         children = space.open_children(node)
         can_open = len(children) < space.possible_children(node)
@@ -108,48 +131,124 @@ def _select(space: SearchSpace, node: SearchNode, c: float,
         visits = np.fromiter((child.visits for child in children), float, len(children))
         means = np.fromiter((child.reward for child in children), float,
                             len(children)) / visits
-        uct = means + c * np.sqrt(2.0 * log_visits / visits)
+        scale, open_scale = 1.0, 1.0
+        if prior is not None and node.region < 0:
+            scale = np.sqrt(np.fromiter((prior[child.region] for child in children), float,
+                                        len(children)))
+            open_scale = math.sqrt(space.next_region_weight(node, rng, prior))
+        uct = means + c * scale * np.sqrt(2.0 * log_visits / visits)
         best = int(np.argmax(uct))
-        if can_open and means.mean() + c * math.sqrt(2.0 * log_visits / len(children)) \
-                >= uct[best]:
+        if can_open and means.mean() + c * open_scale * math.sqrt(
+                2.0 * log_visits / len(children)) >= uct[best]:
             node = space.add_child(node, rng)
         else:
             node = children[best]
     return node
 
 
+def _sweep_step(lattice: Lattice, evaluator: PlacementEvaluator, recorder: Recorder,
+                pending: list, chunk: int, rng: np.random.Generator) -> Evaluation | None:
+    """Screen the next chunk of open cells, check one survivor exactly; return its evaluation."""
+    if not pending:
+        region, cells, xs, ys, yaws = lattice.next_open(chunk)
+        if region < 0:
+            return None
+        codes = evaluator.screen(region, xs, ys, yaws)
+        recorder.record_screened(codes)
+        lattice.refute(cells[codes > 0])
+        keep = np.flatnonzero(codes == 0)
+        pending.extend((region, int(cells[i]), float(xs[i]), float(ys[i]), float(yaws[i]))
+                       for i in keep[::-1])
+    while pending:
+        region, cell, x, y, yaw = pending.pop()
+        if lattice.state[cell] != Lattice.OPEN:
+            continue
+        evaluation = evaluator.evaluate(region, x, y, yaw, rng, screen=False)
+        lattice.mark(cell, Lattice.FEASIBLE if evaluation.feasible else Lattice.REFUTED)
+        return evaluation
+    return None
+
+
+def _batch_rollout(space: SearchSpace, leaf: SearchNode, evaluator: PlacementEvaluator,
+                   recorder: Recorder, lattice: Lattice | None, batch: int,
+                   rng: np.random.Generator) -> Evaluation:
+    """Draw batch samples from leaf, screen them, check the first survivor exactly."""
+    samples = [space.sample(leaf, rng) for _ in range(batch)]
+    region = leaf.region
+    xs = np.array([sample[1] for sample in samples])
+    ys = np.array([sample[2] for sample in samples])
+    yaws = np.array([sample[3] for sample in samples])
+    codes = evaluator.screen(region, xs, ys, yaws)
+    survivors = np.flatnonzero(codes == 0)
+    used = int(survivors[0]) + 1 if len(survivors) else batch
+    recorder.record_screened(codes[:used])
+    if lattice is not None:
+        lattice.refute([lattice.index(region, xs[i], ys[i], yaws[i])
+                        for i in range(used - (1 if len(survivors) else 0))])
+    if not len(survivors):
+        last = batch - 1
+        return evaluator.screened_evaluation(region, float(xs[last]), float(ys[last]),
+                                             float(yaws[last]), int(codes[last]))
+    i = int(survivors[0])
+    evaluation = evaluator.evaluate(region, float(xs[i]), float(ys[i]), float(yaws[i]), rng,
+                                    screen=False)
+    if lattice is not None:
+        lattice.mark(lattice.index(region, xs[i], ys[i], yaws[i]),
+                     Lattice.FEASIBLE if evaluation.feasible else Lattice.REFUTED)
+    return evaluation
+
+
 def run_mcts(space: SearchSpace, evaluator: PlacementEvaluator, deadline: float,
              rng: np.random.Generator, config: MctsConfig = MctsConfig(),
-             wanted: int = 1) -> SearchOutcome:
+             wanted: int = 1, lattice: Lattice | None = None) -> SearchOutcome:
     """
     Search until time.perf_counter() reaches deadline [s] (or a stop rule); see module.
 
     wanted: with stop_at_bound, stop only once this many feasible placements reach the bound
-    (so that several candidates can be returned).
+    (so that several candidates can be returned). lattice: the cells to account for (and to
+    sweep, see MctsConfig.sweep_chunk), or None. max_rollouts counts the tree's iterations
+    (each a batch of samples and a sweep step), so a run bounded by it does not depend on the
+    clock; SearchOutcome.rollouts counts every placement checked.
     """
     recorder = Recorder('mcts', config.improvement_tolerance)
     root = space.root
     if not space.region_indices:
-        return recorder.finish('exhausted')
+        return _finish(recorder, 'exhausted', lattice)
     bound = evaluator.objective_bound
     region_bounds = evaluator.region_bounds()
     if config.regions_by_bound:
         space.set_region_priority(region_bounds)
+    prior = None
+    if config.area_prior:
+        counts = np.array([len(r.point_indices) for r in space.regions], dtype=np.float64)
+        open_counts = counts[list(space.region_indices)]
+        prior = counts / max(1e-12, open_counts.mean())
     at_bound = 0
     stopped = 'budget'
+    pending = []
+    iterations = 0
     while True:
         if time.perf_counter() >= deadline:
             break
-        if config.max_rollouts and recorder.outcome.rollouts >= config.max_rollouts:
+        if config.max_rollouts and iterations >= config.max_rollouts:
             stopped = 'rollouts'
             break
-        node = _select(space, root, config.exploration, rng)
+        iterations += 1
+        if lattice is not None and lattice.exhausted():
+            stopped = 'exhausted'
+            break
+        if lattice is not None and config.sweep_chunk and recorder.outcome.best is None:
+            swept = _sweep_step(lattice, evaluator, recorder, pending, config.sweep_chunk, rng)
+            if swept is not None:
+                recorder.record(swept)
+        node = _select(space, root, config.exploration, rng, prior)
         if node.region < 0:
             stopped = 'exhausted'
             break
         leaf = space.random_leaf(node, rng)
-        evaluation = evaluator.evaluate(*space.sample(leaf, rng), rng)
-        improved = recorder.record(evaluation)
+        evaluation = _batch_rollout(space, leaf, evaluator, recorder, lattice, config.batch,
+                                    rng)
+        improved = (recorder.record(evaluation) if not evaluation.screened else False)
         if evaluation.feasible and improved:
             reward = 1.0
         elif node.leaf:
@@ -161,19 +260,32 @@ def run_mcts(space: SearchSpace, evaluator: PlacementEvaluator, deadline: float,
             node.reward += reward
             node = node.parent
         best = recorder.outcome.best
-        if best is None or not evaluation.feasible:
+        if best is None:
             continue
-        if config.stop_at_bound and evaluation.objective >= bound - config.improvement_tolerance:
-            at_bound += 1
+        if best.evaluation.objective >= bound - config.improvement_tolerance and (
+                config.stop_at_bound):
+            at_bound = sum(f.evaluation.objective >= bound - config.improvement_tolerance
+                           for f in recorder.outcome.feasible)
             if at_bound >= wanted:
                 stopped = 'bound'
                 break
-        if improved and config.prune_regions:
+        if config.prune_regions and (improved or evaluation is not None):
             # Regions that cannot improve on the best placement, except those that can reach the
             # overall bound (they may still add candidates once the best is there).
             limit = best.evaluation.objective + config.improvement_tolerance
             useless = (region_bounds <= limit) & (
                 region_bounds < bound - config.improvement_tolerance)
             for region in np.flatnonzero(useless):
-                space.close_region(int(region))
-    return recorder.finish(stopped)
+                if int(region) not in space.closed:
+                    space.close_region(int(region))
+                    if lattice is not None:
+                        lattice.prune(int(region))
+    return _finish(recorder, stopped, lattice)
+
+
+def _finish(recorder: Recorder, stopped: str, lattice: Lattice | None) -> SearchOutcome:
+    outcome = recorder.finish(stopped)
+    if lattice is not None:
+        outcome.coverage = lattice.covered()
+        outcome.cells = lattice.size
+    return outcome

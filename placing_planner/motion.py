@@ -188,22 +188,24 @@ class MotionPlanner:
         return max(config.approach_height, needed)
 
     def descent(self, world: CollisionWorld, placement_q: np.ndarray,
-                rng: np.random.Generator, height: float | None = None
-                ) -> tuple[np.ndarray | None, str]:
+                rng: np.random.Generator, height: float | None = None,
+                ik_config: IkConfig | None = None) -> tuple[np.ndarray | None, str]:
         """
         Return the straight descent onto placement_q: ((W, n) states, '') or (None, reason).
 
-        It starts height [m] (default approach_height) above the placement.
+        It starts height [m] (default approach_height) above the placement; ik_config: IK
+        settings (default: this planner's).
         """
         robot, config = self.robot, self.config
+        base = self.ik_config if ik_config is None else ik_config
         height = config.approach_height if height is None else float(height)
         bottom = robot.tool_pose(placement_q)
         steps = max(1, int(math.ceil(height / config.descent_step)))
         states = [np.asarray(placement_q, dtype=np.float64)]
-        ik = IkConfig(time_limit=max(self.ik_config.time_limit, 0.005),
-                      max_iterations=self.ik_config.max_iterations, restarts=0,
-                      position_tolerance=self.ik_config.position_tolerance,
-                      orientation_tolerance=self.ik_config.orientation_tolerance)
+        ik = IkConfig(time_limit=max(base.time_limit, 0.005),
+                      max_iterations=base.max_iterations, restarts=0,
+                      position_tolerance=base.position_tolerance,
+                      orientation_tolerance=base.orientation_tolerance)
         for step in range(1, steps + 1):
             target = bottom.copy()
             target[2, 3] += height * step / steps
@@ -284,13 +286,15 @@ class MotionPlanner:
     def plan(self, world: CollisionWorld, start: np.ndarray, placement_q: np.ndarray,
              rng: np.random.Generator, deadline: float = math.inf,
              full_shape=None, contact_shape=None, tool_T_object=None,
-             hull=None) -> MotionResult:
+             hull=None, descent_path: np.ndarray | None = None,
+             ik_config: IkConfig | None = None) -> MotionResult:
         """
         Plan from start (n,) to placement_q (n,) [rad] before deadline [perf_counter s].
 
         full_shape / contact_shape: fcl geometry of the held object without / with its contact
         slab cut off, at tool_T_object (4, 4); hull: (V, 3) its vertices in the object frame
-        (sets the descent's height); None plans for the bare arm.
+        (sets the descent's height); None plans for the bare arm. descent_path: (W, n) a
+        descent already checked with the placement (used as it is), or None to compute it.
         """
         config = self.config
         checks_before = world.checks
@@ -303,10 +307,14 @@ class MotionPlanner:
         if hull is not None and tool_T_object is not None:
             world_T_object = self.robot.tool_pose(placement_q) @ tool_T_object
             hull_world = np.asarray(hull) @ world_T_object[:3, :3].T + world_T_object[:3, 3]
-        world.attach(contact_shape if contact_shape is not None else full_shape, tool_T_object)
-        path_down, reason = self.descent(world, placement_q, rng,
-                                         self.descent_height(world, hull_world))
-        world.attach(full_shape, tool_T_object)
+        if descent_path is not None:
+            path_down, reason = np.asarray(descent_path, dtype=np.float64), ''
+        else:
+            world.attach(contact_shape if contact_shape is not None else full_shape,
+                         tool_T_object)
+            path_down, reason = self.descent(world, placement_q, rng,
+                                             self.descent_height(world, hull_world), ik_config)
+            world.attach(full_shape, tool_T_object)
         if path_down is None:
             return MotionResult(False, reason, checks=world.checks - checks_before)
         hit = world.arm_collision(path_down[0], explain=True)

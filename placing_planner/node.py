@@ -156,7 +156,7 @@ class PlannerNode(Node):
             result = self._answer(request_msg)
         except Exception as err:  # noqa: B902 - a request must never stop the node
             self.get_logger().error(f'place request failed: {type(err).__name__}: {err}')
-            result = PlaceResult(PlaceStatus.INVALID_REQUEST,
+            result = PlaceResult(PlaceStatus.INTERNAL_ERROR,
                                  f'internal error: {type(err).__name__}: {err}',
                                  self.cell.world_frame)
         if result.statistics.total_time == 0.0:

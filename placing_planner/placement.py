@@ -3,8 +3,13 @@
 """
 One candidate placement: where object, tool and arm end up; which constraints hold.
 
-The hard constraints are reachability, arm and object collision and support; plus the
-objective.
+The hard constraints are reachability (of the placement and of the approach above it, where
+the straight descent starts), arm and object collision and support; plus the objective.
+
+Checks are staged: cheap vectorised tests first (the tool's reach sphere, a conservative raster
+of the support test, a conservative heightmap of the obstacle cuboids), which only refuse
+placements that the exact checks would refuse too; then IK, FCL and the exact support test;
+then the descent's IK for the few placements that pass everything else.
 
 A placement is sampled as (x, y) of the placement face's centroid, the height of the surface it
 rests on, and the object's yaw about world +z. The grasp (tool_T_object) fixes the rest: the
@@ -45,12 +50,19 @@ class PlacementConfig:
     object_margin: the object must clear obstacles by this at the placement [m] (the motion
     checks keep half of it, so the arm need not touch a wall the placement hugs).
     max_face_tilt: the grasp must hold one of the object's faces this close to level [rad].
+    The face is released above the highest support point under it (at most contact_tolerance
+    above the region), never below any of them.
+    screen: run the cheap vectorised tests before IK and FCL (off: every check is exact).
+    check_approach: a placement is feasible only when the straight descent onto it (from the
+    approach pose above it) has IK and is collision-free.
     """
 
     release_clearance: float = 0.002
     contact_tolerance: float = 0.02
     object_margin: float = 0.005
     max_face_tilt: float = 0.035
+    screen: bool = True
+    check_approach: bool = True
 
     def __post_init__(self) -> None:
         """Validate and normalise the fields."""
@@ -62,6 +74,8 @@ class PlacementConfig:
             'object_margin', self.object_margin, 0.0, 0.05))
         object.__setattr__(self, 'max_face_tilt', check_number(
             'max_face_tilt', self.max_face_tilt, 0.0, 0.5))
+        object.__setattr__(self, 'screen', bool(self.screen))
+        object.__setattr__(self, 'check_approach', bool(self.check_approach))
 
 
 def _rot_z(yaw: float) -> np.ndarray:
@@ -137,6 +151,26 @@ class PlacementProblem:
         out[:3, 3] = target - _rot_z(yaw) @ self._face_centroid0
         return out
 
+    def batch_geometry(self, x: np.ndarray, y: np.ndarray, surface_z: float,
+                       yaw: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """
+        Return the face (N, K, 3) and the tool positions (N, 3) of N placements at surface_z.
+
+        x, y, yaw: (N,) [m, rad]; the same poses as object_pose, vectorised.
+        """
+        c, s = np.cos(yaw), np.sin(yaw)
+        rot = np.zeros((len(yaw), 3, 3))
+        rot[:, 0, 0], rot[:, 0, 1], rot[:, 1, 0], rot[:, 1, 1] = c, -s, s, c
+        rot[:, 2, 2] = 1.0
+        target = np.stack([x, y, np.full(len(x), surface_z + self.config.release_clearance)],
+                          axis=1)
+        translation = target - rot @ self._face_centroid0
+        face0 = self.face.vertices @ self.rotation0.T
+        faces = np.einsum('nij,kj->nki', rot, face0) + translation[:, None, :]
+        tool0 = self.rotation0 @ self.object_T_tool[:3, 3]
+        tools = rot @ tool0 + translation
+        return faces, tools
+
     def tool_pose(self, world_T_object: np.ndarray) -> np.ndarray:
         """Return world_T_tool (4, 4) holding the object at world_T_object."""
         return world_T_object @ self.object_T_tool
@@ -158,7 +192,10 @@ class Evaluation:
     region_index: index into Scene.regions; yaw [rad]; world_T_object: (4, 4);
     reachable: IK found q (n,) [rad] (empty otherwise); arm_free, object_free, stable: the
     hard constraints (False when not evaluated); objective: xi (higher is better);
-    bottom_z: height of the bottom face [m]; reason: first failed constraint or ''.
+    bottom_z: height of the bottom face [m]; reason: first failed constraint or '';
+    approach_free: the descent onto it has IK and is free (True when not checked);
+    descent: (W, n) its states from the approach pose down to q, or None;
+    screened: which cheap test refused it ('' when it passed or was not screened).
     """
 
     region_index: int
@@ -172,23 +209,32 @@ class Evaluation:
     objective: float = -math.inf
     bottom_z: float = math.nan
     reason: str = ''
+    approach_free: bool = True
+    descent: np.ndarray | None = None
+    screened: str = ''
 
     @property
     def feasible(self) -> bool:
         """All hard constraints hold."""
-        return self.reachable and self.arm_free and self.object_free and self.stable
+        return (self.reachable and self.arm_free and self.object_free and self.stable
+                and self.approach_free)
 
 
 class PlacementEvaluator:
     """
     Checks placements of one problem in one scene; counts what it ran.
 
-    regions: the scene's regions (tuple of Region); seed: IK seed configuration (n,) [rad].
+    regions: the scene's regions (tuple of Region); seed: IK seed configuration (n,) [rad];
+    approach: None, or a callable (q (n,), world_T_object (4, 4), rng) -> ((W, n) descent or
+    None, reason) run on placements that pass every other check (see PlacementConfig).
     """
+
+    SCREEN_REASONS = ('out of reach', 'no support', 'obstacle')
 
     def __init__(self, robot: RobotModel, world: CollisionWorld, support: SupportChecker,
                  problem: PlacementProblem, objective: Objective, regions: tuple,
-                 ik_config: IkConfig = IkConfig(), seed: np.ndarray | None = None) -> None:
+                 ik_config: IkConfig = IkConfig(), seed: np.ndarray | None = None,
+                 approach=None) -> None:
         """Initialise; see the class docstring."""
         self.robot = robot
         self.world = world
@@ -198,9 +244,32 @@ class PlacementEvaluator:
         self.regions = tuple(regions)
         self.ik_config = ik_config
         self.seed = robot.preplace if seed is None else np.asarray(seed, dtype=np.float64)
+        self.approach = approach if problem.config.check_approach else None
         self.ik_calls = 0
         self.object_checks = 0
         self.evaluations = 0
+        self.screened = 0
+        self.approach_checks = 0
+        self._masks = {}
+        self._heightmap = world.heightmap() if problem.config.screen else None
+        config = problem.config
+        # The exact check cuts the object at release + contact_tolerance; the release lies at
+        # most contact_tolerance above the region: a cuboid top above this always collides.
+        self._screen_cut = config.release_clearance + 2 * config.contact_tolerance + 1e-3
+        from placing_planner.support import edge_points
+        rim = edge_points(problem.face.vertices, 0.02)
+        centre = problem.face.vertices.mean(axis=0)
+        # Object-frame points inside the face: its rim pulled in by 0.1 mm, two rings further
+        # in, and the centroid.
+        self._inner = np.vstack([rim + t * (centre - rim) for t in (1e-4 / max(
+            1e-9, float(np.max(np.linalg.norm(rim - centre, axis=1)))), 1 / 3, 2 / 3)]
+            + [centre[None]])
+        # The same in the world at yaw 0 relative to the face's centroid (xy): the support
+        # test points (vertices and edge points) and the points inside.
+        centroid0 = (centre @ problem.rotation0.T)[:2]
+        self._tests0 = (edge_points(problem.face.vertices, support.config.edge_spacing)
+                        @ problem.rotation0.T)[:, :2] - centroid0
+        self._inner0 = (self._inner @ problem.rotation0.T)[:, :2] - centroid0
         world.attach(problem.full_shape, problem.tool_T_object)
         heights = [r.height for r in self.regions]
         lowest = (min(heights) if heights else 0.0) + problem.config.release_clearance
@@ -212,16 +281,101 @@ class PlacementEvaluator:
         return np.array([self.objective.upper_bound(r.height + clearance)
                          for r in self.regions])
 
+    def _mask(self, region_index: int):
+        mask = self._masks.get(region_index)
+        if mask is None:
+            region = self.regions[region_index]
+            ids = np.asarray(region.point_indices, dtype=np.int64)
+            xy = self.support.points[ids, :2] if len(ids) and len(self.support.points) > \
+                ids.max() else np.zeros((0, 2))
+            reach = float(np.max(np.linalg.norm(self.problem.model.hull[:, :2], axis=1))) + \
+                self.support.config.radius + 0.02
+            if len(xy):
+                low, high = xy.min(axis=0) - reach, xy.max(axis=0) + reach
+            else:
+                low = high = np.zeros(2)
+            from placing_planner.support import SupportMask
+            mask = SupportMask(self.support, region.height, low, high)
+            self._masks[region_index] = mask
+        return mask
+
+    def screen(self, region_index: int, x: np.ndarray, y: np.ndarray, yaw: np.ndarray
+               ) -> np.ndarray:
+        """
+        Return (N,) int codes of the cheap tests for N placements on one region.
+
+        x, y, yaw: (N,) [m, rad]. 0: passed (the exact checks decide), else 1 + the index in
+        SCREEN_REASONS of the first cheap test that certainly fails (the exact check would
+        refuse it too).
+        """
+        x, y, yaw = (np.asarray(v, dtype=np.float64).reshape(-1) for v in (x, y, yaw))
+        codes = np.zeros(len(x), dtype=np.int64)
+        if not self.problem.config.screen or not len(x):
+            return codes
+        self.screened += len(x)
+        problem, robot = self.problem, self.robot
+        height = self.regions[region_index].height
+        faces, tools = problem.batch_geometry(x, y, height, yaw)
+        base = tools @ self.world.base_T_world[:3, :3].T + self.world.base_T_world[:3, 3]
+        offset = base - robot.reach_centre
+        far = np.einsum('ni,ni->n', offset, offset) > robot.reach_radius ** 2
+        codes[far] = 1
+        c, s = np.cos(yaw)[:, None], np.sin(yaw)[:, None]
+        centres = faces[:, :, :2].mean(axis=1)
+        mask = self._mask(region_index)
+        vertices = len(self.problem.face.vertices)
+        # Stages on shrinking subsets: the vertices, the edge points, the obstacle heightmap.
+        for points, code in ((self._tests0[:vertices], 2), (self._tests0[vertices:], 2),
+                             (self._inner0, 3)):
+            alive = np.flatnonzero(codes == 0)
+            if not len(alive) or not len(points):
+                continue
+            ca, sa = c[alive], s[alive]
+            where = np.stack([ca * points[:, 0] - sa * points[:, 1] + centres[alive, 0:1],
+                              sa * points[:, 0] + ca * points[:, 1] + centres[alive, 1:2]],
+                             axis=-1)
+            if code == 2:
+                bad = ~mask.may_pass(where)
+            elif self._heightmap is not None:
+                bad = self._heightmap.highest(where) > height + self._screen_cut
+            else:
+                continue
+            codes[alive[bad]] = code
+        return codes
+
+    def screened_evaluation(self, region_index: int, x: float, y: float, yaw: float,
+                            code: int) -> Evaluation:
+        """Return the Evaluation of a placement the cheap tests refused (code from screen)."""
+        pose = self.problem.object_pose(x, y, self.regions[region_index].height, yaw)
+        what = self.SCREEN_REASONS[code - 1]
+        return Evaluation(region_index, yaw, pose, code != 1, arm_free=False,
+                          object_free=code != 3, stable=False,
+                          objective=-math.inf, reason=f'screened: {what}', screened=what)
+
     def evaluate(self, region_index: int, x: float, y: float, yaw: float,
-                 rng: np.random.Generator) -> Evaluation:
-        """Check the placement on region region_index at (x, y) [m], yaw [rad]."""
+                 rng: np.random.Generator, screen: bool = True) -> Evaluation:
+        """
+        Check the placement on region region_index at (x, y) [m], yaw [rad].
+
+        screen: run the cheap tests first (when configured).
+        """
         if not 0 <= region_index < len(self.regions):
             raise InputError(f'region index {region_index} out of range')
+        if screen and self.problem.config.screen:
+            code = int(self.screen(region_index, [x], [y], [yaw])[0])
+            if code:
+                return self.screened_evaluation(region_index, x, y, yaw, code)
         self.evaluations += 1
         problem = self.problem
         height = self.regions[region_index].height
         pose = problem.object_pose(x, y, height, yaw)
         footprint = problem.footprint(pose)
+        # Release above the highest support point under the footprint.
+        release = self.support.release_height(footprint[:, :2], height,
+                                              problem.config.contact_tolerance)
+        if release > height:
+            pose = problem.object_pose(x, y, release, yaw)
+            footprint = problem.footprint(pose)
         bottom = float(footprint[:, 2].min())
         objective = self.objective.value(footprint, bottom)
         self.ik_calls += 1
@@ -239,8 +393,16 @@ class PlacementEvaluator:
         reasons = [text for text, bad in ((arm_hit, bool(arm_hit)),
                                           ('the object hits the scene', not object_free),
                                           (support.reason, not support.stable)) if bad]
+        approach_free, descent = True, None
+        if not reasons and self.approach is not None:
+            self.approach_checks += 1
+            descent, why = self.approach(solution.q, pose, rng)
+            approach_free = descent is not None
+            if not approach_free:
+                reasons.append(f'approach: {why}')
         return Evaluation(region_index, yaw, pose, True, solution.q, not arm_hit, object_free,
-                          support.stable, objective, bottom, '; '.join(reasons))
+                          support.stable, objective, bottom, '; '.join(reasons),
+                          approach_free, descent)
 
     @property
     def collision_checks(self) -> int:

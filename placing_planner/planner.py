@@ -6,9 +6,20 @@ The placement planner: a Scene and a PlaceRequest -> a PlaceResult.
 1. Validate the request (object by catalog name or box size, grasp, budget, candidates).
 2. Build (once per scene) the collision world and the support cloud's KD-tree.
 3. Search placements until the search's share of the budget is spent (Monte Carlo tree search
-   by default; uniform random sampling or an exhaustive grid for benchmarks).
+   by default; uniform random sampling, an exhaustive grid or the fine lattice for benchmarks).
+   Deadline mode (rollout_budget 0) is anytime: it returns the best placement found when the
+   budget runs out, so the answer may change with the machine's load. Rollout mode
+   (rollout_budget > 0) stops after that many checked placements and never looks at the clock
+   during the search (IK is bounded by iterations only): the same seed, scene and request give
+   the same placements and status.
 4. Rank the distinct feasible placements; plan the arm motion to the best one, falling back to
    the next ones when no motion is found.
+
+Endings: NO_PLACEMENT only when the search refuted every cell of its lattice (every region x
+cell_step grid cell x yaw cell) or pruned it by the objective bound; a search stopped earlier
+answers TIMEOUT with the share of the cells it searched. A feasible placement's approach and
+descent are checked with it, so NO_MOTION means that the transit planner (OMPL) found no path.
+An unexpected exception or a scene in another frame answers INTERNAL_ERROR.
 """
 
 from __future__ import annotations
@@ -24,7 +35,7 @@ from placing_common.geometry import Pose
 from placing_common.place import (JointTrajectory, PlacementCandidate, PlaceRequest,
                                   PlaceResult, PlaceStatus, PlanningStatistics)
 from placing_common.scene import Scene
-from placing_planner.baselines import GridConfig, run_grid, run_random
+from placing_planner.baselines import GridConfig, run_fine, run_grid, run_random
 from placing_planner.catalog import DEFAULT_CATALOG_FILE, load_catalog
 from placing_planner.collision import ArmShapes, CollisionConfig, CollisionWorld
 from placing_planner.errors import ConfigError, InputError
@@ -35,7 +46,7 @@ from placing_planner.objective import make_objective, ObjectiveConfig
 from placing_planner.outcome import SearchOutcome
 from placing_planner.placement import PlacementConfig, PlacementEvaluator, PlacementProblem
 from placing_planner.robot import IkConfig, RobotConfig, RobotModel
-from placing_planner.search_tree import SearchSpace, SearchTreeConfig
+from placing_planner.search_tree import Lattice, SearchSpace, SearchTreeConfig
 from placing_planner.support import SupportChecker, SupportConfig
 from placing_planner.timing import TimingConfig
 from placing_planner.validation import check_int, check_number, config_from_mapping
@@ -44,7 +55,7 @@ import yaml
 __all__ = ['PlannerConfig', 'PlacementPlanner', 'load_planner_config', 'METHODS',
            'DEFAULT_PLANNER_FILE', 'MAX_TIME_BUDGET', 'MAX_CANDIDATES']
 
-METHODS = ('mcts', 'random', 'grid')
+METHODS = ('mcts', 'random', 'grid', 'fine')
 MAX_TIME_BUDGET = 600.0
 MAX_CANDIDATES = 100
 DEFAULT_PLANNER_FILE = pathlib.Path(__file__).resolve().parents[1] / 'config' / 'planner.yaml'
@@ -62,9 +73,10 @@ class PlannerConfig:
     method: one of METHODS; motion_fraction: share of a request's budget kept for motion
     planning [1], at most max_motion_time [s]; max_motion_attempts: candidates tried for a
     motion [1]; candidate_separation: two candidates on one region must be this far apart [m];
-    default_mass: mass of a box given by its size [kg]; conclusive_rollouts: a search that
-    checked this many placements without a feasible one answers NO_PLACEMENT, one stopped by
-    the budget before that TIMEOUT (a sampling search cannot prove that nothing fits) [1];
+    default_mass: mass of a box given by its size [kg]; rollout_budget: 0 for deadline mode
+    (anytime), else the search checks this many placements whatever the clock says and the
+    answer is deterministic for a seed [1]; deterministic_ik_time: IK's time limit in rollout
+    mode, high enough that only its iteration count binds [s];
     catalog: objects file ('' = the package's config/objects.yaml).
     """
 
@@ -84,7 +96,8 @@ class PlannerConfig:
     max_motion_attempts: int = 3
     candidate_separation: float = 0.02
     default_mass: float = 1.0
-    conclusive_rollouts: int = 200
+    rollout_budget: int = 0
+    deterministic_ik_time: float = 1.0
     catalog: str = ''
 
     def __post_init__(self) -> None:
@@ -101,8 +114,10 @@ class PlannerConfig:
             'candidate_separation', self.candidate_separation, 0.0, 1.0))
         object.__setattr__(self, 'default_mass', check_number(
             'default_mass', self.default_mass, 0.0, 1000.0, low_open=True))
-        object.__setattr__(self, 'conclusive_rollouts',
-                           check_int('conclusive_rollouts', self.conclusive_rollouts, 0))
+        object.__setattr__(self, 'rollout_budget',
+                           check_int('rollout_budget', self.rollout_budget, 0))
+        object.__setattr__(self, 'deterministic_ik_time', check_number(
+            'deterministic_ik_time', self.deterministic_ik_time, 0.0, 60.0, low_open=True))
 
     @classmethod
     def from_mapping(cls, data: dict | None) -> PlannerConfig:
@@ -215,13 +230,31 @@ class PlacementPlanner:
     # -- planning -----------------------------------------------------------------------------
 
     def plan(self, scene: Scene, request: PlaceRequest, rng: np.random.Generator) -> PlaceResult:
-        """Answer one request for scene; never raises for bad requests (INVALID_REQUEST)."""
+        """
+        Answer one request for scene; never raises.
+
+        Bad requests get INVALID_REQUEST, a fault of the planner (an exception, a scene in
+        another frame) INTERNAL_ERROR.
+        """
         started = time.perf_counter()
+        frame = self.cell.world_frame
+        stamp = getattr(scene, 'stamp_ns', 0)
+        if scene.frame_id and scene.frame_id != frame:
+            return PlaceResult(PlaceStatus.INTERNAL_ERROR, f'frame mismatch: the scene is in '
+                               f'frame {scene.frame_id!r}, the planner works in {frame!r} '
+                               '(perception and planner disagree on the world frame)',
+                               frame, stamp)
+        try:
+            return self._plan(scene, request, rng, started)
+        except Exception as err:  # noqa: B902 - any fault gets its own status, not a crash
+            return PlaceResult(PlaceStatus.INTERNAL_ERROR,
+                               f'internal error: {type(err).__name__}: {err}', frame, stamp,
+                               statistics=PlanningStatistics(total_time=_since(started)))
+
+    def _plan(self, scene: Scene, request: PlaceRequest, rng: np.random.Generator,
+              started: float) -> PlaceResult:
         stamp = scene.stamp_ns
         frame = self.cell.world_frame
-        if scene.frame_id and scene.frame_id != frame:
-            return PlaceResult(PlaceStatus.NO_SCENE, f'the scene is in frame {scene.frame_id!r}, '
-                               f'the planner works in {frame!r}', frame, stamp)
         data = self.scene_data(scene)
         try:
             problem, wanted = self._validate(request, data.world)
@@ -243,25 +276,30 @@ class PlacementPlanner:
                                statistics=PlanningStatistics(total_time=_since(started)))
         checks_before = data.world.checks
         support_before = data.support.checks
-        outcome, evaluator = self.search(scene, problem, rng, deadline - motion_reserve,
-                                         wanted=wanted)
+        search_deadline = (math.inf if self.config.rollout_budget
+                           else deadline - motion_reserve)
+        outcome, evaluator = self.search(scene, problem, rng, search_deadline, wanted=wanted)
         search_time = outcome.elapsed
         ranked = self.rank(outcome.feasible)
-        counts = {'rollouts': outcome.rollouts, 'ik_calls': evaluator.ik_calls,
+        counts = {'rollouts': outcome.rollouts,
+                  'ik_calls': evaluator.ik_calls + evaluator.approach_checks,
                   'support_checks': data.support.checks - support_before,
                   'feasible_placements': len(outcome.feasible)}
         if not ranked:
             stats = PlanningStatistics(search_time=search_time, total_time=_since(started),
                                        collision_checks=data.world.checks - checks_before,
                                        **counts)
-            conclusive = (outcome.stopped != 'budget'
-                          or outcome.rollouts >= self.config.conclusive_rollouts)
-            if conclusive:
+            if outcome.stopped == 'exhausted':
                 return PlaceResult(PlaceStatus.NO_PLACEMENT,
-                                   f'no feasible placement: {outcome.summary()}', frame, stamp,
+                                   'no feasible placement: every cell of the search space was '
+                                   f'refuted; {outcome.summary()}', frame, stamp,
                                    statistics=stats)
-            return PlaceResult(PlaceStatus.TIMEOUT, 'the budget ran out before a feasible '
-                               f'placement was found: {outcome.summary()}', frame, stamp,
+            share = (f'{100 * outcome.coverage:.1f} % of the search space searched'
+                     if outcome.coverage >= 0 else 'the search space was not searched through')
+            limit = ('the rollout budget ran out' if outcome.stopped == 'rollouts'
+                     else 'the budget ran out')
+            return PlaceResult(PlaceStatus.TIMEOUT, f'{limit} before a feasible placement was '
+                               f'found ({share}): {outcome.summary()}', frame, stamp,
                                statistics=stats)
         motion_began = time.perf_counter()
         chosen, trajectory, reasons, timed_out = None, JointTrajectory(), [], False
@@ -272,9 +310,11 @@ class PlacementPlanner:
                 break
             tried.add(index)
             result = self.motion.plan(
-                data.world, self.robot.preplace, found.evaluation.q, rng, deadline,
+                data.world, self.robot.preplace, found.evaluation.q, rng,
+                math.inf if self.config.rollout_budget else deadline,
                 problem.full_shape, problem.descent_shape, problem.tool_T_object,
-                problem.model.hull)
+                problem.model.hull, descent_path=found.evaluation.descent,
+                ik_config=self._ik_config())
             if result.success:
                 chosen, trajectory = index, result.trajectory
                 break
@@ -312,20 +352,53 @@ class PlacementPlanner:
         data = self.scene_data(scene)
         objective = make_objective(self.config.objective, data.world.obstacle_centers,
                                    data.world.obstacle_sizes, self.cell.container)
+        ik_config = self._ik_config()
         evaluator = PlacementEvaluator(self.robot, data.world, data.support, problem, objective,
-                                       scene.regions, self.config.ik)
+                                       scene.regions, ik_config,
+                                       approach=self._approach(data.world, problem, ik_config))
         method = method or self.config.method
         tolerance = self.config.mcts.improvement_tolerance
+        tree = self.config.tree
+        rollouts = self.config.rollout_budget or self.config.mcts.max_rollouts
         if method == 'random':
             outcome = run_random(scene.regions, scene.support_points, evaluator, deadline, rng,
-                                 self.config.mcts.max_rollouts, tolerance)
+                                 rollouts, tolerance)
         elif method == 'grid':
             outcome = run_grid(scene.regions, scene.support_points, evaluator, rng,
                                self.config.grid, deadline, tolerance)
+        elif method == 'fine':
+            lattice = Lattice(scene.regions, scene.support_points, tree.cell_step,
+                              tree.cell_yaws, rng, evaluator.region_bounds())
+            outcome = run_fine(lattice, evaluator, rng, deadline, tolerance)
         else:
-            space = SearchSpace(scene.regions, scene.support_points, self.config.tree)
-            outcome = run_mcts(space, evaluator, deadline, rng, self.config.mcts, wanted)
+            space = SearchSpace(scene.regions, scene.support_points, tree)
+            lattice = Lattice(scene.regions, scene.support_points, tree.cell_step,
+                              tree.cell_yaws, rng, _sweep_priority(evaluator, scene.regions))
+            outcome = run_mcts(space, evaluator, deadline, rng,
+                               replace(self.config.mcts, max_rollouts=rollouts), wanted,
+                               lattice)
         return outcome, evaluator
+
+    def _ik_config(self) -> IkConfig:
+        """IK settings of the current mode (rollout mode: bounded by iterations only)."""
+        if self.config.rollout_budget:
+            return replace(self.config.ik, time_limit=self.config.deterministic_ik_time)
+        return self.config.ik
+
+    def _approach(self, world: CollisionWorld, problem: PlacementProblem, ik_config: IkConfig):
+        """Return the evaluator's approach check: the straight descent onto a placement."""
+        motion = self.motion
+
+        def approach(q: np.ndarray, world_T_object: np.ndarray, rng: np.random.Generator):
+            hull = problem.model.hull @ world_T_object[:3, :3].T + world_T_object[:3, 3]
+            world.attach(problem.descent_shape, problem.tool_T_object)
+            try:
+                return motion.descent(world, q, rng, motion.descent_height(world, hull),
+                                      ik_config)
+            finally:
+                world.attach(problem.full_shape, problem.tool_T_object)
+
+        return approach
 
     def rank(self, feasible: list) -> list:
         """
@@ -378,6 +451,12 @@ class PlacementPlanner:
         other.config = replace(self.config, **changes)
         other._scene_data = self._scene_data
         return other
+
+
+def _sweep_priority(evaluator: PlacementEvaluator, regions: tuple) -> np.ndarray:
+    """Sweep order of the regions: highest objective bound first, then most points."""
+    counts = np.array([len(r.point_indices) for r in regions], dtype=np.float64)
+    return evaluator.region_bounds() + 1e-9 * counts / max(1.0, counts.max())
 
 
 def _since(start: float) -> float:

@@ -20,7 +20,7 @@ import numpy as np
 
 from placing_planner.validation import check_int, check_number
 
-__all__ = ['SearchTreeConfig', 'SearchNode', 'SearchSpace']
+__all__ = ['SearchTreeConfig', 'SearchNode', 'SearchSpace', 'Lattice']
 
 
 @dataclass(frozen=True)
@@ -33,7 +33,10 @@ class SearchTreeConfig:
     position_resolution: a node whose points span at most this along both axes is a leaf [m];
     min_points: a node with fewer points is a leaf [1];
     position_jitter: a sample is a random point of its leaf moved uniformly within this radius,
-    about half the cloud's spacing, so samples are not tied to the pixel grid [m].
+    about half the cloud's spacing, so samples are not tied to the pixel grid [m];
+    cell_step [m], cell_yaws [1]: the resolution at which the search accounts for what it has
+    refuted (Lattice): a cell is cell_step x cell_step of the world grid holding points of a
+    region, times 2 pi / cell_yaws of yaw; NO_PLACEMENT needs every cell refuted.
     """
 
     yaw_splits: int = 4
@@ -41,6 +44,8 @@ class SearchTreeConfig:
     position_resolution: float = 0.02
     min_points: int = 4
     position_jitter: float = 0.003
+    cell_step: float = 0.01
+    cell_yaws: int = 32
 
     def __post_init__(self) -> None:
         """Validate and normalise the fields."""
@@ -52,6 +57,9 @@ class SearchTreeConfig:
         object.__setattr__(self, 'min_points', check_int('min_points', self.min_points, 1))
         object.__setattr__(self, 'position_jitter', check_number(
             'position_jitter', self.position_jitter, 0.0, 0.05))
+        object.__setattr__(self, 'cell_step', check_number('cell_step', self.cell_step, 0.0,
+                                                           0.5, low_open=True))
+        object.__setattr__(self, 'cell_yaws', check_int('cell_yaws', self.cell_yaws, 1, 4096))
 
 
 class _Cell:
@@ -204,8 +212,7 @@ class SearchSpace:
             return [child for child in node.children if child.region not in self.closed]
         return node.children
 
-    def add_child(self, node: SearchNode, rng: np.random.Generator) -> SearchNode:
-        """Attach node's next untried child (random order) and return it."""
+    def _untried(self, node: SearchNode, rng: np.random.Generator) -> list:
         if node.untried is None:
             keys = self.child_keys(node)
             order = rng.permutation(len(keys))
@@ -213,7 +220,19 @@ class SearchSpace:
                 # Most promising region last (popped first); ties keep the random order.
                 order = sorted(order, key=lambda i: self.region_priority[keys[i]])
             node.untried = [keys[i] for i in order]
-        key = node.untried.pop()
+        return node.untried
+
+    def next_region_weight(self, root: SearchNode, rng: np.random.Generator,
+                           weights: np.ndarray) -> float:
+        """Return weights[r] of the region the root would open next (0 when none is left)."""
+        untried = self._untried(root, rng)
+        while untried and untried[-1] in self.closed:
+            untried.pop()
+        return float(weights[untried[-1]]) if untried else 0.0
+
+    def add_child(self, node: SearchNode, rng: np.random.Generator) -> SearchNode:
+        """Attach node's next untried child (random order) and return it."""
+        key = self._untried(node, rng).pop()
         while node.region < 0 and key in self.closed:
             key = node.untried.pop()
         child = self.make_child(node, key)
@@ -254,3 +273,105 @@ def _axes(region, points: np.ndarray) -> np.ndarray:
     xy = points[ids, :2] - points[ids, :2].mean(axis=0)
     _, vectors = np.linalg.eigh(xy.T @ xy)
     return vectors[:, ::-1].T
+
+
+class Lattice:
+    """
+    The search space's cells: (region, world grid cell of step [m], yaw cell of 2 pi / yaws).
+
+    A region holds the grid cells that contain at least one of its points (support_points
+    (P, 3), world frame). Each cell is OPEN until a check inside it refutes it (REFUTED), finds
+    a feasible placement (FEASIBLE), or its region is pruned by the objective bound (PRUNED).
+    The sweep order visits regions in decreasing priority, the cells of a region in a random
+    order drawn from rng.
+    """
+
+    OPEN, REFUTED, FEASIBLE, PRUNED = 0, 1, 2, 3
+
+    def __init__(self, regions: tuple, support_points: np.ndarray, step: float, yaws: int,
+                 rng: np.random.Generator, priority=None) -> None:
+        """Initialise; see the class docstring."""
+        points = np.asarray(support_points, dtype=np.float64)
+        self.step, self.yaws = float(step), int(yaws)
+        self._maps, self._centres, offsets = [], [], [0]
+        for region in regions:
+            ids = np.asarray(region.point_indices, dtype=np.int64)
+            cells = (np.unique(np.floor(points[ids, :2] / self.step).astype(np.int64), axis=0)
+                     if len(ids) else np.zeros((0, 2), np.int64))
+            self._maps.append({(int(a), int(b)): i for i, (a, b) in enumerate(cells)})
+            self._centres.append((cells + 0.5) * self.step)
+            offsets.append(offsets[-1] + len(cells) * self.yaws)
+        self.offsets = np.asarray(offsets)
+        self.state = np.zeros(int(self.offsets[-1]), dtype=np.int8)
+        order = list(range(len(regions)))
+        if priority is not None:
+            priority = np.asarray(priority, dtype=np.float64)
+            order.sort(key=lambda r: -priority[r])
+        self._queue = [(r, rng.permutation(int(self.offsets[r + 1] - self.offsets[r])))
+                       for r in order if self.offsets[r + 1] > self.offsets[r]]
+        self._cursor = 0
+
+    @property
+    def size(self) -> int:
+        """Number of cells."""
+        return len(self.state)
+
+    def index(self, region: int, x: float, y: float, yaw: float) -> int:
+        """Return the cell of a placement, or -1 when (x, y) lies in none of region's cells."""
+        key = (int(math.floor(x / self.step)), int(math.floor(y / self.step)))
+        local = self._maps[region].get(key)
+        if local is None:
+            return -1
+        part = int((yaw + math.pi) / (2 * math.pi) * self.yaws) % self.yaws
+        return int(self.offsets[region] + local * self.yaws + part)
+
+    def mark(self, index: int, state: int) -> None:
+        """Set an OPEN cell's state (a FEASIBLE cell stays FEASIBLE)."""
+        if index >= 0 and self.state[index] in (self.OPEN, self.REFUTED):
+            if self.state[index] == self.OPEN or state == self.FEASIBLE:
+                self.state[index] = state
+
+    def refute(self, cells: np.ndarray) -> None:
+        """Mark the OPEN ones of cells (M,) REFUTED."""
+        cells = np.asarray(cells, dtype=np.int64)
+        cells = cells[cells >= 0]
+        states = self.state[cells]
+        self.state[cells[states == self.OPEN]] = self.REFUTED
+
+    def prune(self, region: int) -> None:
+        """Mark the OPEN cells of region PRUNED."""
+        cells = self.state[self.offsets[region]:self.offsets[region + 1]]
+        cells[cells == self.OPEN] = self.PRUNED
+
+    def covered(self) -> float:
+        """Share of cells no longer OPEN [1] (1 for an empty lattice)."""
+        return 1.0 - float(np.count_nonzero(self.state == self.OPEN)) / max(1, self.size)
+
+    def exhausted(self) -> bool:
+        """Return True when no cell is OPEN."""
+        return not np.any(self.state == self.OPEN)
+
+    def next_open(self, count: int) -> tuple:
+        """
+        Return up to count OPEN cells in sweep order: (region, cells (M,), x, y, yaw (M,)).
+
+        All from one region (the next one with OPEN cells); region -1 when none is left.
+        x, y: the cells' centres [m]; yaw: the yaw cells' centres [rad].
+        """
+        while self._queue:
+            region, order = self._queue[0]
+            base = int(self.offsets[region])
+            cells = base + order[self._cursor:]
+            cells = cells[self.state[cells] == self.OPEN][:count]
+            if len(cells):
+                position = np.flatnonzero(order == cells[-1] - base)[0]
+                self._cursor = int(position) + 1
+                local = (cells - base) // self.yaws
+                part = (cells - base) % self.yaws
+                centres = self._centres[region][local]
+                yaw = -math.pi + (part + 0.5) * 2 * math.pi / self.yaws
+                return region, cells, centres[:, 0], centres[:, 1], yaw
+            self._queue.pop(0)
+            self._cursor = 0
+        empty = np.zeros(0)
+        return -1, empty.astype(np.int64), empty, empty, empty

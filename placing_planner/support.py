@@ -15,18 +15,31 @@ quarter of that (3-8), one past an edge by more than r none. n = 3 keeps corner 
 refuses an overhang beyond about r; a lone flying pixel (which the temporal filter mostly removes)
 cannot carry a vertex. r = 15 mm is below the 2.5 cm radius of the can tops of thesis 4.1.2, so
 a vertex between two cans still finds their tops.
+
+Overhang: a vertex test alone lets a long edge hang over a gap or a curved side between two
+supported corners. Points every edge_spacing along each edge of the face get the same test as
+the vertices, which bounds the overhang at every edge to about r.
+
+Release height: the object is let go above the highest support point under its footprint (not
+the region's mean height), so that bumps of the surface never start inside the object.
+
+Screening (SupportMask): a conservative raster of the vertex test for many candidates at once:
+the points within r in height of the face are binned on a 5 mm grid and counted over a disk of
+r + 1.5 grid diagonals around each node, so a test point whose nearest node counts fewer than n
+certainly fails the exact test.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from placing_planner.errors import InputError
 from placing_planner.validation import check_int, check_number
+from scipy.signal import fftconvolve
 from scipy.spatial import cKDTree, ConvexHull, QhullError
 
-__all__ = ['SupportConfig', 'SupportResult', 'SupportChecker']
+__all__ = ['SupportConfig', 'SupportResult', 'SupportChecker', 'SupportMask', 'edge_points']
 
 
 @dataclass(frozen=True)
@@ -37,13 +50,17 @@ class SupportConfig:
     radius: r around each face vertex [m]; min_points: n within it [1];
     com_margin: the centre of mass must lie this far inside the support polygon [m] (1 cm as
     Haustein et al.); band: support points count for the polygon within this height of the
-    face plane [m] (0: use radius).
+    face plane [m] (0: use radius); edge_spacing: test points along every edge of the face at
+    most this far apart get the vertex test, bounding the overhang at each edge [m] (0: the
+    vertices only); mask_step: grid step of the screening raster [m].
     """
 
     radius: float = 0.015
     min_points: int = 3
     com_margin: float = 0.01
     band: float = 0.0
+    edge_spacing: float = 0.015
+    mask_step: float = 0.005
 
     def __post_init__(self) -> None:
         """Validate and normalise the fields."""
@@ -53,6 +70,10 @@ class SupportConfig:
         object.__setattr__(self, 'com_margin',
                            check_number('com_margin', self.com_margin, 0.0, 0.2))
         object.__setattr__(self, 'band', check_number('band', self.band, 0.0, 0.2))
+        object.__setattr__(self, 'edge_spacing',
+                           check_number('edge_spacing', self.edge_spacing, 0.0, 1.0))
+        object.__setattr__(self, 'mask_step', check_number('mask_step', self.mask_step, 0.0,
+                                                           0.05, low_open=True))
 
 
 @dataclass(frozen=True, eq=False)
@@ -60,7 +81,8 @@ class SupportResult:
     """
     Outcome of a support check.
 
-    stable: both tests passed; vertex_counts: (K,) points near each vertex;
+    stable: both tests passed; vertex_counts: (K,) points near each vertex; edge_counts: (E,)
+    points near each edge point (support.edge_points);
     com_distance: centre of mass to the support polygon's boundary [m], + inside, -inf when
     there is no polygon; reason: '' or why it failed.
     """
@@ -69,6 +91,7 @@ class SupportResult:
     vertex_counts: np.ndarray
     com_distance: float
     reason: str
+    edge_counts: np.ndarray = field(default_factory=lambda: np.zeros(0, int))
 
 
 class SupportChecker:
@@ -99,18 +122,47 @@ class SupportChecker:
         face[:, 2] += surface_z - face[:, 2].min()
         if self.tree is None:
             return SupportResult(False, np.zeros(len(face), int), -np.inf, 'no support points')
-        counts = np.asarray(self.tree.query_ball_point(face, config.radius, return_length=True))
-        if np.any(counts < config.min_points):
-            worst = int(np.argmin(counts))
+        tests = edge_points(face, config.edge_spacing)
+        every = np.asarray(self.tree.query_ball_point(tests, config.radius, return_length=True))
+        counts, edges = every[:len(face)], every[len(face):]
+        if np.any(every < config.min_points):
+            worst = int(np.argmin(every))
+            what = (f'vertex {worst}' if worst < len(face)
+                    else f'edge point {worst - len(face)}')
             return SupportResult(False, counts, -np.inf,
-                                 f'vertex {worst} has {int(counts[worst])} support points within '
-                                 f'{config.radius * 100:.1f} cm (needs {config.min_points})')
+                                 f'{what} has {int(every[worst])} support points within '
+                                 f'{config.radius * 100:.1f} cm (needs {config.min_points})',
+                                 edges)
         distance = self._com_distance(face, np.asarray(com, dtype=np.float64), surface_z)
         if distance < config.com_margin:
             return SupportResult(False, counts, distance,
                                  f'centre of mass {distance * 100:.1f} cm inside the support '
-                                 f'polygon (needs {config.com_margin * 100:.1f} cm)')
-        return SupportResult(True, counts, distance, '')
+                                 f'polygon (needs {config.com_margin * 100:.1f} cm)', edges)
+        return SupportResult(True, counts, distance, '', edges)
+
+    def release_height(self, face_xy: np.ndarray, surface_z: float, reach: float) -> float:
+        """
+        Return the height of the highest support point under a footprint [m].
+
+        face_xy: (K, 2) convex polygon (world xy); only points between surface_z - reach and
+        surface_z + reach count (higher ones are obstacles for the collision check); at least
+        surface_z.
+        """
+        if self.tree is None:
+            return float(surface_z)
+        flat = np.asarray(face_xy, dtype=np.float64)
+        centre = flat.mean(axis=0)
+        radius = float(np.max(np.linalg.norm(flat - centre, axis=1)))
+        ids = self.tree.query_ball_point([centre[0], centre[1], surface_z],
+                                         float(np.hypot(radius, reach)))
+        if not ids:
+            return float(surface_z)
+        near = self.points[ids]
+        near = near[np.abs(near[:, 2] - surface_z) <= reach]
+        if not len(near):
+            return float(surface_z)
+        under = near[_inside_convex(flat, near[:, :2]), 2]
+        return float(max(surface_z, under.max())) if len(under) else float(surface_z)
 
     def _com_distance(self, face: np.ndarray, com: np.ndarray, surface_z: float) -> float:
         """Distance of com's xy to the boundary of the hull of the points under the face."""
@@ -133,6 +185,72 @@ class SupportChecker:
             return -np.inf
         # equations: n . x + d <= 0 inside; distance to the boundary is min(-(n . x + d)).
         return float(np.min(-(hull.equations[:, :2] @ com[:2] + hull.equations[:, 2])))
+
+
+def edge_points(face: np.ndarray, spacing: float) -> np.ndarray:
+    """
+    Return the face's K vertices (K, 3) followed by points along its edges, spacing apart.
+
+    face: (K, 3) closed polygon; spacing [m], 0 for the vertices only. Every edge longer than
+    spacing gets ceil(length / spacing) - 1 evenly spaced interior points.
+    """
+    face = np.asarray(face, dtype=np.float64).reshape(-1, 3)
+    if spacing <= 0 or len(face) < 2:
+        return face
+    out = [face]
+    for a, b in zip(face, np.roll(face, -1, axis=0)):
+        count = int(np.ceil(np.linalg.norm(b - a) / spacing))
+        if count > 1:
+            t = np.arange(1, count)[:, None] / count
+            out.append(a + t * (b - a))
+    return np.vstack(out)
+
+
+class SupportMask:
+    """
+    Conservative raster of the vertex test at one height (screening many placements at once).
+
+    checker: the scene's SupportChecker; height: the face's height [m]; low, high: (2,) world
+    xy corners of the raster [m]. Test points outside the raster pass (unknown).
+    """
+
+    def __init__(self, checker: SupportChecker, height: float, low: np.ndarray,
+                 high: np.ndarray) -> None:
+        """Initialise; see the class docstring."""
+        config = checker.config
+        step = config.mask_step
+        self.step = step
+        self.low = np.asarray(low, dtype=np.float64)
+        shape = np.maximum(1, np.ceil((np.asarray(high) - self.low) / step).astype(int) + 1)
+        self.shape = tuple(int(v) for v in shape)
+        points = checker.points
+        # A point within r of a test point lies within r of it in xy too and within r in z;
+        # test point and point are each at most step / sqrt(2) from their grid nodes.
+        near = points[np.abs(points[:, 2] - height) <= config.radius] if len(points) else \
+            np.zeros((0, 3))
+        reach = int(np.ceil((config.radius + np.sqrt(2.0) * step) / step))
+        padded = (self.shape[0] + 2 * reach, self.shape[1] + 2 * reach)
+        index = np.rint((near[:, :2] - self.low) / step).astype(np.int64) + reach
+        keep = np.all((index >= 0) & (index < np.array(padded)), axis=1)
+        bins = np.zeros(padded)
+        np.add.at(bins, (index[keep, 0], index[keep, 1]), 1.0)
+        offsets = np.arange(-reach, reach + 1)
+        disk = (np.hypot(*np.meshgrid(offsets, offsets, indexing='ij')) * step
+                <= config.radius + np.sqrt(2.0) * step + 1e-12).astype(float)
+        counts = fftconvolve(bins, disk, mode='same')[reach:-reach, reach:-reach]
+        self.mask = counts >= config.min_points - 0.5
+
+    def may_pass(self, points_xy: np.ndarray) -> np.ndarray:
+        """
+        Return (...) bool: False where a test point certainly has too few support points.
+
+        points_xy: (..., T, 2) world xy of the test points of each placement [m].
+        """
+        index = np.rint((np.asarray(points_xy) - self.low) / self.step).astype(np.int64)
+        inside = np.all((index >= 0) & (index < np.array(self.shape)), axis=-1)
+        ix = np.clip(index[..., 0], 0, self.shape[0] - 1)
+        iy = np.clip(index[..., 1], 0, self.shape[1] - 1)
+        return np.all(self.mask[ix, iy] | ~inside, axis=-1)
 
 
 def _inside_convex(polygon: np.ndarray, points: np.ndarray) -> np.ndarray:

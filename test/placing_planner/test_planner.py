@@ -84,8 +84,8 @@ def test_no_region_fits_the_can_package(planner):
     result = planner.plan(scene, request_for(planner, 'can_package', time_budget=0.6),
                           np.random.default_rng(2))
     assert result.status is PlaceStatus.NO_PLACEMENT, result.reason
-    assert 'no feasible placement' in result.reason
-    assert result.statistics.rollouts >= planner.config.conclusive_rollouts
+    assert 'no feasible placement' in result.reason and 'every cell' in result.reason
+    assert '100.0 % of' in result.reason
     # Too short a budget to conclude anything: TIMEOUT.
     short = planner.plan(scene, request_for(planner, 'can_package', time_budget=0.02),
                          np.random.default_rng(2))

@@ -3,7 +3,7 @@
 """Support check on hand-built clouds: full support, overhangs, the centre of mass."""
 
 import numpy as np
-from placing_planner.support import SupportChecker, SupportConfig
+from placing_planner.support import edge_points, SupportChecker, SupportConfig, SupportMask
 import pytest
 
 
@@ -53,7 +53,8 @@ def test_centre_of_mass_outside_the_support_polygon_fails():
     half = grid(-0.1, 0.0, -0.05, 0.05, 0.0)
     pads = np.vstack([grid(0.103, 0.112, y - 0.004, y + 0.004, 0.0, 0.003)
                       for y in (-0.05, 0.05)])
-    checker = SupportChecker(np.vstack([half, pads]))
+    # The vertex test only (edge_spacing 0): the centre-of-mass test is what is checked here.
+    checker = SupportChecker(np.vstack([half, pads]), SupportConfig(edge_spacing=0.0))
     face = footprint(0.0, 0.0, 0.2, 0.1, 0.0)
     centred = checker.check(face, [-0.05, 0.0, 0.05], 0.0)
     assert centred.stable, centred.reason
@@ -71,3 +72,41 @@ def test_more_points_are_needed_with_a_larger_n(plate):
 def test_an_empty_cloud_supports_nothing():
     empty = SupportChecker(np.zeros((0, 3)))
     assert not empty.check(footprint(0, 0, 0.1, 0.1, 0), [0, 0, 0.05], 0.0).stable
+
+
+def test_an_edge_over_a_gap_fails_although_every_vertex_is_supported():
+    # Two pads under the four corners of a 0.2 x 0.1 footprint and nothing between them: the
+    # vertex test passes, the edge points in the middle find no support.
+    pads = np.vstack([grid(x - 0.02, x + 0.02, -0.06, 0.06, 0.0) for x in (-0.1, 0.1)])
+    face = footprint(0.0, 0.0, 0.2, 0.1, 0.0)
+    vertices_only = SupportChecker(pads, SupportConfig(edge_spacing=0.0, com_margin=0.0))
+    assert vertices_only.check(face, [0.0, 0.0, 0.05], 0.0).stable
+    edges = SupportChecker(pads, SupportConfig(com_margin=0.0))
+    result = edges.check(face, [0.0, 0.0, 0.05], 0.0)
+    assert not result.stable and 'edge point' in result.reason
+    assert np.all(result.vertex_counts >= 3) and np.any(result.edge_counts == 0)
+
+
+def test_edge_points_are_spaced_along_every_edge():
+    face = footprint(0.0, 0.0, 0.2, 0.1, 0.0)
+    points = edge_points(face, 0.03)
+    np.testing.assert_allclose(points[:4], face)
+    # 0.2 m edges: 7 parts -> 6 inner points; 0.1 m edges: 4 parts -> 3.
+    assert len(points) == 4 + 2 * 6 + 2 * 3
+    steps = [np.min(np.linalg.norm(points[np.arange(len(points)) != i] - p, axis=1))
+             for i, p in enumerate(points)]
+    assert max(steps) <= 0.03 + 1e-9
+
+
+def test_the_screening_mask_never_refuses_what_the_exact_test_passes():
+    rng = np.random.default_rng(0)
+    cloud = np.vstack([grid(0.0, 0.2, 0.0, 0.15, 0.1), grid(0.25, 0.3, 0.0, 0.15, 0.1)])
+    cloud = cloud[rng.random(len(cloud)) < 0.7]
+    checker = SupportChecker(cloud)
+    mask = SupportMask(checker, 0.1, np.array([-0.1, -0.1]), np.array([0.4, 0.3]))
+    tests = rng.uniform([-0.05, -0.05], [0.35, 0.2], size=(4000, 2))
+    exact = np.asarray(checker.tree.query_ball_point(np.column_stack(
+        [tests, np.full(len(tests), 0.1)]), checker.config.radius, return_length=True)) >= 3
+    cheap = mask.may_pass(tests[:, None, :])
+    assert not np.any(exact & ~cheap)
+    assert np.count_nonzero(~cheap) > 500      # it does refuse the clearly unsupported ones
