@@ -24,7 +24,8 @@ Additions to Haustein et al.:
 - a sweep that refutes the search space cell by cell (search_tree.Lattice): while no feasible
   placement is known, every iteration also screens the next `sweep_chunk` open cells (lowest
   region first) and checks one survivor exactly. Every check marks its cell; when no cell is
-  left open the search is exhausted and NO_PLACEMENT is proven at that resolution.
+  left open the search is exhausted and NO_PLACEMENT is proven at that resolution (the
+  rollouts' own samples never refute a cell, so the sweep alone decides what is refuted).
 """
 
 from __future__ import annotations
@@ -182,9 +183,6 @@ def _batch_rollout(space: SearchSpace, leaf: SearchNode, evaluator: PlacementEva
     survivors = np.flatnonzero(codes == 0)
     used = int(survivors[0]) + 1 if len(survivors) else batch
     recorder.record_screened(codes[:used])
-    if lattice is not None:
-        lattice.refute([lattice.index(region, xs[i], ys[i], yaws[i])
-                        for i in range(used - (1 if len(survivors) else 0))])
     if not len(survivors):
         last = batch - 1
         return evaluator.screened_evaluation(region, float(xs[last]), float(ys[last]),
@@ -192,9 +190,9 @@ def _batch_rollout(space: SearchSpace, leaf: SearchNode, evaluator: PlacementEva
     i = int(survivors[0])
     evaluation = evaluator.evaluate(region, float(xs[i]), float(ys[i]), float(yaws[i]), rng,
                                     screen=False)
-    if lattice is not None:
-        lattice.mark(lattice.index(region, xs[i], ys[i], yaws[i]),
-                     Lattice.FEASIBLE if evaluation.feasible else Lattice.REFUTED)
+    if lattice is not None and evaluation.feasible:
+        # Only the sweep refutes a cell (at its centre); a feasible sample anywhere counts.
+        lattice.mark(lattice.index(region, xs[i], ys[i], yaws[i]), Lattice.FEASIBLE)
     return evaluation
 
 

@@ -47,7 +47,7 @@ from placing_planner.validation import check_int, check_number
 from scipy.spatial import ConvexHull, QhullError
 from scipy.spatial.transform import Rotation
 
-__all__ = ['PhysicsConfig', 'StaticShape', 'DropResult', 'DropTester', 'truth_shapes',
+__all__ = ['PhysicsConfig', 'StaticShape', 'DropResult', 'DropTester', 'SupportMeasure', 'truth_shapes',
            'part_shapes', 'build_mjcf', 'main', 'evaluate']
 
 _KINDS = ('box', 'cylinder', 'ellipsoid', 'mesh')
@@ -66,6 +66,9 @@ class PhysicsConfig:
     penetration_tolerance: a contact deeper than this at the planned pose is a penetration [m];
     friction: sliding friction of every contact [1] (cardboard and film on cardboard: 0.5);
     convex_share: a mesh filling at least this share of its convex hull is called convex [1];
+    support_gap: the truth supports the bottom face where its surface lies at most this far
+    below it (a deeper gap under an edge lets the edge hang free) [m]; overhang_step: raster
+    step of that measurement [m];
     tile_cells: a height field is split into convex prisms of this many grid cells a side [1]
     (2: 1 x 1 cm on the pet-food bag's 5 mm grid; the hulls then rise at most 0.14 mm above it).
     """
@@ -78,6 +81,8 @@ class PhysicsConfig:
     penetration_tolerance: float = 0.001
     friction: float = 0.5
     convex_share: float = 0.99
+    support_gap: float = 0.01
+    overhang_step: float = 0.003
     tile_cells: int = 2
 
     def __post_init__(self) -> None:
@@ -149,6 +154,33 @@ class DropResult:
     def ok(self) -> bool:
         """Stable and not penetrating."""
         return self.stable and not self.penetrating
+
+
+@dataclass(frozen=True)
+class SupportMeasure:
+    """
+    The truth's support of a placement's bottom face.
+
+    edge_overhangs: per bottom-face edge, how far it reaches past the nearest supported spot
+    [m] (inf: nothing supported); com_support: the centre of mass's distance inside the hull of
+    the supported spots under the face [m] (negative: outside, -inf: no hull).
+    """
+
+    edge_overhangs: tuple
+    com_support: float
+
+    @property
+    def max_overhang(self) -> float:
+        """The largest edge overhang [m]."""
+        return max(self.edge_overhangs) if self.edge_overhangs else 0.0
+
+
+def _inside_polygon(polygon: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """Return (M,) bool: points (M, 2) inside the convex polygon (K, 2), any winding."""
+    edges = np.roll(polygon, -1, axis=0) - polygon
+    relative = points[:, None, :] - polygon[None, :, :]
+    cross = edges[None, :, 0] * relative[..., 1] - edges[None, :, 1] * relative[..., 0]
+    return np.all(cross >= -1e-12, axis=1) | np.all(cross <= 1e-12, axis=1)
 
 
 def _rotation_between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -398,6 +430,70 @@ class DropTester:
         name = self._mj.mj_id2name(self.model, self._mj.mjtObj.mjOBJ_GEOM, geom) or ''
         return self.shapes[int(name[1:])].name if name.startswith('s') else name
 
+    def support_of(self, world_T_object: np.ndarray, size) -> SupportMeasure:
+        """
+        Measure how the truth supports the bottom face of the box (size (3,) [m]) at the pose.
+
+        Rays cast straight down every overhang_step over the footprint and a 3 cm margin find
+        where the truth's surface lies at most support_gap below the highest truth point under
+        the face (where the face comes to rest). The overhang of an
+        edge is the largest distance from a point on it (every overhang_step) to the nearest
+        supported spot; the centre of mass's support is its signed distance to the boundary of
+        the convex hull of the supported spots under the face (+ inside).
+        """
+        mujoco, config = self._mj, self.config
+        pose = np.asarray(world_T_object, dtype=np.float64)
+        half = np.asarray(size, dtype=np.float64) / 2
+        corners = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)]) * half
+        world = corners @ pose[:3, :3].T + pose[:3, 3]
+        face = world[np.argsort(world[:, 2])[:4]]
+        bottom = float(face[:, 2].mean())
+        centre = face[:, :2].mean(axis=0)
+        angles = np.arctan2(face[:, 1] - centre[1], face[:, 0] - centre[0])
+        face = face[np.argsort(angles)]
+        self._set(pose)
+        step = config.overhang_step
+        low, high = face[:, :2].min(axis=0) - 0.03, face[:, :2].max(axis=0) + 0.03
+        xs = np.arange(low[0], high[0] + 1e-9, step)
+        ys = np.arange(low[1], high[1] + 1e-9, step)
+        start = bottom + 0.03
+        direction = np.array([0.0, 0.0, -1.0])
+        geom = np.zeros(1, dtype=np.int32)
+        nodes = np.array([(x, y) for x in xs for y in ys])
+        tops = np.full(len(nodes), -np.inf)
+        for index, (x, y) in enumerate(nodes):
+            distance = mujoco.mj_ray(self.model, self.data, np.array([x, y, start]),
+                                     direction, None, 1, self.body, geom)
+            if distance >= 0:
+                tops[index] = start - distance
+        # The face comes to rest on the highest truth point under it (anything higher than
+        # 5 mm above the planned face is an obstacle, which the penetration test reports).
+        under = _inside_polygon(face[:, :2], nodes) & (tops <= bottom + 0.005)
+        rest = float(tops[under].max()) if np.any(under) else bottom
+        supported = nodes[(tops >= rest - config.support_gap) & (tops <= rest + 0.005)]
+        edges = []
+        for a, b in zip(face, np.roll(face, -1, axis=0)):
+            count = max(1, int(np.ceil(np.linalg.norm(b[:2] - a[:2]) / step)))
+            t = np.linspace(0.0, 1.0, count + 1)[:, None]
+            points = a[:2] + t * (b[:2] - a[:2])
+            if not len(supported):
+                edges.append(math.inf)
+                continue
+            gaps = np.linalg.norm(points[:, None, :] - supported[None, :, :], axis=2).min(axis=1)
+            edges.append(float(max(0.0, gaps.max() - step / 2)))
+        com = pose[:3, 3]
+        inside = supported[_inside_polygon(face[:, :2], supported)] if len(supported) else \
+            supported
+        com_distance = -math.inf
+        if len(inside) >= 3:
+            try:
+                hull = ConvexHull(inside)
+                com_distance = float(np.min(-(hull.equations[:, :2] @ com[:2]
+                                              + hull.equations[:, 2])))
+            except QhullError:
+                pass
+        return SupportMeasure(tuple(edges), com_distance)
+
     def drop(self, world_T_object: np.ndarray) -> DropResult:
         """Check a planned pose world_T_object (4, 4) of the object (box centre)."""
         config = self.config
@@ -489,6 +585,7 @@ def evaluate(entries, seeds: int = 3, budget: float = 1.0, candidates: int = 5,
                 pose = candidate.pose.matrix()
                 began = time.perf_counter()
                 drop = tester.drop(pose)
+                measure = tester.support_of(pose, model.size)
                 footprint = ex.box_footprint(model.size, pose)
                 record = {
                     'pair': entry.name, 'seed': seed, 'rank': rank,
@@ -498,6 +595,9 @@ def evaluate(entries, seeds: int = 3, budget: float = 1.0, candidates: int = 5,
                     'penetration_mm': round(drop.penetration * 1000, 2),
                     'penetrating': drop.penetrating, 'touching': drop.touching,
                     'displacement_mm': round(drop.displacement * 1000, 2),
+                    'overhang_mm': [round(v * 1000, 1) for v in measure.edge_overhangs],
+                    'max_overhang_mm': round(measure.max_overhang * 1000, 1),
+                    'com_support_mm': round(measure.com_support * 1000, 1),
                     'tilt_deg': round(math.degrees(drop.tilt), 2), 'stable': drop.stable,
                     'supports': sorted({s.split('/')[0] for s in drop.supports}),
                     'spans_stacks': bool(stacks) and ex.spans_stacks(footprint, stacks),
@@ -520,6 +620,8 @@ def evaluate(entries, seeds: int = 3, budget: float = 1.0, candidates: int = 5,
             'max_penetration_mm': max((c['penetration_mm'] for c in every), default=0.0),
             'max_displacement_mm': max((c['displacement_mm'] for c in every), default=0.0),
             'max_tilt_deg': max((c['tilt_deg'] for c in every), default=0.0),
+            'max_overhang_mm': max((c['max_overhang_mm'] for c in every), default=0.0),
+            'min_com_support_mm': min((c['com_support_mm'] for c in every), default=0.0),
             'spans_stacks': sum(c['spans_stacks'] for c in every),
             'bottom_z': sorted({round(c['bottom_z'], 3) for c in every}),
             'best_z': sorted({round(r['checks'][0]['bottom_z'], 3) for r in found
@@ -531,7 +633,9 @@ def evaluate(entries, seeds: int = 3, budget: float = 1.0, candidates: int = 5,
         log(f'{entry.name:28s} {entry.expected:5s} found {len(found)}/{len(runs)}  placements '
             f'{pair["placements"]:2d} stable {pair["stable"]:2d} penetrating '
             f'{pair["penetrating"]:2d} (max {pair["max_penetration_mm"]:.1f} mm)  max moved '
-            f'{pair["max_displacement_mm"]:.1f} mm tilt {pair["max_tilt_deg"]:.1f} deg  z '
+            f'{pair["max_displacement_mm"]:.1f} mm tilt {pair["max_tilt_deg"]:.1f} deg  '
+            f'overhang {pair["max_overhang_mm"]:.1f} mm  com {pair["min_com_support_mm"]:.1f} '
+            'mm inside  z '
             f'{pair["bottom_z"]}  on {pair["supports"]}')
         for record in every:
             if record['reason']:
@@ -560,6 +664,8 @@ def summary(out: dict) -> dict:
         'stable': sum(r['stable'] for r in placements), 'total': len(placements),
         'penetrating': sum(r['penetrating'] for r in placements),
         'max_penetration_mm': max((r['penetration_mm'] for r in placements), default=0.0),
+        'max_overhang_mm': max((r['max_overhang_mm'] for r in placements), default=0.0),
+        'min_com_support_mm': min((r['com_support_mm'] for r in placements), default=0.0),
         'solved': solved, 'solvable': solvable,
         'solved_fraction': round(solved / solvable, 3) if solvable else 0.0,
         'pairs_solved': sum(p['best_ok'] == p['runs'] for p in pairs.values()
@@ -601,7 +707,8 @@ def main(argv=None) -> int:
     headline['proposed'] = bool(args.proposed)
     headline['seconds'] = round(time.perf_counter() - began, 1)
     keys = ('expected', 'found', 'runs', 'best_ok', 'placements', 'stable', 'penetrating',
-            'max_penetration_mm', 'max_displacement_mm', 'max_tilt_deg', 'spans_stacks',
+            'max_penetration_mm', 'max_displacement_mm', 'max_tilt_deg', 'max_overhang_mm',
+            'min_com_support_mm', 'spans_stacks',
             'bottom_z', 'best_z')
     headline['per_pair'] = {name: {k: p[k] for k in keys} for name, p in out['pairs'].items()}
     print(json.dumps(headline, sort_keys=True))

@@ -279,11 +279,14 @@ class Lattice:
     """
     The search space's cells: (region, world grid cell of step [m], yaw cell of 2 pi / yaws).
 
-    A region holds the grid cells that contain at least one of its points (support_points
-    (P, 3), world frame). Each cell is OPEN until a check inside it refutes it (REFUTED), finds
-    a feasible placement (FEASIBLE), or its region is pruned by the objective bound (PRUNED).
-    The sweep order visits regions in decreasing priority, the cells of a region in a random
-    order drawn from rng.
+    A cell is centred on a node of the world grid (i step, j step) and on a yaw -pi + k 2 pi /
+    yaws (so the grid includes yaw 0 and the axis-aligned orientations); a region holds the
+    cells whose square contains at least one of its points (support_points (P, 3), world
+    frame), as the exhaustive grid baseline does. Each cell is OPEN until the check at its
+    centre refutes it (REFUTED) or finds a feasible placement (FEASIBLE), or its region is
+    pruned by the objective bound (PRUNED); a sample elsewhere in the cell may mark it FEASIBLE,
+    never REFUTED. The sweep order visits regions in decreasing priority, the cells of a region
+    in a random order drawn from rng.
     """
 
     OPEN, REFUTED, FEASIBLE, PRUNED = 0, 1, 2, 3
@@ -296,10 +299,10 @@ class Lattice:
         self._maps, self._centres, offsets = [], [], [0]
         for region in regions:
             ids = np.asarray(region.point_indices, dtype=np.int64)
-            cells = (np.unique(np.floor(points[ids, :2] / self.step).astype(np.int64), axis=0)
+            cells = (np.unique(np.rint(points[ids, :2] / self.step).astype(np.int64), axis=0)
                      if len(ids) else np.zeros((0, 2), np.int64))
             self._maps.append({(int(a), int(b)): i for i, (a, b) in enumerate(cells)})
-            self._centres.append((cells + 0.5) * self.step)
+            self._centres.append(cells * self.step)
             offsets.append(offsets[-1] + len(cells) * self.yaws)
         self.offsets = np.asarray(offsets)
         self.state = np.zeros(int(self.offsets[-1]), dtype=np.int8)
@@ -318,11 +321,11 @@ class Lattice:
 
     def index(self, region: int, x: float, y: float, yaw: float) -> int:
         """Return the cell of a placement, or -1 when (x, y) lies in none of region's cells."""
-        key = (int(math.floor(x / self.step)), int(math.floor(y / self.step)))
+        key = (int(round(x / self.step)), int(round(y / self.step)))
         local = self._maps[region].get(key)
         if local is None:
             return -1
-        part = int((yaw + math.pi) / (2 * math.pi) * self.yaws) % self.yaws
+        part = int(round((yaw + math.pi) / (2 * math.pi) * self.yaws)) % self.yaws
         return int(self.offsets[region] + local * self.yaws + part)
 
     def mark(self, index: int, state: int) -> None:
@@ -356,7 +359,7 @@ class Lattice:
         Return up to count OPEN cells in sweep order: (region, cells (M,), x, y, yaw (M,)).
 
         All from one region (the next one with OPEN cells); region -1 when none is left.
-        x, y: the cells' centres [m]; yaw: the yaw cells' centres [rad].
+        x, y: the cells' centres [m]; yaw: the yaw cells' centres [rad] in [-pi, pi).
         """
         while self._queue:
             region, order = self._queue[0]
@@ -369,7 +372,7 @@ class Lattice:
                 local = (cells - base) // self.yaws
                 part = (cells - base) % self.yaws
                 centres = self._centres[region][local]
-                yaw = -math.pi + (part + 0.5) * 2 * math.pi / self.yaws
+                yaw = -math.pi + part * 2 * math.pi / self.yaws
                 return region, cells, centres[:, 0], centres[:, 1], yaw
             self._queue.pop(0)
             self._cursor = 0

@@ -52,7 +52,9 @@ class SupportConfig:
     Haustein et al.); band: support points count for the polygon within this height of the
     face plane [m] (0: use radius); edge_spacing: test points along every edge of the face at
     most this far apart get the vertex test, bounding the overhang at each edge [m] (0: the
-    vertices only); mask_step: grid step of the screening raster [m].
+    vertices only); mask_step: grid step of the screening raster [m]; vertex_band: a point
+    supports a test point when it lies within radius of it horizontally and within this of the
+    surface's height [m] (0: within radius in 3-D, the thesis's test).
     """
 
     radius: float = 0.015
@@ -61,6 +63,7 @@ class SupportConfig:
     band: float = 0.0
     edge_spacing: float = 0.015
     mask_step: float = 0.005
+    vertex_band: float = 0.0
 
     def __post_init__(self) -> None:
         """Validate and normalise the fields."""
@@ -74,6 +77,8 @@ class SupportConfig:
                            check_number('edge_spacing', self.edge_spacing, 0.0, 1.0))
         object.__setattr__(self, 'mask_step', check_number('mask_step', self.mask_step, 0.0,
                                                            0.05, low_open=True))
+        object.__setattr__(self, 'vertex_band',
+                           check_number('vertex_band', self.vertex_band, 0.0, 0.2))
 
 
 @dataclass(frozen=True, eq=False)
@@ -123,7 +128,7 @@ class SupportChecker:
         if self.tree is None:
             return SupportResult(False, np.zeros(len(face), int), -np.inf, 'no support points')
         tests = edge_points(face, config.edge_spacing)
-        every = np.asarray(self.tree.query_ball_point(tests, config.radius, return_length=True))
+        every = self.counts(tests, surface_z)
         counts, edges = every[:len(face)], every[len(face):]
         if np.any(every < config.min_points):
             worst = int(np.argmin(every))
@@ -139,6 +144,27 @@ class SupportChecker:
                                  f'centre of mass {distance * 100:.1f} cm inside the support '
                                  f'polygon (needs {config.com_margin * 100:.1f} cm)', edges)
         return SupportResult(True, counts, distance, '', edges)
+
+    def counts(self, tests: np.ndarray, surface_z: float) -> np.ndarray:
+        """
+        Return (T,) how many support points support each test point (T, 3) at surface_z [m].
+
+        Within radius in 3-D, or (vertex_band > 0) within radius horizontally and vertex_band
+        of surface_z vertically.
+        """
+        config = self.config
+        if not config.vertex_band:
+            return np.asarray(self.tree.query_ball_point(tests, config.radius,
+                                                         return_length=True))
+        reach = float(np.hypot(config.radius, config.vertex_band))
+        out = np.zeros(len(tests), dtype=np.int64)
+        for index, ids in enumerate(self.tree.query_ball_point(tests, reach)):
+            if ids:
+                near = self.points[ids]
+                out[index] = np.count_nonzero(
+                    (np.hypot(near[:, 0] - tests[index, 0], near[:, 1] - tests[index, 1])
+                     <= config.radius) & (np.abs(near[:, 2] - surface_z) <= config.vertex_band))
+        return out
 
     def release_height(self, face_xy: np.ndarray, surface_z: float, reach: float) -> float:
         """
@@ -226,7 +252,8 @@ class SupportMask:
         points = checker.points
         # A point within r of a test point lies within r of it in xy too and within r in z;
         # test point and point are each at most step / sqrt(2) from their grid nodes.
-        near = points[np.abs(points[:, 2] - height) <= config.radius] if len(points) else \
+        band = config.vertex_band or config.radius
+        near = points[np.abs(points[:, 2] - height) <= band] if len(points) else \
             np.zeros((0, 3))
         reach = int(np.ceil((config.radius + np.sqrt(2.0) * step) / step))
         padded = (self.shape[0] + 2 * reach, self.shape[1] + 2 * reach)

@@ -56,6 +56,19 @@ def test_box_half_over_an_edge_tips(table):
     assert table.drop(pose_at(0.17, 0.0, TOP)).ok
 
 
+def test_overhang_of_every_edge_is_measured_against_the_truth(table):
+    # Inside the table: no edge overhangs, the centre of mass is well inside the support.
+    inside = table.support_of(pose_at(0.0, 0.0, TOP + 0.002), SIZE)
+    assert len(inside.edge_overhangs) == 4 and inside.max_overhang < 0.004
+    assert inside.com_support > 0.04
+    # 3 cm past the +x edge at x = 0.2: one edge hangs 3 cm past it, the far one none.
+    over = table.support_of(pose_at(0.13, 0.0, TOP + 0.002), SIZE)
+    overhangs = sorted(over.edge_overhangs)
+    assert abs(overhangs[-1] - 0.03) < 0.004
+    assert overhangs[0] < 0.004
+    assert over.com_support > 0
+
+
 def test_box_sunk_into_the_surface_is_penetrating(table):
     result = table.drop(pose_at(0.0, 0.0, TOP - 0.005))
     assert result.penetrating and result.touching == 'table/box'
