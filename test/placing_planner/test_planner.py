@@ -10,7 +10,8 @@ from placing_common.place import PlaceRequest, PlaceStatus
 from placing_planner.errors import ConfigError
 from placing_planner.object_model import top_grasp
 from placing_planner.planner import load_planner_config, PlannerConfig
-from placing_planner.synthetic import box_scene, platform_scene, SceneBox, two_box_scene
+from placing_planner.synthetic import (box_scene, four_box_scene, platform_scene, SceneBox,
+                                      two_box_scene)
 import pytest
 
 
@@ -133,3 +134,45 @@ def test_planner_yaml_loads_and_refuses_typos(tmp_path):
         load_planner_config(bad)
     with pytest.raises(ConfigError):
         PlannerConfig(method='annealing')
+
+
+def test_rollout_mode_gives_the_same_answer_every_time(planner):
+    # Rollout mode never looks at the clock while searching: the same seed, scene and request
+    # give the same status and placements, even with other work on the machine.
+    fixed = planner.with_config(rollout_budget=150)
+    scene = four_box_scene()
+    request = request_for(fixed, 'box_26x16', time_budget=1.0, max_candidates=3)
+    answers = [fixed.plan(scene, request, np.random.default_rng(7)) for _ in range(20)]
+    first = answers[0]
+    assert first.status is PlaceStatus.SUCCESS, first.reason
+    for other in answers[1:]:
+        assert other.status is first.status
+        assert len(other.candidates) == len(first.candidates)
+        for a, b in zip(first.candidates, other.candidates):
+            np.testing.assert_array_equal(a.pose.matrix(), b.pose.matrix())
+            np.testing.assert_array_equal(a.joint_positions, b.joint_positions)
+        assert other.statistics.rollouts == first.statistics.rollouts
+    # Another seed may find another answer, but it is reproducible too.
+    again = [fixed.plan(scene, request, np.random.default_rng(8)) for _ in range(2)]
+    np.testing.assert_array_equal(again[0].candidates[0].pose.matrix(),
+                                  again[1].candidates[0].pose.matrix())
+
+
+def test_internal_errors_and_frame_mismatches_get_their_own_status(planner):
+    from dataclasses import replace as replace_field
+    scene = two_box_scene()
+    other_frame = replace_field(scene, frame_id='camera_depth_optical_frame')
+    result = planner.plan(other_frame, request_for(planner), np.random.default_rng(0))
+    assert result.status is PlaceStatus.INTERNAL_ERROR
+    assert 'frame mismatch' in result.reason and 'camera_depth_optical_frame' in result.reason
+    # A fault inside the search (injected: no real input makes the planner raise) is answered,
+    # not raised, and not blamed on the request.
+    faulty = planner.with_config()
+
+    def broken_search(*args, **kwargs):
+        raise IndexError('index 7 is out of bounds')
+
+    faulty.search = broken_search
+    result = faulty.plan(scene, request_for(faulty), np.random.default_rng(0))
+    assert result.status is PlaceStatus.INTERNAL_ERROR, result.reason
+    assert result.reason == 'internal error: IndexError: index 7 is out of bounds'
