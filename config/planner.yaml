@@ -90,6 +90,8 @@ planner:
 
   motion:
     planning_time: 0.15          # RRTConnect per call [s]
+    transit_attempts: 3          # calls while the deadline allows (OMPL keeps its trees) [1]
+    retry_lift: 0.15             # no transit found: once more from a descent this much higher [m]
     range: 0.0                   # RRTConnect step [rad]; 0 = OMPL's default
     resolution: 0.04             # OMPL edge checking [rad]
     check_resolution: 0.015      # final re-check of the whole path [rad]
@@ -105,7 +107,9 @@ planner:
       velocity_scale: 0.5        # of the URDF velocity limits [1]
       acceleration_scale: 0.5    # of acceleration_limits [1]
       acceleration_limits: [15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0]   # Panda [rad/s^2]
-      sample_period: 0.05        # [s]
+      sample_period: 0.01        # [s]
+      headroom: 0.95             # TOPP-RA plans within this share of the scaled limits [1]
+      gridpoints: 200            # TOPP-RA's discretisation of each segment [1]
 
   grid:                          # the exhaustive baseline
     step: 0.01                   # [m]

@@ -61,7 +61,7 @@ class MctsConfig:
     placement that does not improve); regions_by_bound: open the regions in order of their
     objective bound (lowest first) rather than randomly (also an addition); batch: samples
     drawn per rollout and screened together [1]; sweep_chunk: open cells screened per sweep
-    step (0: no sweep) [1]; area_prior: weight the root's regions by their point count.
+    step, doubled while the chunks have no survivors (0: no sweep) [1]; area_prior: weight the root's regions by their point count.
     """
 
     exploration: float = 0.5
@@ -148,13 +148,19 @@ def _select(space: SearchSpace, node: SearchNode, c: float,
 
 
 def _sweep_step(lattice: Lattice, evaluator: PlacementEvaluator, recorder: Recorder,
-                pending: list, chunk: int, rng: np.random.Generator) -> Evaluation | None:
-    """Screen the next chunk of open cells, check one survivor exactly; return its evaluation."""
+                pending: list, chunk: list, rng: np.random.Generator) -> Evaluation | None:
+    """
+    Screen the next chunk of open cells, check one survivor exactly; return its evaluation.
+
+    chunk: [cells per screen]; doubled (up to 16 times the configured size) after a chunk
+    without survivors, back to the configured size after one with survivors.
+    """
     if not pending:
-        region, cells, xs, ys, yaws = lattice.next_open(chunk)
+        region, cells, xs, ys, yaws = lattice.next_open(chunk[0])
         if region < 0:
             return None
         codes = evaluator.screen(region, xs, ys, yaws)
+        chunk[0] = chunk[1] if np.any(codes == 0) else min(16 * chunk[1], 2 * chunk[0])
         recorder.record_screened(codes)
         lattice.refute(cells[codes > 0])
         keep = np.flatnonzero(codes == 0)
@@ -224,6 +230,7 @@ def run_mcts(space: SearchSpace, evaluator: PlacementEvaluator, deadline: float,
     at_bound = 0
     stopped = 'budget'
     pending = []
+    chunk = [config.sweep_chunk, config.sweep_chunk]
     iterations = 0
     while True:
         if time.perf_counter() >= deadline:
@@ -236,7 +243,7 @@ def run_mcts(space: SearchSpace, evaluator: PlacementEvaluator, deadline: float,
             stopped = 'exhausted'
             break
         if lattice is not None and config.sweep_chunk and recorder.outcome.best is None:
-            swept = _sweep_step(lattice, evaluator, recorder, pending, config.sweep_chunk, rng)
+            swept = _sweep_step(lattice, evaluator, recorder, pending, chunk, rng)
             if swept is not None:
                 recorder.record(swept)
         node = _select(space, root, config.exploration, rng, prior)

@@ -10,7 +10,10 @@ Arm motion to a placement: OMPL RRTConnect in joint space, then a straight verti
 2. Transit: RRTConnect (OMPL 2, python-fcl state validity, edges checked every `resolution`
    rad) from the start (pre-place) configuration to the top of the descent, shortcut by OMPL's
    path simplifier and re-checked densely.
-3. Timing: transit edges and the descent are time-parameterised (placing_planner.timing).
+3. Timing: the transit (one spline through its waypoints, re-checked densely; its straight
+   edges with stops where the spline would touch an obstacle) and the descent are retimed
+   time-optimally within the joint limits (placing_planner.timing, TOPP-RA); the arm stops
+   only at the top of the descent.
 
 OMPL draws its samples from its own generator (not seeded here): the motion may differ between
 runs; the placement does not depend on it.
@@ -31,8 +34,9 @@ from placing_common.place import JointTrajectory
 from placing_planner.collision import CollisionWorld
 from placing_planner.errors import ConfigError
 from placing_planner.robot import IkConfig, RobotModel
-from placing_planner.timing import time_parameterise, TimingConfig
-from placing_planner.validation import check_number
+from placing_planner.timing import corner_stops, segment_spline, time_parameterise, \
+    TimingConfig
+from placing_planner.validation import check_int, check_number
 
 __all__ = ['MotionConfig', 'MotionResult', 'MotionPlanner', 'check_path', 'interpolate_path']
 
@@ -44,7 +48,10 @@ class MotionConfig:
     """
     Motion planning settings.
 
-    planning_time: RRTConnect budget per call [s]; range: RRTConnect's step (0: OMPL's
+    planning_time: RRTConnect budget per call [s]; transit_attempts: calls (OMPL keeps its trees
+    between them) while the request's deadline allows [1]; retry_lift: when no transit to the
+    top of the descent is found, try once more with the descent starting this much higher [m]
+    (0: no retry); range: RRTConnect's step (0: OMPL's
     default, 20 % of the space's extent) [rad]; resolution: largest joint-space distance
     between two states OMPL checks along an edge [rad]; padding: OMPL checks against obstacles
     grown by this on each side [m], so that a coarse edge check does not graze them;
@@ -59,6 +66,8 @@ class MotionConfig:
     """
 
     planning_time: float = 0.15
+    transit_attempts: int = 3
+    retry_lift: float = 0.15
     range: float = 0.0  # noqa: A003 - OMPL's name for the RRTConnect step
     resolution: float = 0.03
     padding: float = 0.01
@@ -84,8 +93,10 @@ class MotionConfig:
             object.__setattr__(self, name, check_number(name, getattr(self, name), low, high,
                                                         low_open=True))
         object.__setattr__(self, 'range', check_number('range', self.range, 0.0, 10.0))
-        for name in ('approach_clearance', 'approach_margin'):
+        for name in ('approach_clearance', 'approach_margin', 'retry_lift'):
             object.__setattr__(self, name, check_number(name, getattr(self, name), 0.0, 0.5))
+        object.__setattr__(self, 'transit_attempts', check_int(
+            'transit_attempts', self.transit_attempts, 1, 100))
         object.__setattr__(self, 'simplify_time',
                            check_number('simplify_time', self.simplify_time, 0.0, 60.0))
         if self.log_level not in _LOG_LEVELS:
@@ -266,7 +277,16 @@ class MotionPlanner:
         path = None
         reason = ''
         try:
-            setup.solve(float(planning_time))
+            # Up to transit_attempts calls of planning_time each (OMPL keeps its trees between
+            # them), within the time given.
+            ends = time.perf_counter() + float(planning_time)
+            for _ in range(config.transit_attempts):
+                left = ends - time.perf_counter()
+                if left <= 0:
+                    break
+                setup.solve(min(float(config.planning_time), left))
+                if setup.haveExactSolutionPath():
+                    break
             if setup.haveExactSolutionPath():
                 if config.simplify_time > 0:
                     setup.simplifySolution(config.simplify_time)
@@ -274,7 +294,8 @@ class MotionPlanner:
                 path = np.array([[state[j] for j in range(dof)]
                                  for state in solution.getStates()])
             else:
-                reason = f'RRTConnect found no path in {planning_time:.3f} s'
+                reason = (f'RRTConnect found no path in '
+                          f'{time.perf_counter() - ends + planning_time:.3f} s')
         finally:
             checks = checker.count
             setup.clear()
@@ -307,28 +328,43 @@ class MotionPlanner:
         if hull is not None and tool_T_object is not None:
             world_T_object = self.robot.tool_pose(placement_q) @ tool_T_object
             hull_world = np.asarray(hull) @ world_T_object[:3, :3].T + world_T_object[:3, 3]
-        if descent_path is not None:
-            path_down, reason = np.asarray(descent_path, dtype=np.float64), ''
-        else:
-            world.attach(contact_shape if contact_shape is not None else full_shape,
-                         tool_T_object)
-            path_down, reason = self.descent(world, placement_q, rng,
-                                             self.descent_height(world, hull_world), ik_config)
-            world.attach(full_shape, tool_T_object)
-        if path_down is None:
-            return MotionResult(False, reason, checks=world.checks - checks_before)
-        hit = world.arm_collision(path_down[0], explain=True)
-        if hit:
-            return MotionResult(False, f'top of the descent in collision: {hit}',
-                                checks=world.checks - checks_before)
-        remaining = deadline - time.perf_counter()
-        budget = min(config.planning_time, remaining)
-        if budget <= 0:
-            return MotionResult(False, 'no time left for motion planning',
-                                checks=world.checks - checks_before)
-        began = time.perf_counter()
-        path_over, reason, _ = self.transit(world, start, path_down[0], budget)
-        planning_time = time.perf_counter() - began
+        height = self.descent_height(world, hull_world)
+        planning_time = 0.0
+        path_over, path_down = None, None
+        # The checked descent first; when RRTConnect finds no way to its top, once more from a
+        # descent raised by retry_lift (its top further from the goods, easier to reach).
+        for lift in (0.0, config.retry_lift) if config.retry_lift > 0 else (0.0,):
+            if lift == 0.0 and descent_path is not None:
+                path_down, reason = np.asarray(descent_path, dtype=np.float64), ''
+            else:
+                world.attach(contact_shape if contact_shape is not None else full_shape,
+                             tool_T_object)
+                path_down, reason = self.descent(world, placement_q, rng, height + lift,
+                                                 ik_config)
+                world.attach(full_shape, tool_T_object)
+            if path_down is None:
+                if lift > 0:
+                    break
+                return MotionResult(False, reason, checks=world.checks - checks_before)
+            hit = world.arm_collision(path_down[0], explain=True)
+            if hit:
+                if lift > 0:
+                    break
+                return MotionResult(False, f'top of the descent in collision: {hit}',
+                                    checks=world.checks - checks_before)
+            remaining = deadline - time.perf_counter()
+            budget = min(config.planning_time * config.transit_attempts, remaining)
+            if budget <= 0:
+                if lift > 0:
+                    break
+                return MotionResult(False, 'no time left for motion planning',
+                                    checks=world.checks - checks_before)
+            began = time.perf_counter()
+            path_over, why, _ = self.transit(world, start, path_down[0], budget)
+            planning_time += time.perf_counter() - began
+            if path_over is not None:
+                break
+            reason = why if lift == 0.0 else f'{reason}; from {lift:.2f} m higher: {why}'
         if path_over is None:
             return MotionResult(False, reason, planning_time=planning_time,
                                 checks=world.checks - checks_before)
@@ -337,17 +373,58 @@ class MotionPlanner:
             return MotionResult(False, f'simplified path invalid: {hit}',
                                 planning_time=planning_time,
                                 checks=world.checks - checks_before)
-        segments = [np.array([a, b]) for a, b in zip(path_over[:-1], path_over[1:])]
-        segments.append(path_down)
-        height = float(np.linalg.norm(self.robot.tool_pose(path_down[0])[:3, 3]
-                                      - self.robot.tool_pose(path_down[-1])[:3, 3]))
-        descent_time = 1.5 * height / config.descent_speed
-        trajectory = time_parameterise(segments, self.robot.joint_names,
-                                       self.robot.velocity_limits, config.timing,
-                                       [0.0] * (len(segments) - 1) + [descent_time])
+        trajectory, _ = self.retime(world, path_over, path_down, contact_shape, tool_T_object)
         path = np.vstack([path_over, path_down[1:]])
         return MotionResult(True, '', path, trajectory, planning_time,
                             world.checks - checks_before, len(path_over) - 1)
+
+    def retime(self, world: CollisionWorld, path_over: np.ndarray, path_down: np.ndarray,
+               contact_shape=None, tool_T_object=None) -> tuple[JointTrajectory, bool]:
+        """
+        Return the time-optimal trajectory along transit then descent, and whether it is smooth.
+
+        The arm stops once, at the top of the descent. The transit is a spline through its
+        waypoints; when the spline (checked every check_resolution) touches an obstacle, the
+        transit stops at its waypoints instead (straight, checked edges). The descent's joint
+        rate is bounded so that the tool stays within descent_speed.
+        """
+        config = self.config
+        robot = self.robot
+        tools = np.array([robot.tool_pose(q)[:3, 3] for q in path_down])
+        joint = np.linalg.norm(np.diff(path_down, axis=0), axis=1)
+        tool = np.linalg.norm(np.diff(tools, axis=0), axis=1)
+        ratio = float(np.max(tool[joint > 1e-12] / joint[joint > 1e-12])) if np.any(
+            joint > 1e-12) else 0.0
+        descent_rate = config.descent_speed / ratio if ratio > 0 else 0.0
+        smooth = True
+        transit = [path_over]
+        spline = segment_spline(path_over) if len(path_over) > 2 else None
+        if spline is not None:
+            low, high = spline.path_interval
+            count = max(2, int(math.ceil((high - low) / config.check_resolution)) + 1)
+            if check_path(world, np.asarray(spline(np.linspace(low, high, count))),
+                          config.check_resolution) != '':
+                transit, smooth = corner_stops([path_over]), False
+        descent = [path_down]
+        down = segment_spline(path_down)
+        if down is not None:
+            low, high = down.path_interval
+            count = max(2, int(math.ceil((high - low) / config.check_resolution)) + 1)
+            held = (world._attached_shape, world._attached_pose if world._attached else None)
+            if contact_shape is not None and tool_T_object is not None:
+                world.attach(contact_shape, tool_T_object)
+            try:
+                blocked = check_path(world, np.asarray(down(np.linspace(low, high, count))),
+                                     config.check_resolution) != ''
+            finally:
+                world.attach(*held)
+            if blocked:
+                descent, smooth = corner_stops([path_down]), False
+        segments = transit + descent
+        speeds = [0.0] * len(transit) + [descent_rate] * len(descent)
+        trajectory = time_parameterise(segments, robot.joint_names, robot.velocity_limits,
+                                       config.timing, path_speeds=speeds)
+        return trajectory, smooth
 
 
 class _Validity(ob.StateValidityChecker):

@@ -1,13 +1,20 @@
 # Copyright 2026 The placing authors.
 # Licensed under the Apache License, Version 2.0.
 """
-Time parameterisation of joint-space paths within velocity and acceleration limits.
+Time-optimal time parameterisation of joint-space paths within velocity and acceleration limits.
 
 A path is a list of segments, each a polyline of joint waypoints (W, n) that the arm follows
-without stopping; it stops between segments. Each segment is traversed with the cubic time
-scaling s(t) = 3 (t/T)^2 - 2 (t/T)^3 of its normalised arc length (zero velocity at both ends),
-whose peak rate is 1.5 / T and peak acceleration 6 / T^2: T is the shortest duration that keeps
-every joint within its scaled limits (and the optional tool speed limit).
+without stopping; it stops between segments. Each segment becomes a cubic spline through its
+waypoints (parameterised by joint-space chord length; two waypoints give the straight line) and
+TOPP-RA (toppra: Pham and Pham 2018) finds the fastest traversal within the joint velocity and
+acceleration limits (and an optional bound on the path speed, used for the descent's tool speed).
+The spline leaves the polyline between waypoints: the caller checks the returned path
+(placing_planner.motion does, densely, against the collision world) and can fall back to
+`corner_stops`, which stops at every waypoint.
+
+`resample` evaluates a returned trajectory the way a joint trajectory controller does (cubic
+Hermite between its points from positions and velocities) so that `limit_violations` can check
+it at 1 kHz.
 """
 
 from __future__ import annotations
@@ -21,8 +28,11 @@ from placing_common.place import JointTrajectory
 from placing_planner.errors import InputError
 from placing_planner.validation import check_number, check_vector
 
-__all__ = ['TimingConfig', 'time_parameterise', 'PANDA_ACCELERATION_LIMITS']
+__all__ = ['TimingConfig', 'time_parameterise', 'corner_stops', 'segment_spline', 'resample',
+           'limit_violations', 'PANDA_ACCELERATION_LIMITS']
 
+# Tries of time_parameterise, each with 10 % less headroom, until the 1 kHz check passes.
+_RETRIES = 4
 # Franka Emika Panda joint acceleration limits [rad/s^2] (datasheet).
 PANDA_ACCELERATION_LIMITS = (15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0)
 
@@ -33,18 +43,24 @@ class TimingConfig:
     Time parameterisation settings.
 
     velocity_scale, acceleration_scale: fractions of the limits used [1];
-    acceleration_limits: (n,) [rad/s^2] (empty: velocity limits only);
-    sample_period: trajectory points every this long within a segment [s].
+    acceleration_limits: (n,) [rad/s^2] (empty: velocity limits only, for which the
+    acceleration limit is taken as 4 x the velocity limit [1/s]);
+    sample_period: trajectory points every this long within a segment [s];
+    headroom: TOPP-RA plans within this fraction of the scaled limits, so that a controller's
+    cubic interpolation between the points stays within them [1];
+    gridpoints: TOPP-RA's discretisation of each segment [1].
     """
 
     velocity_scale: float = 0.5
     acceleration_scale: float = 0.5
     acceleration_limits: tuple = PANDA_ACCELERATION_LIMITS
-    sample_period: float = 0.05
+    sample_period: float = 0.01
+    headroom: float = 0.95
+    gridpoints: int = 200
 
     def __post_init__(self) -> None:
         """Validate and normalise the fields."""
-        for name in ('velocity_scale', 'acceleration_scale'):
+        for name in ('velocity_scale', 'acceleration_scale', 'headroom'):
             object.__setattr__(self, name, check_number(name, getattr(self, name), 0.0, 1.0,
                                                         low_open=True))
         limits = check_vector('acceleration_limits', self.acceleration_limits)
@@ -53,43 +69,110 @@ class TimingConfig:
         object.__setattr__(self, 'acceleration_limits', limits)
         object.__setattr__(self, 'sample_period', check_number(
             'sample_period', self.sample_period, 0.0, 10.0, low_open=True))
+        gridpoints = int(self.gridpoints)
+        if not 10 <= gridpoints <= 100000:
+            raise InputError(f'gridpoints must be in [10, 100000], got {self.gridpoints}')
+        object.__setattr__(self, 'gridpoints', gridpoints)
 
 
-def _segment_duration(waypoints: np.ndarray, velocity: np.ndarray,
-                      acceleration: np.ndarray | None, minimum: float) -> float:
-    steps = np.diff(waypoints, axis=0)
-    lengths = np.linalg.norm(steps, axis=1)
-    total = float(lengths.sum())
-    if total <= 1e-12:
-        return 0.0
-    # Largest |dq_j / ds| over the polyline's pieces (s: arc length normalised to [0, 1]).
-    keep = lengths > 1e-12
-    rate = np.max(np.abs(steps[keep]) / lengths[keep, None], axis=0) * total
-    duration = float(np.max(1.5 * rate / velocity))
-    if acceleration is not None:
-        duration = max(duration, float(np.max(np.sqrt(6.0 * rate / acceleration))))
-    return max(duration, minimum)
-
-
-def time_parameterise(segments: list, joint_names: tuple, velocity_limits: np.ndarray,
-                      config: TimingConfig = TimingConfig(),
-                      minimum_durations: list | None = None) -> JointTrajectory:
-    """
-    Return the JointTrajectory through segments (list of (W_i, n) arrays [rad]).
-
-    velocity_limits: (n,) [rad/s]; minimum_durations: optional per-segment lower bounds [s]
-    (e.g. from a tool speed limit).
-    """
+def _limits(velocity_limits: np.ndarray, count: int,
+            config: TimingConfig) -> tuple[np.ndarray, np.ndarray]:
+    """Return the scaled (n,) velocity [rad/s] and acceleration [rad/s^2] limits."""
     velocity = np.asarray(velocity_limits, dtype=np.float64) * config.velocity_scale
-    count = len(joint_names)
     if velocity.shape != (count,) or np.any(velocity <= 0):
         raise InputError(f'need {count} positive velocity limits, got {velocity_limits}')
-    acceleration = None
     if config.acceleration_limits:
         acceleration = np.asarray(config.acceleration_limits) * config.acceleration_scale
         if acceleration.shape != (count,):
             raise InputError(f'need {count} acceleration limits, got '
                              f'{config.acceleration_limits}')
+    else:
+        acceleration = 4.0 * np.asarray(velocity_limits, dtype=np.float64) * \
+            config.acceleration_scale
+    return velocity, acceleration
+
+
+def _distinct(waypoints: np.ndarray) -> np.ndarray:
+    """Drop waypoints that repeat the previous one."""
+    keep = np.concatenate([[True], np.linalg.norm(np.diff(waypoints, axis=0), axis=1) > 1e-9])
+    return waypoints[keep]
+
+
+def segment_spline(waypoints: np.ndarray):
+    """
+    Return the toppra path through waypoints (W, n) [rad], or None for a single point.
+
+    Parameterised by joint-space chord length [rad]; clamped ends (zero slope), so two
+    waypoints give the straight segment between them.
+    """
+    import toppra
+
+    points = _distinct(np.asarray(waypoints, dtype=np.float64))
+    if len(points) < 2:
+        return None
+    ss = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(points, axis=0), axis=1))])
+    return toppra.SplineInterpolator(ss, points, bc_type='clamped')
+
+
+def _toppra(path, velocity: np.ndarray, acceleration: np.ndarray, path_speed: float,
+            gridpoints: int):
+    """Return the time-optimal trajectory along path (a toppra spline), or None."""
+    import toppra
+    import toppra.algorithm as algorithm
+    import toppra.constraint as constraint
+
+    toppra.setup_logging('CRITICAL')
+    if path_speed > 0:
+        # Bound the path speed with one more coordinate equal to the path parameter itself.
+        # The joint-space speed is |dq/ds| ds/dt: bound ds/dt by path_speed / max |dq/ds|.
+        ss = np.linspace(path.path_interval[0], path.path_interval[1], gridpoints)
+        slope = float(np.max(np.linalg.norm(np.asarray(path(ss, 1)), axis=1)))
+        limit = path_speed / max(slope, 1e-9)
+        augmented = np.column_stack([path(ss), ss])
+        path = toppra.SplineInterpolator(ss, augmented, bc_type='clamped')
+        velocity = np.append(velocity, limit)
+        acceleration = np.append(acceleration, 1e3 * limit)
+    constraints = [constraint.JointVelocityConstraint(np.column_stack([-velocity, velocity])),
+                   constraint.JointAccelerationConstraint(
+                       np.column_stack([-acceleration, acceleration]))]
+    grid = np.linspace(path.path_interval[0], path.path_interval[1], gridpoints)
+    instance = algorithm.TOPPRA(constraints, path, gridpoints=grid,
+                                parametrizer='ParametrizeConstAccel')
+    return instance.compute_trajectory(0.0, 0.0)
+
+
+def time_parameterise(segments: list, joint_names: tuple, velocity_limits: np.ndarray,
+                      config: TimingConfig = TimingConfig(),
+                      minimum_durations: list | None = None,
+                      path_speeds: list | None = None) -> JointTrajectory:
+    """
+    Return the time-optimal JointTrajectory through segments (list of (W_i, n) arrays [rad]).
+
+    velocity_limits: (n,) [rad/s]; minimum_durations: optional per-segment lower bounds [s]
+    (time is stretched uniformly, which keeps every limit); path_speeds: optional per-segment
+    bounds on the joint-space speed |dq/dt| [rad/s] (0: none). The arm stops at the end of each
+    segment. The result is resampled at 1 kHz (limit_violations); while it exceeds a limit
+    between its points it is planned again with 10 % more headroom. Raises InputError when
+    TOPP-RA finds no parameterisation.
+    """
+    count = len(joint_names)
+    velocity, acceleration = _limits(velocity_limits, count, config)
+    headroom = config.headroom
+    for _ in range(_RETRIES):
+        trajectory = _parameterise(segments, joint_names, velocity * headroom,
+                                   acceleration * headroom, config, minimum_durations,
+                                   path_speeds)
+        if limit_violations(trajectory, velocity_limits, config) == 0:
+            return trajectory
+        headroom *= 0.9
+    raise InputError('the retimed trajectory keeps exceeding the limits between its points; '
+                     'lower sample_period')
+
+
+def _parameterise(segments: list, joint_names: tuple, velocity: np.ndarray,
+                  acceleration: np.ndarray, config: TimingConfig,
+                  minimum_durations: list | None, path_speeds: list | None) -> JointTrajectory:
+    count = len(joint_names)
     times, positions, velocities = [0.0], [], []
     start = 0.0
     for index, segment in enumerate(segments):
@@ -97,27 +180,83 @@ def time_parameterise(segments: list, joint_names: tuple, velocity_limits: np.nd
         if not positions:
             positions.append(waypoints[0])
             velocities.append(np.zeros(count))
-        minimum = minimum_durations[index] if minimum_durations else 0.0
-        duration = _segment_duration(waypoints, velocity, acceleration, minimum)
-        if duration == 0.0:
+        path = segment_spline(waypoints)
+        if path is None:
             continue
-        lengths = np.linalg.norm(np.diff(waypoints, axis=0), axis=1)
-        knots = np.concatenate([[0.0], np.cumsum(lengths)]) / lengths.sum()
-        samples = max(2, int(math.ceil(duration / config.sample_period)) + 1)
-        tau = np.linspace(0.0, 1.0, samples)[1:]
-        s = 3 * tau ** 2 - 2 * tau ** 3
-        s_rate = (6 * tau - 6 * tau ** 2) / duration
-        piece = np.clip(np.searchsorted(knots, s, side='right') - 1, 0, len(lengths) - 1)
-        local = (s - knots[piece]) / np.maximum(knots[piece + 1] - knots[piece], 1e-300)
-        diffs = np.diff(waypoints, axis=0)
-        points = waypoints[piece] + np.clip(local, 0, 1)[:, None] * diffs[piece]
-        slopes = diffs[piece] / np.maximum(knots[piece + 1] - knots[piece], 1e-300)[:, None]
+        speed = path_speeds[index] if path_speeds else 0.0
+        trajectory = _toppra(path, velocity, acceleration, speed, config.gridpoints)
+        if trajectory is None:
+            raise InputError(f'TOPP-RA found no time parameterisation of segment {index}')
+        duration = float(trajectory.duration)
+        minimum = minimum_durations[index] if minimum_durations else 0.0
+        stretch = max(1.0, minimum / duration) if duration > 0 else 1.0
+        samples = max(2, int(math.ceil(duration * stretch / config.sample_period)) + 1)
+        local = np.linspace(0.0, duration, samples)[1:]
+        points = np.asarray(trajectory(local))[:, :count]
+        rates = np.asarray(trajectory(local, 1))[:, :count] / stretch
+        points[-1] = waypoints[-1]
+        rates[-1] = 0.0
         positions.extend(points)
-        velocities.extend(slopes * s_rate[:, None])
-        times.extend(start + tau * duration)
-        start += duration
+        velocities.extend(rates)
+        times.extend(start + local * stretch)
+        start += duration * stretch
     if not positions:
         return JointTrajectory(joint_names, np.zeros((0, count)), np.zeros((0, count)),
                                np.zeros(0))
     return JointTrajectory(joint_names, np.array(positions), np.array(velocities),
                            np.array(times[:len(positions)]))
+
+
+def corner_stops(segments: list) -> list:
+    """Split every segment (W, n) into its straight pieces, so that the arm stops at corners."""
+    out = []
+    for segment in segments:
+        waypoints = _distinct(np.asarray(segment, dtype=np.float64))
+        out.extend(np.array([a, b]) for a, b in zip(waypoints[:-1], waypoints[1:]))
+    return out
+
+
+def resample(trajectory: JointTrajectory, rate: float = 1000.0
+             ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """
+    Return (t (S,), q, qd, qdd (S, n)) of the trajectory sampled at rate [Hz].
+
+    Between two points the controller's cubic Hermite interpolation of positions and
+    velocities (as ROS's joint_trajectory_controller does without accelerations).
+    """
+    t = np.asarray(trajectory.time_from_start, dtype=np.float64)
+    q, v = trajectory.positions, trajectory.velocities
+    if len(t) < 2:
+        return t, q, v, np.zeros_like(q)
+    samples = np.arange(0.0, t[-1], 1.0 / rate)
+    piece = np.clip(np.searchsorted(t, samples, side='right') - 1, 0, len(t) - 2)
+    h = (t[piece + 1] - t[piece])[:, None]
+    u = (samples - t[piece])[:, None] / h
+    q0, q1, v0, v1 = q[piece], q[piece + 1], v[piece] * h, v[piece + 1] * h
+    # Hermite basis and its derivatives in u.
+    pos = ((2 * u ** 3 - 3 * u ** 2 + 1) * q0 + (u ** 3 - 2 * u ** 2 + u) * v0
+           + (-2 * u ** 3 + 3 * u ** 2) * q1 + (u ** 3 - u ** 2) * v1)
+    vel = ((6 * u ** 2 - 6 * u) * q0 + (3 * u ** 2 - 4 * u + 1) * v0
+           + (-6 * u ** 2 + 6 * u) * q1 + (3 * u ** 2 - 2 * u) * v1) / h
+    acc = ((12 * u - 6) * q0 + (6 * u - 4) * v0 + (-12 * u + 6) * q1
+           + (6 * u - 2) * v1) / h ** 2
+    return samples, pos, vel, acc
+
+
+def limit_violations(trajectory: JointTrajectory, velocity_limits: np.ndarray,
+                     config: TimingConfig = TimingConfig(), rate: float = 1000.0,
+                     tolerance: float = 1e-6) -> int:
+    """
+    Return how many 1/rate samples of trajectory exceed the scaled limits on any joint.
+
+    The limits are those time_parameterise plans within (velocity_scale, acceleration_scale of
+    the limits), so this checks the planner's own promise; tolerance is relative [1].
+    """
+    count = len(trajectory.joint_names)
+    velocity, acceleration = _limits(velocity_limits, count, config)
+    _, _, qd, qdd = resample(trajectory, rate)
+    if not len(qd):
+        return 0
+    bad = np.any(np.abs(qd) > velocity * (1 + tolerance), axis=1) | np.any(
+        np.abs(qdd) > acceleration * (1 + tolerance), axis=1)
+    return int(np.count_nonzero(bad))

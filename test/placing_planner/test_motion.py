@@ -13,7 +13,7 @@ from placing_planner.motion import check_path, MotionConfig, MotionPlanner
 from placing_planner.object_model import top_grasp
 from placing_planner.placement import PlacementProblem
 from placing_planner.synthetic import two_box_scene
-from placing_planner.timing import time_parameterise, TimingConfig
+from placing_planner.timing import limit_violations, resample, time_parameterise, TimingConfig
 import pytest
 
 DENSE = 0.005   # [rad], a quarter of OMPL's edge resolution
@@ -70,6 +70,8 @@ def check_trajectory(trajectory, robot, path):
     limit = robot.velocity_limits * config.velocity_scale
     assert np.all(np.abs(trajectory.velocities) <= limit * (1 + 1e-6))
     np.testing.assert_allclose(trajectory.velocities[[0, -1]], 0.0, atol=1e-9)
+    # Within the velocity and acceleration limits everywhere, resampled at 1 kHz.
+    assert limit_violations(trajectory, robot.velocity_limits, config) == 0
 
 
 def test_rrt_connect_goes_around_an_obstacle(planner, make_world):
@@ -102,8 +104,11 @@ def test_time_parameterisation_respects_limits():
     # Reported velocities match the positions' finite differences.
     np.testing.assert_allclose(np.diff(q, axis=0) / np.diff(t)[:, None],
                                (v[1:] + v[:-1]) / 2, atol=2e-3)
-    # The second segment needs its full 2 rad on joint b: at least 1.5 * 2 / 2 = 1.5 s.
-    assert trajectory.duration >= 1.5 + 1.5 * 1.0 / 1.0 - 1e-9
+    # Time-optimal, stopping between the segments: joint a's 1 rad at 1 rad/s and 4 rad/s^2
+    # takes 0.25 + 0.75 + 0.25 s, joint b's 2 rad at 2 rad/s 0.5 + 0.5 + 0.5 s; the planner
+    # keeps 5 % headroom on both limits.
+    ideal = 1.25 + 1.5
+    assert ideal - 1e-3 <= trajectory.duration <= ideal / 0.95 * 1.02
 
 
 def test_no_nanobind_leak_warnings_at_exit(tmp_path):
@@ -128,3 +133,25 @@ def test_no_nanobind_leak_warnings_at_exit(tmp_path):
     assert done.returncode == 0, done.stderr
     assert 'ok' in done.stdout
     assert 'leaked' not in done.stderr
+
+
+def test_a_sharp_corner_inside_a_segment_keeps_the_limits_at_1khz():
+    # The old retiming followed a polyline at a smooth rate: at a corner the velocity jumped.
+    velocity = np.array([1.0, 1.0])
+    config = TimingConfig(velocity_scale=1.0, acceleration_scale=1.0,
+                          acceleration_limits=(3.0, 3.0))
+    corner = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [2.0, 1.2]])
+    trajectory = time_parameterise([corner], ('a', 'b'), velocity, config)
+    assert limit_violations(trajectory, velocity, config) == 0
+    t, q, qd, qdd = resample(trajectory, 1000.0)
+    assert np.max(np.abs(qdd)) <= 3.0 * (1 + 1e-6)
+    # It passes through the waypoints without stopping there.
+    np.testing.assert_allclose(trajectory.positions[[0, -1]], corner[[0, -1]], atol=1e-9)
+    for waypoint in corner[1:-1]:
+        nearest = np.argmin(np.linalg.norm(q - waypoint, axis=1))
+        assert np.linalg.norm(q[nearest] - waypoint) < 0.05
+        assert np.linalg.norm(qd[nearest]) > 0.1
+    # A path-speed bound holds too (the descent's tool speed).
+    slow = time_parameterise([corner[:2]], ('a', 'b'), velocity, config, path_speeds=[0.2])
+    assert np.max(np.linalg.norm(slow.velocities, axis=1)) <= 0.2 * (1 + 1e-3)
+    assert slow.duration >= 1.0 / 0.2
