@@ -7,16 +7,21 @@ Benchmark the planner on the thesis's chapter-4 scenes as perceived from their b
 
 Per experiment (placing_planner.experiments) on the PERCEIVED scene of its bag:
 
-- the configured planner (MCTS) through plan(), budget --budget, --seeds seeds: time to the
-  first feasible placement, time to the best, arm motion time, the whole call;
-- an exhaustive grid (--grid-step, --grid-yaws) with the same checks, once: the reference
-  optimum; gap = best bottom z of each call - the grid's [mm] (negative: the tree search found
-  a lower placement than the grid resolves);
+- the fine reference: every cell of the tree search's own lattice (1 cm x 2 pi / 32 yaw), with
+  the same checks, once; cached per scene, object and planner settings under out/bench_cache
+  (--no-cache recomputes it); a pair is solvable when the reference finds a placement;
+- the configured planner (MCTS) through plan(), budget --budget, --seeds seeds: its status
+  (a NO_PLACEMENT on a solvable pair is a false one), time to the first feasible placement, to
+  the best, arm motion time, the whole call; every returned trajectory resampled at 1 kHz
+  against the velocity and acceleration limits (timing.limit_violations) and its duration;
+  gap = best bottom z of each call - the reference's [mm];
 - the search alone (the planner's search share of the budget) for MCTS and for uniform random
   sampling of regions, points and yaws with the same checks: the time each needs to come within
-  5 mm of the reference (the grid optimum, or the best any run found when that is better);
-  runs that never get there count as the budget (censored, marked '>'). speedup_vs_random is
-  the median over pairs of random's median time / MCTS's median time.
+  5 mm of the reference (or of the best any run found when that is better); runs that never
+  get there count as the search budget (censored, marked '>'). speedup_vs_random is the median
+  over pairs of random's median time / MCTS's median time;
+- checks per second of one MCTS search with every check exact (the cheap tests off, as
+  before this change) and with the staged checks, side by side on the same input.
 
 Timing figures are medians over the runs that found a placement; the last line printed is one
 JSON object with the headline figures and the per-pair ones.
@@ -25,8 +30,11 @@ JSON object with the headline figures and the per-pair ones.
 from __future__ import annotations
 
 import argparse
+from dataclasses import replace
+import hashlib
 import json
 import math
+import pathlib
 import statistics
 import time
 import warnings
@@ -35,16 +43,17 @@ import numpy as np
 from placing_common.cell import load_cell
 from placing_common.place import PlaceRequest, PlaceStatus
 from placing_planner import experiments as ex
-from placing_planner.baselines import GridConfig
 from placing_planner.object_model import top_grasp
 from placing_planner.placement import PlacementProblem
 from placing_planner.planner import load_planner_config, PlacementPlanner
+from placing_planner.timing import limit_violations
 
 __all__ = ['main', 'run_pair', 'TARGETS', 'WITHIN']
 
-# Targets [s] and the speed-up over uniform sampling [1].
-TARGETS = {'first_feasible': 0.050, 'best': 0.500, 'motion': 0.200, 'call': 1.0,
-           'speedup_vs_random': 3.0}
+# Targets [s] and the speed-up over uniform sampling [1] (issue 13).
+TARGETS = {'first_feasible': 0.020, 'best_within_5mm_median': 0.100,
+           'best_within_5mm_p100': 0.300, 'speedup_vs_random': 3.0, 'checks_ratio': 10.0}
+CACHE_DIR = pathlib.Path(__file__).resolve().parents[1] / 'out' / 'bench_cache'
 # "Near the optimum": within this much of the reference objective [m of height].
 WITHIN = 0.005
 
@@ -66,18 +75,61 @@ def _time_to(outcome, reference: float) -> float | None:
     return None
 
 
+def _digest(scene, entry, planner) -> str:
+    """Key of a fine reference: the scene's arrays, the object and the planner's settings."""
+    digest = hashlib.sha1()
+    for array in (scene.support_points, scene.obstacle_centers, scene.obstacle_sizes):
+        digest.update(np.ascontiguousarray(array).tobytes())
+    for region in scene.regions:
+        digest.update(np.ascontiguousarray(region.point_indices).tobytes())
+        digest.update(repr(round(float(region.height), 9)).encode())
+    config = planner.config
+    digest.update(repr((entry.name, config.support, config.placement, config.tree,
+                        config.collision, config.ik, config.objective, config.robot)).encode())
+    return digest.hexdigest()[:16]
+
+
+def fine_reference(planner: PlacementPlanner, scene, entry, problem, cache: bool = True
+                   ) -> dict:
+    """Return {'objective', 'feasible', 'checked', 'seconds'} of the fine lattice (cached)."""
+    path = CACHE_DIR / f'{entry.name.replace("/", "__")}_{_digest(scene, entry, planner)}.json'
+    if cache and path.is_file():
+        return {**json.loads(path.read_text()), 'cached': True}
+    began = time.perf_counter()
+    outcome, _ = planner.search(scene, problem, np.random.default_rng(0), math.inf,
+                                method='fine')
+    out = {'objective': outcome.best.evaluation.objective if outcome.best else None,
+           'feasible': len(outcome.feasible), 'checked': outcome.rollouts,
+           'seconds': round(time.perf_counter() - began, 3)}
+    if cache:
+        CACHE_DIR.mkdir(parents=True, exist_ok=True)
+        path.write_text(json.dumps(out))
+    return {**out, 'cached': False}
+
+
+def checks_per_second(planner: PlacementPlanner, scene, problem, grasp, budget: float
+                      ) -> tuple:
+    """Return (exact only, staged) checks per second of one MCTS search of budget [s] each."""
+    rates = []
+    for screen in (False, True):
+        placement = replace(planner.config.placement, screen=screen)
+        other = planner.with_config(placement=placement)
+        staged = PlacementProblem(problem.model, grasp, placement)
+        outcome, _ = other.search(scene, staged, np.random.default_rng(99),
+                                  time.perf_counter() + budget, method='mcts')
+        rates.append(outcome.rollouts / max(outcome.elapsed, 1e-9))
+    return tuple(rates)
+
+
 def run_pair(planner: PlacementPlanner, scene, entry, seeds: int, budget: float,
-             grid: GridConfig) -> dict:
+             cache: bool = True) -> dict:
     """Benchmark one experiment on its perceived scene; return its figures (seconds, m)."""
     model = planner.catalog[entry.object_name]
     request = PlaceRequest(object_name=entry.object_name, grasp=top_grasp(model),
                            time_budget=budget, max_candidates=5)
     problem = PlacementProblem(model, request.grasp, planner.config.placement)
-    began = time.perf_counter()
-    grid_outcome, _ = planner.with_config(grid=grid).search(
-        scene, problem, np.random.default_rng(0), math.inf, method='grid')
-    grid_time = time.perf_counter() - began
-    grid_best = grid_outcome.best.evaluation.objective if grid_outcome.best else None
+    fine = fine_reference(planner, scene, entry, problem, cache)
+    fine_best = fine['objective']
     search_budget = budget - min(planner.config.motion_fraction * budget,
                                  planner.config.max_motion_time)
     calls, traces = [], {'mcts': [], 'random': []}
@@ -89,20 +141,25 @@ def run_pair(planner: PlacementPlanner, scene, entry, seeds: int, budget: float,
                                         time.perf_counter() + search_budget, method=method,
                                         wanted=request.max_candidates)
             traces[method].append(outcome)
+    exact_rate, staged_rate = checks_per_second(planner, scene, problem, request.grasp,
+                                                search_budget)
     bests = [o.best.evaluation.objective for runs in traces.values() for o in runs if o.best]
     bests += [r.candidates[0].objective for r in calls if r.candidates]
-    reference = grid_best
+    reference = fine_best
     if bests and (reference is None or max(bests) > reference + WITHIN):
         reference = max(bests)
     found = [r for r in calls if r.status is PlaceStatus.SUCCESS]
     stats = [r.statistics for r in found]
+    timing = planner.config.motion.timing
     out = {
         'section': entry.section, 'expected': entry.expected, 'runs': len(calls),
         'found': len(found), 'statuses': sorted({r.status.name for r in calls}),
         'regions': len(scene.regions),
-        'grid_z': None if grid_best is None else -grid_best,
-        'grid_ms': round(grid_time * 1000, 1), 'grid_checked': grid_outcome.rollouts,
-        'grid_feasible': len(grid_outcome.feasible),
+        'reference_z': None if fine_best is None else -fine_best,
+        'reference_s': fine['seconds'], 'reference_checked': fine['checked'],
+        'reference_feasible': fine['feasible'], 'reference_cached': fine['cached'],
+        'false_no_placement': sum(r.status is PlaceStatus.NO_PLACEMENT for r in calls)
+        if fine_best is not None else 0,
         'best_z': [-r.candidates[0].objective for r in found],
         'first_feasible': [s.time_to_first_feasible for s in stats],
         'best': [s.time_to_best for s in stats],
@@ -110,9 +167,13 @@ def run_pair(planner: PlacementPlanner, scene, entry, seeds: int, budget: float,
         'motion': [s.motion_time for s in stats],
         'call': [r.statistics.total_time for r in calls],
         'rollouts': [s.rollouts for s in stats],
+        'motion_duration': [r.trajectory.duration for r in found],
+        'limit_violations': sum(limit_violations(r.trajectory, planner.robot.velocity_limits,
+                                                 timing) for r in found),
+        'checks_per_s_exact': exact_rate, 'checks_per_s': staged_rate,
     }
-    out['gap'] = ([z - out['grid_z'] for z in out['best_z']] if out['grid_z'] is not None
-                  else [])
+    out['gap'] = ([z - out['reference_z'] for z in out['best_z']]
+                  if out['reference_z'] is not None else [])
     for method, runs in traces.items():
         times = [_time_to(o, reference) if reference is not None else None for o in runs]
         out[f'{method}_within'] = times
@@ -126,19 +187,27 @@ def _pair_row(name: str, p: dict, search_budget: float) -> tuple[str, dict]:
         return [search_budget if t is None else t for t in times]
 
     mcts, rand = censored(p['mcts_within']), censored(p['random_within'])
-    reachable = p['found'] and (p['grid_z'] is not None or p['best_z'])
+    reachable = p['reference_z'] is not None or bool(p['best_z'])
     speedup = (_median(rand) / _median(mcts) if reachable and _median(mcts) > 0 else None)
     figures = {
         'expected': p['expected'], 'found': p['found'], 'runs': p['runs'],
         'outcome_ok': (p['found'] == p['runs']) if p['expected'] == ex.FOUND
         else p['found'] == 0,
         'regions': p['regions'],
-        'grid_z': None if p['grid_z'] is None else round(p['grid_z'], 4),
+        'reference_z': None if p['reference_z'] is None else round(p['reference_z'], 4),
+        'reference_s': p['reference_s'], 'reference_feasible': p['reference_feasible'],
+        'false_no_placement': p['false_no_placement'],
+        'statuses': p['statuses'],
+        'motion_duration_s': round(_median(p['motion_duration']), 3)
+        if p['motion_duration'] else None,
+        'limit_violations': p['limit_violations'],
+        'checks_per_s_exact': round(p['checks_per_s_exact']),
+        'checks_per_s': round(p['checks_per_s']),
         'best_z_median': round(_median(p['best_z']), 4) if p['best_z'] else None,
         'gap_mm_median': round(_median(p['gap']) * 1000, 1) if p['gap'] else None,
         'first_feasible_ms': _ms(_median(p['first_feasible'])),
         'best_ms': _ms(_median(p['best'])), 'motion_ms': _ms(_median(p['motion'])),
-        'call_ms': _ms(_median(p['call'])), 'grid_ms': p['grid_ms'],
+        'call_ms': _ms(_median(p['call'])),
         'mcts_within_ms': _ms(_median(mcts)) if reachable else None,
         'random_within_ms': _ms(_median(rand)) if reachable else None,
         'mcts_censored': p['mcts_censored'], 'random_censored': p['random_censored'],
@@ -158,8 +227,10 @@ def _pair_row(name: str, p: dict, search_budget: float) -> tuple[str, dict]:
             f'{cell(figures["mcts_within_ms"], p["mcts_censored"]):>7s}  rand5 '
             f'{cell(figures["random_within_ms"], p["random_censored"]):>7s}  x'
             f'{cell(figures["speedup_vs_random"]):>5s}  motion {cell(figures["motion_ms"]):>6s}'
-            f'  call {cell(figures["call_ms"]):>6s}  grid z {cell(figures["grid_z"]):>6s} in '
-            f'{p["grid_ms"] / 1000:.1f} s')
+            f'  call {cell(figures["call_ms"]):>6s}  ref z {cell(figures["reference_z"]):>6s} in '
+            f'{p["reference_s"]:.1f} s  checks/s {figures["checks_per_s_exact"]} -> '
+            f'{figures["checks_per_s"]}  traj {cell(figures["motion_duration_s"])} s '
+            f'{",".join(p["statuses"])}')
     return line, figures
 
 
@@ -168,9 +239,9 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
     parser.add_argument('--seeds', type=int, default=5, help='runs per pair')
     parser.add_argument('--budget', type=float, default=1.0, help='time budget per call [s]')
-    parser.add_argument('--grid-step', type=float, default=0.02, help='[m]')
-    parser.add_argument('--grid-yaws', type=int, default=16)
     parser.add_argument('--pairs', default='', help="comma-separated '<scene>/<object>'")
+    parser.add_argument('--no-cache', action='store_true',
+                        help='recompute the fine references (cached under out/bench_cache)')
     parser.add_argument('--proposed', action='store_true',
                         help='apply the proposed parameter changes (experiments.PROPOSED)')
     args = parser.parse_args(argv)
@@ -182,22 +253,23 @@ def main(argv=None) -> int:
     if args.proposed:
         config, perception = ex.proposed_planner(config), ex.proposed_perception()
     planner = PlacementPlanner(config, cell)
-    grid = GridConfig(step=args.grid_step, yaw_steps=args.grid_yaws)
+    tree = config.tree
     search_budget = args.budget - min(config.motion_fraction * args.budget,
                                       config.max_motion_time)
     began = time.perf_counter()
     scenes, raw, rows = {}, {}, {}
-    print(f'budget {args.budget} s (search {search_budget:.2f} s), {args.seeds} seeds, grid '
-          f'{args.grid_step * 100:g} cm x {args.grid_yaws} yaws'
+    print(f'budget {args.budget} s (search {search_budget:.2f} s), {args.seeds} seeds, fine '
+          f'reference {tree.cell_step * 100:g} cm x {tree.cell_yaws} yaws'
           + (', proposed changes ' + json.dumps(ex.PROPOSED) if args.proposed else ''))
-    print('times in ms (medians over the runs that found one); gap = best z - grid z [mm]; '
-          'mcts5/rand5: search time to within 5 mm of the optimum')
+    print('times in ms (medians over the runs that found one); gap = best z - reference z '
+          '[mm]; mcts5/rand5: search time to within 5 mm of the reference')
     for entry in entries:
         truth = ex.load_truth(entry.scene)
         key = (entry.scene, ex.min_height(entry, truth))
         if key not in scenes:
             scenes[key] = ex.experiment_scene(entry, perception, cell, truth)
-        raw[entry.name] = run_pair(planner, scenes[key], entry, args.seeds, args.budget, grid)
+        raw[entry.name] = run_pair(planner, scenes[key], entry, args.seeds, args.budget,
+                                   not args.no_cache)
         line, rows[entry.name] = _pair_row(entry.name, raw[entry.name], search_budget)
         print(line, flush=True)
     found = [p for p in raw.values() if p['found']]
@@ -205,39 +277,62 @@ def main(argv=None) -> int:
     def pooled(key):
         return [v for p in found for v in p[key]]
 
-    def pooled_within(key):
-        return [search_budget if t is None else t for name, p in raw.items()
-                if rows[name]['mcts_within_ms'] is not None for t in p[key]]
+    solvable = [name for name, p in raw.items() if p['reference_z'] is not None]
 
-    speedups = [r['speedup_vs_random'] for r in rows.values()
-                if r['speedup_vs_random'] is not None]
+    def pooled_within(key):
+        return [search_budget if t is None else t for name in solvable
+                for t in raw[name][key]]
+
+    speedups = [rows[name]['speedup_vs_random'] for name in solvable
+                if rows[name]['speedup_vs_random'] is not None]
+    within = pooled_within('mcts_within')
+    exact = [p['checks_per_s_exact'] for p in raw.values()]
+    staged = [p['checks_per_s'] for p in raw.values()]
     headline = {
         'first_feasible_ms_median': _ms(_median(pooled('first_feasible'))),
         'best_ms_median': _ms(_median(pooled('best'))),
-        'gap_to_grid_mm_median': (round(_median(pooled('gap')) * 1000, 2)
-                                  if pooled('gap') else None),
-        'gap_to_grid_mm_max': (round(max(pooled('gap')) * 1000, 2) if pooled('gap') else None),
-        'mcts_within_5mm_ms_median': _ms(_median(pooled_within('mcts_within'))),
-        'random_best_ms_median': _ms(_median(pooled_within('random_within'))),
+        'gap_to_reference_mm_median': (round(_median(pooled('gap')) * 1000, 2)
+                                       if pooled('gap') else None),
+        'gap_to_reference_mm_max': (round(max(pooled('gap')) * 1000, 2)
+                                    if pooled('gap') else None),
+        'best_within_5mm_ms_median': _ms(_median(within)),
+        'best_within_5mm_ms_p100': _ms(max(within)) if within else None,
+        'best_within_5mm_censored': sum(raw[name]['mcts_censored'] for name in solvable),
+        'random_within_5mm_ms_median': _ms(_median(pooled_within('random_within'))),
         'speedup_vs_random': round(_median(speedups), 2) if speedups else None,
+        'checks_per_s': round(_median(staged)),
+        'checks_per_s_exact_only': round(_median(exact)),
+        'checks_ratio': round(_median([b / a for a, b in zip(exact, staged) if a > 0]), 1),
+        'false_no_placement': sum(p['false_no_placement'] for p in raw.values()),
+        'trajectory_limit_violations': sum(p['limit_violations'] for p in raw.values()),
+        'trajectories': sum(len(p['motion_duration']) for p in raw.values()),
+        'motion_duration_s_median': (round(_median(pooled('motion_duration')), 3)
+                                     if pooled('motion_duration') else None),
         'motion_ms_median': _ms(_median(pooled('motion'))),
         'call_ms_median': _ms(_median([t for p in raw.values() for t in p['call']])),
         'call_ms_max': _ms(max((t for p in raw.values() for t in p['call']), default=0.0)),
         'outcomes_matching': sum(r['outcome_ok'] for r in rows.values()),
+        'solvable_pairs': len(solvable),
         'pairs': len(rows), 'seeds': args.seeds, 'budget_s': args.budget,
-        'grid_step_m': args.grid_step, 'grid_yaws': args.grid_yaws,
+        'reference_step_m': tree.cell_step, 'reference_yaws': tree.cell_yaws,
         'proposed': bool(args.proposed), 'seconds': round(time.perf_counter() - began, 1),
     }
-    checks = {'first_feasible': headline['first_feasible_ms_median'],
-              'best': headline['best_ms_median'], 'motion': headline['motion_ms_median'],
-              'call': headline['call_ms_median']}
+
+    def at_most(name, key):
+        value = headline[key]
+        return value is not None and value <= TARGETS[name] * 1000
+
     headline['targets_met'] = {
-        **{name: value is not None and value <= TARGETS[name] * 1000
-           for name, value in checks.items()},
-        'gap_5mm': headline['gap_to_grid_mm_median'] is not None
-        and headline['gap_to_grid_mm_median'] <= WITHIN * 1000,
+        'first_feasible': at_most('first_feasible', 'first_feasible_ms_median'),
+        'best_within_5mm_median': at_most('best_within_5mm_median',
+                                          'best_within_5mm_ms_median'),
+        'best_within_5mm_p100': at_most('best_within_5mm_p100', 'best_within_5mm_ms_p100')
+        and headline['best_within_5mm_censored'] == 0,
         'speedup_vs_random': headline['speedup_vs_random'] is not None
-        and headline['speedup_vs_random'] >= TARGETS['speedup_vs_random']}
+        and headline['speedup_vs_random'] >= TARGETS['speedup_vs_random'],
+        'checks_ratio': headline['checks_ratio'] >= TARGETS['checks_ratio'],
+        'false_no_placement': headline['false_no_placement'] == 0,
+        'trajectory_limit_violations': headline['trajectory_limit_violations'] == 0}
     print('; '.join(f'{k} {v}' for k, v in headline.items() if k != 'targets_met'))
     headline['per_pair'] = rows
     print(json.dumps(headline, sort_keys=True))

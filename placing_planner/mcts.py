@@ -61,7 +61,8 @@ class MctsConfig:
     placement that does not improve); regions_by_bound: open the regions in order of their
     objective bound (lowest first) rather than randomly (also an addition); batch: samples
     drawn per rollout and screened together [1]; sweep_chunk: open cells screened per sweep
-    step, doubled while the chunks have no survivors (0: no sweep) [1]; area_prior: weight the root's regions by their point count.
+    step, doubled while the chunks have no survivors (0: no sweep) [1]; area_prior: weight
+    the root's regions by their point count.
     """
 
     exploration: float = 0.5

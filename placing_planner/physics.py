@@ -47,8 +47,8 @@ from placing_planner.validation import check_int, check_number
 from scipy.spatial import ConvexHull, QhullError
 from scipy.spatial.transform import Rotation
 
-__all__ = ['PhysicsConfig', 'StaticShape', 'DropResult', 'DropTester', 'SupportMeasure', 'truth_shapes',
-           'part_shapes', 'build_mjcf', 'main', 'evaluate']
+__all__ = ['PhysicsConfig', 'StaticShape', 'DropResult', 'DropTester', 'SupportMeasure',
+           'truth_shapes', 'part_shapes', 'build_mjcf', 'main', 'evaluate']
 
 _KINDS = ('box', 'cylinder', 'ellipsoid', 'mesh')
 # Grid spacing may deviate this much from uniform in a height field [m].
@@ -171,7 +171,7 @@ class SupportMeasure:
 
     @property
     def max_overhang(self) -> float:
-        """The largest edge overhang [m]."""
+        """Return the largest edge overhang [m]."""
         return max(self.edge_overhangs) if self.edge_overhangs else 0.0
 
 

@@ -316,7 +316,7 @@ class Lattice:
 
     @property
     def size(self) -> int:
-        """Number of cells."""
+        """Return the number of cells."""
         return len(self.state)
 
     def index(self, region: int, x: float, y: float, yaw: float) -> int:

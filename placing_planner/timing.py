@@ -23,6 +23,9 @@ from dataclasses import dataclass
 import math
 
 import numpy as np
+import toppra
+import toppra.algorithm as toppra_algorithm
+import toppra.constraint as toppra_constraint
 
 from placing_common.place import JointTrajectory
 from placing_planner.errors import InputError
@@ -56,7 +59,7 @@ class TimingConfig:
     acceleration_limits: tuple = PANDA_ACCELERATION_LIMITS
     sample_period: float = 0.01
     headroom: float = 0.95
-    gridpoints: int = 200
+    gridpoints: int = 100
 
     def __post_init__(self) -> None:
         """Validate and normalise the fields."""
@@ -105,8 +108,6 @@ def segment_spline(waypoints: np.ndarray):
     Parameterised by joint-space chord length [rad]; clamped ends (zero slope), so two
     waypoints give the straight segment between them.
     """
-    import toppra
-
     points = _distinct(np.asarray(waypoints, dtype=np.float64))
     if len(points) < 2:
         return None
@@ -117,10 +118,7 @@ def segment_spline(waypoints: np.ndarray):
 def _toppra(path, velocity: np.ndarray, acceleration: np.ndarray, path_speed: float,
             gridpoints: int):
     """Return the time-optimal trajectory along path (a toppra spline), or None."""
-    import toppra
-    import toppra.algorithm as algorithm
-    import toppra.constraint as constraint
-
+    algorithm, constraint = toppra_algorithm, toppra_constraint
     toppra.setup_logging('CRITICAL')
     if path_speed > 0:
         # Bound the path speed with one more coordinate equal to the path parameter itself.

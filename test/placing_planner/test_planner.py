@@ -11,7 +11,7 @@ from placing_planner.errors import ConfigError
 from placing_planner.object_model import top_grasp
 from placing_planner.planner import load_planner_config, PlannerConfig
 from placing_planner.synthetic import (box_scene, four_box_scene, platform_scene, SceneBox,
-                                      two_box_scene)
+                                       two_box_scene)
 import pytest
 
 
