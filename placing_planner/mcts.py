@@ -149,12 +149,15 @@ def _select(space: SearchSpace, node: SearchNode, c: float,
 
 
 def _sweep_step(lattice: Lattice, evaluator: PlacementEvaluator, recorder: Recorder,
-                pending: list, chunk: list, rng: np.random.Generator) -> Evaluation | None:
+                pending: list, chunk: list, rng: np.random.Generator,
+                retried: set) -> Evaluation | None:
     """
     Screen the next chunk of open cells, check one survivor exactly; return its evaluation.
 
     chunk: [cells per screen]; doubled (up to 16 times the configured size) after a chunk
-    without survivors, back to the configured size after one with survivors.
+    without survivors, back to the configured size after one with survivors. A cell whose IK
+    failed other than by being out of reach is checked a second time before it is refuted
+    (retried: the cells checked twice).
     """
     if not pending:
         region, cells, xs, ys, yaws = lattice.next_open(chunk[0])
@@ -172,6 +175,12 @@ def _sweep_step(lattice: Lattice, evaluator: PlacementEvaluator, recorder: Recor
         if lattice.state[cell] != Lattice.OPEN:
             continue
         evaluation = evaluator.evaluate(region, x, y, yaw, rng, screen=False)
+        if (not evaluation.reachable and not evaluation.screened
+                and 'out of reach' not in evaluation.reason and cell not in retried):
+            # IK that timed out or did not converge proves nothing: once more, later.
+            retried.add(cell)
+            pending.insert(0, (region, cell, x, y, yaw))
+            return evaluation
         lattice.mark(cell, Lattice.FEASIBLE if evaluation.feasible else Lattice.REFUTED)
         return evaluation
     return None
@@ -232,6 +241,7 @@ def run_mcts(space: SearchSpace, evaluator: PlacementEvaluator, deadline: float,
     stopped = 'budget'
     pending = []
     chunk = [config.sweep_chunk, config.sweep_chunk]
+    retried = set()
     iterations = 0
     while True:
         if time.perf_counter() >= deadline:
@@ -244,7 +254,7 @@ def run_mcts(space: SearchSpace, evaluator: PlacementEvaluator, deadline: float,
             stopped = 'exhausted'
             break
         if lattice is not None and config.sweep_chunk and recorder.outcome.best is None:
-            swept = _sweep_step(lattice, evaluator, recorder, pending, chunk, rng)
+            swept = _sweep_step(lattice, evaluator, recorder, pending, chunk, rng, retried)
             if swept is not None:
                 recorder.record(swept)
         node = _select(space, root, config.exploration, rng, prior)

@@ -158,17 +158,23 @@ class PlacementProblem:
 
         x, y, yaw: (N,) [m, rad]; the same poses as object_pose, vectorised.
         """
-        c, s = np.cos(yaw), np.sin(yaw)
-        rot = np.zeros((len(yaw), 3, 3))
-        rot[:, 0, 0], rot[:, 0, 1], rot[:, 1, 0], rot[:, 1, 1] = c, -s, s, c
-        rot[:, 2, 2] = 1.0
-        target = np.stack([x, y, np.full(len(x), surface_z + self.config.release_clearance)],
-                          axis=1)
-        translation = target - rot @ self._face_centroid0
+        c, s = np.cos(yaw)[:, None], np.sin(yaw)[:, None]
+        base = np.stack([x, y], axis=1)
+        centroid = self._face_centroid0
+
+        def turn(points: np.ndarray) -> np.ndarray:
+            # Rz(yaw) (points - centroid) + (x, y): (N, P, 2).
+            local = points[:, :2] - centroid[:2]
+            return np.stack([c * local[:, 0] - s * local[:, 1],
+                             s * local[:, 0] + c * local[:, 1]], axis=-1) + base[:, None, :]
+
         face0 = self.face.vertices @ self.rotation0.T
-        faces = np.einsum('nij,kj->nki', rot, face0) + translation[:, None, :]
-        tool0 = self.rotation0 @ self.object_T_tool[:3, 3]
-        tools = rot @ tool0 + translation
+        z = surface_z + self.config.release_clearance - centroid[2]
+        faces = np.concatenate([turn(face0), np.broadcast_to(
+            face0[:, 2] + z, (len(x), len(face0)))[..., None]], axis=-1)
+        tool0 = (self.rotation0 @ self.object_T_tool[:3, 3])[None]
+        tools = np.concatenate([turn(tool0)[:, 0], np.full((len(x), 1), tool0[0, 2] + z)],
+                               axis=1)
         return faces, tools
 
     def tool_pose(self, world_T_object: np.ndarray) -> np.ndarray:

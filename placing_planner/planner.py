@@ -456,7 +456,7 @@ class PlacementPlanner:
 def _sweep_priority(evaluator: PlacementEvaluator, regions: tuple) -> np.ndarray:
     """Sweep order of the regions: highest objective bound first, then most points."""
     counts = np.array([len(r.point_indices) for r in regions], dtype=np.float64)
-    return evaluator.region_bounds() + 1e-9 * counts / max(1.0, counts.max())
+    return evaluator.region_bounds() + 1e-9 * counts / max(1.0, counts.max(initial=0.0))
 
 
 def _since(start: float) -> float:
