@@ -78,7 +78,7 @@ planner:
     prune_regions: true          # close regions that cannot tie with the best placement
     regions_by_bound: true       # open regions lowest first
     batch: 8                     # samples per rollout, screened together [1]
-    sweep_chunk: 1024            # cells screened per sweep step while nothing is found [1]
+    sweep_chunk: 256             # cells screened per sweep step while nothing is found [1]
     area_prior: true             # weight the root's regions by their point count
 
   objective:

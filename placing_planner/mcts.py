@@ -76,7 +76,7 @@ class MctsConfig:
     prune_regions: bool = True
     regions_by_bound: bool = True
     batch: int = 8
-    sweep_chunk: int = 1024
+    sweep_chunk: int = 256
     area_prior: bool = True
 
     def __post_init__(self) -> None:
