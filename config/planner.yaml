@@ -109,7 +109,7 @@ planner:
       acceleration_limits: [15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0]   # Panda [rad/s^2]
       sample_period: 0.01        # [s]
       headroom: 0.95             # TOPP-RA plans within this share of the scaled limits [1]
-      gridpoints: 100            # TOPP-RA's discretisation of each segment [1]
+      gridpoints: 200            # TOPP-RA's discretisation of each segment [1]
 
   grid:                          # the exhaustive baseline
     step: 0.01                   # [m]

@@ -336,6 +336,12 @@ class CollisionWorld:
         self._attached_shape = shape
         self._attached_pose = np.asarray(tool_T_object, dtype=np.float64)
 
+    def held(self) -> tuple:
+        """Return (shape, tool_T_object) of the held object, (None, None) when none."""
+        if self._attached is None:
+            return None, None
+        return self._attached_shape, self._attached_pose
+
     def padded(self, padding: float) -> CollisionWorld:
         """
         Return this world with every obstacle grown by padding [m] on each side.

@@ -10,10 +10,10 @@ Arm motion to a placement: OMPL RRTConnect in joint space, then a straight verti
 2. Transit: RRTConnect (OMPL 2, python-fcl state validity, edges checked every `resolution`
    rad) from the start (pre-place) configuration to the top of the descent, shortcut by OMPL's
    path simplifier and re-checked densely.
-3. Timing: the transit (one spline through its waypoints, re-checked densely; its straight
-   edges with stops where the spline would touch an obstacle) and the descent are retimed
-   time-optimally within the joint limits (placing_planner.timing, TOPP-RA); the arm stops
-   only at the top of the descent.
+3. Timing: the transit (a spline through its waypoints, re-checked densely; straight edges
+   with stops where the spline would touch an obstacle), the descent down to approach_height
+   above the placement, then its last approach_height with the tool within descent_speed,
+   each retimed time-optimally within the joint limits (placing_planner.timing, TOPP-RA).
 
 OMPL draws its samples from its own generator (not seeded here): the motion may differ between
 runs; the placement does not depend on it.
@@ -383,45 +383,47 @@ class MotionPlanner:
         """
         Return the time-optimal trajectory along transit then descent, and whether it is smooth.
 
-        The arm stops once, at the top of the descent. The transit is a spline through its
-        waypoints; when the spline (checked every check_resolution) touches an obstacle, the
-        transit stops at its waypoints instead (straight, checked edges). The descent's joint
-        rate is bounded so that the tool stays within descent_speed.
+        Three parts, the arm stopping between them: the transit (a spline through its
+        waypoints) and the descent down to approach_height above the placement, both at the
+        joint limits, then the last approach_height with the tool within descent_speed. Every
+        spline is checked every check_resolution against the world (the descent with the
+        contact shape); where one touches an obstacle, that part stops at its waypoints
+        instead (straight, checked edges).
         """
         config = self.config
         robot = self.robot
         tools = np.array([robot.tool_pose(q)[:3, 3] for q in path_down])
-        joint = np.linalg.norm(np.diff(path_down, axis=0), axis=1)
-        tool = np.linalg.norm(np.diff(tools, axis=0), axis=1)
+        heights = tools[:, 2] - tools[-1, 2]
+        slow = int(np.flatnonzero(heights <= config.approach_height + 1e-6)[0])
+        upper, lower = path_down[:slow + 1], path_down[slow:]
+        joint = np.linalg.norm(np.diff(lower, axis=0), axis=1)
+        tool = np.linalg.norm(np.diff(tools[slow:], axis=0), axis=1)
         ratio = float(np.max(tool[joint > 1e-12] / joint[joint > 1e-12])) if np.any(
             joint > 1e-12) else 0.0
         descent_rate = config.descent_speed / ratio if ratio > 0 else 0.0
-        smooth = True
-        transit = [path_over]
-        spline = segment_spline(path_over) if len(path_over) > 2 else None
-        if spline is not None:
+
+        def free(waypoints: np.ndarray, shape=None) -> bool:
+            spline = segment_spline(waypoints) if len(waypoints) > 2 else None
+            if spline is None:
+                return True
             low, high = spline.path_interval
             count = max(2, int(math.ceil((high - low) / config.check_resolution)) + 1)
-            if check_path(world, np.asarray(spline(np.linspace(low, high, count))),
-                          config.check_resolution) != '':
-                transit, smooth = corner_stops([path_over]), False
-        descent = [path_down]
-        down = segment_spline(path_down)
-        if down is not None:
-            low, high = down.path_interval
-            count = max(2, int(math.ceil((high - low) / config.check_resolution)) + 1)
-            held = (world._attached_shape, world._attached_pose if world._attached else None)
-            if contact_shape is not None and tool_T_object is not None:
-                world.attach(contact_shape, tool_T_object)
+            held = world.held()
+            if shape is not None and tool_T_object is not None:
+                world.attach(shape, tool_T_object)
             try:
-                blocked = check_path(world, np.asarray(down(np.linspace(low, high, count))),
-                                     config.check_resolution) != ''
+                return check_path(world, np.asarray(spline(np.linspace(low, high, count))),
+                                  config.check_resolution) == ''
             finally:
                 world.attach(*held)
-            if blocked:
-                descent, smooth = corner_stops([path_down]), False
-        segments = transit + descent
-        speeds = [0.0] * len(transit) + [descent_rate] * len(descent)
+
+        first = [path_over] if free(path_over) else corner_stops([path_over])
+        if len(upper) > 1:
+            first += [upper] if free(upper, contact_shape) else corner_stops([upper])
+        last = [lower] if free(lower, contact_shape) else corner_stops([lower])
+        smooth = len(first) <= 2 and len(last) == 1
+        segments = first + last
+        speeds = [0.0] * len(first) + [descent_rate] * len(last)
         trajectory = time_parameterise(segments, robot.joint_names, robot.velocity_limits,
                                        config.timing, path_speeds=speeds)
         return trajectory, smooth

@@ -59,7 +59,7 @@ class TimingConfig:
     acceleration_limits: tuple = PANDA_ACCELERATION_LIMITS
     sample_period: float = 0.01
     headroom: float = 0.95
-    gridpoints: int = 100
+    gridpoints: int = 200
 
     def __post_init__(self) -> None:
         """Validate and normalise the fields."""
