@@ -109,7 +109,8 @@ planner:
       acceleration_limits: [15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0]   # Panda [rad/s^2]
       sample_period: 0.01        # [s]
       headroom: 0.95             # TOPP-RA plans within this share of the scaled limits [1]
-      gridpoints: 200            # TOPP-RA's discretisation of each segment [1]
+      gridpoints: 200            # TOPP-RA: 8 grid points per waypoint, at most this [1]
+      min_gridpoints: 50         # and at least this [1]
 
   grid:                          # the exhaustive baseline
     step: 0.01                   # [m]

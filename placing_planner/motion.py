@@ -32,7 +32,7 @@ import ompl.util as ou
 
 from placing_common.place import JointTrajectory
 from placing_planner.collision import CollisionWorld
-from placing_planner.errors import ConfigError
+from placing_planner.errors import ConfigError, InputError
 from placing_planner.robot import IkConfig, RobotModel
 from placing_planner.timing import corner_stops, segment_spline, time_parameterise, \
     TimingConfig
@@ -373,7 +373,13 @@ class MotionPlanner:
             return MotionResult(False, f'simplified path invalid: {hit}',
                                 planning_time=planning_time,
                                 checks=world.checks - checks_before)
-        trajectory, _ = self.retime(world, path_over, path_down, contact_shape, tool_T_object)
+        try:
+            trajectory, _ = self.retime(world, path_over, path_down, contact_shape,
+                                        tool_T_object)
+        except InputError as err:
+            return MotionResult(False, f'no retiming within the limits: {err}',
+                                planning_time=planning_time,
+                                checks=world.checks - checks_before)
         path = np.vstack([path_over, path_down[1:]])
         return MotionResult(True, '', path, trajectory, planning_time,
                             world.checks - checks_before, len(path_over) - 1)

@@ -304,14 +304,19 @@ class PlacementPlanner:
         motion_began = time.perf_counter()
         chosen, trajectory, reasons, timed_out = None, JointTrajectory(), [], False
         tried = set()
-        for index, found in enumerate(ranked[:self.config.max_motion_attempts]):
-            if time.perf_counter() >= deadline:
+        attempts = ranked[:self.config.max_motion_attempts]
+        for index, found in enumerate(attempts):
+            now = time.perf_counter()
+            if now >= deadline:
                 timed_out = True
                 break
             tried.add(index)
+            # Each candidate gets an equal share of what is left, so one hard transit does not
+            # use up the time of the next candidates.
+            share = now + (deadline - now) / (len(attempts) - index)
             result = self.motion.plan(
                 data.world, self.robot.preplace, found.evaluation.q, rng,
-                math.inf if self.config.rollout_budget else deadline,
+                math.inf if self.config.rollout_budget else share,
                 problem.full_shape, problem.descent_shape, problem.tool_T_object,
                 problem.model.hull, descent_path=found.evaluation.descent,
                 ik_config=self._ik_config())

@@ -34,8 +34,6 @@ from placing_planner.validation import check_number, check_vector
 __all__ = ['TimingConfig', 'time_parameterise', 'corner_stops', 'segment_spline', 'resample',
            'limit_violations', 'PANDA_ACCELERATION_LIMITS']
 
-# Tries of time_parameterise, each with 10 % less headroom, until the 1 kHz check passes.
-_RETRIES = 4
 # Franka Emika Panda joint acceleration limits [rad/s^2] (datasheet).
 PANDA_ACCELERATION_LIMITS = (15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0)
 
@@ -51,7 +49,8 @@ class TimingConfig:
     sample_period: trajectory points every this long within a segment [s];
     headroom: TOPP-RA plans within this fraction of the scaled limits, so that a controller's
     cubic interpolation between the points stays within them [1];
-    gridpoints: TOPP-RA's discretisation of each segment [1].
+    gridpoints, min_gridpoints: TOPP-RA's discretisation of a segment: 8 points per waypoint
+    within these bounds (a coarser grid is faster and a little slower to run) [1].
     """
 
     velocity_scale: float = 0.5
@@ -60,6 +59,7 @@ class TimingConfig:
     sample_period: float = 0.01
     headroom: float = 0.95
     gridpoints: int = 200
+    min_gridpoints: int = 50
 
     def __post_init__(self) -> None:
         """Validate and normalise the fields."""
@@ -76,6 +76,10 @@ class TimingConfig:
         if not 10 <= gridpoints <= 100000:
             raise InputError(f'gridpoints must be in [10, 100000], got {self.gridpoints}')
         object.__setattr__(self, 'gridpoints', gridpoints)
+        least = int(self.min_gridpoints)
+        if not 10 <= least <= gridpoints:
+            raise InputError(f'min_gridpoints must be in [10, gridpoints], got {least}')
+        object.__setattr__(self, 'min_gridpoints', least)
 
 
 def _limits(velocity_limits: np.ndarray, count: int,
@@ -105,14 +109,16 @@ def segment_spline(waypoints: np.ndarray):
     """
     Return the toppra path through waypoints (W, n) [rad], or None for a single point.
 
-    Parameterised by joint-space chord length [rad]; clamped ends (zero slope), so two
-    waypoints give the straight segment between them.
+    Parameterised by joint-space chord length [rad]; two waypoints give the straight segment
+    between them, more a cubic spline with clamped ends (zero slope).
     """
     points = _distinct(np.asarray(waypoints, dtype=np.float64))
     if len(points) < 2:
         return None
     ss = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(points, axis=0), axis=1))])
-    return toppra.SplineInterpolator(ss, points, bc_type='clamped')
+    # Two waypoints: the straight line at a constant rate (natural ends); more: clamped ends.
+    return toppra.SplineInterpolator(ss, points,
+                                     bc_type='natural' if len(points) == 2 else 'clamped')
 
 
 def _toppra(path, velocity: np.ndarray, acceleration: np.ndarray, path_speed: float,
@@ -127,7 +133,7 @@ def _toppra(path, velocity: np.ndarray, acceleration: np.ndarray, path_speed: fl
         slope = float(np.max(np.linalg.norm(np.asarray(path(ss, 1)), axis=1)))
         limit = path_speed / max(slope, 1e-9)
         augmented = np.column_stack([path(ss), ss])
-        path = toppra.SplineInterpolator(ss, augmented, bc_type='clamped')
+        path = toppra.SplineInterpolator(ss, augmented, bc_type='natural')
         velocity = np.append(velocity, limit)
         acceleration = np.append(acceleration, 1e3 * limit)
     constraints = [constraint.JointVelocityConstraint(np.column_stack([-velocity, velocity])),
@@ -150,26 +156,28 @@ def time_parameterise(segments: list, joint_names: tuple, velocity_limits: np.nd
     (time is stretched uniformly, which keeps every limit); path_speeds: optional per-segment
     bounds on the joint-space speed |dq/dt| [rad/s] (0: none). The arm stops at the end of each
     segment. The result is resampled at 1 kHz (limit_violations); while it exceeds a limit
-    between its points it is planned again with 10 % more headroom. Raises InputError when
-    TOPP-RA finds no parameterisation.
+    between its points it is planned again on a finer grid, then with more headroom. Raises
+    InputError when TOPP-RA finds no parameterisation within the limits.
     """
     count = len(joint_names)
     velocity, acceleration = _limits(velocity_limits, count, config)
-    headroom = config.headroom
-    for _ in range(_RETRIES):
-        trajectory = _parameterise(segments, joint_names, velocity * headroom,
-                                   acceleration * headroom, config, minimum_durations,
-                                   path_speeds)
+    full = config.gridpoints
+    # (grid points, headroom): the adaptive grid first, then finer grids with more headroom.
+    for grid, headroom in ((0, 1.0), (full, 1.0), (full, 0.9), (2 * full, 0.8)):
+        trajectory = _parameterise(segments, joint_names, velocity * config.headroom * headroom,
+                                   acceleration * config.headroom * headroom, config,
+                                   minimum_durations, path_speeds, grid)
         if limit_violations(trajectory, velocity_limits, config) == 0:
             return trajectory
-        headroom *= 0.9
     raise InputError('the retimed trajectory keeps exceeding the limits between its points; '
                      'lower sample_period')
 
 
 def _parameterise(segments: list, joint_names: tuple, velocity: np.ndarray,
                   acceleration: np.ndarray, config: TimingConfig,
-                  minimum_durations: list | None, path_speeds: list | None) -> JointTrajectory:
+                  minimum_durations: list | None, path_speeds: list | None,
+                  gridpoints: int = 0) -> JointTrajectory:
+    """Parameterise every segment; gridpoints 0: 8 per waypoint within the config's bounds."""
     count = len(joint_names)
     times, positions, velocities = [0.0], [], []
     start = 0.0
@@ -182,21 +190,33 @@ def _parameterise(segments: list, joint_names: tuple, velocity: np.ndarray,
         if path is None:
             continue
         speed = path_speeds[index] if path_speeds else 0.0
-        trajectory = _toppra(path, velocity, acceleration, speed, config.gridpoints)
+        # A few grid points per waypoint are enough for a short segment.
+        grid = gridpoints or int(min(config.gridpoints,
+                                     max(config.min_gridpoints, 8 * len(waypoints))))
+        trajectory = _toppra(path, velocity, acceleration, speed, grid)
         if trajectory is None:
             raise InputError(f'TOPP-RA found no time parameterisation of segment {index}')
         duration = float(trajectory.duration)
         minimum = minimum_durations[index] if minimum_durations else 0.0
         stretch = max(1.0, minimum / duration) if duration > 0 else 1.0
         samples = max(2, int(math.ceil(duration * stretch / config.sample_period)) + 1)
-        local = np.linspace(0.0, duration, samples)[1:]
+        local = np.linspace(0.0, duration, samples)
         points = np.asarray(trajectory(local))[:, :count]
-        rates = np.asarray(trajectory(local, 1))[:, :count] / stretch
-        points[-1] = waypoints[-1]
-        rates[-1] = 0.0
-        positions.extend(points)
-        velocities.extend(rates)
-        times.extend(start + local * stretch)
+        rates = np.asarray(trajectory(local, 1))[:, :count]
+        points[0], points[-1] = waypoints[0], waypoints[-1]
+        rates[0], rates[-1] = 0.0, 0.0
+        # TOPP-RA holds the limits at its grid points only, and a controller interpolates
+        # between the samples: stretch the segment's time uniformly (velocities / k,
+        # accelerations / k^2) until its 1 kHz resampling is within them.
+        piece = JointTrajectory(joint_names, points, rates, local)
+        _, _, qd, qdd = resample(piece, 1000.0)
+        if len(qd):
+            excess = max(float(np.max(np.abs(qd) / velocity)),
+                         math.sqrt(float(np.max(np.abs(qdd) / acceleration))))
+            stretch = max(stretch, excess * (1 + 1e-6))
+        positions.extend(points[1:])
+        velocities.extend(rates[1:] / stretch)
+        times.extend(start + local[1:] * stretch)
         start += duration * stretch
     if not positions:
         return JointTrajectory(joint_names, np.zeros((0, count)), np.zeros((0, count)),

@@ -13,7 +13,8 @@ from placing_planner.motion import check_path, MotionConfig, MotionPlanner
 from placing_planner.object_model import top_grasp
 from placing_planner.placement import PlacementProblem
 from placing_planner.synthetic import two_box_scene
-from placing_planner.timing import limit_violations, resample, time_parameterise, TimingConfig
+from placing_planner.timing import (corner_stops, limit_violations, resample,
+                                    time_parameterise, TimingConfig)
 import pytest
 
 DENSE = 0.005   # [rad], a quarter of OMPL's edge resolution
@@ -93,8 +94,10 @@ def test_rrt_connect_goes_around_an_obstacle(planner, make_world):
 
 def test_time_parameterisation_respects_limits():
     velocity = np.array([1.0, 2.0])
+    # A fine TOPP-RA grid (min_gridpoints 200) and no headroom: near the time optimum.
     config = TimingConfig(velocity_scale=1.0, acceleration_scale=1.0,
-                          acceleration_limits=(4.0, 4.0), sample_period=0.001)
+                          acceleration_limits=(4.0, 4.0), sample_period=0.001,
+                          min_gridpoints=200, headroom=1.0)
     segments = [np.array([[0.0, 0.0], [1.0, 0.5]]), np.array([[1.0, 0.5], [1.0, -1.5]])]
     trajectory = time_parameterise(segments, ('a', 'b'), velocity, config)
     t, q, v = trajectory.time_from_start, trajectory.positions, trajectory.velocities
@@ -105,10 +108,11 @@ def test_time_parameterisation_respects_limits():
     np.testing.assert_allclose(np.diff(q, axis=0) / np.diff(t)[:, None],
                                (v[1:] + v[:-1]) / 2, atol=2e-3)
     # Time-optimal, stopping between the segments: joint a's 1 rad at 1 rad/s and 4 rad/s^2
-    # takes 0.25 + 0.75 + 0.25 s, joint b's 2 rad at 2 rad/s 0.5 + 0.5 + 0.5 s; the planner
-    # keeps 5 % headroom on both limits.
+    # takes 0.25 + 0.75 + 0.25 s, joint b's 2 rad at 2 rad/s 0.5 + 0.5 + 0.5 s; the jumps of
+    # the acceleration make a controller's cubic interpolation overshoot, which the retiming
+    # pays for by stretching each segment a little.
     ideal = 1.25 + 1.5
-    assert ideal - 1e-3 <= trajectory.duration <= ideal / 0.95 * 1.02
+    assert ideal - 1e-3 <= trajectory.duration <= ideal * 1.1
 
 
 def test_no_nanobind_leak_warnings_at_exit(tmp_path):
@@ -151,6 +155,10 @@ def test_a_sharp_corner_inside_a_segment_keeps_the_limits_at_1khz():
         nearest = np.argmin(np.linalg.norm(q - waypoint, axis=1))
         assert np.linalg.norm(q[nearest] - waypoint) < 0.05
         assert np.linalg.norm(qd[nearest]) > 0.1
+    # Faster than stopping at every corner.
+    stops = time_parameterise(corner_stops([corner]), ('a', 'b'), velocity, config)
+    assert limit_violations(stops, velocity, config) == 0
+    assert trajectory.duration < stops.duration
     # A path-speed bound holds too (the descent's tool speed).
     slow = time_parameterise([corner[:2]], ('a', 'b'), velocity, config, path_speeds=[0.2])
     assert np.max(np.linalg.norm(slow.velocities, axis=1)) <= 0.2 * (1 + 1e-3)
