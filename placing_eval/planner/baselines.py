@@ -3,9 +3,11 @@
 """
 Baselines with the same checks as the tree search.
 
-Uniform random sampling, and an exhaustive grid (the reference optimum for benchmarks). They
-are not options of the runtime planner: hand one to it with
-`planner.with_searcher(random_searcher())` or `planner.search(..., searcher=grid_searcher())`.
+Uniform random sampling, an exhaustive grid, and the fine reference: every cell of the tree
+search's own lattice (search_tree.Lattice: 1 cm x 2 pi / 32 by default), checked at its centre
+(the reference optimum for benchmarks). They are not options of the runtime planner: hand one to
+it as a Searcher, `planner.with_searcher(random_searcher())` or
+`planner.search(..., searcher=fine_searcher(planner.config.tree))`.
 """
 
 from __future__ import annotations
@@ -19,9 +21,11 @@ import numpy as np
 from placing_planner.outcome import Recorder, SearchOutcome
 from placing_planner.placement import PlacementEvaluator
 from placing_planner.planner import Searcher
+from placing_planner.search_tree import Lattice, SearchTreeConfig
 from placing_planner.validation import check_int, check_number
 
-__all__ = ['GridConfig', 'run_random', 'run_grid', 'random_searcher', 'grid_searcher']
+__all__ = ['GridConfig', 'run_random', 'run_grid', 'run_fine', 'random_searcher',
+           'grid_searcher', 'fine_searcher']
 
 
 @dataclass(frozen=True)
@@ -91,6 +95,33 @@ def run_grid(regions: tuple, support_points: np.ndarray, evaluator: PlacementEva
     return recorder.finish('exhausted')
 
 
+def run_fine(lattice: Lattice, evaluator: PlacementEvaluator, rng: np.random.Generator,
+             deadline: float = math.inf, improvement_tolerance: float = 1e-4,
+             chunk: int = 512) -> SearchOutcome:
+    """Screen every open cell of lattice at its centre and check each survivor exactly."""
+    recorder = Recorder('fine', improvement_tolerance)
+    while True:
+        region, cells, xs, ys, yaws = lattice.next_open(chunk)
+        if region < 0:
+            break
+        codes = evaluator.screen(region, xs, ys, yaws)
+        recorder.record_screened(codes)
+        for index in np.flatnonzero(codes == 0):
+            if time.perf_counter() >= deadline:
+                outcome = recorder.finish('budget')
+                outcome.coverage, outcome.cells = lattice.covered(), lattice.size
+                return outcome
+            evaluation = evaluator.evaluate(region, float(xs[index]), float(ys[index]),
+                                            float(yaws[index]), rng, screen=False)
+            recorder.record(evaluation)
+            lattice.mark(int(cells[index]),
+                         Lattice.FEASIBLE if evaluation.feasible else Lattice.REFUTED)
+        lattice.refute(cells[codes > 0])
+    outcome = recorder.finish('exhausted')
+    outcome.coverage, outcome.cells = lattice.covered(), lattice.size
+    return outcome
+
+
 def random_searcher(max_rollouts: int = 0, improvement_tolerance: float = 1e-4) -> Searcher:
     """Return uniform random sampling as a placing_planner.planner.Searcher."""
     def search(scene, evaluator, deadline, rng, wanted):
@@ -105,4 +136,14 @@ def grid_searcher(config: GridConfig = GridConfig(),
     def search(scene, evaluator, deadline, rng, wanted):
         return run_grid(scene.regions, scene.support_points, evaluator, rng, config, deadline,
                         improvement_tolerance)
+    return search
+
+
+def fine_searcher(tree: SearchTreeConfig = SearchTreeConfig(),
+                  improvement_tolerance: float = 1e-4) -> Searcher:
+    """Return the fine reference (every lattice cell of the tree's resolution) as a Searcher."""
+    def search(scene, evaluator, deadline, rng, wanted):
+        lattice = Lattice(scene.regions, scene.support_points, tree.cell_step, tree.cell_yaws,
+                          rng, evaluator.region_bounds())
+        return run_fine(lattice, evaluator, rng, deadline, improvement_tolerance)
     return search

@@ -8,7 +8,8 @@ import math
 import numpy as np
 from placing_common.geometry import Pose
 from placing_common.place import PlaceRequest, PlaceStatus
-from placing_eval.planner.synthetic import box_scene, platform_scene, SceneBox, two_box_scene
+from placing_eval.planner.synthetic import (box_scene, four_box_scene, platform_scene, SceneBox,
+                                            two_box_scene)
 from placing_planner.errors import ConfigError
 from placing_planner.object_model import top_grasp
 from placing_planner.planner import load_planner_config, PlannerConfig
@@ -87,8 +88,8 @@ def test_no_region_fits_the_can_package(default_planner):
     result = planner.plan(scene, request_for(planner, 'can_package', time_budget=0.6),
                           np.random.default_rng(2))
     assert result.status is PlaceStatus.NO_PLACEMENT, result.reason
-    assert 'no feasible placement' in result.reason
-    assert result.statistics.rollouts >= planner.config.conclusive_rollouts
+    assert 'no feasible placement' in result.reason and 'every cell' in result.reason
+    assert '100.0 % of' in result.reason
     # Too short a budget to conclude anything: TIMEOUT.
     short = planner.plan(scene, request_for(planner, 'can_package', time_budget=0.02),
                          np.random.default_rng(2))
@@ -131,3 +132,43 @@ def test_planner_yaml_loads_and_refuses_typos(tmp_path):
     baseline.write_text('planner:\n  method: random\n')
     with pytest.raises(ConfigError, match='method'):
         load_planner_config(baseline)
+
+
+def test_rollout_mode_gives_the_same_answer_every_time(planner):
+    # Rollout mode never looks at the clock while searching: the same seed, scene and request
+    # give the same status and placements, even with other work on the machine.
+    fixed = planner.with_config(rollout_budget=150)
+    scene = four_box_scene()
+    request = request_for(fixed, 'box_26x16', time_budget=1.0, max_candidates=3)
+    answers = [fixed.plan(scene, request, np.random.default_rng(7)) for _ in range(20)]
+    first = answers[0]
+    assert first.status is PlaceStatus.SUCCESS, first.reason
+    for other in answers[1:]:
+        assert other.status is first.status
+        assert len(other.candidates) == len(first.candidates)
+        for a, b in zip(first.candidates, other.candidates):
+            np.testing.assert_array_equal(a.pose.matrix(), b.pose.matrix())
+            np.testing.assert_array_equal(a.joint_positions, b.joint_positions)
+        assert other.statistics.rollouts == first.statistics.rollouts
+    # Another seed may find another answer, but it is reproducible too.
+    again = [fixed.plan(scene, request, np.random.default_rng(8)) for _ in range(2)]
+    np.testing.assert_array_equal(again[0].candidates[0].pose.matrix(),
+                                  again[1].candidates[0].pose.matrix())
+
+
+def test_internal_errors_and_frame_mismatches_get_their_own_status(planner):
+    scene = two_box_scene()
+    other_frame = replace(scene, frame_id='camera_depth_optical_frame')
+    result = planner.plan(other_frame, request_for(planner), np.random.default_rng(0))
+    assert result.status is PlaceStatus.INTERNAL_ERROR
+    assert 'frame mismatch' in result.reason and 'camera_depth_optical_frame' in result.reason
+    # A fault inside the search (a searcher that fails: no real input makes the planner raise)
+    # is answered, not raised, and not blamed on the request.
+
+    def broken_search(scene, evaluator, deadline, rng, wanted):
+        raise IndexError('index 7 is out of bounds')
+
+    faulty = planner.with_searcher(broken_search)
+    result = faulty.plan(scene, request_for(faulty), np.random.default_rng(0))
+    assert result.status is PlaceStatus.INTERNAL_ERROR, result.reason
+    assert result.reason == 'internal error: IndexError: index 7 is out of bounds'
