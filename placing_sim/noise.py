@@ -1,7 +1,7 @@
 # Copyright 2026 The placing authors.
 # Licensed under the Apache License, Version 2.0.
 """
-A RealSense D435 depth-noise model grounded in Intel's published figures.
+A RealSense D435 depth-noise model: Intel's published figures, and a calibration to real captures.
 
 Depth RMS error (Intel, "Tuning depth cameras for best performance", Grunnet-Jepsen et al.):
 RMS(z) = z^2 * subpixel / (f_px * baseline), subpixel about 0.08 px for a D4 camera on a
@@ -10,6 +10,18 @@ same paper: f_px * baseline / 126 (the D4 searches 126 disparities). Depth is de
 units (librealsense's default depth scale). The noise is spatially correlated (the thesis, 5.1:
 "noise is not spatially independent ... planar surfaces present several local bumps"): white
 noise low-pass filtered with a Gaussian and rescaled to unit variance, then to RMS(z).
+
+D435NoiseConfig() is that Intel model (the committed thesis recordings were made with it).
+calibrated_config() is the model calibrated to the real captures measured in
+MEASURED_D435 (flat surfaces at 0.37-0.54 m, 1280 x 720, after a 41-pixel detrend): the RMS
+follows noise_scale * subpixel * z^depth_exponent / (f_px * baseline) with subpixel and the
+exponent fitted to the four captures (about 3x Intel's formula; the growth with depth is slower
+than z^2 over that range), and the spatial correlation mixes a white part and two Gaussian
+fields whose widths are given at 1280 px and scale with the rendered width (the bumps keep their
+angular size). measure_detrended() applies the measurement's own method to simulated frames, so
+model and measurement are compared like for like (placing_perception.figures --noise).
+The share of the variance that stays from frame to frame (static_share) was not measured: it
+keeps the Intel model's 0.25.
 """
 
 from __future__ import annotations
@@ -22,7 +34,21 @@ from placing_sim.errors import SimConfigError
 from scipy.ndimage import gaussian_filter, gaussian_filter1d
 
 
-__all__ = ['D435NoiseConfig', 'depth_rms', 'min_depth', 'smooth_field', 'mixed_field']
+__all__ = ['D435NoiseConfig', 'depth_rms', 'min_depth', 'smooth_field', 'mixed_field',
+           'calibrated_config', 'MEASURED_D435', 'CALIBRATED', 'sigma_scale',
+           'detrended_residual', 'row_correlation', 'model_row_correlation',
+           'DETREND_RETAINED', 'MEASURED_LAGS', 'DETREND_PX']
+
+# Real captures (d435_noise_measured.json of the project's shared real data): surface, f_px [px],
+# median depth [m], RMS after the 41-pixel detrend [m], row correlation at lags 1, 2, 4, 8, 16.
+MEASURED_D435 = (
+    ('table mat', 631.55, 0.477, 0.00183, (0.90, 0.78, 0.51, 0.07, -0.07)),
+    ('white bin floor', 927.17, 0.536, 0.00146, (0.95, 0.91, 0.84, 0.60, 0.10)),
+    ('white bin floor', 927.17, 0.474, 0.00124, (0.96, 0.92, 0.84, 0.63, 0.21)),
+    ('white bin floor', 927.17, 0.367, 0.00084, (0.95, 0.90, 0.81, 0.62, 0.27)),
+)
+MEASURED_LAGS = (1, 2, 4, 8, 16)
+DETREND_PX = 41  # box filter of the measurement's detrend [px]
 
 
 @dataclass(frozen=True)
@@ -47,6 +73,12 @@ class D435NoiseConfig:
         window straddles two depths).
     stereo_shadow: drop pixels that the right imager (baseline along +x of the optical frame)
         cannot see: the band left of each near object in the depth image.
+    noise_scale: factor on the depth RMS [1] (1: the model; 2: a stress test).
+    depth_exponent: RMS grows as z^depth_exponent [1]; Intel's formula: 2 (subpixel then is the
+        disparity error; with another exponent it is the RMS at 1 m in the same units).
+    white_share: share of the depth variance that is white (uncorrelated) noise [1].
+    sigma_reference_width: image width at which the sigma_px figures hold [px]; 0: they hold at
+        any rendered width (Intel model); else they scale with width / sigma_reference_width.
     """
 
     baseline: float = 0.050
@@ -62,6 +94,10 @@ class D435NoiseConfig:
     edge_jump: float = 0.02
     edge_dropout: float = 0.35
     stereo_shadow: bool = True
+    noise_scale: float = 1.0
+    depth_exponent: float = 2.0
+    white_share: float = 0.0
+    sigma_reference_width: int = 0
 
     def __post_init__(self) -> None:
         for name in ('baseline', 'subpixel', 'depth_unit', 'max_range'):
@@ -77,6 +113,14 @@ class D435NoiseConfig:
                 raise SimConfigError(f'D435NoiseConfig.{name} must be in [0, 50] px')
         if not float(self.edge_jump) > 0:
             raise SimConfigError('D435NoiseConfig.edge_jump must be positive')
+        if not 0.0 <= float(self.noise_scale) <= 100.0:
+            raise SimConfigError('D435NoiseConfig.noise_scale must be in [0, 100]')
+        if not 0.5 <= float(self.depth_exponent) <= 3.0:
+            raise SimConfigError('D435NoiseConfig.depth_exponent must be in [0.5, 3]')
+        if not 0.0 <= float(self.white_share) <= 1.0:
+            raise SimConfigError('D435NoiseConfig.white_share must be in [0, 1]')
+        if int(self.sigma_reference_width) < 0:
+            raise SimConfigError('D435NoiseConfig.sigma_reference_width must be >= 0 px')
 
     def as_dict(self) -> dict:
         """Return the parameters as plain values."""
@@ -86,7 +130,17 @@ class D435NoiseConfig:
 def depth_rms(z: np.ndarray, f_px: float, config: D435NoiseConfig) -> np.ndarray:
     """Return the depth RMS error [m] at depth z [m] (any shape) for focal length f_px [px]."""
     z = np.asarray(z, dtype=np.float64)
-    return z * z * config.subpixel / (f_px * config.baseline)
+    scale = config.noise_scale * config.subpixel / (f_px * config.baseline)
+    if config.depth_exponent == 2.0:
+        return z * z * scale
+    return np.power(np.abs(z), config.depth_exponent) * scale
+
+
+def sigma_scale(width: int, config: D435NoiseConfig) -> float:
+    """Return the factor on the sigma_px figures for a rendered image width [px]."""
+    if config.sigma_reference_width <= 0:
+        return 1.0
+    return float(width) / float(config.sigma_reference_width)
 
 
 def min_depth(f_px: float, config: D435NoiseConfig) -> float:
@@ -121,3 +175,88 @@ def smooth_field(rng: np.random.Generator, shape: tuple, sigma_px: float) -> np.
 def mixed_field(static: np.ndarray, dynamic: np.ndarray, static_share: float) -> np.ndarray:
     """Return sqrt(s) * static + sqrt(1 - s) * dynamic: unit variance if both have it."""
     return np.sqrt(static_share) * static + np.sqrt(1.0 - static_share) * dynamic
+
+
+def _fit_amplitude(baseline: float = 0.050) -> tuple[float, float]:
+    """Least-squares fit of log(RMS f / B) = log(subpixel) + p log(z); return (subpixel, p)."""
+    z = np.array([row[2] for row in MEASURED_D435])
+    value = np.array([row[3] * row[1] * baseline for row in MEASURED_D435])
+    p, log_subpixel = np.polyfit(np.log(z), np.log(value), 1)
+    return float(np.exp(log_subpixel)), float(p)
+
+
+# Correlation of the calibrated model: a grid search over the white share and the two widths
+# against the captures' mean row correlation at 1, 2, 4, 8 and 16 px, measured through the
+# 41-pixel detrend like the captures (RMS error of the fit 0.1; a Gaussian low-pass cannot
+# reproduce the slow tail of the bin floor, 0.1-0.27 at 16 px, and the table's fast one at once).
+_CALIBRATED_CORRELATION = {'white_share': 0.05, 'dynamic_sigma_px': 4.5,
+                           'static_sigma_px': 7.0, 'sigma_reference_width': 1280}
+# Share of the model's RMS that the 41-pixel detrend keeps (a flat 1280 x 720 field, measured
+# with detrended_residual; test_noise.py checks it): the raw RMS is the measured one / this.
+DETREND_RETAINED = 0.885
+
+
+def calibrated_config(noise_scale: float = 1.0, **changes) -> D435NoiseConfig:
+    """
+    Return the D435 model calibrated to MEASURED_D435, with noise_scale on its RMS.
+
+    changes: further D435NoiseConfig fields (e.g. stereo_shadow=False).
+    """
+    subpixel, exponent = _fit_amplitude()
+    values = dict(_CALIBRATED_CORRELATION, subpixel=subpixel / DETREND_RETAINED,
+                  depth_exponent=exponent,
+                  noise_scale=float(noise_scale))
+    values.update(changes)
+    return D435NoiseConfig(**values)
+
+
+CALIBRATED = calibrated_config()
+
+
+def model_row_correlation(config: D435NoiseConfig, lags, width: int = 1280) -> np.ndarray:
+    """
+    Return the model's correlation of depth errors at row lags [px], before any detrend.
+
+    The Gaussian low-pass of sigma s gives exp(-d^2 / (4 s^2)); the mixture weights are the
+    variance shares (white, static, dynamic).
+    """
+    lags = np.asarray(lags, np.float64)
+    scale = sigma_scale(width, config)
+    white = config.white_share
+    static = (1.0 - white) * config.static_share
+    dynamic = (1.0 - white) * (1.0 - config.static_share)
+    out = np.zeros_like(lags)
+    for share, sigma in ((static, config.static_sigma_px * scale),
+                         (dynamic, config.dynamic_sigma_px * scale)):
+        out += share * (np.exp(-lags ** 2 / (4.0 * sigma ** 2)) if sigma > 0 else (lags == 0))
+    return out + white * (lags == 0)
+
+
+def detrended_residual(error: np.ndarray, valid: np.ndarray, size: int = DETREND_PX
+                       ) -> np.ndarray:
+    """
+    Return error minus its size x size box mean over valid pixels (nan where not valid).
+
+    error: (H, W) depth error of a flat surface [m] (its plane already removed); pixels within
+    size // 2 of an invalid pixel or the border are nan (the measurement eroded the plane too).
+    """
+    from scipy.ndimage import uniform_filter
+
+    valid = np.asarray(valid, bool) & np.isfinite(error)
+    filled = np.where(valid, error, 0.0)
+    mean = uniform_filter(filled, size, mode='constant')
+    share = uniform_filter(valid.astype(np.float64), size, mode='constant')
+    out = np.full(error.shape, np.nan)
+    full = valid & (share > 1.0 - 1e-9)
+    out[full] = filled[full] - mean[full] / share[full]
+    return out
+
+
+def row_correlation(residual: np.ndarray, lags) -> np.ndarray:
+    """Return the correlation coefficient of residual pixels lag columns apart in a row."""
+    out = []
+    for lag in lags:
+        a, b = residual[:, :-lag], residual[:, lag:]
+        both = np.isfinite(a) & np.isfinite(b)
+        out.append(float(np.corrcoef(a[both], b[both])[0, 1]) if both.sum() > 2 else np.nan)
+    return np.array(out)

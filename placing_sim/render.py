@@ -20,7 +20,8 @@ from placing_common.geometry import Pose
 from placing_sim.camera import CameraModel
 from placing_sim.materials import material_index, MATERIALS
 from placing_sim.model import SceneModel
-from placing_sim.noise import D435NoiseConfig, depth_rms, min_depth, mixed_field, smooth_field
+from placing_sim.noise import (D435NoiseConfig, depth_rms, min_depth, mixed_field, sigma_scale,
+                               smooth_field)
 from scipy.ndimage import maximum_filter, minimum_filter
 from scipy.special import ndtr
 
@@ -185,9 +186,13 @@ class D435Simulator:
         self._transparent = np.array([False] + [MATERIALS[n].transparent for n in names[1:]])
         self._noise_scale = np.array([1.0] + [MATERIALS[n].noise_scale for n in names[1:]])
         config = self.config
-        self._static_noise = smooth_field(rng, self.shape, config.static_sigma_px)
-        self._static_holes = smooth_field(rng, self.shape, config.hole_sigma_px)
-        self._static_film = [smooth_field(rng, self.shape, config.hole_sigma_px)
+        scale = sigma_scale(camera.width, config)
+        self._static_sigma = config.static_sigma_px * scale
+        self._dynamic_sigma = config.dynamic_sigma_px * scale
+        self._hole_sigma = config.hole_sigma_px * scale
+        self._static_noise = smooth_field(rng, self.shape, self._static_sigma)
+        self._static_holes = smooth_field(rng, self.shape, self._hole_sigma)
+        self._static_film = [smooth_field(rng, self.shape, self._hole_sigma)
                              for _ in range(MAX_LAYERS)]
         self._ray_a, self._ray_b = camera.ray_factors()
         self._min_z = min_depth(camera.fx, config)
@@ -205,7 +210,7 @@ class D435Simulator:
             if not np.any(clear):
                 break
             draw = ndtr(mixed_field(self._static_film[layer],
-                                    smooth_field(self.rng, self.shape, config.hole_sigma_px),
+                                    smooth_field(self.rng, self.shape, self._hole_sigma),
                                     config.hole_static_share))
             returns = clear & (draw < self._returns[material])
             chosen[returns] = layer
@@ -223,13 +228,16 @@ class D435Simulator:
         valid = (layer >= 0) & np.isfinite(z_true)
         z_true = np.where(valid, z_true, 0.0)
         holes = ndtr(mixed_field(self._static_holes,
-                                 smooth_field(self.rng, self.shape, config.hole_sigma_px),
+                                 smooth_field(self.rng, self.shape, self._hole_sigma),
                                  config.hole_static_share))
         valid &= holes >= self._dropout[material]
         valid &= ~hits.shadow[pick, rows, cols]
         noise = mixed_field(self._static_noise,
-                            smooth_field(self.rng, self.shape, config.dynamic_sigma_px),
+                            smooth_field(self.rng, self.shape, self._dynamic_sigma),
                             config.static_share)
+        if config.white_share > 0.0:
+            noise = mixed_field(self.rng.standard_normal(self.shape), noise,
+                                config.white_share)
         z_noisy = z_true + depth_rms(z_true, camera.fx, config) * self._noise_scale[material] \
             * noise
         depth_units = np.rint(z_noisy / config.depth_unit)
