@@ -54,7 +54,7 @@ def compute_ground_truth(model: SceneModel, renderer: SceneRenderer, cell: Cell,
     tops = {obj.name: obj.z_range()[1] for obj in model.objects}
     origin = renderer.camera_pose.matrix()[:3, 3]
     world_T_optical = renderer.camera_pose.matrix()
-    top_z = cell.container.wall_height + 0.2
+    top_z = max(cell.container.wall_height, max(tops.values())) + 0.2
     surfaces = []
     for spec in model.surfaces:
         holes = tuple(hull for name, hull in hulls.items()
