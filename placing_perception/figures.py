@@ -35,10 +35,10 @@ from placing_common.cell import Cell, Container
 from placing_common.geometry import Pose
 from placing_perception.decimation import decimate_to_planes
 from placing_perception.hope import grow_regions, HopeResult
-from placing_perception.normals import estimate_normals, NormalField
-from placing_perception.obstacles import estimate_obstacles, ObstacleMap
+from placing_perception.normals import estimate_noise, estimate_normals, NormalField
+from placing_perception.obstacles import estimate_obstacles, ObstacleMap, region_caps
 from placing_perception.pipeline import PerceptionConfig, PerceptionPipeline
-from placing_perception.regions import describe_regions
+from placing_perception.regions import describe_regions, refine_labels
 from placing_perception.transform import to_world, WorkingVolumeConfig, WorldCloud
 
 __all__ = ['StageArrays', 'run_stages', 'plot_extraction', 'plot_obstacles',
@@ -81,15 +81,30 @@ def run_stages(pipeline: PerceptionPipeline, xyz, valid) -> StageArrays:
     cloud = to_world(planes, small_valid, cell.camera_pose, cell.container, config.volume)
     rows, cols = cloud.bounding_window()
     cloud = cloud.window(rows, cols)
-    obstacles = estimate_obstacles(cloud.planes, cloud.mask, cell.container, config.obstacles)
+    noise = None
+    if config.hope.noise_adaptive:
+        noise = estimate_noise(cloud.planes, cloud.depth, cloud.mask)
     normals = estimate_normals(cloud.planes, cloud.mask, cloud.depth, cloud.viewpoint,
-                               config.normals)
-    hope = grow_regions(cloud.planes, normals, config.hope)
+                               config.normals, noise)
+    hope = grow_regions(cloud.planes, normals, config.hope, noise, cloud.depth, cloud.mask)
+    labels = hope.labels
+    if noise is not None:
+        labels = refine_labels(cloud.planes, labels, cloud.depth, noise, config.regions,
+                               config.hope.min_points)
+        sizes = np.bincount(labels.ravel())
+        sizes[0] = 0
+        hope = HopeResult(labels, sizes, hope.horizontal)
     mask_flat = cloud.mask.ravel()
     point_index = (np.cumsum(mask_flat) - 1).reshape(cloud.mask.shape)
     support = np.stack([cloud.planes[i].ravel()[mask_flat] for i in range(3)], axis=1)
-    regions, candidates = describe_regions(cloud.planes, hope.labels, point_index,
-                                           config.regions)
+    regions, candidates = describe_regions(cloud.planes, labels, point_index,
+                                           config.regions, noise, cloud.depth)
+    cap = None
+    if noise is not None and regions:
+        cap = region_caps(cloud.planes, cloud.mask, regions, point_index, cloud.depth, noise,
+                          config.obstacles)
+    obstacles = estimate_obstacles(cloud.planes, cloud.mask, cell.container, config.obstacles,
+                                   cap)
     return StageArrays(cloud, obstacles, normals, hope, regions, candidates, support,
                        config.hope.theta_max, cell.container)
 

@@ -39,7 +39,8 @@ from placing_perception.errors import InputShapeError
 from placing_perception.validation import (check_int, check_number, organized_depth,
                                            organized_mask, organized_planes)
 
-__all__ = ['NormalConfig', 'NormalField', 'estimate_normals', 'depth_edges', 'window_radius']
+__all__ = ['NormalConfig', 'NormalField', 'estimate_normals', 'depth_edges', 'window_radius',
+           'estimate_noise', 'NoiseEstimate']
 
 
 @dataclass(frozen=True)
@@ -52,7 +53,13 @@ class NormalConfig:
     depth_dependent: scale the radius with depth (else window_radius everywhere);
     max_radius: largest radius [pixels];
     depth_change_factor: depth edge where |dz| > depth_change_factor * z^2 [1/m];
-    min_depth_change: lower bound of that threshold [m] (a D435 depth unit is 1 mm).
+    min_depth_change: lower bound of that threshold [m] (a D435 depth unit is 1 mm);
+    edge_sigmas: with a NoiseEstimate, the edge threshold is at least this many times the
+    estimated RMS of a neighbour difference at the pixel's depth [1] (0: fixed threshold);
+    fill_holes: a pixel without depth whose 3 x 3 neighbourhood holds at least 5 valid pixels
+    within one edge threshold of their mean depth is filled with their mean for the windows
+    only (it gets no normal itself): isolated dropouts then no longer cut a (2r + 1)^2 hole
+    into a surface's normals.
     """
 
     window_radius: float = 2.5
@@ -61,6 +68,8 @@ class NormalConfig:
     max_radius: int = 4
     depth_change_factor: float = 0.02
     min_depth_change: float = 0.002
+    edge_sigmas: float = 5.0
+    fill_holes: bool = True
 
     def __post_init__(self) -> None:
         object.__setattr__(self, 'window_radius',
@@ -75,6 +84,74 @@ class NormalConfig:
                                         100.0, low_open=True))
         object.__setattr__(self, 'min_depth_change',
                            check_number('min_depth_change', self.min_depth_change, 0.0, 1.0))
+        object.__setattr__(self, 'edge_sigmas',
+                           check_number('edge_sigmas', self.edge_sigmas, 0.0, 100.0))
+        object.__setattr__(self, 'fill_holes', bool(self.fill_holes))
+
+
+@dataclass(frozen=True)
+class NoiseEstimate:
+    """
+    The depth noise of one frame, measured on the frame itself.
+
+    diff_per_z2: RMS of the world-height difference of two grid neighbours on a level
+    surface, per squared optical depth [1/m] (stereo noise grows as z^2); pairs: how many
+    neighbour pairs it was measured on; pitch: median distance of grid neighbours per optical
+    depth [1] (the grid's angular spacing, decimation / f_px for a pinhole camera).
+    sigma(z) = diff_per_z2 * z^2 [m].
+    """
+
+    diff_per_z2: float
+    pairs: int
+    pitch: float = 0.0
+
+    def diff_rms(self, depth):
+        """Return the RMS neighbour height difference [m] at optical depth [m] (any shape)."""
+        depth = np.asarray(depth, np.float32)
+        return np.float32(self.diff_per_z2) * depth * depth
+
+
+# the mean of x^2 over |x| below the 80th percentile of |x|, for a normal x: 0.437 sigma^2
+_TRIMMED_SHARE = 0.8
+_TRIMMED_VARIANCE = 0.4374
+
+
+def estimate_noise(planes, depth, mask) -> NoiseEstimate:
+    """
+    Estimate the frame's noise from the height differences of grid neighbours.
+
+    planes: (3, H, W) world x, y, z [m]; depth: (H, W) optical z [m]; mask: (H, W) bool.
+    Every pair of
+    valid 4-neighbours gives |dz| / z^2; the pairs above the 80th percentile (edges, slopes,
+    steps) are dropped and the rest's mean square is rescaled as for a normal distribution cut
+    at its 80th percentile. The height differences of a level surface are pure noise; sloped
+    or stepped pairs are the largest and fall in the cut. A trimmed mean square instead of a
+    median: sensors with coarse depth steps (a Kinect's disparity steps) give dz = 0 for more
+    than half of the pairs.
+    """
+    planes = np.asarray(planes, np.float32)
+    height = planes[2]
+    depth = np.asarray(depth, np.float32)
+    mask = np.asarray(mask, bool)
+    ratios, pitches = [], []
+    for axis in (0, 1):
+        a = [slice(None), slice(None)]
+        b = [slice(None), slice(None)]
+        a[axis], b[axis] = slice(None, -1), slice(1, None)
+        both = mask[tuple(a)] & mask[tuple(b)]
+        mean_depth = (depth[tuple(a)][both] + depth[tuple(b)][both]) * np.float32(0.5)
+        safe = np.maximum(mean_depth, np.float32(1e-3))
+        ratios.append(np.abs(height[tuple(a)][both] - height[tuple(b)][both]) / (safe * safe))
+        step = np.hypot(planes[0][tuple(a)][both] - planes[0][tuple(b)][both],
+                        planes[1][tuple(a)][both] - planes[1][tuple(b)][both])
+        pitches.append(step / safe)
+    values = np.concatenate(ratios)
+    if len(values) < 50:
+        return NoiseEstimate(0.0, int(len(values)), 0.0)
+    cut = np.quantile(values, _TRIMMED_SHARE)
+    kept = values[values <= cut].astype(np.float64)
+    return NoiseEstimate(float(np.sqrt(np.mean(kept * kept) / _TRIMMED_VARIANCE)),
+                         int(len(values)), float(np.median(np.concatenate(pitches))))
 
 
 @dataclass(frozen=True, eq=False)
@@ -91,10 +168,14 @@ class NormalField:
     radius: np.ndarray
 
 
-def depth_edges(depth: np.ndarray, valid: np.ndarray, config: NormalConfig) -> np.ndarray:
+def depth_edges(depth: np.ndarray, valid: np.ndarray, config: NormalConfig,
+                noise: NoiseEstimate | None = None) -> np.ndarray:
     """Return the (H, W) bool map of edge pixels (see the module docstring)."""
+    factor = config.depth_change_factor
+    if noise is not None:
+        factor = max(factor, config.edge_sigmas * noise.diff_per_z2)
     threshold = depth * depth
-    threshold *= np.float32(config.depth_change_factor)
+    threshold *= np.float32(factor)
     np.maximum(threshold, np.float32(config.min_depth_change), out=threshold)
     invalid = ~valid
     edge = invalid.copy()
@@ -140,15 +221,49 @@ def window_radius(depth: np.ndarray, edge: np.ndarray, config: NormalConfig) -> 
     return radius
 
 
-def estimate_normals(planes, mask, depth, viewpoint, config: NormalConfig | None = None
-                     ) -> NormalField:
+def _fill_holes(planes, depth, mask, config: NormalConfig, noise):
+    """Return planes, depth and mask with the isolated dropouts filled (see fill_holes)."""
+    from scipy.ndimage import maximum_filter, minimum_filter, uniform_filter
+
+    hole = ~mask
+    if not hole.any():
+        return planes, depth, mask
+    weight = mask.astype(np.float32)
+    count = uniform_filter(weight, 3, mode='constant') * np.float32(9.0)
+    candidate = hole & (count >= 4.5)
+    if not candidate.any():
+        return planes, depth, mask
+    factor = config.depth_change_factor
+    if noise is not None:
+        factor = max(factor, config.edge_sigmas * noise.diff_per_z2)
+    high = maximum_filter(np.where(mask, depth, -np.inf), 3, mode='constant')
+    low = minimum_filter(np.where(mask, depth, np.inf), 3, mode='constant')
+    mean_depth = uniform_filter(depth * weight, 3, mode='constant') * np.float32(9.0)
+    mean_depth = mean_depth / np.maximum(count, np.float32(1.0))
+    threshold = np.maximum(np.float32(factor) * mean_depth * mean_depth,
+                           np.float32(config.min_depth_change))
+    candidate &= (high - low) <= threshold
+    if not candidate.any():
+        return planes, depth, mask
+    planes = planes.copy()
+    for i in range(3):
+        total = uniform_filter(planes[i] * weight, 3, mode='constant') * np.float32(9.0)
+        planes[i][candidate] = total[candidate] / count[candidate]
+    depth = depth.copy()
+    depth[candidate] = mean_depth[candidate]
+    return planes, depth, mask | candidate
+
+
+def estimate_normals(planes, mask, depth, viewpoint, config: NormalConfig | None = None,
+                     noise: NoiseEstimate | None = None) -> NormalField:
     """
     Estimate normals on an organized cloud.
 
     planes: (3, H, W) float32 x, y, z planes [m] in any frame (the world, normally), finite
     everywhere (values outside mask are not used); mask: (H, W) bool, points to use;
     depth: (H, W) optical z of each pixel [m] (edges and window size); viewpoint: (3,) camera
-    origin in the planes' frame [m]: normals point towards it.
+    origin in the planes' frame [m]: normals point towards it; noise: the frame's
+    NoiseEstimate (None: the fixed depth-change threshold only).
     """
     config = config if config is not None else NormalConfig()
     planes = organized_planes(planes)
@@ -165,8 +280,12 @@ def estimate_normals(planes, mask, depth, viewpoint, config: NormalConfig | None
                         np.zeros(shape, np.uint8))
     if height < 3 or width < 3 or not mask.any():
         return empty
-    edge = depth_edges(depth, mask, config)
+    inside = mask
+    if config.fill_holes:
+        planes, depth, mask = _fill_holes(planes, depth, mask, config, noise)
+    edge = depth_edges(depth, mask, config, noise)
     radius = window_radius(depth, edge, config)
+    radius *= inside
     top = int(radius.max())
     if top == 0:
         return empty

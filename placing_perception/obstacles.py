@@ -17,6 +17,13 @@ with the same extent and height in consecutive rows are stacked into one. Every 
 full xy extent of each quad that touches it and at least its height, so the merged boxes contain
 every quad cuboid (and so every point). The known container boxes are appended.
 
+Free space (with region caps, the pipeline's default): a point of an accepted support region
+raises no cell above its region's height plus a margin (region_caps: the noise of a level
+surface would otherwise lift the floor's cells by a few standard deviations, and a cuboid of
+the floor blocks the floor), and the shadow margin fills only the cells that no quad of valid
+points touches (the stereo shadow, pixels without depth) with the highest cell within the
+margin: observed cells keep their own height.
+
 Note for planning: the boxes reach the top of the measured surfaces plus up to one height_step,
 so a placement resting on a surface touches them; collision checks of the placed object need a
 clearance of at least height_step above the support.
@@ -33,7 +40,7 @@ from placing_perception.validation import (check_int, check_number, organized_ma
 from scipy.ndimage import maximum_filter
 
 __all__ = ['ObstacleConfig', 'ObstacleMap', 'quad_cuboids', 'estimate_obstacles',
-           'points_inside_boxes']
+           'points_inside_boxes', 'region_caps']
 
 _GUARD = 1e-5  # [m] added to every extent before rasterising
 
@@ -53,7 +60,16 @@ class ObstacleConfig:
     shadow_margin: the height grid is grown by this much in x and y (a max filter) [m]: beside
     a tall object the D435 measures nothing in a band of about baseline x step / depth (its
     stereo shadow, 2-2.5 cm for a 0.2 m step at 0.85 m), so the volume there is unknown (0.015:
-    the smallest margin that leaves no ground-truth point of the seven scenes uncovered).
+    the smallest margin that leaves no ground-truth point of the seven scenes uncovered);
+    region_margin: a region's points reach at most its plane plus this plus their locally
+    averaged residual [m] (region_caps); fill_unobserved_only: the shadow
+    margin fills only cells no quad touches (False: every cell grows by it);
+    own_points: a cell that holds points takes the highest of them and of the blocks whose
+    height span is at most edge_step [m] that touch it; only cells without points take the
+    highest block that touches them (Alg. 5's fill between pixels, up to an occluder). False:
+    every cell takes the highest block that touches it (Alg. 5 as is); own_slack: a point
+    outside every region raises its cell this much above itself [m] (its measured height may
+    be below the surface's by the noise).
     """
 
     inflation: float = 1.10
@@ -63,6 +79,11 @@ class ObstacleConfig:
     include_container: bool = True
     quad_block: int = 2
     shadow_margin: float = 0.015
+    region_margin: float = 0.005
+    fill_unobserved_only: bool = True
+    own_points: bool = True
+    edge_step: float = 0.02
+    own_slack: float = 0.005
 
     def __post_init__(self) -> None:
         object.__setattr__(self, 'quad_block', check_int('quad_block', self.quad_block, 1, 8))
@@ -76,6 +97,12 @@ class ObstacleConfig:
         object.__setattr__(self, 'include_container', bool(self.include_container))
         object.__setattr__(self, 'shadow_margin',
                            check_number('shadow_margin', self.shadow_margin, 0.0, 0.5))
+        object.__setattr__(self, 'region_margin',
+                           check_number('region_margin', self.region_margin, 0.0, 0.5))
+        object.__setattr__(self, 'fill_unobserved_only', bool(self.fill_unobserved_only))
+        object.__setattr__(self, 'own_points', bool(self.own_points))
+        object.__setattr__(self, 'edge_step', check_number('edge_step', self.edge_step, 0.0, 1.0))
+        object.__setattr__(self, 'own_slack', check_number('own_slack', self.own_slack, 0.0, 0.5))
 
 
 @dataclass(frozen=True, eq=False)
@@ -143,6 +170,44 @@ def _quad_extents(planes: np.ndarray, mask: np.ndarray, inflation: float, block:
     dx = (x1 - x0) * grow
     dy = (y1 - y0) * grow
     return x0 - dx, x1 + dx, y0 - dy, y1 + dy, top, valid
+
+
+def _block_bottom(z: np.ndarray, mask: np.ndarray, block: int) -> np.ndarray:
+    """Return per block of _quad_extents the lowest z of its valid pixels (inf: none)."""
+    height, width = mask.shape
+    rows = -(-max(height - 1, 1) // block) * block + 1
+    cols = -(-max(width - 1, 1) // block) * block + 1
+    filled = np.full((rows, cols), np.inf, np.float32)
+    np.copyto(filled[:height, :width], z, where=mask)
+    return _windows(filled, block, np.minimum)
+
+
+def _own_levels(planes, mask, origin_x: float, origin_y: float, cell: float, grid_x: int,
+                grid_y: int, config) -> tuple[np.ndarray, np.ndarray]:
+    """Return the (GX, GY) highest level of the points in each cell and which cells hold one."""
+    x, y, z = (planes[i][mask] for i in range(3))
+    i = np.floor((x - np.float32(origin_x)) * np.float32(1.0 / cell)).astype(np.int64)
+    j = np.floor((y - np.float32(origin_y)) * np.float32(1.0 / cell)).astype(np.int64)
+    inside = (i >= 0) & (i < grid_x) & (j >= 0) & (j < grid_y)
+    flat = i[inside] * grid_y + j[inside]
+    level = np.ceil((z[inside] + np.float32(_GUARD) - np.float32(config.floor_height))
+                    * np.float32(1.0 / config.height_step)).astype(np.int32)
+    np.maximum(level, 0, out=level)
+    own = np.zeros(grid_x * grid_y, np.int32)
+    np.maximum.at(own, flat, level)
+    has = np.zeros(grid_x * grid_y, bool)
+    has[flat] = True
+    return own.reshape(grid_x, grid_y), has.reshape(grid_x, grid_y)
+
+
+def _full_blocks(mask: np.ndarray, block: int) -> np.ndarray:
+    """Return per block of _quad_extents: all of its pixels are valid (and inside the image)."""
+    height, width = mask.shape
+    rows = -(-max(height - 1, 1) // block) * block + 1
+    cols = -(-max(width - 1, 1) // block) * block + 1
+    padded = np.zeros((rows, cols), bool)
+    padded[:height, :width] = mask
+    return _windows(padded, block, np.logical_and)
 
 
 def quad_cuboids(planes, mask, config: ObstacleConfig | None = None
@@ -225,17 +290,63 @@ def _runs_to_boxes(levels: np.ndarray) -> tuple[np.ndarray, ...]:
     return row_of[first], row_of[last], col_of[first], end_col[first], run_level[first]
 
 
+def region_caps(planes, mask, regions, point_index=None, depth=None, noise=None,
+                config: ObstacleConfig | None = None, smoothing: int = 5) -> np.ndarray:
+    """
+    Return the (H, W) float32 highest obstacle height each pixel may raise [m] (inf: any).
+
+    planes: (3, H, W) world points [m]; mask: (H, W) bool; regions: placing_common Regions
+    whose point_indices index the masked points in row-major order. A region's pixel gets
+    the region's least-squares plane at the pixel, plus region_margin, plus the pixel's
+    residual to that plane averaged over a smoothing x smoothing window of the region's pixels
+    when it is positive: the noise of one point averages out, a bump or a dome of a soft top
+    wider than the window stays covered. point_index, depth, noise: unused (kept for callers
+    that pass the pipeline's arrays).
+    """
+    from scipy.ndimage import uniform_filter
+
+    config = config if config is not None else ObstacleConfig()
+    mask = np.asarray(mask, bool)
+    cap = np.full(mask.shape, np.inf, np.float32)
+    pixels = np.flatnonzero(mask.ravel())
+    x, y, z = (planes[i].ravel().astype(np.float64) for i in range(3))
+    plane = np.zeros(mask.size)
+    residual = np.zeros(mask.size)
+    member = np.zeros(mask.size)
+    for region in regions:
+        chosen = pixels[np.asarray(region.point_indices, np.int64)]
+        design = np.column_stack([np.ones(len(chosen)), x[chosen], y[chosen]])
+        coef, *_ = np.linalg.lstsq(design, z[chosen], rcond=None)
+        plane[chosen] = design @ coef
+        residual[chosen] = z[chosen] - plane[chosen]
+        member[chosen] = 1.0
+    if not member.any():
+        return cap
+    shape = mask.shape
+    total = uniform_filter(residual.reshape(shape), smoothing, mode='constant')
+    count = uniform_filter(member.reshape(shape), smoothing, mode='constant')
+    inside = member.reshape(shape) > 0
+    local = np.zeros(shape)
+    local[inside] = total[inside] / np.maximum(count[inside], 1e-12)
+    cap[inside] = (plane.reshape(shape)[inside] + config.region_margin
+                   + np.maximum(local[inside], 0.0))
+    return cap
+
+
 def estimate_obstacles(planes, mask, container: Container | None = None,
-                       config: ObstacleConfig | None = None) -> ObstacleMap:
+                       config: ObstacleConfig | None = None, cap=None) -> ObstacleMap:
     """
     Return the merged obstacle boxes of an organized world cloud.
 
     planes: (3, H, W) float32 world x, y, z [m]; mask: (H, W) bool, points to use;
-    container: appended as known boxes when config.include_container (None: no container).
+    container: appended as known boxes when config.include_container (None: no container);
+    cap: optional (H, W) highest height a pixel raises its cuboids to [m] (region_caps).
     """
     config = config if config is not None else ObstacleConfig()
     planes = organized_planes(planes)
     mask = organized_mask(mask, planes.shape[1:], 'mask')
+    if cap is not None:
+        planes = np.stack([planes[0], planes[1], np.minimum(planes[2], cap)])
     centers, sizes = [], []
     merged = blocks = 0
     if mask.any():
@@ -244,6 +355,10 @@ def estimate_obstacles(planes, mask, container: Container | None = None,
         keep = valid & (top > np.float32(config.floor_height))
         blocks = int(np.count_nonzero(keep))
     if blocks:
+        full_block = _full_blocks(mask, config.quad_block)[keep]
+        if config.own_points:
+            bottom = _block_bottom(planes[2], mask, config.quad_block)[keep]
+            smooth = (top[keep] - bottom) <= np.float32(config.edge_step)
         x0, x1, y0, y1, top = (values[keep] for values in (x0, x1, y0, y1, top))
         cell = config.cell_size
         # the guard keeps float32 rounding from uncovering a point
@@ -262,9 +377,41 @@ def estimate_obstacles(planes, mask, container: Container | None = None,
         np.maximum(level, 1, out=level)
         grid_x, grid_y = int(i1.max()) + 1, int(j1.max()) + 1
         levels = _rasterise(i0, i1, j0, j1, level, grid_x, grid_y)
+        has_own = None
+        if config.own_points:
+            raised = planes
+            if config.own_slack > 0:
+                free = np.isinf(cap) if cap is not None else np.ones(mask.shape, bool)
+                raised = np.stack([planes[0], planes[1], planes[2] + np.where(
+                    free, np.float32(config.own_slack), np.float32(0.0))])
+            own, has_own = _own_levels(raised, mask, origin_x, origin_y, cell, grid_x, grid_y,
+                                       config)
+            smooth_levels = _rasterise(i0[smooth], i1[smooth], j0[smooth], j1[smooth],
+                                       level[smooth], grid_x, grid_y)
+            # a point stands for the surface up to about one spacing around it: its level
+            # reaches the 8 neighbouring cells too
+            own = maximum_filter(own, size=3, mode='constant')
+            levels = np.where(has_own, np.maximum(own, smooth_levels), levels)
         grow = int(np.ceil(config.shadow_margin / cell - 1e-9))
         if grow:
-            levels = maximum_filter(np.pad(levels, grow), size=2 * grow + 1, mode='constant')
+            grown = maximum_filter(np.pad(levels, grow), size=2 * grow + 1, mode='constant')
+            if config.fill_unobserved_only:
+                # observed: touched by a block whose pixels are all valid and by no block
+                # with a pixel without depth (those border a shadow or a hole)
+                touched = np.zeros(len(i0), np.int32)
+                touched[~full_block] = 2
+                touched[full_block] = 1
+                dirty = _rasterise(i0, i1, j0, j1, (touched == 2).astype(np.int32), grid_x,
+                                   grid_y)
+                clean = _rasterise(i0, i1, j0, j1, (touched == 1).astype(np.int32), grid_x,
+                                   grid_y)
+                observed = (clean > 0) & (dirty == 0)
+                if has_own is not None:
+                    observed |= has_own
+                observed = np.pad(observed, grow)
+                levels = np.where(observed, np.pad(levels, grow), grown)
+            else:
+                levels = grown
             origin_x -= grow * cell
             origin_y -= grow * cell
         first_i, last_i, first_j, last_j, box_level = _runs_to_boxes(

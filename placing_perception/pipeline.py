@@ -24,9 +24,9 @@ from placing_common.scene import Scene
 from placing_perception.decimation import decimate_to_planes, DecimationConfig
 from placing_perception.errors import ConfigError
 from placing_perception.hope import grow_regions, HopeConfig
-from placing_perception.normals import estimate_normals, NormalConfig
-from placing_perception.obstacles import estimate_obstacles, ObstacleConfig
-from placing_perception.regions import describe_regions, RegionFilterConfig
+from placing_perception.normals import estimate_noise, estimate_normals, NormalConfig
+from placing_perception.obstacles import estimate_obstacles, ObstacleConfig, region_caps
+from placing_perception.regions import describe_regions, refine_labels, RegionFilterConfig
 from placing_perception.temporal_filter import TemporalFilter, TemporalFilterConfig
 from placing_perception.transform import to_world, WorkingVolumeConfig
 from placing_perception.validation import organized_mask, organized_xyz
@@ -150,23 +150,34 @@ class PerceptionPipeline:
             return self._empty(PerceptionStatus.EMPTY, 'no valid point inside the working volume',
                                stamp_ns, frame_id, timings, start)
 
-        obstacles = estimate_obstacles(cloud.planes, cloud.mask, self.cell.container,
-                                       config.obstacles)
-        tick = self._lap(timings, 'obstacles', tick)
-
+        noise = None
+        if config.hope.noise_adaptive:
+            noise = estimate_noise(cloud.planes, cloud.depth, cloud.mask)
         normals = estimate_normals(cloud.planes, cloud.mask, cloud.depth, cloud.viewpoint,
-                                   config.normals)
+                                   config.normals, noise)
         tick = self._lap(timings, 'normals', tick)
 
-        hope = grow_regions(cloud.planes, normals, config.hope)
+        hope = grow_regions(cloud.planes, normals, config.hope, noise, cloud.depth, cloud.mask)
+        labels = hope.labels
+        if noise is not None:
+            labels = refine_labels(cloud.planes, labels, cloud.depth, noise, config.regions,
+                                   config.hope.min_points)
         tick = self._lap(timings, 'hope', tick)
 
         mask_flat = cloud.mask.ravel()
         point_index = (np.cumsum(mask_flat) - 1).reshape(cloud.mask.shape)
         support = np.stack([cloud.planes[i].ravel()[mask_flat] for i in range(3)], axis=1)
-        regions, candidates = describe_regions(cloud.planes, hope.labels, point_index,
-                                               config.regions)
-        self._lap(timings, 'regions', tick)
+        regions, candidates = describe_regions(cloud.planes, labels, point_index,
+                                               config.regions, noise, cloud.depth)
+        tick = self._lap(timings, 'regions', tick)
+
+        cap = None
+        if noise is not None and regions:
+            cap = region_caps(cloud.planes, cloud.mask, regions, point_index, cloud.depth,
+                              noise, config.obstacles)
+        obstacles = estimate_obstacles(cloud.planes, cloud.mask, self.cell.container,
+                                       config.obstacles, cap)
+        self._lap(timings, 'obstacles', tick)
 
         timings['total'] = (time.perf_counter_ns() - start) / 1e6
         scene = Scene(frame_id=self.cell.world_frame, stamp_ns=stamp_ns,

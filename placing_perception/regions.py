@@ -15,6 +15,21 @@ max_tilt; the curvature of a spherical cap of angular radius a (rim normal tilt 
 a^2 / 24, 0.012 at a = theta_max = 0.531 rad, so a cap whose normals all pass HoPE's normal test
 also passes a 0.02 curvature bound; a cap is only rejected when its region is cut off-centre
 (then it is tilted) or spans more than about 0.7 rad.
+
+With the frame's NoiseEstimate (placing_perception.normals.estimate_noise) the regions are first
+refined (refine_labels): every region's points farther from its least-squares plane than
+trim_sigmas times the expected noise at their depth are dropped and the rest split into
+connected pieces (a region that crept from a level face over a curved or sloped rim loses the
+rim); then fragments of one plane are merged: regions whose pixels come within merge_gap grid
+pixels of each other and whose planes agree at the midpoint of their centroids within
+merge_sigmas standard errors of the two heights (or merge_min, or one neighbour-difference
+RMS at their depth, for a sensor's systematic errors). The tests then allow for the
+noise: the tilt bound grows by tilt_sigmas standard errors of the fitted normal, the surface
+variation is taken after removing the expected noise variance, and a quadratic fit
+z = a + b x + c y + d x^2 + e x y + f y^2 rejects regions bent by more than max_bend (1 / radius)
+with a significance of bend_sigmas standard errors (a ball's cap, a lying can), whatever the
+cap's size. Standard errors count one independent sample per noise_pixels grid pixels (the
+noise is spatially correlated).
 """
 
 from __future__ import annotations
@@ -24,11 +39,15 @@ from dataclasses import dataclass
 import numpy as np
 from placing_common.scene import Region
 from placing_perception.errors import ConfigError, InputShapeError
+from placing_perception.hope import _components_4
+from placing_perception.normals import NoiseEstimate
 from placing_perception.validation import check_number, organized_planes
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
 from scipy.spatial import ConvexHull
 from scipy.spatial import QhullError
 
-__all__ = ['RegionFilterConfig', 'RegionCandidate', 'describe_regions']
+__all__ = ['RegionFilterConfig', 'RegionCandidate', 'describe_regions', 'refine_labels']
 
 
 @dataclass(frozen=True)
@@ -40,13 +59,25 @@ class RegionFilterConfig:
     0.02); min_area: outline area [m^2] (0.0003: the r = 2.5 cm can lids of 4.1.2 are perceived
     as 4-9 cm^2 through the film); min_height: regions lower than this world z are dropped [m]
     (-inf: none; the thesis's single-object experiments ignore the layer of boxes the object
-    stands on).
+    stands on). With a NoiseEstimate (see the module docstring): trim_sigmas [1] and trim_min
+    [m]: plane-residual cut; merge_gap [grid pixels], merge_sigmas [1], merge_min [m]: fragment
+    merge; tilt_sigmas [1]: slack of the tilt test; max_bend [1/m] and bend_sigmas [1]: the
+    bending test; noise_pixels: grid pixels per independent noise sample [1].
     """
 
     max_tilt: float = 0.08
     max_curvature: float = 0.02
     min_area: float = 0.0003
     min_height: float = -np.inf
+    trim_sigmas: float = 3.0
+    trim_min: float = 0.004
+    merge_gap: int = 1
+    merge_sigmas: float = 4.0
+    merge_min: float = 0.001
+    tilt_sigmas: float = 0.0
+    max_bend: float = 2.0
+    bend_sigmas: float = 4.0
+    noise_pixels: float = 4.0
 
     def __post_init__(self) -> None:
         object.__setattr__(self, 'max_tilt',
@@ -56,6 +87,15 @@ class RegionFilterConfig:
         object.__setattr__(self, 'min_area', check_number('min_area', self.min_area, 0.0))
         if np.isnan(self.min_height):
             raise ConfigError('min_height must be a number (-inf: no limit)')
+        for name in ('trim_sigmas', 'merge_sigmas', 'tilt_sigmas', 'bend_sigmas'):
+            object.__setattr__(self, name, check_number(name, getattr(self, name), 0.0, 100.0))
+        for name in ('trim_min', 'merge_min'):
+            object.__setattr__(self, name, check_number(name, getattr(self, name), 0.0, 1.0))
+        object.__setattr__(self, 'max_bend', check_number('max_bend', self.max_bend, 0.0, 1e4))
+        object.__setattr__(self, 'noise_pixels',
+                           check_number('noise_pixels', self.noise_pixels, 1.0, 1e3))
+        if int(self.merge_gap) != self.merge_gap or not 0 <= self.merge_gap <= 8:
+            raise ConfigError(f'merge_gap must be an integer in 0..8, got {self.merge_gap!r}')
 
 
 @dataclass(frozen=True)
@@ -65,7 +105,8 @@ class RegionCandidate:
 
     label, points, tilt [rad], curvature [1], area [m^2] (nan when not computed), accepted,
     reason ('' when accepted; else 'degenerate' (points on a line), 'height' (below
-    min_height), 'tilt', 'curvature', 'outline' (no hull) or 'area').
+    min_height), 'tilt', 'curvature', 'bent' (the quadratic fit's bending), 'outline' (no
+    hull) or 'area').
     """
 
     label: int
@@ -124,14 +165,148 @@ def _sort_by_label(positions: np.ndarray, labels: np.ndarray, count: int
     return positions[order], bounds
 
 
-def describe_regions(planes, labels, point_index, config: RegionFilterConfig | None = None
+def _label_planes(planes, labels, count):
+    flat = labels.ravel()
+    members = np.flatnonzero(flat)
+    members, bounds = _sort_by_label(members, flat[members], count)
+    coords = planes.reshape(3, -1)[:, members].astype(np.float64)
+    n, mean, cov = _moments(coords, bounds)
+    normal = np.linalg.eigh(cov)[1][:, :, 0]
+    normal *= np.where(normal[:, 2:3] < 0, -1.0, 1.0)
+    return members, bounds, coords, n, mean, normal
+
+
+def _relabel(keep: np.ndarray, labels: np.ndarray) -> np.ndarray:
+    """Connected pieces (4-neighbours) of keep that join only pixels of one old label."""
+    join_u = keep[:, :-1] & keep[:, 1:] & (labels[:, :-1] == labels[:, 1:])
+    join_v = keep[:-1] & keep[1:] & (labels[:-1] == labels[1:])
+    return _components_4(keep, join_u, join_v).astype(np.int32)
+
+
+def refine_labels(planes, labels, depth, noise: NoiseEstimate,
+                  config: RegionFilterConfig | None = None, min_points: int = 1) -> np.ndarray:
+    """
+    Trim and merge HoPE's regions (see the module docstring); return new (H, W) int32 labels.
+
+    planes: (3, H, W) world x, y, z [m]; labels: (H, W) int, 0 = none; depth: (H, W) optical
+    z [m]; min_points: pieces smaller than this are dropped.
+    """
+    config = config if config is not None else RegionFilterConfig()
+    labels = np.asarray(labels)
+    count = int(labels.max()) if labels.size else 0
+    if count == 0 or noise.diff_per_z2 <= 0:
+        return labels.astype(np.int32)
+    depth = np.asarray(depth, np.float32)
+    sigma = noise.diff_rms(depth).ravel() / np.float32(np.sqrt(2.0))
+    members, bounds, coords, n, mean, normal = _label_planes(planes, labels, count)
+    owner = np.repeat(np.arange(count), np.diff(bounds))
+    residual = np.abs(np.einsum('ij,ji->i', normal[owner], coords - mean[owner].T))
+    cut = np.maximum(config.trim_min, config.trim_sigmas * sigma[members])
+    keep = np.zeros(labels.size, bool)
+    keep[members[residual <= cut]] = True
+    labels = _relabel(keep.reshape(labels.shape), labels)
+    sizes = np.bincount(labels.ravel())
+    sizes[0] = 0
+    small = sizes < max(int(min_points), 1)
+    labels[small[labels]] = 0
+    count = int(labels.max())
+    if count == 0:
+        return labels
+    members, bounds, coords, n, mean, normal = _label_planes(planes, labels, count)
+    mean_depth = np.bincount(labels.ravel(), weights=depth.ravel(), minlength=count + 1)[1:]
+    mean_depth /= np.maximum(n, 1)
+    # standard error of a region's height: noise / sqrt(independent samples)
+    error = noise.diff_rms(mean_depth) / np.sqrt(2.0) * np.sqrt(
+        config.noise_pixels / np.maximum(n, 1))
+    pairs = []
+    gap = int(config.merge_gap)
+    for du in range(0, gap + 1):
+        for dv in range(-gap, gap + 1):
+            if (du, dv) <= (0, 0):
+                continue
+            a = labels[du:, max(dv, 0):labels.shape[1] + min(dv, 0)]
+            b = labels[:labels.shape[0] - du, max(-dv, 0):labels.shape[1] + min(-dv, 0)]
+            both = (a > 0) & (b > 0) & (a != b)
+            if both.any():
+                pairs.append(np.stack([a[both], b[both]], axis=1))
+    if not pairs:
+        return labels
+    pairs = np.unique(np.sort(np.concatenate(pairs), axis=1), axis=0) - 1
+    i, j = pairs[:, 0], pairs[:, 1]
+    middle = (mean[i] + mean[j]) / 2
+
+    def height_at(k, xy):
+        nz = np.maximum(normal[k, 2], 1e-6)
+        return mean[k, 2] - (normal[k, 0] * (xy[:, 0] - mean[k, 0])
+                             + normal[k, 1] * (xy[:, 1] - mean[k, 1])) / nz
+
+    step = np.abs(height_at(i, middle) - height_at(j, middle))
+    # a sensor's systematic depth error (calibration, disparity steps) bends one plane by
+    # about a neighbour difference's RMS: that much is always allowed
+    systematic = noise.diff_rms((mean_depth[i] + mean_depth[j]) / 2)
+    allowed = np.maximum(np.maximum(config.merge_min, systematic),
+                         config.merge_sigmas * np.hypot(error[i], error[j]))
+    join = step <= allowed
+    if not join.any():
+        return labels
+    graph = coo_matrix((np.ones(int(join.sum())), (i[join], j[join])), shape=(count, count))
+    _, component = connected_components(graph, directed=False)
+    renumber = np.concatenate([[0], component + 1]).astype(np.int32)
+    return renumber[labels]
+
+
+def _bending(coords, mean, bounds, n, config: RegionFilterConfig, sigma_sq):
+    """
+    Per region: the largest |principal curvature| of a quadratic fit [1/m] and its standard
+    error; coords (3, N) sorted by region, mean (K, 3), sigma_sq (K,) expected noise variance.
+    """
+    count = len(n)
+    owner = np.repeat(np.arange(count), np.diff(bounds))
+    x, y, z = coords - mean[owner].T
+    xx, xy, yy = x * x, x * y, y * y
+    monomials = [np.ones_like(x), x, y, xx, xy, yy, xx * x, xx * y, x * yy, yy * y, xx * xx,
+                 xx * xy, xx * yy, xy * yy, yy * yy]
+    starts = np.minimum(bounds[:-1], len(x) - 1)
+    sums = np.add.reduceat(np.stack(monomials + [z, x * z, y * z, xx * z, xy * z, yy * z]),
+                           starts, axis=1)
+    sums[:, n == 0] = 0.0
+    m = sums[:15]
+    index = {(0, 0): 0, (1, 0): 1, (0, 1): 2, (2, 0): 3, (1, 1): 4, (0, 2): 5, (3, 0): 6,
+             (2, 1): 7, (1, 2): 8, (0, 3): 9, (4, 0): 10, (3, 1): 11, (2, 2): 12, (1, 3): 13,
+             (0, 4): 14}
+    powers = [(0, 0), (1, 0), (0, 1), (2, 0), (1, 1), (0, 2)]
+    normal = np.empty((count, 6, 6))
+    for r, (a, b) in enumerate(powers):
+        for c, (p, q) in enumerate(powers):
+            normal[:, r, c] = m[index[(a + p, b + q)]]
+    scale = np.maximum(np.trace(normal, axis1=1, axis2=2), 1e-30)[:, None, None]
+    normal += np.eye(6) * 1e-12 * scale
+    rhs = sums[15:].T
+    try:
+        inverse = np.linalg.inv(normal)
+    except np.linalg.LinAlgError:
+        return np.zeros(count), np.full(count, np.inf)
+    coef = np.einsum('kij,kj->ki', inverse, rhs)
+    hessian = np.stack([np.stack([2 * coef[:, 3], coef[:, 4]], -1),
+                        np.stack([coef[:, 4], 2 * coef[:, 5]], -1)], 1)
+    bend = np.abs(np.linalg.eigvalsh(hessian)).max(axis=1)
+    variance = sigma_sq * config.noise_pixels
+    error = 2.0 * np.sqrt(variance * np.maximum(inverse[:, 3, 3], inverse[:, 5, 5]))
+    error[n < 12] = np.inf
+    return bend, error
+
+
+def describe_regions(planes, labels, point_index, config: RegionFilterConfig | None = None,
+                     noise: NoiseEstimate | None = None, depth=None
                      ) -> tuple[tuple[Region, ...], tuple[RegionCandidate, ...]]:
     """
     Filter HoPE's regions and describe the accepted ones.
 
     planes: (3, H, W) float32 world x, y, z [m]; labels: (H, W) int, 0 = none, 1..K;
-    point_index: (H, W) int, row of each pixel in the support cloud (used where labels > 0).
-    Return the accepted Regions (ids 0..) and a RegionCandidate per HoPE region.
+    point_index: (H, W) int, row of each pixel in the support cloud (used where labels > 0);
+    noise, depth: the frame's NoiseEstimate and (H, W) optical z [m] for the noise-aware tests
+    (None: the plain tests of the thesis). Return the accepted Regions (ids 0..) and a
+    RegionCandidate per region tested.
     """
     config = config if config is not None else RegionFilterConfig()
     planes = organized_planes(planes)
@@ -154,6 +329,22 @@ def describe_regions(planes, labels, point_index, config: RegionFilterConfig | N
     tilt = np.arccos(np.clip(np.abs(normal[:, 2]), 0.0, 1.0))
     total = values.sum(axis=1)
     curvature = np.divide(values[:, 0], total, out=np.zeros(count), where=total > 0)
+    tilt_limit = np.full(count, config.max_tilt)
+    test_curvature = curvature
+    bend = np.zeros(count)
+    bend_error = np.full(count, np.inf)
+    adaptive = noise is not None and depth is not None and noise.diff_per_z2 > 0
+    if adaptive:
+        depth = np.asarray(depth, np.float32)
+        mean_depth = np.bincount(flat_labels, weights=depth.ravel(), minlength=count + 1)[1:]
+        mean_depth /= np.maximum(n, 1)
+        sigma_sq = (noise.diff_rms(mean_depth).astype(np.float64) ** 2) / 2.0
+        samples = np.maximum(n / config.noise_pixels, 1.0)
+        spread = np.sqrt(np.maximum(values[:, 1], 1e-12))
+        tilt_limit = config.max_tilt + config.tilt_sigmas * np.sqrt(sigma_sq / samples) / spread
+        test_curvature = np.divide(np.maximum(values[:, 0] - sigma_sq, 0.0), total,
+                                   out=np.zeros(count), where=total > 0)
+        bend, bend_error = _bending(coords, mean, bounds, n, config, sigma_sq)
     candidates = []
     regions = []
     rim = np.flatnonzero(_boundary(labels))
@@ -174,13 +365,17 @@ def describe_regions(planes, labels, point_index, config: RegionFilterConfig | N
             candidates.append(RegionCandidate(area=float('nan'), accepted=False,
                                               reason='height', **common))
             continue
-        if tilt[k] > config.max_tilt:
+        if tilt[k] > tilt_limit[k]:
             candidates.append(RegionCandidate(area=float('nan'), accepted=False,
                                               reason='tilt', **common))
             continue
-        if curvature[k] > config.max_curvature:
+        if test_curvature[k] > config.max_curvature:
             candidates.append(RegionCandidate(area=float('nan'), accepted=False,
                                               reason='curvature', **common))
+            continue
+        if bend[k] > config.max_bend and bend[k] > config.bend_sigmas * bend_error[k]:
+            candidates.append(RegionCandidate(area=float('nan'), accepted=False,
+                                              reason='bent', **common))
             continue
         outline_xy = rim_xy[rim_bounds[k]:rim_bounds[k + 1]]
         try:

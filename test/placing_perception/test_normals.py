@@ -116,13 +116,41 @@ def test_depth_dependent_radius_and_holes():
     mask = np.ones((H, W), bool)
     mask[40:44, 80:84] = False
     field = estimate_normals(planes, mask, np.where(mask, depth, 0).astype(np.float32),
-                             np.zeros(3), NormalConfig(window_radius=3, max_radius=4))
+                             np.zeros(3), NormalConfig(window_radius=3, max_radius=4,
+                                                       fill_holes=False))
     # r = 3 * z / 1 m: 1.2 -> 1 at 0.4 m, 4.5 -> 4 (max_radius) at 1.5 m
     assert field.radius[20, 20] == 1 and field.radius[20, 100] == 4
     # next to the hole: its neighbours are edge pixels; the window must not reach them
     assert [int(r) for r in field.radius[42, 74:79]] == [4, 3, 2, 1, 0]
     assert not field.valid[39:45, 78:86].any() and not field.valid[0].any()
     assert np.all(field.normals[:, ~field.valid] == 0)
+
+
+def test_isolated_dropouts_are_filled_for_the_windows_only():
+    rays = camera_rays()
+    depth = np.full((H, W), 1.0)
+    points = rays * depth[..., None]
+    planes = np.ascontiguousarray(points.transpose(2, 0, 1), dtype=np.float32)
+    mask = np.ones((H, W), bool)
+    mask[20:70:6, 20:100:6] = False  # a lattice of single-pixel dropouts
+    args = (planes, mask, np.where(mask, depth, 0).astype(np.float32), np.zeros(3))
+    plain = estimate_normals(*args, NormalConfig(fill_holes=False))
+    filled = estimate_normals(*args, NormalConfig())
+    inside = np.zeros((H, W), bool)
+    inside[20:70, 20:100] = True
+    assert filled.valid[inside & mask].mean() > 0.99 > 0.5 > plain.valid[inside & mask].mean()
+    assert not filled.valid[~mask].any()  # a dropout gets no normal itself
+    assert np.allclose(np.abs(filled.normals[2][inside & mask]), 1.0, atol=1e-3)
+    # a step next to a dropout is not bridged: pixels across it keep no normal
+    step = depth.copy()
+    step[:, W // 2:] = 1.2
+    points = rays * step[..., None]
+    planes = np.ascontiguousarray(points.transpose(2, 0, 1), dtype=np.float32)
+    mask = np.ones((H, W), bool)
+    mask[50, W // 2] = False
+    field = estimate_normals(planes, mask, np.where(mask, step, 0).astype(np.float32),
+                             np.zeros(3), NormalConfig())
+    assert not field.valid[50, W // 2 - 1:W // 2 + 2].any()
 
 
 def test_empty_and_config_errors():

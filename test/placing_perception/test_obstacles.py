@@ -8,7 +8,7 @@ import numpy as np
 from placing_common.cell import Cell
 from placing_perception.errors import ConfigError
 from placing_perception.obstacles import (estimate_obstacles, ObstacleConfig,
-                                          points_inside_boxes, quad_cuboids)
+                                          points_inside_boxes, quad_cuboids, region_caps)
 from placing_perception.synthetic import add_depth_noise, CameraModel, cluttered_scene, render
 from placing_perception.transform import to_world
 import pytest
@@ -30,9 +30,12 @@ def box_corners(centers: np.ndarray, sizes: np.ndarray) -> np.ndarray:
     return (centers[:, None, :] + sizes[:, None, :] / 2 * signs[None]).reshape(-1, 3)
 
 
-@pytest.mark.parametrize('config', [ObstacleConfig(), ObstacleConfig(quad_block=1),
+ALG5 = {'own_points': False, 'fill_unobserved_only': False}  # every quad cuboid, grown
+
+
+@pytest.mark.parametrize('config', [ObstacleConfig(**ALG5), ObstacleConfig(quad_block=1, **ALG5),
                                     ObstacleConfig(cell_size=0.02, height_step=0.03,
-                                                   quad_block=3)])
+                                                   quad_block=3, **ALG5)])
 def test_conservative_and_far_fewer_boxes(world_cloud, config):
     cell, cloud = world_cloud
     result = estimate_obstacles(cloud.planes, cloud.mask, cell.container, config)
@@ -49,6 +52,41 @@ def test_conservative_and_far_fewer_boxes(world_cloud, config):
     bottoms = (result.centers[:, 2] - result.sizes[:, 2] / 2)[:result.merged_count]
     assert np.allclose(bottoms, config.floor_height)
     assert len(result.centers) == result.merged_count + 5
+
+
+def test_own_points_keep_every_point_and_free_the_level_floor(world_cloud):
+    cell, cloud = world_cloud
+    points = np.stack([cloud.planes[i][cloud.mask] for i in range(3)], axis=1)
+    new = estimate_obstacles(cloud.planes, cloud.mask, cell.container, ObstacleConfig())
+    old = estimate_obstacles(cloud.planes, cloud.mask, cell.container, ObstacleConfig(**ALG5))
+    assert points_inside_boxes(points, new.centers, new.sizes, tolerance=0.0).all()
+    # floor points: the cells over them are blocked less often 2 cm above the floor
+    floor = points[points[:, 2] < 0.005].copy()
+    floor[:, 2] = 0.021
+    blocked_new = points_inside_boxes(floor, new.centers, new.sizes, 0.0).mean()
+    blocked_old = points_inside_boxes(floor, old.centers, old.sizes, 0.0).mean()
+    assert blocked_new < blocked_old
+
+
+def test_region_caps_stop_noise_lifting_a_region():
+    from placing_common.scene import Region
+    rng = np.random.default_rng(3)
+    shape = (60, 80)
+    x, y = np.meshgrid(np.arange(shape[1]) * 0.006, np.arange(shape[0]) * 0.006)
+    z = rng.normal(0.0, 0.008, shape).astype(np.float32)
+    planes = np.stack([x, y, z]).astype(np.float32)
+    mask = np.ones(shape, bool)
+    region = Region(id=0, height=0.0, centroid=[0.24, 0.18, 0.0], major_axis=[1.0, 0.0, 0.0],
+                    minor_axis=[0.0, 1.0, 0.0], area=0.17, tilt=0.0, curvature=0.0,
+                    outline=np.array([[0, 0], [0.48, 0], [0.48, 0.36], [0, 0.36]]),
+                    point_indices=np.arange(mask.size, dtype=np.uint32))
+    cap = region_caps(planes, mask, (region,))
+    assert np.all(cap < 0.012) and np.all(np.isfinite(cap))
+    plain = estimate_obstacles(planes, mask, None, ObstacleConfig())
+    capped = estimate_obstacles(planes, mask, None, ObstacleConfig(), cap)
+    capped_top = capped.centers[:, 2] + capped.sizes[:, 2] / 2
+    plain_top = plain.centers[:, 2] + plain.sizes[:, 2] / 2
+    assert capped_top.max() <= 0.02 + 1e-9 < plain_top.max()
 
 
 def test_inflation_grows_each_quad_base():
