@@ -69,7 +69,9 @@ __all__ = ['EvaluationConfig', 'Grid', 'SurfacePiece', 'RegionVerdict', 'SceneSc
            'TruthPoints', 'polygon_mask', 'footprint_mask', 'mask_iou', 'polygon_iou',
            'bag_clouds', 'surface_pieces', 'region_footprint', 'truth_obstacle_points',
            'score_scene', 'evaluate_bag', 'summarise', 'evaluate_realdata', 'apply_overrides',
-           'truth_cell', 'main', 'REPO_ROOT', 'SCENES', 'EXPECTED_TEXT']
+           'truth_cell', 'main', 'REPO_ROOT', 'SCENES', 'EXPECTED_TEXT', 'strict_figures',
+           'pool_figures', 'evaluate_random', 'plane_coverage', 'realdata_coverage',
+           'thesis_strict', 'JSON_KEYS', 'FREE_HEIGHT']
 
 REPO_ROOT = pathlib.Path(__file__).resolve().parents[1]
 SCENES = ('toolbox', 'cans', 'pet_food', 'water_bottles', 'boxes', 'semi_filled', 'clutter')
@@ -854,8 +856,44 @@ def _print_realdata(data: dict) -> None:
         print(f'  rejected candidates (reason, points): {item["rejected"]}')
 
 
+JSON_KEYS = ('test_recall', 'test_precision_strict', 'test_fragments_median', 'test_must_not',
+             'test_uncovered_points', 'test_free_blocked', 'test2x_recall',
+             'test2x_precision_strict', 'thesis_recall', 'thesis_precision_strict',
+             'pcl_table_coverage', 'tum_desk_coverage')
+RANDOM_RUNS = (('test 848x480 1x', 848, 480, 1.0), ('test 1280x720 1x', 1280, 720, 1.0),
+               ('test 848x480 2x', 848, 480, 2.0))
+
+
+def thesis_strict(scores, truths) -> dict:
+    """Return pool_figures of the thesis scenes' last frames (scores, their scenes, truths)."""
+    return pool_figures([strict_figures(score, scene, truth)
+                         for score, (scene, truth) in zip(scores, truths)])
+
+
+def _fmt(value, spec: str) -> str:
+    return format(value, spec) if value is not None else '-'
+
+
+def _print_side_by_side(rows: dict, real: dict) -> None:
+    print(f'\n{"strict metrics":<18} {"scenes":>6} {"recall":>7} {"prec":>6} {"frag":>5} '
+          f'{"must-not":>8} {"uncovered":>14} {"free blocked":>12}')
+    for name, r in rows.items():
+        print(f'{name:<18} {r["scenes"]:>6} {_fmt(r["recall"], ".3f"):>7} '
+              f'{_fmt(r["precision_strict"], ".3f"):>6} {_fmt(r["fragments_median"], "g"):>5} '
+              f'{r["must_not"]:>8} {r["uncovered_points"]:>6}/{r["truth_points"]:<7} '
+              f'{_fmt(r["free_blocked"], ".1%"):>12}')
+    print(f'real: PCL table covered {real["pcl_table_coverage"]:.1%} by one region '
+          f'({real["pcl_table_inliers"]} plane inliers), TUM desk top '
+          f'{real["tum_desk_coverage"]:.1%} ({real["tum_desk_inliers"]})')
+    print('recall: expected pieces (solid, >= 8 cm disk, >= 8 x 19 cm) matched at IoU >= 0.5 and '
+          '|dh| <= 2 cm; prec: regions matching a piece of any truth surface (lids and soft tops '
+          'included) at IoU >= 0.5, |dh| <= 2 cm; frag: median regions per found piece; '
+          'must-not: regions on spheres, lying cylinders, tilted planks, balls, toy cars; free '
+          'blocked: visible free floor under a cuboid taller than 2 cm')
+
+
 def main(argv=None) -> int:
-    """Run the evaluation; print the per-scene tables and the JSON line."""
+    """Run the evaluation; print the per-scene tables, the side-by-side table and the JSON."""
     parser = argparse.ArgumentParser(prog='python -m placing_perception.evaluate',
                                      description=__doc__.strip().splitlines()[0])
     parser.add_argument('--bags', type=pathlib.Path, default=REPO_ROOT / 'bags',
@@ -866,8 +904,18 @@ def main(argv=None) -> int:
     parser.add_argument('--set', action='append', default=[], metavar='STAGE.FIELD=VALUE',
                         help='override a PerceptionConfig field, e.g. hope.dz_max=0.008')
     parser.add_argument('--realdata', action='store_true',
-                        help='run on the real captures of test/data/realdata instead')
-    parser.add_argument('--quiet', action='store_true', help='only the summary table and JSON')
+                        help='only the real captures of test/data/realdata, with their regions')
+    parser.add_argument('--realdata-dir', type=pathlib.Path, default=None,
+                        help='folder of the real captures (default: test/data/realdata)')
+    parser.add_argument('--split', default='test', choices=('dev', 'test'),
+                        help='randomized split to score (default test; tune on dev)')
+    parser.add_argument('--count', type=int, default=50,
+                        help='randomized scenes per run (default 50)')
+    parser.add_argument('--random-frames', type=int, default=2,
+                        help='frames rendered per randomized scene (default 2)')
+    parser.add_argument('--no-random', action='store_true',
+                        help='skip the randomized scenes (thesis and real captures only)')
+    parser.add_argument('--quiet', action='store_true', help='only the summary tables and JSON')
     args = parser.parse_args(argv)
     try:
         config = apply_overrides(PerceptionConfig(), args.set)
@@ -875,34 +923,225 @@ def main(argv=None) -> int:
         print(f'error: {err}', file=sys.stderr)
         return 2
     if args.realdata:
-        data = evaluate_realdata(config)
+        data = evaluate_realdata(config, args.realdata_dir)
         _print_realdata(data)
+        data['coverage'] = realdata_coverage(config, args.realdata_dir)
         print(json.dumps({'realdata': data, 'settings': args.set}, default=float))
         return 0
     print(EXPECTED_TEXT)
-    scores = []
+    scores, truths = [], []
     began = time.perf_counter()
+    from placing_sim.ground_truth import load
     for name in args.scenes:
         bag = args.bags / name
         if not (bag / 'metadata.yaml').is_file():
             print(f'error: no bag at {bag}', file=sys.stderr)
             return 2
-        score, _ = evaluate_bag(bag, config, frames=args.frames)
+        score, result = evaluate_bag(bag, config, frames=args.frames)
         scores.append(score)
+        truths.append((result.scene, load(bag)))
         if not args.quiet:
             _print_scene(score)
     summary = summarise(scores)
     summary['settings'] = args.set
     summary['expected_definition'] = EXPECTED_TEXT
     _print_table(summary)
-    print(f'overall: recall {summary["recall"]:.3f}, precision {summary["precision"]:.3f} '
+    print(f'thesis: recall {summary["recall"]:.3f}, precision {summary["precision"]:.3f} '
           f'(strict IoU-only {summary["precision_strict"]:.3f}), height error median '
           f'{summary["height_error_mm_median"]:.2f} mm (max {summary["height_error_mm_max"]:.2f}),'
           f' uncovered {summary["uncovered_points"]}/{summary["truth_points"]} opaque truth '
           f'points, checks {"all passed" if summary["checks_passed"] else "FAILED"}; '
           f'{time.perf_counter() - began:.0f} s')
-    print(json.dumps(summary))
+    rows = {'thesis (7 bags)': thesis_strict(scores, truths)}
+    runs = {}
+    if not args.no_random:
+        for name, width, height, scale in RANDOM_RUNS:
+            tick = time.perf_counter()
+            pooled, items = evaluate_random(config, args.split, args.count, width, height, scale,
+                                            args.random_frames)
+            runs[name] = items
+            rows[name.replace('test', args.split)] = pooled
+            print(f'{name.replace("test", args.split)}: {time.perf_counter() - tick:.0f} s',
+                  flush=True)
+    real = realdata_coverage(config, args.realdata_dir)
+    _print_side_by_side(rows, real)
+    one = [item for name, items in runs.items() if name.endswith('1x') for item in items]
+    two = [item for name, items in runs.items() if name.endswith('2x') for item in items]
+    test1, test2 = pool_figures(one), pool_figures(two)
+    summary['strict'] = rows
+    summary['realdata_coverage'] = real
+    summary['random_split'] = args.split
+    print(json.dumps(summary, default=float))
+    figures = {
+        'test_recall': test1['recall'], 'test_precision_strict': test1['precision_strict'],
+        'test_fragments_median': test1['fragments_median'], 'test_must_not': test1['must_not'],
+        'test_uncovered_points': test1['uncovered_points'],
+        'test_free_blocked': test1['free_blocked'], 'test2x_recall': test2['recall'],
+        'test2x_precision_strict': test2['precision_strict'],
+        'thesis_recall': rows['thesis (7 bags)']['recall'],
+        'thesis_precision_strict': rows['thesis (7 bags)']['precision_strict'],
+        'pcl_table_coverage': real['pcl_table_coverage'],
+        'tum_desk_coverage': real['tum_desk_coverage']}
+    print(json.dumps({key: figures[key] for key in JSON_KEYS}))
     return 0
+
+
+
+
+# ---------------------------------------------------------------------------------------------
+# Strict metrics, the randomized scenes of placing_sim.random_scenes and the real captures
+
+
+FREE_HEIGHT = 0.02  # [m] a cuboid taller than this above the floor blocks the floor under it
+
+
+def strict_figures(score: SceneScore, scene: Scene, truth, grid_cell: float = 0.002,
+                   must_not: tuple = (), config: EvaluationConfig | None = None) -> dict:
+    """
+    Return the strict figures of one scored frame.
+
+    expected, found: expected pieces and those some region matches (IoU >= 0.5, |dh| <= 2 cm);
+    regions, strict: regions and those that match a piece of a truth surface (expected or not:
+    can lids, soft tops) at IoU >= 0.5 and |dh| <= 2 cm; fragments: per found piece, the regions
+    with at least half of their footprint on it at a compatible height; must_not: regions with
+    at least 20 % of their points on an object named in must_not (or a ball, a toy car);
+    uncovered: opaque truth points outside every cuboid; free_cells, blocked_cells: visible free
+    floor cells (the container floor's visible exposed area) and those under a cuboid taller
+    than FREE_HEIGHT.
+    """
+    config = config if config is not None else EvaluationConfig()
+    half = np.array(truth.container.inner_size) / 2 + config.margin
+    grid = Grid.around(-half, half, config.cell_size)
+    points = scene.support_points.astype(np.float64)
+    by_name = {p.name: p for p in score.pieces}
+    feet = {r.id: region_footprint(grid, points[r.point_indices], config.footprint_factor)
+            for r in scene.regions}
+    fragments = []
+    for piece in score.matched:
+        count = 0
+        for region in scene.regions:
+            if abs(region.height - piece.surface.height) > config.height_gate:
+                continue
+            foot = feet[region.id]
+            if np.count_nonzero(foot & piece.mask) >= 0.5 * max(np.count_nonzero(foot), 1):
+                count += 1
+        fragments.append(max(count, 1))
+    hulls = {entry[0].name: entry for entry in _object_hulls(truth)}
+    bad = [name for name, entry in hulls.items()
+           if name in must_not or entry[0].kind in _NO_REGION_KINDS]
+    on_bad = sum(1 for r in scene.regions
+                 if any(_points_on(hulls[name], points[r.point_indices]).mean() >= 0.2
+                        for name in bad))
+    floor = np.zeros(grid.shape, bool)
+    for piece in score.pieces:
+        if piece.surface.owner == 'container':
+            floor |= piece.mask
+    cells = np.argwhere(floor)
+    probe = np.column_stack([grid.x0 + (cells[:, 0] + 0.5) * grid.cell,
+                             grid.y0 + (cells[:, 1] + 0.5) * grid.cell,
+                             np.full(len(cells), FREE_HEIGHT + 1e-4)])
+    blocked = int(np.count_nonzero(points_inside_boxes(probe, scene.obstacle_centers,
+                                                       scene.obstacle_sizes, 0.0)))
+    verdicts = [r.verdict for r in score.regions]
+    del by_name
+    return {'expected': len(score.expected), 'found': len(score.matched),
+            'regions': len(verdicts), 'strict': verdicts.count('match'),
+            'fragments': fragments, 'must_not': on_bad, 'uncovered': score.uncovered_points,
+            'truth_points': score.truth_points, 'free_cells': len(cells),
+            'blocked_cells': blocked}
+
+
+def pool_figures(items) -> dict:
+    """Return recall, strict precision, fragments median, must-not, uncovered, free blocked."""
+    expected = sum(i['expected'] for i in items)
+    regions = sum(i['regions'] for i in items)
+    fragments = [f for i in items for f in i['fragments']]
+    free = sum(i['free_cells'] for i in items)
+    return {
+        'scenes': len(items),
+        'recall': sum(i['found'] for i in items) / expected if expected else None,
+        'precision_strict': sum(i['strict'] for i in items) / regions if regions else None,
+        'fragments_median': float(np.median(fragments)) if fragments else None,
+        'fragments_max': int(max(fragments)) if fragments else None,
+        'must_not': sum(i['must_not'] for i in items),
+        'uncovered_points': sum(i['uncovered'] for i in items),
+        'truth_points': sum(i['truth_points'] for i in items),
+        'free_blocked': sum(i['blocked_cells'] for i in items) / free if free else None,
+        'expected_pieces': expected, 'regions': regions}
+
+
+def evaluate_random(config: PerceptionConfig, split: str = 'test', count: int = 50,
+                    width: int = 848, height: int = 480, noise_scale: float = 1.0,
+                    frames: int = 2, seed: int = 0) -> tuple[dict, list]:
+    """
+    Render count scenes of a placing_sim.random_scenes split at run time and score them.
+
+    Each scene: frames frames of the calibrated D435 model (noise_scale on its RMS) through one
+    pipeline, the last frame scored. Return (pooled figures, per-scene figures).
+    """
+    from placing_sim.camera import CameraModel
+    from placing_sim.noise import calibrated_config
+    from placing_sim.random_scenes import random_scene, render_sequence, scene_cell
+
+    camera = CameraModel(width, height)
+    noise = calibrated_config(noise_scale)
+    items = []
+    for index in range(int(count)):
+        scene = random_scene(split, index)
+        truth, sequence = render_sequence(scene, camera, noise, frames, seed)
+        pipeline = PerceptionPipeline(config, scene_cell(scene))
+        measured, totals = None, []
+        for frame in sequence:
+            result = pipeline.process(frame.xyz, frame.valid)
+            totals.append(result.timings_ms['total'])
+            measured = frame.valid.copy() if measured is None else measured | frame.valid
+        score = score_scene(truth, result.scene, None, config.volume, len(sequence),
+                            float(np.median(totals)), measured)
+        item = strict_figures(score, result.scene, truth, must_not=scene.must_not)
+        item['scene'] = scene.name
+        items.append(item)
+    return pool_figures(items), items
+
+
+def plane_coverage(result, low: float, high: float, seed: int = 1) -> tuple[float, int]:
+    """
+    Return the share of a plane's inliers that its best region holds, and the inlier count.
+
+    The plane: Open3D RANSAC (1 cm) on the frame's points with world z in (low, high) [m].
+    """
+    import open3d
+
+    points = result.scene.support_points.astype(np.float64)
+    chosen = np.flatnonzero((points[:, 2] > low) & (points[:, 2] < high))
+    if len(chosen) < 3:
+        return 0.0, 0
+    cloud = open3d.geometry.PointCloud(open3d.utility.Vector3dVector(points[chosen]))
+    open3d.utility.random.seed(seed)
+    _, inliers = cloud.segment_plane(0.01, 3, 1000)
+    inliers = chosen[np.asarray(inliers)]
+    best = max((float(np.isin(inliers, r.point_indices).mean()) for r in result.scene.regions),
+               default=0.0)
+    return best, len(inliers)
+
+
+def realdata_coverage(config: PerceptionConfig | None = None, root=None) -> dict:
+    """Return the PCL table's and the TUM desk top's coverage by one region (see plane_coverage)."""
+    from placing_perception.realdata import level_pose, load_pcl_table, load_tum_desk
+
+    config = config if config is not None else PerceptionConfig()
+    big = Container(inner_size=(20.0, 20.0))
+    tum = load_tum_desk(root)
+    result = PerceptionPipeline(_real_config(config, 3.5),
+                                Cell(container=big, camera_pose=tum.world_T_optical)).process(
+        tum.xyz, tum.valid)
+    tum_share, tum_count = plane_coverage(result, 0.5, 1.0)
+    pcl = load_pcl_table(root)
+    pose, _, _ = level_pose(pcl.xyz, pcl.valid, np.random.default_rng(0))
+    result = PerceptionPipeline(_real_config(config, 3.0), Cell(container=big, camera_pose=pose)
+                                ).process(pcl.xyz, pcl.valid)
+    pcl_share, pcl_count = plane_coverage(result, -0.05, 0.05)
+    return {'pcl_table_coverage': pcl_share, 'pcl_table_inliers': pcl_count,
+            'tum_desk_coverage': tum_share, 'tum_desk_inliers': tum_count}
 
 
 if __name__ == '__main__':
