@@ -500,19 +500,27 @@ def _toolbox_side_share(hull_entry, truth, points: np.ndarray) -> float:
 
 def score_scene(truth, scene: Scene, config: EvaluationConfig | None = None,
                 volume: WorkingVolumeConfig | None = None, frames: int = 1,
-                timing_ms_median: float = math.nan, measured=None) -> SceneScore:
+                timing_ms_median: float = math.nan, measured=None,
+                prepared: dict | None = None) -> SceneScore:
     """
     Score one processed frame (scene) against its ground truth.
 
     measured: optional (H, W) bool, pixels valid in some frame of the sequence: uncovered
-    truth points on pixels never measured are counted apart (uncovered_unmeasured, -1 without).
+    truth points on pixels never measured are counted apart (uncovered_unmeasured, -1 without);
+    prepared: a dict that keeps the truth's ray-casting scenes, pieces and truth points between
+    calls on the same truth (filled on the first call).
     """
     config = config if config is not None else EvaluationConfig()
     volume = volume if volume is not None else WorkingVolumeConfig()
-    scenes = _truth_scenes(truth)
+    prepared = prepared if prepared is not None else {}
+    if 'scenes' not in prepared:
+        prepared['scenes'] = _truth_scenes(truth)
+    scenes = prepared['scenes']
     half = np.array(truth.container.inner_size) / 2 + config.margin
     grid = Grid.around(-half, half, config.cell_size)
-    pieces = surface_pieces(truth, grid, config, volume, scenes.blocking)
+    if 'pieces' not in prepared:
+        prepared['pieces'] = surface_pieces(truth, grid, config, volume, scenes.blocking)
+    pieces = prepared['pieces']
     exposed = {s.name: polygon_mask(grid, s.outline, s.holes) for s in truth.surfaces}
     hulls = _object_hulls(truth)
     points = scene.support_points.astype(np.float64)
@@ -553,7 +561,9 @@ def score_scene(truth, scene: Scene, config: EvaluationConfig | None = None,
                                       len(region.point_indices), verdict, name,
                                       float(best_iou), on_object))
     checks = _checks(truth, scene, points, hulls, grid, config)
-    truth_points = truth_obstacle_points(truth, volume, scenes)
+    if 'truth_points' not in prepared:
+        prepared['truth_points'] = truth_obstacle_points(truth, volume, scenes)
+    truth_points = prepared['truth_points']
     centers, sizes = scene.obstacle_centers, scene.obstacle_sizes
     inside = points_inside_boxes(truth_points.opaque, centers, sizes, config.points_tolerance)
     outside = truth_points.opaque[~inside]
@@ -860,8 +870,7 @@ JSON_KEYS = ('test_recall', 'test_precision_strict', 'test_fragments_median', 't
              'test_uncovered_points', 'test_free_blocked', 'test2x_recall',
              'test2x_precision_strict', 'thesis_recall', 'thesis_precision_strict',
              'pcl_table_coverage', 'tum_desk_coverage')
-RANDOM_RUNS = (('test 848x480 1x', 848, 480, 1.0), ('test 1280x720 1x', 1280, 720, 1.0),
-               ('test 848x480 2x', 848, 480, 2.0))
+RANDOM_RUNS = ((848, 480, (1.0, 2.0)), (1280, 720, (1.0,)))
 
 
 def thesis_strict(scores, truths) -> dict:
@@ -913,6 +922,8 @@ def main(argv=None) -> int:
                         help='randomized scenes per run (default 50)')
     parser.add_argument('--random-frames', type=int, default=2,
                         help='frames rendered per randomized scene (default 2)')
+    parser.add_argument('--jobs', type=int, default=2,
+                        help='worker processes for the randomized scenes (default 2)')
     parser.add_argument('--no-random', action='store_true',
                         help='skip the randomized scenes (thesis and real captures only)')
     parser.add_argument('--quiet', action='store_true', help='only the summary tables and JSON')
@@ -955,18 +966,20 @@ def main(argv=None) -> int:
     rows = {'thesis (7 bags)': thesis_strict(scores, truths)}
     runs = {}
     if not args.no_random:
-        for name, width, height, scale in RANDOM_RUNS:
+        for width, height, scales in RANDOM_RUNS:
             tick = time.perf_counter()
-            pooled, items = evaluate_random(config, args.split, args.count, width, height, scale,
-                                            args.random_frames)
-            runs[name] = items
-            rows[name.replace('test', args.split)] = pooled
-            print(f'{name.replace("test", args.split)}: {time.perf_counter() - tick:.0f} s',
-                  flush=True)
+            results = evaluate_random(config, args.split, args.count, width, height, scales,
+                                      args.random_frames, jobs=args.jobs)
+            for scale, (pooled, items) in results.items():
+                name = f'{args.split} {width}x{height} {scale:g}x'
+                runs[name] = items
+                rows[name] = pooled
+            print(f'{args.split} {width}x{height} at {", ".join(f"{s:g}x" for s in scales)}: '
+                  f'{time.perf_counter() - tick:.0f} s', flush=True)
     real = realdata_coverage(config, args.realdata_dir)
     _print_side_by_side(rows, real)
-    one = [item for name, items in runs.items() if name.endswith('1x') for item in items]
-    two = [item for name, items in runs.items() if name.endswith('2x') for item in items]
+    one = [item for name, items in runs.items() if name.endswith(' 1x') for item in items]
+    two = [item for name, items in runs.items() if name.endswith(' 2x') for item in items]
     test1, test2 = pool_figures(one), pool_figures(two)
     summary['strict'] = rows
     summary['realdata_coverage'] = real
@@ -1070,37 +1083,65 @@ def pool_figures(items) -> dict:
         'expected_pieces': expected, 'regions': regions}
 
 
-def evaluate_random(config: PerceptionConfig, split: str = 'test', count: int = 50,
-                    width: int = 848, height: int = 480, noise_scale: float = 1.0,
-                    frames: int = 2, seed: int = 0) -> tuple[dict, list]:
-    """
-    Render count scenes of a placing_sim.random_scenes split at run time and score them.
-
-    Each scene: frames frames of the calibrated D435 model (noise_scale on its RMS) through one
-    pipeline, the last frame scored. Return (pooled figures, per-scene figures).
-    """
+def _random_scene_items(task) -> list:
+    """Score one randomized scene at every noise scale: [(scale, figures), ...]."""
     from placing_sim.camera import CameraModel
     from placing_sim.noise import calibrated_config
-    from placing_sim.random_scenes import random_scene, render_sequence, scene_cell
+    from placing_sim.random_scenes import random_scene, scene_cell
+    from placing_sim.render import D435Simulator, SceneRenderer
+    from placing_sim.truth_builder import compute_ground_truth
 
+    config, split, index, width, height, scales, frames, seed = task
+    scene = random_scene(split, index)
     camera = CameraModel(width, height)
-    noise = calibrated_config(noise_scale)
-    items = []
-    for index in range(int(count)):
-        scene = random_scene(split, index)
-        truth, sequence = render_sequence(scene, camera, noise, frames, seed)
+    renderer = SceneRenderer(scene.model, camera, scene.camera_pose, calibrated_config(1.0))
+    truth = compute_ground_truth(scene.model, renderer, scene_cell(scene),
+                                 {'frames': frames, 'seed': seed,
+                                  'resolution': f'{width}x{height}'})
+    prepared, out = {}, []
+    for scale in scales:
+        simulator = D435Simulator(renderer, np.random.default_rng([int(seed), scene.seed]),
+                                  calibrated_config(scale))
         pipeline = PerceptionPipeline(config, scene_cell(scene))
         measured, totals = None, []
-        for frame in sequence:
+        for _ in range(int(frames)):
+            frame = simulator.next_frame()
             result = pipeline.process(frame.xyz, frame.valid)
             totals.append(result.timings_ms['total'])
             measured = frame.valid.copy() if measured is None else measured | frame.valid
-        score = score_scene(truth, result.scene, None, config.volume, len(sequence),
-                            float(np.median(totals)), measured)
+        score = score_scene(truth, result.scene, None, config.volume, int(frames),
+                            float(np.median(totals)), measured, prepared)
         item = strict_figures(score, result.scene, truth, must_not=scene.must_not)
         item['scene'] = scene.name
-        items.append(item)
-    return pool_figures(items), items
+        item['pipeline_ms'] = float(np.median(totals))
+        out.append((scale, item))
+    return out
+
+
+def evaluate_random(config: PerceptionConfig, split: str = 'test', count: int = 50,
+                    width: int = 848, height: int = 480, scales=(1.0,), frames: int = 2,
+                    seed: int = 0, jobs: int = 1) -> dict:
+    """
+    Render count scenes of a placing_sim.random_scenes split at run time and score them.
+
+    Each scene is ray-cast once; per noise scale (the calibrated D435 model's RMS times scale)
+    frames frames go through a fresh pipeline and the last one is scored. jobs: worker
+    processes. Return {scale: (pooled figures, per-scene figures)}.
+    """
+    tasks = [(config, split, index, width, height, tuple(scales), frames, seed)
+             for index in range(int(count))]
+    if jobs > 1:
+        import multiprocessing
+
+        with multiprocessing.get_context('spawn').Pool(int(jobs)) as pool:
+            results = pool.map(_random_scene_items, tasks)
+    else:
+        results = [_random_scene_items(task) for task in tasks]
+    out = {}
+    for scale in scales:
+        items = [item for result in results for s, item in result if s == scale]
+        out[scale] = (pool_figures(items), items)
+    return out
 
 
 def plane_coverage(result, low: float, high: float, seed: int = 1) -> tuple[float, int]:

@@ -76,7 +76,7 @@ class HopeConfig:
     dz_sigmas: float = 3.5
     dz_cap: float = 0.03
     noise_adaptive: bool = True
-    attach_steps: int = 1
+    attach_steps: int = 2
 
     def __post_init__(self) -> None:
         object.__setattr__(self, 'theta_max',
@@ -248,13 +248,16 @@ def grow_regions(planes, normals: NormalField, config: HopeConfig | None = None,
         labels = _components_4(horizontal, join_u, join_v)
     else:
         labels = _components_8(horizontal, z, dz_max, join_u, join_v)
+    # min_points counts the points that passed the normal test, not the attached ones
+    own = np.bincount(labels.ravel())
+    own[0] = 0
     if noise is not None and depth is not None and noise.diff_per_z2 > 0:
         valid = (np.asarray(mask, bool) if mask is not None
                  else np.isfinite(z) & (np.asarray(depth) > 0))
         labels = _attach(labels, z, normals.valid, valid, dz_gate, config.attach_steps)
-    sizes = np.bincount(labels.ravel())
+    sizes = np.bincount(labels.ravel(), minlength=len(own))
     sizes[0] = 0
-    keep = sizes >= config.min_points
+    keep = own >= config.min_points
     renumber = np.zeros(len(sizes), np.int32)
     renumber[keep] = np.arange(1, int(keep.sum()) + 1, dtype=np.int32)
     labels = renumber[labels]

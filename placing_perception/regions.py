@@ -61,7 +61,8 @@ class RegionFilterConfig:
     (-inf: none; the thesis's single-object experiments ignore the layer of boxes the object
     stands on). With a NoiseEstimate (see the module docstring): trim_sigmas [1] and trim_min
     [m]: plane-residual cut; merge_gap [grid pixels], merge_sigmas [1], merge_min [m]: fragment
-    merge; tilt_sigmas [1]: slack of the tilt test; max_bend [1/m] and bend_sigmas [1]: the
+    merge; tilt_sigmas [1]: slack of the tilt test, in standard errors of the fitted normal,
+    up to max_tilt_noisy [rad]; max_bend [1/m] and bend_sigmas [1]: the
     bending test; noise_pixels: grid pixels per independent noise sample [1].
     """
 
@@ -74,9 +75,10 @@ class RegionFilterConfig:
     merge_gap: int = 1
     merge_sigmas: float = 4.0
     merge_min: float = 0.001
-    tilt_sigmas: float = 0.0
+    tilt_sigmas: float = 2.0
+    max_tilt_noisy: float = 0.12
     max_bend: float = 2.0
-    bend_sigmas: float = 4.0
+    bend_sigmas: float = 2.5
     noise_pixels: float = 4.0
 
     def __post_init__(self) -> None:
@@ -92,6 +94,8 @@ class RegionFilterConfig:
         for name in ('trim_min', 'merge_min'):
             object.__setattr__(self, name, check_number(name, getattr(self, name), 0.0, 1.0))
         object.__setattr__(self, 'max_bend', check_number('max_bend', self.max_bend, 0.0, 1e4))
+        object.__setattr__(self, 'max_tilt_noisy',
+                           check_number('max_tilt_noisy', self.max_tilt_noisy, 0.0, np.pi / 2))
         object.__setattr__(self, 'noise_pixels',
                            check_number('noise_pixels', self.noise_pixels, 1.0, 1e3))
         if int(self.merge_gap) != self.merge_gap or not 0 <= self.merge_gap <= 8:
@@ -106,7 +110,8 @@ class RegionCandidate:
     label, points, tilt [rad], curvature [1], area [m^2] (nan when not computed), accepted,
     reason ('' when accepted; else 'degenerate' (points on a line), 'height' (below
     min_height), 'tilt', 'curvature', 'bent' (the quadratic fit's bending), 'outline' (no
-    hull) or 'area').
+    hull) or 'area'); bend, bend_error: the quadratic fit's largest principal curvature and
+    its standard error [1/m] (0 and inf without a noise estimate).
     """
 
     label: int
@@ -116,6 +121,8 @@ class RegionCandidate:
     area: float
     accepted: bool
     reason: str
+    bend: float = 0.0
+    bend_error: float = float('inf')
 
 
 def _moments(coords: np.ndarray, bounds: np.ndarray) -> tuple[np.ndarray, ...]:
@@ -341,7 +348,9 @@ def describe_regions(planes, labels, point_index, config: RegionFilterConfig | N
         sigma_sq = (noise.diff_rms(mean_depth).astype(np.float64) ** 2) / 2.0
         samples = np.maximum(n / config.noise_pixels, 1.0)
         spread = np.sqrt(np.maximum(values[:, 1], 1e-12))
-        tilt_limit = config.max_tilt + config.tilt_sigmas * np.sqrt(sigma_sq / samples) / spread
+        tilt_limit = np.minimum(
+            config.max_tilt + config.tilt_sigmas * np.sqrt(sigma_sq / samples) / spread,
+            max(config.max_tilt_noisy, config.max_tilt))
         test_curvature = np.divide(np.maximum(values[:, 0] - sigma_sq, 0.0), total,
                                    out=np.zeros(count), where=total > 0)
         bend, bend_error = _bending(coords, mean, bounds, n, config, sigma_sq)
@@ -356,7 +365,8 @@ def describe_regions(planes, labels, point_index, config: RegionFilterConfig | N
             continue
         label = k + 1
         common = {'label': label, 'points': int(n[k]), 'tilt': float(tilt[k]),
-                  'curvature': float(curvature[k])}
+                  'curvature': float(curvature[k]), 'bend': float(bend[k]),
+                  'bend_error': float(bend_error[k])}
         if values[k, 1] <= 1e-9 * max(total[k], 1e-30):
             candidates.append(RegionCandidate(area=0.0, accepted=False, reason='degenerate',
                                               **common))
