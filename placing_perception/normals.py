@@ -130,28 +130,33 @@ def estimate_noise(planes, depth, mask) -> NoiseEstimate:
     than half of the pairs.
     """
     planes = np.asarray(planes, np.float32)
-    height = planes[2]
     depth = np.asarray(depth, np.float32)
     mask = np.asarray(mask, bool)
+    # every other row is plenty (thousands of pairs) and a quarter of the work
+    height, depth, mask, x, y = (a[::2] for a in (planes[2], depth, mask, planes[0], planes[1]))
     ratios, pitches = [], []
     for axis in (0, 1):
         a = [slice(None), slice(None)]
         b = [slice(None), slice(None)]
         a[axis], b[axis] = slice(None, -1), slice(1, None)
-        both = mask[tuple(a)] & mask[tuple(b)]
-        mean_depth = (depth[tuple(a)][both] + depth[tuple(b)][both]) * np.float32(0.5)
+        a, b = tuple(a), tuple(b)
+        both = mask[a] & mask[b]
+        mean_depth = (depth[a][both] + depth[b][both]) * np.float32(0.5)
         safe = np.maximum(mean_depth, np.float32(1e-3))
-        ratios.append(np.abs(height[tuple(a)][both] - height[tuple(b)][both]) / (safe * safe))
-        step = np.hypot(planes[0][tuple(a)][both] - planes[0][tuple(b)][both],
-                        planes[1][tuple(a)][both] - planes[1][tuple(b)][both])
-        pitches.append(step / safe)
+        ratios.append(np.abs(height[a][both] - height[b][both]) / (safe * safe))
+        if axis == 1:
+            step = np.abs(x[a][both] - x[b][both]) + np.abs(y[a][both] - y[b][both])
+            pitches.append(step / safe)
     values = np.concatenate(ratios)
     if len(values) < 50:
         return NoiseEstimate(0.0, int(len(values)), 0.0)
-    cut = np.quantile(values, _TRIMMED_SHARE)
-    kept = values[values <= cut].astype(np.float64)
+    k = int(_TRIMMED_SHARE * (len(values) - 1))
+    kept = np.partition(values, k)[:k + 1].astype(np.float64)
+    pitch = np.concatenate(pitches)
+    # |dx| + |dy| of a step in a random direction is 4 / pi of its length on average
+    pitch = float(np.median(pitch)) * np.pi / 4 if len(pitch) else 0.0
     return NoiseEstimate(float(np.sqrt(np.mean(kept * kept) / _TRIMMED_VARIANCE)),
-                         int(len(values)), float(np.median(np.concatenate(pitches))))
+                         int(len(values)), pitch)
 
 
 @dataclass(frozen=True, eq=False)
@@ -223,35 +228,50 @@ def window_radius(depth: np.ndarray, edge: np.ndarray, config: NormalConfig) -> 
 
 def _fill_holes(planes, depth, mask, config: NormalConfig, noise):
     """Return planes, depth and mask with the isolated dropouts filled (see fill_holes)."""
-    from scipy.ndimage import maximum_filter, minimum_filter, uniform_filter
-
-    hole = ~mask
-    if not hole.any():
+    height, width = mask.shape
+    inner = mask.astype(np.uint8)
+    count = np.zeros((height - 2, width - 2), np.uint8)
+    for dr in (0, 1, 2):
+        for dc in (0, 1, 2):
+            if (dr, dc) != (1, 1):
+                count += inner[dr:dr + height - 2, dc:dc + width - 2]
+    rows, cols = np.nonzero((count >= 5) & ~mask[1:-1, 1:-1])
+    if len(rows) == 0:
         return planes, depth, mask
-    weight = mask.astype(np.float32)
-    count = uniform_filter(weight, 3, mode='constant') * np.float32(9.0)
-    candidate = hole & (count >= 4.5)
-    if not candidate.any():
+    rows += 1
+    cols += 1
+    offsets = [(dr, dc) for dr in (-1, 0, 1) for dc in (-1, 0, 1) if (dr, dc) != (0, 0)]
+    near_r = rows[:, None] + np.array([o[0] for o in offsets])[None]
+    near_c = cols[:, None] + np.array([o[1] for o in offsets])[None]
+    ok = mask[near_r, near_c]
+    count = ok.sum(axis=1)
+    chosen = count >= 5
+    if not chosen.any():
         return planes, depth, mask
+    rows, cols, near_r, near_c, ok, count = (a[chosen] for a in (rows, cols, near_r, near_c, ok,
+                                                                 count))
+    near_depth = depth[near_r, near_c]
+    high = np.where(ok, near_depth, -np.inf).max(axis=1)
+    low = np.where(ok, near_depth, np.inf).min(axis=1)
+    mean_depth = np.where(ok, near_depth, 0.0).sum(axis=1) / count
     factor = config.depth_change_factor
     if noise is not None:
         factor = max(factor, config.edge_sigmas * noise.diff_per_z2)
-    high = maximum_filter(np.where(mask, depth, -np.inf), 3, mode='constant')
-    low = minimum_filter(np.where(mask, depth, np.inf), 3, mode='constant')
-    mean_depth = uniform_filter(depth * weight, 3, mode='constant') * np.float32(9.0)
-    mean_depth = mean_depth / np.maximum(count, np.float32(1.0))
     threshold = np.maximum(np.float32(factor) * mean_depth * mean_depth,
                            np.float32(config.min_depth_change))
-    candidate &= (high - low) <= threshold
-    if not candidate.any():
+    good = (high - low) <= threshold
+    if not good.any():
         return planes, depth, mask
+    rows, cols, near_r, near_c, ok, count = (a[good] for a in (rows, cols, near_r, near_c, ok,
+                                                              count))
     planes = planes.copy()
     for i in range(3):
-        total = uniform_filter(planes[i] * weight, 3, mode='constant') * np.float32(9.0)
-        planes[i][candidate] = total[candidate] / count[candidate]
+        planes[i][rows, cols] = np.where(ok, planes[i][near_r, near_c], 0.0).sum(axis=1) / count
     depth = depth.copy()
-    depth[candidate] = mean_depth[candidate]
-    return planes, depth, mask | candidate
+    depth[rows, cols] = mean_depth[good]
+    mask = mask.copy()
+    mask[rows, cols] = True
+    return planes, depth, mask
 
 
 def estimate_normals(planes, mask, depth, viewpoint, config: NormalConfig | None = None,

@@ -398,14 +398,9 @@ def estimate_obstacles(planes, mask, container: Container | None = None,
             if config.fill_unobserved_only:
                 # observed: touched by a block whose pixels are all valid and by no block
                 # with a pixel without depth (those border a shadow or a hole)
-                touched = np.zeros(len(i0), np.int32)
-                touched[~full_block] = 2
-                touched[full_block] = 1
-                dirty = _rasterise(i0, i1, j0, j1, (touched == 2).astype(np.int32), grid_x,
-                                   grid_y)
-                clean = _rasterise(i0, i1, j0, j1, (touched == 1).astype(np.int32), grid_x,
-                                   grid_y)
-                observed = (clean > 0) & (dirty == 0)
+                # 1: only full blocks touch the cell, 2: some block with a hole does
+                touched = np.where(full_block, 1, 2).astype(np.int32)
+                observed = _rasterise(i0, i1, j0, j1, touched, grid_x, grid_y) == 1
                 if has_own is not None:
                     observed |= has_own
                 observed = np.pad(observed, grow)

@@ -20,7 +20,7 @@ With the frame's NoiseEstimate (placing_perception.normals.estimate_noise) the r
 refined (refine_labels): every region's points farther from its least-squares plane than
 trim_sigmas times the expected noise at their depth are dropped and the rest split into
 connected pieces (a region that crept from a level face over a curved or sloped rim loses the
-rim); then fragments of one plane are merged: regions whose pixels come within merge_gap grid
+rim), pieces with fewer than min_points are dropped; then fragments of one plane are merged: regions whose pixels come within merge_gap grid
 pixels of each other and whose planes agree at the midpoint of their centroids within
 merge_sigmas standard errors of the two heights (or merge_min, or one neighbour-difference
 RMS at their depth, for a sensor's systematic errors). The tests then allow for the
@@ -42,8 +42,6 @@ from placing_perception.errors import ConfigError, InputShapeError
 from placing_perception.hope import _components_4
 from placing_perception.normals import NoiseEstimate
 from placing_perception.validation import check_number, organized_planes
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
 from scipy.spatial import ConvexHull
 from scipy.spatial import QhullError
 
@@ -183,13 +181,6 @@ def _label_planes(planes, labels, count):
     return members, bounds, coords, n, mean, normal
 
 
-def _relabel(keep: np.ndarray, labels: np.ndarray) -> np.ndarray:
-    """Connected pieces (4-neighbours) of keep that join only pixels of one old label."""
-    join_u = keep[:, :-1] & keep[:, 1:] & (labels[:, :-1] == labels[:, 1:])
-    join_v = keep[:-1] & keep[1:] & (labels[:-1] == labels[1:])
-    return _components_4(keep, join_u, join_v).astype(np.int32)
-
-
 def refine_labels(planes, labels, depth, noise: NoiseEstimate,
                   config: RegionFilterConfig | None = None, min_points: int = 1) -> np.ndarray:
     """
@@ -256,10 +247,28 @@ def refine_labels(planes, labels, depth, noise: NoiseEstimate,
     join = step <= allowed
     if not join.any():
         return labels
-    graph = coo_matrix((np.ones(int(join.sum())), (i[join], j[join])), shape=(count, count))
-    _, component = connected_components(graph, directed=False)
+    parent = np.arange(count)
+
+    def root(k: int) -> int:
+        while parent[k] != k:
+            parent[k] = parent[parent[k]]
+            k = parent[k]
+        return k
+
+    for a, b in zip(i[join].tolist(), j[join].tolist()):
+        ra, rb = root(a), root(b)
+        if ra != rb:
+            parent[max(ra, rb)] = min(ra, rb)
+    component = np.array([root(k) for k in range(count)])
     renumber = np.concatenate([[0], component + 1]).astype(np.int32)
     return renumber[labels]
+
+
+def _relabel(keep: np.ndarray, labels: np.ndarray) -> np.ndarray:
+    """Connected pieces (4-neighbours) of keep that join only pixels of one old label."""
+    join_u = keep[:, :-1] & keep[:, 1:] & (labels[:, :-1] == labels[:, 1:])
+    join_v = keep[:-1] & keep[1:] & (labels[:-1] == labels[1:])
+    return _components_4(keep, join_u, join_v).astype(np.int32)
 
 
 def _bending(coords, mean, bounds, n, config: RegionFilterConfig, sigma_sq):
@@ -354,6 +363,10 @@ def describe_regions(planes, labels, point_index, config: RegionFilterConfig | N
         test_curvature = np.divide(np.maximum(values[:, 0] - sigma_sq, 0.0), total,
                                    out=np.zeros(count), where=total > 0)
         bend, bend_error = _bending(coords, mean, bounds, n, config, sigma_sq)
+    # major axis of each region's horizontal covariance, in closed form
+    sxx, sxy, syy = cov[:, 0, 0], cov[:, 0, 1], cov[:, 1, 1]
+    angle = 0.5 * np.arctan2(2.0 * sxy, sxx - syy)
+    axes = np.stack([np.cos(angle), np.sin(angle)], axis=1)
     candidates = []
     regions = []
     rim = np.flatnonzero(_boundary(labels))
@@ -400,7 +413,7 @@ def describe_regions(planes, labels, point_index, config: RegionFilterConfig | N
                                               **common))
             continue
         candidates.append(RegionCandidate(area=area, accepted=True, reason='', **common))
-        major = np.linalg.eigh(cov[k, :2, :2])[1][:, 1]
+        major = axes[k]
         if major[0] < 0 or (major[0] == 0 and major[1] < 0):
             major = -major
         regions.append(Region(

@@ -35,10 +35,12 @@ def test_cluttered_scene(frames):
     scene = result.scene
     assert scene.frame_id == 'world' and scene.stamp_ns == 42
     heights = sorted(round(region.height, 2) for region in scene.regions)
-    # floor, the three box tops and the top of the ball (a cap passes the post-filter)
+    # floor and the three box tops; the top of the ball (a cap of about 0.16 m) is rejected as
+    # bent (it passed the thesis's post-filter)
     for expected in (0.0, 0.12, 0.2, 0.32):
         assert any(abs(h - expected) < 0.01 for h in heights), heights
-    assert any(abs(h - 0.16) < 0.01 for h in heights)
+    assert not any(abs(h - 0.16) < 0.01 for h in heights)
+    assert any(c.reason == 'bent' for c in result.candidates)
     tilted = [c for c in result.candidates if c.reason == 'tilt']
     assert tilted and all(abs(c.tilt - 0.1) < 0.02 for c in tilted)
     top = max(scene.regions, key=lambda region: region.height)
