@@ -42,7 +42,8 @@ from placing_perception.regions import describe_regions, refine_labels
 from placing_perception.transform import to_world, WorkingVolumeConfig, WorldCloud
 
 __all__ = ['StageArrays', 'run_stages', 'plot_extraction', 'plot_obstacles',
-           'CalibrationResult', 'tilt_calibration', 'plot_calibration', 'main']
+           'CalibrationResult', 'tilt_calibration', 'plot_calibration', 'NoiseComparison',
+           'noise_comparison', 'plot_noise', 'main']
 
 _PERCENTILES = (90.0, 95.0, 99.0)
 
@@ -104,7 +105,7 @@ def run_stages(pipeline: PerceptionPipeline, xyz, valid) -> StageArrays:
         cap = region_caps(cloud.planes, cloud.mask, regions, point_index, cloud.depth, noise,
                           config.obstacles)
     obstacles = estimate_obstacles(cloud.planes, cloud.mask, cell.container, config.obstacles,
-                                   cap)
+                                   cap, cloud.depth, noise)
     return StageArrays(cloud, obstacles, normals, hope, regions, candidates, support,
                        config.hope.theta_max, cell.container)
 
@@ -447,6 +448,117 @@ def _calibration(args) -> int:
     return 0
 
 
+@dataclass(frozen=True)
+class NoiseComparison:
+    """
+    The calibrated D435 model measured like one real capture.
+
+    surface, f_px [px], depth [m]: the capture; measured_rms [m], measured_correlation (5,):
+    its figures; model_rms [m], model_correlation (5,): a rendered flat floor at that depth and
+    focal length, 1280 x 720, through placing_sim.noise.detrended_residual; intel_rms [m]:
+    Intel's formula with subpixel 0.08.
+    """
+
+    surface: str
+    f_px: float
+    depth: float
+    measured_rms: float
+    measured_correlation: tuple
+    model_rms: float
+    model_correlation: tuple
+    intel_rms: float
+
+
+def noise_comparison(seed: int = 0, noise_scale: float = 1.0) -> list:
+    """Render a flat floor per real capture with the calibrated model; return NoiseComparisons."""
+    from placing_sim.camera import CameraModel
+    from placing_sim.model import Part, SceneModel, SceneObject
+    from placing_sim.noise import (calibrated_config, D435NoiseConfig, depth_rms,
+                                   detrended_residual, MEASURED_D435, MEASURED_LAGS,
+                                   row_correlation)
+    from placing_sim.objects import carton_box
+    from placing_sim.render import D435Simulator, SceneRenderer
+
+    rng = np.random.default_rng(seed)
+    down = Pose([0.0, 0.0, 0.0], [0.7071067811865476, 0.7071067811865476, 0.0, 0.0])
+    plate = carton_box((8.0, 8.0, 0.05)).parts[0]
+    part = Part('plate', 'cardboard', plate.vertices, plate.triangles, plate.primitive)
+    # the bin captures are aligned to the colour camera (f = 927 px): the depth imager's Min-Z
+    # at that focal length would hide 0.37 m, so the disparity range is not limited here
+    config = calibrated_config(noise_scale, stereo_shadow=False, max_disparity=512)
+    out = []
+    for surface, f_px, depth, rms, correlation in MEASURED_D435:
+        hfov = math.degrees(2.0 * math.atan(640.0 / f_px))
+        camera = CameraModel(1280, 720, hfov)
+        floor = SceneModel('floor', 'a plain floor', [SceneObject(
+            'floor', 'carton_box', Pose([0.0, 0.0, -depth - 0.05]), (part,))], ())
+        frame = D435Simulator(SceneRenderer(floor, camera, down, config), rng).next_frame()
+        error = np.where(frame.valid, frame.xyz[..., 2] - depth, np.nan)
+        residual = detrended_residual(error, frame.valid)
+        out.append(NoiseComparison(
+            surface, f_px, depth, rms, tuple(correlation),
+            float(np.sqrt(np.nanmean(residual ** 2))),
+            tuple(float(c) for c in row_correlation(residual, MEASURED_LAGS)),
+            float(depth_rms(depth, f_px, D435NoiseConfig()))))
+    return out
+
+
+def plot_noise(comparisons, path: str | pathlib.Path) -> None:
+    """Draw model against measurement: RMS over depth and row correlation over lag."""
+    from placing_sim.noise import CALIBRATED, depth_rms, MEASURED_LAGS
+
+    plt = _pyplot()
+    fig, (left, right) = plt.subplots(1, 2, figsize=(11, 4.2))
+    depths = np.linspace(0.3, 1.2, 50)
+    for f_px, colour in ((631.55, 'tab:blue'), (927.17, 'tab:orange')):
+        left.plot(depths, depth_rms(depths, f_px, CALIBRATED) * 1e3, color=colour,
+                  label=f'calibrated model, f = {f_px:.0f} px')
+        left.plot(depths, depths ** 2 * 0.08 / (f_px * 0.05) * 1e3, color=colour, ls=':',
+                  label=f'Intel formula (subpixel 0.08), f = {f_px:.0f} px')
+    for item in comparisons:
+        colour = 'tab:blue' if item.f_px < 800 else 'tab:orange'
+        left.plot(item.depth, item.measured_rms * 1e3, 'o', color=colour)
+        left.plot(item.depth, item.model_rms * 1e3, 'x', color=colour, ms=9)
+    left.plot([], [], 'ok', label='measured (41 px detrend)')
+    left.plot([], [], 'xk', label='model rendered, same method')
+    left.set_xlabel('depth [m]')
+    left.set_ylabel('depth RMS [mm]')
+    left.set_title('amplitude (1280 x 720)')
+    left.legend(fontsize=7)
+    lags = np.array(MEASURED_LAGS)
+    for index, item in enumerate(comparisons):
+        colour = f'C{index}'
+        right.plot(lags, item.measured_correlation, 'o-', color=colour,
+                   label=f'{item.surface} {item.depth:.2f} m, measured')
+        right.plot(lags, item.model_correlation, 'x--', color=colour, label='model')
+    right.axhline(0.0, color='0.6', lw=0.8)
+    right.set_xscale('log', base=2)
+    right.set_xlabel('lag along a row [px, 1280 x 720]')
+    right.set_ylabel('correlation of the residual')
+    right.set_title('spatial correlation')
+    right.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def _noise(args) -> int:
+    comparisons = noise_comparison(args.seed)
+    out = pathlib.Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / 'd435_noise_model.png'
+    plot_noise(comparisons, path)
+    for item in comparisons:
+        print(f'{item.surface:16s} {item.depth:.3f} m f {item.f_px:.0f} px: RMS measured '
+              f'{item.measured_rms * 1e3:.2f} mm, model {item.model_rms * 1e3:.2f} mm, Intel '
+              f'{item.intel_rms * 1e3:.2f} mm; correlation measured '
+              f'{[round(c, 2) for c in item.measured_correlation]}, model '
+              f'{[round(c, 2) for c in item.model_correlation]}')
+    print(f'wrote {path}')
+    print(json.dumps({'noise': [item.__dict__ for item in comparisons]}))
+    return 0
+
+
 def main(argv=None) -> int:
     """Run the command line."""
     parser = argparse.ArgumentParser(prog='python -m placing_perception.figures',
@@ -460,11 +572,15 @@ def main(argv=None) -> int:
     parser.add_argument('--resolutions', nargs='+', default=['1280x720', '848x480'])
     parser.add_argument('--calibration-frames', type=int, default=10)
     parser.add_argument('--seed', type=int, default=0)
+    parser.add_argument('--noise', action='store_true',
+                        help='the calibrated D435 noise model against the real captures')
     args = parser.parse_args(argv)
     if args.calibration:
         return _calibration(args)
+    if args.noise:
+        return _noise(args)
     if args.bag is None:
-        parser.error('give --bag or --calibration')
+        parser.error('give --bag, --calibration or --noise')
     for path in figures_from_bag(args.bag, args.frame, args.out):
         print(f'wrote {path}')
     return 0

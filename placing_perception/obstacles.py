@@ -69,7 +69,8 @@ class ObstacleConfig:
     highest block that touches them (Alg. 5's fill between pixels, up to an occluder). False:
     every cell takes the highest block that touches it (Alg. 5 as is); own_slack: a point
     outside every region raises its cell this much above itself [m] (its measured height may
-    be below the surface's by the noise).
+    be below the surface's by the noise), or own_slack_sigmas times the noise RMS at its
+    depth when the pipeline passes the frame's NoiseEstimate, whichever is larger [1].
     """
 
     inflation: float = 1.10
@@ -84,6 +85,7 @@ class ObstacleConfig:
     own_points: bool = True
     edge_step: float = 0.02
     own_slack: float = 0.005
+    own_slack_sigmas: float = 1.0
 
     def __post_init__(self) -> None:
         object.__setattr__(self, 'quad_block', check_int('quad_block', self.quad_block, 1, 8))
@@ -103,6 +105,8 @@ class ObstacleConfig:
         object.__setattr__(self, 'own_points', bool(self.own_points))
         object.__setattr__(self, 'edge_step', check_number('edge_step', self.edge_step, 0.0, 1.0))
         object.__setattr__(self, 'own_slack', check_number('own_slack', self.own_slack, 0.0, 0.5))
+        object.__setattr__(self, 'own_slack_sigmas',
+                           check_number('own_slack_sigmas', self.own_slack_sigmas, 0.0, 100.0))
 
 
 @dataclass(frozen=True, eq=False)
@@ -300,8 +304,9 @@ def region_caps(planes, mask, regions, point_index=None, depth=None, noise=None,
     the region's least-squares plane at the pixel, plus region_margin, plus the pixel's
     residual to that plane averaged over a smoothing x smoothing window of the region's pixels
     when it is positive: the noise of one point averages out, a bump or a dome of a soft top
-    wider than the window stays covered. point_index, depth, noise: unused (kept for callers
-    that pass the pipeline's arrays).
+    wider than the window stays covered; with depth ((H, W) optical z [m]) and the frame's
+    NoiseEstimate, pixels whose window mean rises above the plane by more than two standard
+    errors of the noise get no cap (the region is not level there). point_index: unused.
     """
     from scipy.ndimage import uniform_filter
 
@@ -330,17 +335,26 @@ def region_caps(planes, mask, regions, point_index=None, depth=None, noise=None,
     local[inside] = total[inside] / np.maximum(count[inside], 1e-12)
     cap[inside] = (plane.reshape(shape)[inside] + config.region_margin
                    + np.maximum(local[inside], 0.0))
+    if noise is not None and depth is not None:
+        # where the region rises above its plane by more than the window mean's noise (two
+        # standard errors), it is not level there (a ramp's foot, a bump): no cap
+        sigma = noise.diff_rms(depth).astype(np.float64) / np.sqrt(2.0)
+        error = sigma * np.sqrt(4.0 / np.maximum(count * smoothing * smoothing, 1.0))
+        rising = inside & (local > 2.0 * error)
+        cap[rising] = np.inf
     return cap
 
 
 def estimate_obstacles(planes, mask, container: Container | None = None,
-                       config: ObstacleConfig | None = None, cap=None) -> ObstacleMap:
+                       config: ObstacleConfig | None = None, cap=None, depth=None,
+                       noise=None) -> ObstacleMap:
     """
     Return the merged obstacle boxes of an organized world cloud.
 
     planes: (3, H, W) float32 world x, y, z [m]; mask: (H, W) bool, points to use;
     container: appended as known boxes when config.include_container (None: no container);
-    cap: optional (H, W) highest height a pixel raises its cuboids to [m] (region_caps).
+    cap: optional (H, W) highest height a pixel raises its cuboids to [m] (region_caps);
+    depth, noise: optional (H, W) optical z [m] and the frame's NoiseEstimate (own_slack_sigmas).
     """
     config = config if config is not None else ObstacleConfig()
     planes = organized_planes(planes)
@@ -380,10 +394,14 @@ def estimate_obstacles(planes, mask, container: Container | None = None,
         has_own = None
         if config.own_points:
             raised = planes
-            if config.own_slack > 0:
+            slack = np.float32(config.own_slack)
+            if noise is not None and depth is not None and config.own_slack_sigmas > 0:
+                slack = np.maximum(slack, np.float32(config.own_slack_sigmas / np.sqrt(2.0))
+                                   * noise.diff_rms(depth))
+            if np.any(slack > 0):
                 free = np.isinf(cap) if cap is not None else np.ones(mask.shape, bool)
-                raised = np.stack([planes[0], planes[1], planes[2] + np.where(
-                    free, np.float32(config.own_slack), np.float32(0.0))])
+                raised = np.stack([planes[0], planes[1],
+                                   planes[2] + np.where(free, slack, np.float32(0.0))])
             own, has_own = _own_levels(raised, mask, origin_x, origin_y, cell, grid_x, grid_y,
                                        config)
             smooth_levels = _rasterise(i0[smooth], i1[smooth], j0[smooth], j1[smooth],

@@ -176,7 +176,7 @@ class PerceptionPipeline:
             cap = region_caps(cloud.planes, cloud.mask, regions, point_index, cloud.depth,
                               noise, config.obstacles)
         obstacles = estimate_obstacles(cloud.planes, cloud.mask, self.cell.container,
-                                       config.obstacles, cap)
+                                       config.obstacles, cap, cloud.depth, noise)
         self._lap(timings, 'obstacles', tick)
 
         timings['total'] = (time.perf_counter_ns() - start) / 1e6
