@@ -512,7 +512,7 @@ def plot_noise(comparisons, path: str | pathlib.Path) -> None:
     depths = np.linspace(0.3, 1.2, 50)
     for f_px, colour in ((631.55, 'tab:blue'), (927.17, 'tab:orange')):
         left.plot(depths, depth_rms(depths, f_px, CALIBRATED) * 1e3, color=colour,
-                  label=f'calibrated model, f = {f_px:.0f} px')
+                  label=f'calibrated model (before the detrend), f = {f_px:.0f} px')
         left.plot(depths, depths ** 2 * 0.08 / (f_px * 0.05) * 1e3, color=colour, ls=':',
                   label=f'Intel formula (subpixel 0.08), f = {f_px:.0f} px')
     for item in comparisons:

@@ -166,3 +166,19 @@ def test_realdata_evaluation_finds_the_table_and_the_desk():
     assert table and abs(table[0]['height']) < 0.005 and table[0]['area'] > 0.1
     tum = data['tum_fr1_desk']
     assert tum['desk_height_m'] is not None and 0.5 < tum['desk_height_m'] < 1.0
+
+
+def test_strict_figures_of_a_randomized_scene():
+    from placing_perception.evaluate import evaluate_random, JSON_KEYS, pool_figures
+
+    results = evaluate_random(PerceptionConfig(), 'dev', 1, 424, 240, (1.0, 2.0), frames=1)
+    assert set(results) == {1.0, 2.0}
+    for pooled, items in results.values():
+        assert pooled['scenes'] == 1 and len(items) == 1
+        item = items[0]
+        assert 0 <= item['found'] <= item['expected'] and 0 <= item['strict'] <= item['regions']
+        assert all(f >= 1 for f in item['fragments'])
+        assert 0 <= item['blocked_cells'] <= item['free_cells'] and item['free_cells'] > 0
+        assert 0 <= item['uncovered'] <= item['truth_points']
+    assert pool_figures([])['recall'] is None
+    assert len(JSON_KEYS) == 12 and 'test2x_recall' in JSON_KEYS

@@ -60,3 +60,17 @@ def test_tilt_calibration_on_a_flat_floor():
         float(np.percentile(result.filtered, 99.0)))
     # the single frame has no temporal smoothing: its normals scatter at least as much
     assert result.percentiles['single'][99.0] >= 0.9 * result.percentiles['filtered'][99.0]
+
+
+def test_noise_model_figure_matches_the_captures(tmp_path):
+    from placing_perception.figures import noise_comparison, plot_noise
+
+    comparisons = noise_comparison()
+    assert len(comparisons) == 4
+    for item in comparisons:
+        assert item.model_rms == pytest.approx(item.measured_rms, rel=0.15)
+        assert item.model_rms > 2.0 * item.intel_rms
+        assert abs(item.model_correlation[2] - item.measured_correlation[2]) < 0.25
+    path = tmp_path / 'noise.png'
+    plot_noise(comparisons, path)
+    assert path.stat().st_size > 10000

@@ -1,0 +1,88 @@
+# Copyright 2026 The placing authors.
+# Licensed under the Apache License, Version 2.0.
+"""The frame's own noise estimate, the adaptive gates and the region refinement it drives."""
+
+from __future__ import annotations
+
+import numpy as np
+from placing_perception.hope import adaptive_gates, HopeConfig
+from placing_perception.normals import estimate_noise, NoiseEstimate
+from placing_perception.regions import describe_regions, refine_labels, RegionFilterConfig
+import pytest
+
+SPACING = 0.006
+
+
+def level_grid(rows, cols, sigma, rng, depth=1.0):
+    """Return (3, R, C) planes of a level floor with white height noise, and its depth."""
+    x, y = np.meshgrid(np.arange(cols) * SPACING, np.arange(rows) * SPACING)
+    z = rng.normal(0.0, sigma, (rows, cols))
+    planes = np.stack([x, y, z]).astype(np.float32)
+    return planes, np.full((rows, cols), depth, np.float32)
+
+
+@pytest.mark.parametrize('sigma', [0.001, 0.004, 0.012])
+def test_noise_estimate_follows_the_noise_not_a_step(sigma):
+    rng = np.random.default_rng(1)
+    planes, depth = level_grid(80, 120, sigma, rng)
+    planes[2][:, 60:] += 0.2  # a box edge: one column of large differences
+    estimate = estimate_noise(planes, depth, np.ones(depth.shape, bool))
+    # neighbour differences of white noise: sqrt(2) sigma
+    assert estimate.diff_per_z2 == pytest.approx(np.sqrt(2.0) * sigma, rel=0.15)
+    assert estimate.pitch == pytest.approx(SPACING, rel=0.3)
+    assert estimate.diff_rms(2.0) == pytest.approx(4.0 * estimate.diff_per_z2)
+
+
+def test_quantised_depth_still_gives_a_noise_figure():
+    rng = np.random.default_rng(2)
+    planes, depth = level_grid(60, 80, 0.002, rng)
+    planes[2] = np.round(planes[2] / 0.004) * 0.004  # coarse steps: most differences are 0
+    assert estimate_noise(planes, depth, np.ones(depth.shape, bool)).diff_per_z2 > 0.0
+
+
+def test_gates_grow_with_the_noise_between_their_bounds():
+    config = HopeConfig()
+    depth = np.full((4, 4), 1.0, np.float32)
+    radius = np.full((4, 4), 2, np.uint8)
+    quiet = adaptive_gates(depth, radius, NoiseEstimate(0.0005, 1000, 0.006), config)
+    loud = adaptive_gates(depth, radius, NoiseEstimate(0.01, 1000, 0.006), config)
+    wild = adaptive_gates(depth, radius, NoiseEstimate(1.0, 1000, 0.006), config)
+    assert np.allclose(quiet[0], np.cos(config.theta_max))
+    assert np.allclose(quiet[1], config.dz_max)
+    assert np.all(loud[0] < quiet[0]) and np.all(loud[1] > quiet[1])
+    assert np.allclose(wild[0], np.cos(config.theta_cap)) and np.allclose(wild[1], config.dz_cap)
+
+
+def test_fragments_of_one_plane_merge_and_a_step_does_not():
+    rng = np.random.default_rng(3)
+    planes, depth = level_grid(40, 90, 0.003, rng)
+    planes[2][:, 60:] += 0.03  # a 3 cm step from column 60
+    labels = np.zeros(depth.shape, np.int32)
+    labels[:, :30] = 1
+    labels[:, 30:60] = 2  # touches 1, same plane
+    labels[:, 60:] = 3  # touches 2, 3 cm higher
+    noise = estimate_noise(planes, depth, np.ones(depth.shape, bool))
+    refined = refine_labels(planes, labels, depth, noise, RegionFilterConfig(), 20)
+    left = refined[:, :60][refined[:, :60] > 0]
+    right = refined[:, 60:][refined[:, 60:] > 0]
+    assert len(np.unique(left)) == 1 and len(left) > 0.95 * 40 * 60
+    assert len(np.unique(right)) == 1 and right[0] != left[0]
+
+
+def test_a_cap_is_rejected_as_bent_and_a_noisy_plane_is_not():
+    rng = np.random.default_rng(4)
+    rows, cols = 40, 40
+    planes, depth = level_grid(rows, cols, 0.002, rng)
+    x, y = planes[0] - planes[0].mean(), planes[1] - planes[1].mean()
+    radius = 0.08  # a ball of 8 cm: the cap within 12 cm
+    cap = planes.copy()
+    cap[2] = cap[2] + np.sqrt(np.maximum(radius ** 2 - x ** 2 - y ** 2, 0.0)) - radius
+    inside = x ** 2 + y ** 2 < (0.6 * radius) ** 2
+    labels = inside.astype(np.int32)
+    noise = estimate_noise(planes, depth, np.ones(depth.shape, bool))
+    index = np.arange(rows * cols).reshape(rows, cols)
+    config = RegionFilterConfig(max_tilt=0.2, max_curvature=0.3)  # only the bending test
+    flat, _ = describe_regions(planes, labels, index, config, noise, depth)
+    bent, candidates = describe_regions(cap, labels, index, config, noise, depth)
+    assert len(flat) == 1 and not bent
+    assert candidates[0].reason == 'bent' and candidates[0].bend > 1.0 / radius * 0.5
