@@ -999,12 +999,6 @@ def main(argv=None) -> int:
     return 0
 
 
-
-
-# ---------------------------------------------------------------------------------------------
-# Strict metrics, the randomized scenes of placing_sim.random_scenes and the real captures
-
-
 FREE_HEIGHT = 0.02  # [m] a cuboid taller than this above the floor blocks the floor under it
 
 
@@ -1166,7 +1160,7 @@ def plane_coverage(result, low: float, high: float, seed: int = 1) -> tuple[floa
 
 
 def realdata_coverage(config: PerceptionConfig | None = None, root=None) -> dict:
-    """Return the PCL table's and the TUM desk top's coverage by one region (see plane_coverage)."""
+    """Return the PCL table's and the TUM desk top's coverage by one region (plane_coverage)."""
     from placing_perception.realdata import level_pose, load_pcl_table, load_tum_desk
 
     config = config if config is not None else PerceptionConfig()

@@ -248,8 +248,8 @@ def _fill_holes(planes, depth, mask, config: NormalConfig, noise):
     chosen = count >= 5
     if not chosen.any():
         return planes, depth, mask
-    rows, cols, near_r, near_c, ok, count = (a[chosen] for a in (rows, cols, near_r, near_c, ok,
-                                                                 count))
+    rows, cols, near_r, near_c, ok, count = (
+        a[chosen] for a in (rows, cols, near_r, near_c, ok, count))
     near_depth = depth[near_r, near_c]
     high = np.where(ok, near_depth, -np.inf).max(axis=1)
     low = np.where(ok, near_depth, np.inf).min(axis=1)
@@ -262,8 +262,8 @@ def _fill_holes(planes, depth, mask, config: NormalConfig, noise):
     good = (high - low) <= threshold
     if not good.any():
         return planes, depth, mask
-    rows, cols, near_r, near_c, ok, count = (a[good] for a in (rows, cols, near_r, near_c, ok,
-                                                              count))
+    rows, cols, near_r, near_c, ok, count = (
+        a[good] for a in (rows, cols, near_r, near_c, ok, count))
     planes = planes.copy()
     for i in range(3):
         planes[i][rows, cols] = np.where(ok, planes[i][near_r, near_c], 0.0).sum(axis=1) / count

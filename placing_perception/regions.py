@@ -20,11 +20,12 @@ With the frame's NoiseEstimate (placing_perception.normals.estimate_noise) the r
 refined (refine_labels): every region's points farther from its least-squares plane than
 trim_sigmas times the expected noise at their depth are dropped and the rest split into
 connected pieces (a region that crept from a level face over a curved or sloped rim loses the
-rim), pieces with fewer than min_points are dropped; then fragments of one plane are merged: regions whose pixels come within merge_gap grid
-pixels of each other and whose planes agree at the midpoint of their centroids within
-merge_sigmas standard errors of the two heights (or merge_min, or one neighbour-difference
-RMS at their depth, for a sensor's systematic errors). The tests then allow for the
-noise: the tilt bound grows by tilt_sigmas standard errors of the fitted normal, the surface
+rim), pieces with fewer than min_points are dropped; then fragments of one plane are merged:
+regions whose pixels come within merge_gap grid pixels of each other and whose planes agree
+at the midpoint of their centroids within merge_sigmas standard errors of the two heights (or
+merge_min, or one neighbour-difference RMS at their depth, for a sensor's systematic errors).
+The tests then allow for the noise: the tilt bound grows by tilt_sigmas standard errors of the
+fitted normal (up to max_tilt_noisy), the surface
 variation is taken after removing the expected noise variance, and a quadratic fit
 z = a + b x + c y + d x^2 + e x y + f y^2 rejects regions bent by more than max_bend (1 / radius)
 with a significance of bend_sigmas standard errors (a ball's cap, a lying can), whatever the
@@ -265,7 +266,7 @@ def refine_labels(planes, labels, depth, noise: NoiseEstimate,
 
 
 def _relabel(keep: np.ndarray, labels: np.ndarray) -> np.ndarray:
-    """Connected pieces (4-neighbours) of keep that join only pixels of one old label."""
+    """Return the connected pieces (4-neighbours) of keep that join pixels of one old label."""
     join_u = keep[:, :-1] & keep[:, 1:] & (labels[:, :-1] == labels[:, 1:])
     join_v = keep[:-1] & keep[1:] & (labels[:-1] == labels[1:])
     return _components_4(keep, join_u, join_v).astype(np.int32)
@@ -273,8 +274,10 @@ def _relabel(keep: np.ndarray, labels: np.ndarray) -> np.ndarray:
 
 def _bending(coords, mean, bounds, n, config: RegionFilterConfig, sigma_sq):
     """
-    Per region: the largest |principal curvature| of a quadratic fit [1/m] and its standard
-    error; coords (3, N) sorted by region, mean (K, 3), sigma_sq (K,) expected noise variance.
+    Return per region the largest |principal curvature| of a quadratic fit and its error.
+
+    Both in 1/m; coords (3, N) sorted by region, mean (K, 3), sigma_sq (K,) expected noise
+    variance [m^2].
     """
     count = len(n)
     owner = np.repeat(np.arange(count), np.diff(bounds))
