@@ -39,7 +39,8 @@ from placing_perception.errors import InputShapeError
 from placing_perception.validation import (check_int, check_number, organized_depth,
                                            organized_mask, organized_planes)
 
-__all__ = ['NormalConfig', 'NormalField', 'estimate_normals', 'depth_edges', 'window_radius']
+__all__ = ['NormalConfig', 'NormalField', 'estimate_normals', 'depth_edges', 'window_radius',
+           'estimate_noise', 'NoiseEstimate']
 
 
 @dataclass(frozen=True)
@@ -52,7 +53,13 @@ class NormalConfig:
     depth_dependent: scale the radius with depth (else window_radius everywhere);
     max_radius: largest radius [pixels];
     depth_change_factor: depth edge where |dz| > depth_change_factor * z^2 [1/m];
-    min_depth_change: lower bound of that threshold [m] (a D435 depth unit is 1 mm).
+    min_depth_change: lower bound of that threshold [m] (a D435 depth unit is 1 mm);
+    edge_sigmas: with a NoiseEstimate, the edge threshold is at least this many times the
+    estimated RMS of a neighbour difference at the pixel's depth [1] (0: fixed threshold);
+    fill_holes: a pixel without depth whose 3 x 3 neighbourhood holds at least 5 valid pixels
+    within one edge threshold of their mean depth is filled with their mean for the windows
+    only (it gets no normal itself): isolated dropouts then no longer cut a (2r + 1)^2 hole
+    into a surface's normals.
     """
 
     window_radius: float = 2.5
@@ -61,6 +68,8 @@ class NormalConfig:
     max_radius: int = 4
     depth_change_factor: float = 0.02
     min_depth_change: float = 0.002
+    edge_sigmas: float = 5.0
+    fill_holes: bool = True
 
     def __post_init__(self) -> None:
         object.__setattr__(self, 'window_radius',
@@ -75,6 +84,79 @@ class NormalConfig:
                                         100.0, low_open=True))
         object.__setattr__(self, 'min_depth_change',
                            check_number('min_depth_change', self.min_depth_change, 0.0, 1.0))
+        object.__setattr__(self, 'edge_sigmas',
+                           check_number('edge_sigmas', self.edge_sigmas, 0.0, 100.0))
+        object.__setattr__(self, 'fill_holes', bool(self.fill_holes))
+
+
+@dataclass(frozen=True)
+class NoiseEstimate:
+    """
+    The depth noise of one frame, measured on the frame itself.
+
+    diff_per_z2: RMS of the world-height difference of two grid neighbours on a level
+    surface, per squared optical depth [1/m] (stereo noise grows as z^2); pairs: how many
+    neighbour pairs it was measured on; pitch: median distance of grid neighbours per optical
+    depth [1] (the grid's angular spacing, decimation / f_px for a pinhole camera).
+    sigma(z) = diff_per_z2 * z^2 [m].
+    """
+
+    diff_per_z2: float
+    pairs: int
+    pitch: float = 0.0
+
+    def diff_rms(self, depth):
+        """Return the RMS neighbour height difference [m] at optical depth [m] (any shape)."""
+        depth = np.asarray(depth, np.float32)
+        return np.float32(self.diff_per_z2) * depth * depth
+
+
+# the mean of x^2 over |x| below the 80th percentile of |x|, for a normal x: 0.437 sigma^2
+_TRIMMED_SHARE = 0.8
+_TRIMMED_VARIANCE = 0.4374
+
+
+def estimate_noise(planes, depth, mask) -> NoiseEstimate:
+    """
+    Estimate the frame's noise from the height differences of grid neighbours.
+
+    planes: (3, H, W) world x, y, z [m]; depth: (H, W) optical z [m]; mask: (H, W) bool.
+    Every pair of
+    valid 4-neighbours gives |dz| / z^2; the pairs above the 80th percentile (edges, slopes,
+    steps) are dropped and the rest's mean square is rescaled as for a normal distribution cut
+    at its 80th percentile. The height differences of a level surface are pure noise; sloped
+    or stepped pairs are the largest and fall in the cut. A trimmed mean square instead of a
+    median: sensors with coarse depth steps (a Kinect's disparity steps) give dz = 0 for more
+    than half of the pairs.
+    """
+    planes = np.asarray(planes, np.float32)
+    depth = np.asarray(depth, np.float32)
+    mask = np.asarray(mask, bool)
+    # every other row is plenty (thousands of pairs) and a quarter of the work
+    height, depth, mask, x, y = (a[::2] for a in (planes[2], depth, mask, planes[0], planes[1]))
+    ratios, pitches = [], []
+    for axis in (0, 1):
+        a = [slice(None), slice(None)]
+        b = [slice(None), slice(None)]
+        a[axis], b[axis] = slice(None, -1), slice(1, None)
+        a, b = tuple(a), tuple(b)
+        both = mask[a] & mask[b]
+        mean_depth = (depth[a][both] + depth[b][both]) * np.float32(0.5)
+        safe = np.maximum(mean_depth, np.float32(1e-3))
+        ratios.append(np.abs(height[a][both] - height[b][both]) / (safe * safe))
+        if axis == 1:
+            step = np.abs(x[a][both] - x[b][both]) + np.abs(y[a][both] - y[b][both])
+            pitches.append(step / safe)
+    values = np.concatenate(ratios)
+    if len(values) < 50:
+        return NoiseEstimate(0.0, int(len(values)), 0.0)
+    k = int(_TRIMMED_SHARE * (len(values) - 1))
+    kept = np.partition(values, k)[:k + 1].astype(np.float64)
+    pitch = np.concatenate(pitches)
+    # |dx| + |dy| of a step in a random direction is 4 / pi of its length on average
+    pitch = float(np.median(pitch)) * np.pi / 4 if len(pitch) else 0.0
+    return NoiseEstimate(float(np.sqrt(np.mean(kept * kept) / _TRIMMED_VARIANCE)),
+                         int(len(values)), pitch)
 
 
 @dataclass(frozen=True, eq=False)
@@ -91,10 +173,14 @@ class NormalField:
     radius: np.ndarray
 
 
-def depth_edges(depth: np.ndarray, valid: np.ndarray, config: NormalConfig) -> np.ndarray:
+def depth_edges(depth: np.ndarray, valid: np.ndarray, config: NormalConfig,
+                noise: NoiseEstimate | None = None) -> np.ndarray:
     """Return the (H, W) bool map of edge pixels (see the module docstring)."""
+    factor = config.depth_change_factor
+    if noise is not None:
+        factor = max(factor, config.edge_sigmas * noise.diff_per_z2)
     threshold = depth * depth
-    threshold *= np.float32(config.depth_change_factor)
+    threshold *= np.float32(factor)
     np.maximum(threshold, np.float32(config.min_depth_change), out=threshold)
     invalid = ~valid
     edge = invalid.copy()
@@ -140,15 +226,64 @@ def window_radius(depth: np.ndarray, edge: np.ndarray, config: NormalConfig) -> 
     return radius
 
 
-def estimate_normals(planes, mask, depth, viewpoint, config: NormalConfig | None = None
-                     ) -> NormalField:
+def _fill_holes(planes, depth, mask, config: NormalConfig, noise):
+    """Return planes, depth and mask with the isolated dropouts filled (see fill_holes)."""
+    height, width = mask.shape
+    inner = mask.astype(np.uint8)
+    count = np.zeros((height - 2, width - 2), np.uint8)
+    for dr in (0, 1, 2):
+        for dc in (0, 1, 2):
+            if (dr, dc) != (1, 1):
+                count += inner[dr:dr + height - 2, dc:dc + width - 2]
+    rows, cols = np.nonzero((count >= 5) & ~mask[1:-1, 1:-1])
+    if len(rows) == 0:
+        return planes, depth, mask
+    rows += 1
+    cols += 1
+    offsets = [(dr, dc) for dr in (-1, 0, 1) for dc in (-1, 0, 1) if (dr, dc) != (0, 0)]
+    near_r = rows[:, None] + np.array([o[0] for o in offsets])[None]
+    near_c = cols[:, None] + np.array([o[1] for o in offsets])[None]
+    ok = mask[near_r, near_c]
+    count = ok.sum(axis=1)
+    chosen = count >= 5
+    if not chosen.any():
+        return planes, depth, mask
+    rows, cols, near_r, near_c, ok, count = (
+        a[chosen] for a in (rows, cols, near_r, near_c, ok, count))
+    near_depth = depth[near_r, near_c]
+    high = np.where(ok, near_depth, -np.inf).max(axis=1)
+    low = np.where(ok, near_depth, np.inf).min(axis=1)
+    mean_depth = np.where(ok, near_depth, 0.0).sum(axis=1) / count
+    factor = config.depth_change_factor
+    if noise is not None:
+        factor = max(factor, config.edge_sigmas * noise.diff_per_z2)
+    threshold = np.maximum(np.float32(factor) * mean_depth * mean_depth,
+                           np.float32(config.min_depth_change))
+    good = (high - low) <= threshold
+    if not good.any():
+        return planes, depth, mask
+    rows, cols, near_r, near_c, ok, count = (
+        a[good] for a in (rows, cols, near_r, near_c, ok, count))
+    planes = planes.copy()
+    for i in range(3):
+        planes[i][rows, cols] = np.where(ok, planes[i][near_r, near_c], 0.0).sum(axis=1) / count
+    depth = depth.copy()
+    depth[rows, cols] = mean_depth[good]
+    mask = mask.copy()
+    mask[rows, cols] = True
+    return planes, depth, mask
+
+
+def estimate_normals(planes, mask, depth, viewpoint, config: NormalConfig | None = None,
+                     noise: NoiseEstimate | None = None) -> NormalField:
     """
     Estimate normals on an organized cloud.
 
     planes: (3, H, W) float32 x, y, z planes [m] in any frame (the world, normally), finite
     everywhere (values outside mask are not used); mask: (H, W) bool, points to use;
     depth: (H, W) optical z of each pixel [m] (edges and window size); viewpoint: (3,) camera
-    origin in the planes' frame [m]: normals point towards it.
+    origin in the planes' frame [m]: normals point towards it; noise: the frame's
+    NoiseEstimate (None: the fixed depth-change threshold only).
     """
     config = config if config is not None else NormalConfig()
     planes = organized_planes(planes)
@@ -165,8 +300,12 @@ def estimate_normals(planes, mask, depth, viewpoint, config: NormalConfig | None
                         np.zeros(shape, np.uint8))
     if height < 3 or width < 3 or not mask.any():
         return empty
-    edge = depth_edges(depth, mask, config)
+    inside = mask
+    if config.fill_holes:
+        planes, depth, mask = _fill_holes(planes, depth, mask, config, noise)
+    edge = depth_edges(depth, mask, config, noise)
     radius = window_radius(depth, edge, config)
+    radius *= inside
     top = int(radius.max())
     if top == 0:
         return empty
