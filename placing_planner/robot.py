@@ -16,10 +16,11 @@ import itertools
 import math
 import pathlib
 import time
+import xml.etree.ElementTree as ElementTree
 
+import coal
 import numpy as np
 import pinocchio as pin
-
 from placing_common.geometry import Pose
 from placing_planner.errors import ConfigError, RobotModelError
 from placing_planner.validation import (check_int, check_number, check_vector,
@@ -644,7 +645,6 @@ def _add_tool(model, geometry, tool: ToolConfig, urdf_name: str) -> None:
     The parts are stacked along the mount frame's +z from its origin; the TCP frame sits on
     the last part's far face with the mount's orientation (z along the approach).
     """
-    import coal
     if not model.existFrame(tool.mount_frame):
         raise RobotModelError(f'tool mount frame {tool.mount_frame!r} is not in {urdf_name}')
     if model.existFrame(tool.tcp_frame):
@@ -683,7 +683,6 @@ def _link_name(full, geometry_object) -> str:
 
 def _srdf_disabled_pairs(path: pathlib.Path) -> set:
     """Return {frozenset((link1, link2))} of an SRDF's disable_collisions entries."""
-    import xml.etree.ElementTree as ElementTree
     try:
         root = ElementTree.parse(path).getroot()
     except (OSError, ElementTree.ParseError) as err:

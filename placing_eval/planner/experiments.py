@@ -23,8 +23,13 @@ from dataclasses import dataclass, replace
 import math
 import pathlib
 
+from msg_adapters.bags import organized_clouds
 import numpy as np
+from placing_common.cell import load_cell
 from placing_common.resources import bags_dir
+from placing_eval.sim.ground_truth import load
+from placing_perception.pipeline import PerceptionConfig, PerceptionPipeline
+from scipy.spatial import ConvexHull
 from shapely.geometry import Polygon
 from shapely.geometry.polygon import orient
 
@@ -122,7 +127,6 @@ PROPOSED = {
 
 def proposed_perception(base=None):
     """Return base (PerceptionConfig; None = defaults) with the PROPOSED perception values."""
-    from placing_perception.pipeline import PerceptionConfig
 
     config = base if base is not None else PerceptionConfig()
     for key, value in PROPOSED.items():
@@ -164,7 +168,6 @@ def bag_path(scene: str) -> pathlib.Path:
 
 def load_truth(scene: str):
     """Return the scene's placing_eval.sim.ground_truth.GroundTruth."""
-    from placing_eval.sim.ground_truth import load
 
     return load(bag_path(scene))
 
@@ -197,7 +200,6 @@ def min_height(entry: Experiment, truth=None) -> float:
 
 def perception_config(entry: Experiment, base=None, truth=None):
     """Return base (PerceptionConfig; None = defaults) with the experiment's min_height."""
-    from placing_perception.pipeline import PerceptionConfig
 
     base = base if base is not None else PerceptionConfig()
     return replace(base, regions=replace(base.regions, min_height=min_height(entry, truth)))
@@ -210,7 +212,6 @@ def read_clouds(bag: str | pathlib.Path, limit: int | None = None):
     Each is a msg_adapters.pointcloud.OrganizedCloud: xyz (H, W, 3) float32 in the optical
     frame [m], valid (H, W) bool, frame_id, stamp_ns.
     """
-    from msg_adapters.bags import organized_clouds
     yield from organized_clouds(bag, limit)
 
 
@@ -222,8 +223,6 @@ def perceived_scene(bag: str | pathlib.Path, config=None, cell=None):
     cell: placing_common.cell.Cell (None: config/cell.yaml). The temporal filter is warm by the
     last frame. Raises ValueError when the bag holds no cloud.
     """
-    from placing_common.cell import load_cell
-    from placing_perception.pipeline import PerceptionPipeline
 
     path = pathlib.Path(bag)
     if not path.exists() and (BAGS_DIR / str(bag)).exists():
@@ -272,7 +271,6 @@ def stack_footprints(truth, kind: str = 'can_package') -> dict[str, np.ndarray]:
 
     A stack is an object of that kind on the container with everything resting on it.
     """
-    from scipy.spatial import ConvexHull
 
     by_name = {obj.name: obj for obj in truth.objects}
 

@@ -23,15 +23,22 @@ import pathlib
 import time
 import warnings
 
-import numpy as np
-from placing_common.cell import DEFAULT_CELL_FILE, load_cell
-from placing_common.geometry import Pose
-from placing_planner.catalog import DEFAULT_CATALOG_FILE, load_catalog
-from placing_planner.collision import ArmShapes
-from placing_planner.planner import DEFAULT_PLANNER_FILE, load_planner_config
-from placing_planner.reachability import (choose_base, object_margin, reach_map, ReachConfig,
-                                          tool_height)
-from placing_planner.robot import RobotModel
+import matplotlib
+
+matplotlib.use('Agg')
+
+from matplotlib.colors import ListedColormap  # noqa: E402
+from matplotlib.patches import Patch, Rectangle  # noqa: E402
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from placing_common.cell import DEFAULT_CELL_FILE, load_cell  # noqa: E402
+from placing_common.geometry import Pose  # noqa: E402
+from placing_planner.catalog import DEFAULT_CATALOG_FILE, load_catalog  # noqa: E402
+from placing_planner.collision import ArmShapes  # noqa: E402
+from placing_planner.planner import DEFAULT_PLANNER_FILE, load_planner_config  # noqa: E402
+from placing_planner.reachability import (  # noqa: E402
+    choose_base, object_margin, reach_map, ReachConfig, tool_height)
+from placing_planner.robot import RobotModel  # noqa: E402
 
 __all__ = ['shipped_cells', 'cell_map', 'draw', 'main']
 
@@ -65,12 +72,6 @@ def cell_map(cell_file, planner_file, grid_step: float, rng: np.random.Generator
 
 def draw(path: pathlib.Path, name: str, robot: RobotModel, found, container) -> None:
     """Write the map of found (ReachMap) as a PNG at path; the base is marked."""
-    import matplotlib
-    matplotlib.use('Agg')
-    import matplotlib.pyplot as plt
-    from matplotlib.colors import ListedColormap
-    from matplotlib.patches import Patch, Rectangle
-
     codes = np.where(found.reachable, 2, np.where(found.counted, 1, 0))
     step = float(found.xs[1] - found.xs[0]) if len(found.xs) > 1 else 0.02
     extent = (found.xs[0] - step / 2, found.xs[-1] + step / 2,

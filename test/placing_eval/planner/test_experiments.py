@@ -68,11 +68,12 @@ def test_min_height_keeps_the_supporting_object_and_drops_the_layer(truths):
         assert config.hope == PerceptionConfig().hope
 
 
-def test_importing_the_table_is_cheap():
+def test_importing_the_table_needs_neither_ros_nor_robot_nor_physics():
+    # Its imports sit at the top of the module (the perception and the bag reader come with
+    # it); the ROS graph, the robot model and the physics engine do not.
     code = ('import sys, placing_eval.planner.experiments as e; '
-            'print(len(e.EXPERIMENTS), sorted(m for m in ("rosbags", "mujoco", '
-            '"placing_eval.sim", "placing_perception", "pinocchio", "rclpy") '
-            'if m in sys.modules))')
+            'print(len(e.EXPERIMENTS), sorted(m for m in ("mujoco", "pinocchio", "rclpy", '
+            '"ompl", "fcl") if m in sys.modules))')
     out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
                          timeout=60, check=True).stdout.split()
     assert out == [str(len(ex.EXPERIMENTS)), '[]']
