@@ -79,3 +79,15 @@ def test_bag_player_fails_loudly_on_a_bag_it_cannot_play(tmp_path, ros_domain):
         assert result.returncode == 1, (arguments, result.stdout, result.stderr)
         assert words in result.stderr and 'Traceback' not in result.stderr, result.stderr
         assert words not in result.stdout
+
+
+def test_a_node_refuses_a_cell_file_with_a_typo(tmp_path, ros_domain):
+    cell = tmp_path / 'cell.yaml'
+    cell.write_text('camera:\n  postion: [0.0, 0.0, 1.0]\n')
+    for module in ('placing_perception.node', 'placing_planner.node'):
+        result = subprocess.run([sys.executable, '-m', module, '--ros-args', '-p',
+                                 f'cell_file:={cell}'], capture_output=True, text=True,
+                                timeout=120, env=_env(ros_domain))
+        assert result.returncode == 1, (module, result.stdout, result.stderr)
+        assert "unknown key ['postion'] in 'camera'" in result.stderr, result.stderr
+        assert 'Traceback' not in result.stderr + result.stdout
