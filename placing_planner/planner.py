@@ -259,17 +259,49 @@ class PlacementPlanner:
 
     def _plan(self, scene: Scene, request: PlaceRequest, rng: np.random.Generator,
               started: float) -> PlaceResult:
-        stamp = scene.stamp_ns
-        frame = self.cell.world_frame
         data = self.scene_data(scene)
+        refused = self._refusal(scene, request, data, started)
+        if isinstance(refused, PlaceResult):
+            return refused
+        problem, wanted = refused
+        deadline = started + request.time_budget
+        motion_reserve = min(self.config.motion_fraction * request.time_budget,
+                             self.config.max_motion_time)
+        checks_before, support_before = data.world.checks, data.support.checks
+        search_deadline = (math.inf if self.config.rollout_budget
+                           else deadline - motion_reserve)
+        outcome, evaluator = self.search(scene, problem, rng, search_deadline, wanted=wanted)
+        ranked = self.rank(outcome.feasible)
+        counts = {'rollouts': outcome.rollouts,
+                  'ik_calls': evaluator.ik_calls + evaluator.approach_checks,
+                  'support_checks': data.support.checks - support_before,
+                  'feasible_placements': len(outcome.feasible),
+                  'search_time': outcome.elapsed}
+        if not ranked:
+            stats = PlanningStatistics(total_time=_since(started),
+                                       collision_checks=data.world.checks - checks_before,
+                                       **counts)
+            return self._nothing_found(outcome, scene.stamp_ns, stats)
+        motion_began = time.perf_counter()
+        chosen, trajectory, reasons, timed_out, tried = self._motion(data, problem, ranked,
+                                                                     deadline, rng)
+        stats = PlanningStatistics(
+            time_to_first_feasible=outcome.first.time if outcome.first else -1.0,
+            time_to_best=(ranked[chosen] if chosen is not None else ranked[0]).time,
+            motion_time=_since(motion_began), total_time=_since(started),
+            collision_checks=data.world.checks - checks_before, **counts)
+        return self._answer(outcome, ranked, chosen, trajectory, reasons, timed_out, tried,
+                            wanted, scene.stamp_ns, stats)
+
+    def _refusal(self, scene: Scene, request: PlaceRequest, data: _SceneData,
+                 started: float) -> PlaceResult | tuple:
+        """Return the answer to a request that cannot be searched, else (problem, wanted)."""
+        frame, stamp = self.cell.world_frame, scene.stamp_ns
         try:
             problem, wanted = self._validate(request, data.world)
         except InputError as err:
             return PlaceResult(PlaceStatus.INVALID_REQUEST, str(err), frame, stamp,
                                statistics=PlanningStatistics(total_time=_since(started)))
-        deadline = started + request.time_budget
-        motion_reserve = min(self.config.motion_fraction * request.time_budget,
-                             self.config.max_motion_time)
         data.world.attach(problem.full_shape, problem.tool_T_object)
         start_hit = data.world.arm_collision(self.robot.preplace, explain=True)
         if start_hit:
@@ -280,34 +312,32 @@ class PlacementPlanner:
             return PlaceResult(PlaceStatus.NO_PLACEMENT, 'the scene has no horizontal regions',
                                frame, stamp,
                                statistics=PlanningStatistics(total_time=_since(started)))
-        checks_before = data.world.checks
-        support_before = data.support.checks
-        search_deadline = (math.inf if self.config.rollout_budget
-                           else deadline - motion_reserve)
-        outcome, evaluator = self.search(scene, problem, rng, search_deadline, wanted=wanted)
-        search_time = outcome.elapsed
-        ranked = self.rank(outcome.feasible)
-        counts = {'rollouts': outcome.rollouts,
-                  'ik_calls': evaluator.ik_calls + evaluator.approach_checks,
-                  'support_checks': data.support.checks - support_before,
-                  'feasible_placements': len(outcome.feasible)}
-        if not ranked:
-            stats = PlanningStatistics(search_time=search_time, total_time=_since(started),
-                                       collision_checks=data.world.checks - checks_before,
-                                       **counts)
-            if outcome.stopped == 'exhausted':
-                return PlaceResult(PlaceStatus.NO_PLACEMENT,
-                                   'no feasible placement: every cell of the search space was '
-                                   f'refuted; {outcome.summary()}', frame, stamp,
-                                   statistics=stats)
-            share = (f'{100 * outcome.coverage:.1f} % of the search space searched'
-                     if outcome.coverage >= 0 else 'the search space was not searched through')
-            limit = ('the rollout budget ran out' if outcome.stopped == 'rollouts'
-                     else 'the budget ran out')
-            return PlaceResult(PlaceStatus.TIMEOUT, f'{limit} before a feasible placement was '
-                               f'found ({share}): {outcome.summary()}', frame, stamp,
-                               statistics=stats)
-        motion_began = time.perf_counter()
+        return problem, wanted
+
+    def _nothing_found(self, outcome: SearchOutcome, stamp: int,
+                       stats: PlanningStatistics) -> PlaceResult:
+        """NO_PLACEMENT when the search refuted every cell, else TIMEOUT with the share searched."""
+        frame = self.cell.world_frame
+        if outcome.stopped == 'exhausted':
+            return PlaceResult(PlaceStatus.NO_PLACEMENT,
+                               'no feasible placement: every cell of the search space was '
+                               f'refuted; {outcome.summary()}', frame, stamp, statistics=stats)
+        share = (f'{100 * outcome.coverage:.1f} % of the search space searched'
+                 if outcome.coverage >= 0 else 'the search space was not searched through')
+        limit = ('the rollout budget ran out' if outcome.stopped == 'rollouts'
+                 else 'the budget ran out')
+        return PlaceResult(PlaceStatus.TIMEOUT, f'{limit} before a feasible placement was '
+                           f'found ({share}): {outcome.summary()}', frame, stamp,
+                           statistics=stats)
+
+    def _motion(self, data: _SceneData, problem: PlacementProblem, ranked: list,
+                deadline: float, rng: np.random.Generator) -> tuple:
+        """
+        Plan the motion to the best ranked placements in turn until one succeeds.
+
+        Return (index of the placement reached or None, trajectory, failure reasons, whether
+        the budget ran out, indices tried).
+        """
         chosen, trajectory, reasons, timed_out = None, JointTrajectory(), [], False
         tried = set()
         attempts = ranked[:self.config.max_motion_attempts]
@@ -332,13 +362,13 @@ class PlacementPlanner:
             reasons.append(result.reason)
             timed_out = timed_out or 'no time left' in result.reason or (
                 time.perf_counter() >= deadline)
-        motion_time = _since(motion_began)
-        stats_best = ranked[chosen] if chosen is not None else ranked[0]
-        stats = PlanningStatistics(
-            time_to_first_feasible=outcome.first.time if outcome.first else -1.0,
-            time_to_best=stats_best.time, search_time=search_time, motion_time=motion_time,
-            total_time=_since(started), collision_checks=data.world.checks - checks_before,
-            **counts)
+        return chosen, trajectory, reasons, timed_out, tried
+
+    def _answer(self, outcome: SearchOutcome, ranked: list, chosen: int | None, trajectory,
+                reasons: list, timed_out: bool, tried: set, wanted: int, stamp: int,
+                stats: PlanningStatistics) -> PlaceResult:
+        """SUCCESS with the reached placement first, else NO_MOTION or TIMEOUT with the rest."""
+        frame = self.cell.world_frame
         if chosen is None:
             status = PlaceStatus.TIMEOUT if timed_out else PlaceStatus.NO_MOTION
             what = 'the budget ran out' if timed_out else 'no motion found'
