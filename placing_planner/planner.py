@@ -316,7 +316,7 @@ class PlacementPlanner:
 
     def _nothing_found(self, outcome: SearchOutcome, stamp: int,
                        stats: PlanningStatistics) -> PlaceResult:
-        """NO_PLACEMENT when the search refuted every cell, else TIMEOUT with the share searched."""
+        """NO_PLACEMENT when the search refuted every cell, else TIMEOUT with the share seen."""
         frame = self.cell.world_frame
         if outcome.stopped == 'exhausted':
             return PlaceResult(PlaceStatus.NO_PLACEMENT,

@@ -127,7 +127,6 @@ PROPOSED = {
 
 def proposed_perception(base=None):
     """Return base (PerceptionConfig; None = defaults) with the PROPOSED perception values."""
-
     config = base if base is not None else PerceptionConfig()
     for key, value in PROPOSED.items():
         owner, section, name = key.split('.')
@@ -168,7 +167,6 @@ def bag_path(scene: str) -> pathlib.Path:
 
 def load_truth(scene: str):
     """Return the scene's placing_eval.sim.ground_truth.GroundTruth."""
-
     return load(bag_path(scene))
 
 
@@ -200,7 +198,6 @@ def min_height(entry: Experiment, truth=None) -> float:
 
 def perception_config(entry: Experiment, base=None, truth=None):
     """Return base (PerceptionConfig; None = defaults) with the experiment's min_height."""
-
     base = base if base is not None else PerceptionConfig()
     return replace(base, regions=replace(base.regions, min_height=min_height(entry, truth)))
 
@@ -223,7 +220,6 @@ def perceived_scene(bag: str | pathlib.Path, config=None, cell=None):
     cell: placing_common.cell.Cell (None: config/cell.yaml). The temporal filter is warm by the
     last frame. Raises ValueError when the bag holds no cloud.
     """
-
     path = pathlib.Path(bag)
     if not path.exists() and (BAGS_DIR / str(bag)).exists():
         path = BAGS_DIR / str(bag)
@@ -271,7 +267,6 @@ def stack_footprints(truth, kind: str = 'can_package') -> dict[str, np.ndarray]:
 
     A stack is an object of that kind on the container with everything resting on it.
     """
-
     by_name = {obj.name: obj for obj in truth.objects}
 
     def base_of(obj):

@@ -41,8 +41,14 @@ import math
 import time
 import warnings
 
+import mujoco
 import numpy as np
+from placing_common.cell import DEFAULT_CELL_FILE, load_cell
+from placing_common.place import PlaceRequest, PlaceStatus
+from placing_eval.planner import experiments as ex
 from placing_planner.errors import ConfigError, InputError
+from placing_planner.object_model import top_grasp
+from placing_planner.planner import DEFAULT_PLANNER_FILE, load_planner_config, PlacementPlanner
 from placing_planner.validation import check_int, check_number
 from scipy.spatial import ConvexHull, QhullError
 from scipy.spatial.transform import Rotation
@@ -373,8 +379,6 @@ class DropTester:
     def __init__(self, shapes, size, mass: float,
                  config: PhysicsConfig = PhysicsConfig()) -> None:
         """Initialise; see the class docstring."""
-        import mujoco
-
         self._mj = mujoco
         self.config = config
         self.shapes = tuple(shapes)
@@ -529,50 +533,33 @@ class DropTester:
 
 
 def _status_found(result) -> bool:
-    from placing_common.place import PlaceStatus
 
     return result.status is PlaceStatus.SUCCESS
 
 
 def evaluate(entries, seeds: int = 3, budget: float = 1.0, candidates: int = 5,
              config: PhysicsConfig = PhysicsConfig(), proposed: bool = False,
-             log=print) -> dict:
+             log=print, cell_file=None, planner_file=None) -> dict:
     """
     Plan every experiment on its perceived scene and drop every returned placement.
 
+    cell_file, planner_file: the robot cell (None: the package's default cell).
     Return {'pairs': {name: {...}}, 'placements': [...], 'shape_notes': {scene: {note: n}}}.
     """
-    from placing_common.cell import load_cell
-    from placing_common.place import PlaceRequest
-    from placing_eval.planner import experiments as ex
-    from placing_planner.object_model import top_grasp
-    from placing_planner.planner import load_planner_config, PlacementPlanner
-
-    cell = load_cell()
-    planner_config = load_planner_config()
+    cell = load_cell(cell_file or DEFAULT_CELL_FILE)
+    planner_config = load_planner_config(planner_file or DEFAULT_PLANNER_FILE)
     perception = None
     if proposed:
         planner_config = ex.proposed_planner(planner_config)
         perception = ex.proposed_perception()
     planner = PlacementPlanner(planner_config, cell)
-    scenes, truths, shapes = {}, {}, {}
-    out = {'pairs': {}, 'placements': [], 'shape_notes': {}}
+    scenes = _SceneCache(cell, perception, config)
+    out = {'pairs': {}, 'placements': [], 'shape_notes': scenes.notes}
     for entry in entries:
-        if entry.scene not in truths:
-            truths[entry.scene] = ex.load_truth(entry.scene)
-            shapes[entry.scene] = truth_shapes(truths[entry.scene].objects, config)
-            notes = {}
-            for shape in shapes[entry.scene]:
-                notes[shape.note] = notes.get(shape.note, 0) + 1
-            out['shape_notes'][entry.scene] = notes
-        truth = truths[entry.scene]
-        key = (entry.scene, ex.min_height(entry, truth))
-        if key not in scenes:
-            scenes[key] = ex.experiment_scene(entry, perception, cell, truth)
-        scene = scenes[key]
+        scene, truth, shapes = scenes.get(entry)
         model = planner.catalog[entry.object_name]
         began = time.perf_counter()
-        tester = DropTester(shapes[entry.scene], model.size, model.mass, config)
+        tester = DropTester(shapes, model.size, model.mass, config)
         build_time = time.perf_counter() - began
         stacks = ex.stack_footprints(truth) if entry.scene == 'semi_filled' else {}
         request = PlaceRequest(object_name=entry.object_name, grasp=top_grasp(model),
@@ -580,68 +567,104 @@ def evaluate(entries, seeds: int = 3, budget: float = 1.0, candidates: int = 5,
         runs = []
         for seed in range(seeds):
             result = planner.plan(scene, request, np.random.default_rng(seed))
-            checks = []
-            for rank, candidate in enumerate(result.candidates):
-                pose = candidate.pose.matrix()
-                began = time.perf_counter()
-                drop = tester.drop(pose)
-                measure = tester.support_of(pose, model.size)
-                footprint = ex.box_footprint(model.size, pose)
-                record = {
-                    'pair': entry.name, 'seed': seed, 'rank': rank,
-                    'status': result.status.name,
-                    'bottom_z': float(pose[2, 3] - model.size[2] / 2),
-                    'position': [round(float(v), 4) for v in pose[:3, 3]],
-                    'penetration_mm': round(drop.penetration * 1000, 2),
-                    'penetrating': drop.penetrating, 'touching': drop.touching,
-                    'displacement_mm': round(drop.displacement * 1000, 2),
-                    'overhang_mm': [round(v * 1000, 1) for v in measure.edge_overhangs],
-                    'max_overhang_mm': round(measure.max_overhang * 1000, 1),
-                    'com_support_mm': round(measure.com_support * 1000, 1),
-                    'tilt_deg': round(math.degrees(drop.tilt), 2), 'stable': drop.stable,
-                    'supports': sorted({s.split('/')[0] for s in drop.supports}),
-                    'spans_stacks': bool(stacks) and ex.spans_stacks(footprint, stacks),
-                    'sim_ms': round((time.perf_counter() - began) * 1000, 1),
-                    'reason': drop.reason}
-                checks.append(record)
-                out['placements'].append(record)
+            checks = [_check(entry, seed, rank, result, candidate.pose.matrix(), model, tester,
+                             stacks) for rank, candidate in enumerate(result.candidates)]
+            out['placements'] += checks
             runs.append({'seed': seed, 'status': result.status.name,
                          'found': _status_found(result), 'reason': result.reason,
                          'checks': checks})
-        found = [r for r in runs if r['found']]
-        best_ok = [r for r in found if r['checks'] and r['checks'][0]['stable']
-                   and not r['checks'][0]['penetrating']]
-        every = [c for r in runs for c in r['checks']]
-        pair = {
-            'section': entry.section, 'expected': entry.expected, 'in_thesis': entry.in_thesis,
-            'runs': len(runs), 'found': len(found), 'best_ok': len(best_ok),
-            'placements': len(every), 'stable': sum(c['stable'] for c in every),
-            'penetrating': sum(c['penetrating'] for c in every),
-            'max_penetration_mm': max((c['penetration_mm'] for c in every), default=0.0),
-            'max_displacement_mm': max((c['displacement_mm'] for c in every), default=0.0),
-            'max_tilt_deg': max((c['tilt_deg'] for c in every), default=0.0),
-            'max_overhang_mm': max((c['max_overhang_mm'] for c in every), default=0.0),
-            'min_com_support_mm': min((c['com_support_mm'] for c in every), default=0.0),
-            'spans_stacks': sum(c['spans_stacks'] for c in every),
-            'bottom_z': sorted({round(c['bottom_z'], 3) for c in every}),
-            'best_z': sorted({round(r['checks'][0]['bottom_z'], 3) for r in found
-                              if r['checks']}),
-            'supports': sorted({s for c in every for s in c['supports']}),
-            'statuses': [r['status'] for r in runs],
-            'model_build_ms': round(build_time * 1000, 1)}
+        pair = _pair_figures(entry, runs, build_time)
         out['pairs'][entry.name] = pair
-        log(f'{entry.name:28s} {entry.expected:5s} found {len(found)}/{len(runs)}  placements '
-            f'{pair["placements"]:2d} stable {pair["stable"]:2d} penetrating '
-            f'{pair["penetrating"]:2d} (max {pair["max_penetration_mm"]:.1f} mm)  max moved '
-            f'{pair["max_displacement_mm"]:.1f} mm tilt {pair["max_tilt_deg"]:.1f} deg  '
-            f'overhang {pair["max_overhang_mm"]:.1f} mm  com {pair["min_com_support_mm"]:.1f} '
-            'mm inside  z '
-            f'{pair["bottom_z"]}  on {pair["supports"]}')
-        for record in every:
-            if record['reason']:
-                log(f'    seed {record["seed"]} #{record["rank"]} at {record["position"]}: '
-                    f'{record["reason"]}')
+        _log_pair(entry, pair, [c for r in runs for c in r['checks']], log)
     return out
+
+
+class _SceneCache:
+    """The perceived scene, the truth and its physics shapes of each scene, made once."""
+
+    def __init__(self, cell, perception, config: PhysicsConfig) -> None:
+        self.cell, self.perception, self.config = cell, perception, config
+        self.truths, self.shapes, self.scenes, self.notes = {}, {}, {}, {}
+
+    def get(self, entry) -> tuple:
+        """Return (perceived scene, truth, physics shapes) of an experiment."""
+        if entry.scene not in self.truths:
+            truth = self.truths[entry.scene] = ex.load_truth(entry.scene)
+            shapes = self.shapes[entry.scene] = truth_shapes(truth.objects, self.config)
+            notes = {}
+            for shape in shapes:
+                notes[shape.note] = notes.get(shape.note, 0) + 1
+            self.notes[entry.scene] = notes
+        truth = self.truths[entry.scene]
+        key = (entry.scene, ex.min_height(entry, truth))
+        if key not in self.scenes:
+            self.scenes[key] = ex.experiment_scene(entry, self.perception, self.cell, truth)
+        return self.scenes[key], truth, self.shapes[entry.scene]
+
+
+def _check(entry, seed: int, rank: int, result, pose: np.ndarray, model, tester: DropTester,
+           stacks: dict) -> dict:
+    """Drop one returned placement on the truth; return its record."""
+    began = time.perf_counter()
+    drop = tester.drop(pose)
+    measure = tester.support_of(pose, model.size)
+    footprint = ex.box_footprint(model.size, pose)
+    return {
+        'pair': entry.name, 'seed': seed, 'rank': rank, 'status': result.status.name,
+        'bottom_z': float(pose[2, 3] - model.size[2] / 2),
+        'position': [round(float(v), 4) for v in pose[:3, 3]],
+        'penetration_mm': round(drop.penetration * 1000, 2),
+        'penetrating': drop.penetrating, 'touching': drop.touching,
+        'displacement_mm': round(drop.displacement * 1000, 2),
+        'overhang_mm': [round(v * 1000, 1) for v in measure.edge_overhangs],
+        'max_overhang_mm': round(measure.max_overhang * 1000, 1),
+        'com_support_mm': round(measure.com_support * 1000, 1),
+        'tilt_deg': round(math.degrees(drop.tilt), 2), 'stable': drop.stable,
+        'supports': sorted({s.split('/')[0] for s in drop.supports}),
+        'spans_stacks': bool(stacks) and ex.spans_stacks(footprint, stacks),
+        'sim_ms': round((time.perf_counter() - began) * 1000, 1),
+        'reason': drop.reason}
+
+
+def _pair_figures(entry, runs: list, build_time: float) -> dict:
+    """Return the figures of one experiment's runs."""
+    found = [r for r in runs if r['found']]
+    best_ok = [r for r in found if r['checks'] and r['checks'][0]['stable']
+               and not r['checks'][0]['penetrating']]
+    every = [c for r in runs for c in r['checks']]
+
+    def most(key, low=False):
+        values = [c[key] for c in every]
+        return (min if low else max)(values, default=0.0)
+
+    return {
+        'section': entry.section, 'expected': entry.expected, 'in_thesis': entry.in_thesis,
+        'runs': len(runs), 'found': len(found), 'best_ok': len(best_ok),
+        'placements': len(every), 'stable': sum(c['stable'] for c in every),
+        'penetrating': sum(c['penetrating'] for c in every),
+        'max_penetration_mm': most('penetration_mm'),
+        'max_displacement_mm': most('displacement_mm'), 'max_tilt_deg': most('tilt_deg'),
+        'max_overhang_mm': most('max_overhang_mm'),
+        'min_com_support_mm': most('com_support_mm', low=True),
+        'spans_stacks': sum(c['spans_stacks'] for c in every),
+        'bottom_z': sorted({round(c['bottom_z'], 3) for c in every}),
+        'best_z': sorted({round(r['checks'][0]['bottom_z'], 3) for r in found if r['checks']}),
+        'supports': sorted({s for c in every for s in c['supports']}),
+        'statuses': [r['status'] for r in runs],
+        'model_build_ms': round(build_time * 1000, 1)}
+
+
+def _log_pair(entry, pair: dict, every: list, log) -> None:
+    log(f'{entry.name:28s} {entry.expected:5s} found {pair["found"]}/{pair["runs"]}  '
+        f'placements {pair["placements"]:2d} stable {pair["stable"]:2d} penetrating '
+        f'{pair["penetrating"]:2d} (max {pair["max_penetration_mm"]:.1f} mm)  max moved '
+        f'{pair["max_displacement_mm"]:.1f} mm tilt {pair["max_tilt_deg"]:.1f} deg  '
+        f'overhang {pair["max_overhang_mm"]:.1f} mm  com {pair["min_com_support_mm"]:.1f} '
+        f'mm inside  z {pair["bottom_z"]}  on {pair["supports"]}')
+    for record in every:
+        if record['reason']:
+            log(f'    seed {record["seed"]} #{record["rank"]} at {record["position"]}: '
+                f'{record["reason"]}')
 
 
 def summary(out: dict) -> dict:
@@ -687,8 +710,6 @@ def summary(out: dict) -> dict:
 
 def main(argv=None) -> int:
     """Command line entry point."""
-    from placing_eval.planner import experiments as ex
-
     parser = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
     parser.add_argument('--seeds', type=int, default=3, help='planner runs per pair')
     parser.add_argument('--budget', type=float, default=1.0, help='time budget per call [s]')
@@ -696,11 +717,17 @@ def main(argv=None) -> int:
     parser.add_argument('--pairs', default='', help="comma-separated '<scene>/<object>'")
     parser.add_argument('--proposed', action='store_true',
                         help='apply the proposed parameter changes (experiments.PROPOSED)')
+    parser.add_argument('--cell-file', default=None,
+                        help='cell file (default: config/cell.yaml; config/cell_panda.yaml '
+                        'with --planner-file config/planner_panda.yaml for the Panda cell)')
+    parser.add_argument('--planner-file', default=None,
+                        help='planner file of the cell (default: config/planner.yaml)')
     args = parser.parse_args(argv)
     warnings.filterwarnings('ignore', category=DeprecationWarning)
     entries = ex.select(args.pairs)
     began = time.perf_counter()
-    out = evaluate(entries, args.seeds, args.budget, args.candidates, proposed=args.proposed)
+    out = evaluate(entries, args.seeds, args.budget, args.candidates, proposed=args.proposed,
+                   cell_file=args.cell_file, planner_file=args.planner_file)
     for scene, notes in out['shape_notes'].items():
         print(f'{scene}: ' + '; '.join(f'{n} x {count}' for n, count in notes.items()))
     headline = summary(out)
