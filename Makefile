@@ -40,10 +40,11 @@ soak: setup
 bags: setup
 	@$(ENV) python -m placing_eval.sim.generate --out bags/ --force
 
-# make demo [BAG=bags/semi_filled] [OBJECT=water_bottles] [BUDGET=1.0] [CANDIDATES=3]
+# make demo [BAG=bags/semi_filled] [OBJECT=water_bottles] [BUDGET=10] [ROLLOUTS=500] [CANDIDATES=3]
 demo: setup
 	@$(ENV) python -m placing_eval.tools.demo $(if $(BAG),--bag $(BAG)) $(if $(OBJECT),--object $(OBJECT)) \
-	  $(if $(BUDGET),--budget $(BUDGET)) $(if $(CANDIDATES),--candidates $(CANDIDATES)) $(DEMO_ARGS)
+	  $(if $(BUDGET),--budget $(BUDGET)) $(if $(ROLLOUTS),--rollouts $(ROLLOUTS)) \
+	  $(if $(CANDIDATES),--candidates $(CANDIDATES)) $(DEMO_ARGS)
 
 clean:
 	rm -rf .venv env.sh build install log

@@ -28,9 +28,11 @@ from placing_common.resources import share_dir, source_root
 from placing_eval.tools.figures import write_all
 from placing_interfaces.msg import Scene
 from placing_planner.catalog import load_catalog
+from placing_planner.planner import DEFAULT_PLANNER_FILE
 from placing_tools.place_client import format_result, PlaceClient
 import rclpy
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+import yaml
 
 __all__ = ['main']
 
@@ -59,13 +61,30 @@ def _stop(processes: list) -> None:
         log.close()
 
 
+def _planner_arguments(rollouts: int, out: pathlib.Path) -> list:
+    """Return planner_node's arguments: the package's planner file, in rollout mode if asked."""
+    if rollouts <= 0:
+        return []
+    with open(DEFAULT_PLANNER_FILE, encoding='utf-8') as stream:
+        settings = yaml.safe_load(stream)
+    settings['planner']['rollout_budget'] = int(rollouts)
+    path = out / 'planner_rollouts.yaml'
+    path.write_text(yaml.safe_dump(settings, sort_keys=False), encoding='utf-8')
+    return ['-p', f'planner_file:={path}']
+
+
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
     parser.add_argument('--bag', default=str(REPO / 'bags' / 'semi_filled'),
                         help='rosbag2 folder to play (default: bags/semi_filled)')
     parser.add_argument('--object', default='water_bottles',
                         help='catalog object to place (config/objects.yaml)')
-    parser.add_argument('--budget', type=float, default=1.0, help='planning budget [s]')
+    parser.add_argument('--budget', type=float, default=10.0,
+                        help='planning budget [s]; with --rollouts the search stops after that '
+                        'many placements, so this only bounds a slow machine')
+    parser.add_argument('--rollouts', type=int, default=500,
+                        help="the planner's rollout mode: placements checked (the same answer "
+                        'whatever the load); 0 = deadline mode, the search uses the budget')
     parser.add_argument('--candidates', type=int, default=3, help='ranked candidates wanted')
     parser.add_argument('--out', default='', help='folder for pictures and logs '
                         '(default: out/demo/<bag>_<object>)')
@@ -122,7 +141,8 @@ def run(args) -> int:
         print(f'demo: ROS_DOMAIN_ID {env["ROS_DOMAIN_ID"]}; logs in {out}')
         processes.append(_start('perception_node', 'placing_perception.node',
                                 ['-p', 'process_latest_only:=false'], out, env))
-        processes.append(_start('planner_node', 'placing_planner.node', [], out, env))
+        processes.append(_start('planner_node', 'placing_planner.node',
+                                _planner_arguments(args.rollouts, out), out, env))
         client = PlaceClient(node)
         _wait('perception_node to subscribe', lambda: node.count_subscribers(CAMERA_TOPIC) > 0,
               spin, 60.0, processes)
