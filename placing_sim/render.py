@@ -171,12 +171,15 @@ class D435Simulator:
     Makes D435 frames of a rendered scene.
 
     rng draws the static noise and dropout patterns at construction and every frame's dynamic
-    part after it, so one seed gives one sequence of frames.
+    part after it, so one seed gives one sequence of frames. config: the noise model (default
+    the renderer's; another one reuses the ray casting, e.g. at another noise_scale; its
+    baseline and stereo_shadow must be the renderer's).
     """
 
-    def __init__(self, renderer: SceneRenderer, rng: np.random.Generator) -> None:
+    def __init__(self, renderer: SceneRenderer, rng: np.random.Generator,
+                 config: D435NoiseConfig | None = None) -> None:
         self.renderer, self.rng = renderer, rng
-        self.config = renderer.config
+        self.config = config if config is not None else renderer.config
         camera = renderer.camera
         self.shape = (camera.height, camera.width)
         names = renderer.hits.materials
