@@ -172,14 +172,33 @@ def _sort_by_label(positions: np.ndarray, labels: np.ndarray, count: int
 
 
 def _label_planes(planes, labels, count):
+    """
+    Return per label 1..count: point count (K,), mean (K, 3) and unit normal (K, 3), +z up.
+
+    Moments from bincount (no sort); coordinates are taken relative to the first labelled
+    point, so the float64 sums of squares stay exact enough.
+    """
     flat = labels.ravel()
-    members = np.flatnonzero(flat)
-    members, bounds = _sort_by_label(members, flat[members], count)
-    coords = planes.reshape(3, -1)[:, members].astype(np.float64)
-    n, mean, cov = _moments(coords, bounds)
+    chosen = np.flatnonzero(flat)
+    owner = flat[chosen]
+    coords = planes.reshape(3, -1)[:, chosen].astype(np.float64)
+    origin = coords[:, :1] if coords.shape[1] else np.zeros((3, 1))
+    x, y, z = coords - origin
+    size = count + 1
+
+    def total(weights):
+        return np.bincount(owner, weights=weights, minlength=size)[1:]
+
+    n = np.bincount(owner, minlength=size)[1:].astype(np.float64)
+    safe = np.maximum(n, 1.0)
+    mean = np.stack([total(x), total(y), total(z)], axis=1) / safe[:, None]
+    cov = np.empty((count, 3, 3))
+    for i, j, a, b in ((0, 0, x, x), (0, 1, x, y), (0, 2, x, z), (1, 1, y, y), (1, 2, y, z),
+                       (2, 2, z, z)):
+        cov[:, i, j] = cov[:, j, i] = total(a * b) / safe - mean[:, i] * mean[:, j]
     normal = np.linalg.eigh(cov)[1][:, :, 0]
     normal *= np.where(normal[:, 2:3] < 0, -1.0, 1.0)
-    return members, bounds, coords, n, mean, normal
+    return n, mean + origin.T, normal
 
 
 def refine_labels(planes, labels, depth, noise: NoiseEstimate,
@@ -197,8 +216,10 @@ def refine_labels(planes, labels, depth, noise: NoiseEstimate,
         return labels.astype(np.int32)
     depth = np.asarray(depth, np.float32)
     sigma = noise.diff_rms(depth).ravel() / np.float32(np.sqrt(2.0))
-    members, bounds, coords, n, mean, normal = _label_planes(planes, labels, count)
-    owner = np.repeat(np.arange(count), np.diff(bounds))
+    n, mean, normal = _label_planes(planes, labels, count)
+    members = np.flatnonzero(labels.ravel())
+    owner = labels.ravel()[members] - 1
+    coords = planes.reshape(3, -1)[:, members].astype(np.float64)
     residual = np.abs(np.einsum('ij,ji->i', normal[owner], coords - mean[owner].T))
     cut = np.maximum(config.trim_min, config.trim_sigmas * sigma[members])
     keep = np.zeros(labels.size, bool)
@@ -211,7 +232,7 @@ def refine_labels(planes, labels, depth, noise: NoiseEstimate,
     count = int(labels.max())
     if count == 0:
         return labels
-    members, bounds, coords, n, mean, normal = _label_planes(planes, labels, count)
+    n, mean, normal = _label_planes(planes, labels, count)
     mean_depth = np.bincount(labels.ravel(), weights=depth.ravel(), minlength=count + 1)[1:]
     mean_depth /= np.maximum(n, 1)
     # standard error of a region's height: noise / sqrt(independent samples)
