@@ -475,8 +475,8 @@ def noise_comparison(seed: int = 0, noise_scale: float = 1.0) -> list:
     from placing_eval.sim.camera import CameraModel
     from placing_eval.sim.model import Part, SceneModel, SceneObject
     from placing_eval.sim.noise import (calibrated_config, D435NoiseConfig, depth_rms,
-                                   detrended_residual, MEASURED_D435, MEASURED_LAGS,
-                                   row_correlation)
+                                        detrended_residual, MEASURED_D435, MEASURED_LAGS,
+                                        row_correlation)
     from placing_eval.sim.objects import carton_box
     from placing_eval.sim.render import D435Simulator, SceneRenderer
 

@@ -16,8 +16,9 @@ object) with tilts of up to 8 degrees and a random yaw.
 
 Truth: the scene's SurfaceSpecs (box tops and can tops 'solid', bag tops 'soft', the floor),
 MUST_NOT_KINDS name the objects whose surfaces must never become regions (spheres, lying
-cylinders, tilted planks); placing_eval.sim.truth_builder and placing_eval.perception.evaluate derive the
-visible, unoccluded part of every surface and the visible free floor from the camera's rays.
+cylinders, tilted planks); placing_eval.sim.truth_builder and placing_eval.perception.evaluate
+derive the visible, unoccluded part of every surface and the visible free floor from the
+camera's rays.
 
 Splits: seed = SPLIT_SEEDS[split] + index; dev starts at 100000, test at 900000, so the two
 never share a scene. Tune on dev; report on test. Frames are rendered at run time
@@ -39,7 +40,7 @@ from placing_eval.sim.meshes import box_mesh, cylinder_mesh
 from placing_eval.sim.model import Part, SceneModel, SceneObject, SurfaceSpec
 from placing_eval.sim.noise import D435NoiseConfig
 from placing_eval.sim.objects import (ball, carton_box, circle, container_parts, LocalSurface,
-                                 ObjectDesign, pet_food_bag, rectangle)
+                                      ObjectDesign, pet_food_bag, rectangle)
 from placing_eval.sim.scenes import convex_overlap, footprint
 from scipy.spatial.transform import Rotation
 

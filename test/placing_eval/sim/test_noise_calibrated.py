@@ -7,8 +7,8 @@ from __future__ import annotations
 import numpy as np
 from placing_eval.sim.camera import CameraModel
 from placing_eval.sim.noise import (CALIBRATED, calibrated_config, D435NoiseConfig, depth_rms,
-                               DETREND_RETAINED, detrended_residual, MEASURED_D435,
-                               MEASURED_LAGS, row_correlation, smooth_field)
+                                    DETREND_RETAINED, detrended_residual, MEASURED_D435,
+                                    MEASURED_LAGS, row_correlation, smooth_field)
 from placing_eval.sim.render import D435Simulator, SceneRenderer
 import pytest
 

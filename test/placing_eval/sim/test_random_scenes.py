@@ -8,7 +8,7 @@ import numpy as np
 from placing_eval.sim.camera import CameraModel
 from placing_eval.sim.noise import CALIBRATED
 from placing_eval.sim.random_scenes import (MUST_NOT_KINDS, random_scene, render_sequence,
-                                       SPLIT_SEEDS, SPLIT_SIZE)
+                                            SPLIT_SEEDS, SPLIT_SIZE)
 from placing_eval.sim.scenes import SCENE_NAMES
 import pytest
 
