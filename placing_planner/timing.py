@@ -23,13 +23,12 @@ from dataclasses import dataclass
 import math
 
 import numpy as np
-import toppra
-import toppra.algorithm as toppra_algorithm
-import toppra.constraint as toppra_constraint
-
 from placing_common.place import JointTrajectory
 from placing_planner.errors import InputError
 from placing_planner.validation import check_number, check_vector
+import toppra
+import toppra.algorithm as toppra_algorithm
+import toppra.constraint as toppra_constraint
 
 __all__ = ['TimingConfig', 'time_parameterise', 'corner_stops', 'segment_spline', 'resample',
            'limit_violations', 'PANDA_ACCELERATION_LIMITS']
