@@ -92,6 +92,7 @@ planner:
     planning_time: 0.15          # RRTConnect per call [s]
     transit_attempts: 3          # calls while the deadline allows (OMPL keeps its trees) [1]
     retry_lift: 0.15             # no transit found: once more from a descent this much higher [m]
+    retime_reserve: 0.05         # the transit planner leaves this much of the deadline [s]
     range: 0.0                   # RRTConnect step [rad]; 0 = OMPL's default
     resolution: 0.04             # OMPL edge checking [rad]
     check_resolution: 0.015      # final re-check of the whole path [rad]

@@ -51,7 +51,8 @@ class MotionConfig:
     planning_time: RRTConnect budget per call [s]; transit_attempts: calls (OMPL keeps its trees
     between them) while the request's deadline allows [1]; retry_lift: when no transit to the
     top of the descent is found, try once more with the descent starting this much higher [m]
-    (0: no retry); range: RRTConnect's step (0: OMPL's
+    (0: no retry); retime_reserve: the transit planner stops this long before the deadline,
+    leaving time for the checks and the retiming that follow it [s]; range: RRTConnect's step (0: OMPL's
     default, 20 % of the space's extent) [rad]; resolution: largest joint-space distance
     between two states OMPL checks along an edge [rad]; padding: OMPL checks against obstacles
     grown by this on each side [m], so that a coarse edge check does not graze them;
@@ -68,6 +69,7 @@ class MotionConfig:
     planning_time: float = 0.15
     transit_attempts: int = 3
     retry_lift: float = 0.15
+    retime_reserve: float = 0.05
     range: float = 0.0  # noqa: A003 - OMPL's name for the RRTConnect step
     resolution: float = 0.03
     padding: float = 0.01
@@ -93,7 +95,7 @@ class MotionConfig:
             object.__setattr__(self, name, check_number(name, getattr(self, name), low, high,
                                                         low_open=True))
         object.__setattr__(self, 'range', check_number('range', self.range, 0.0, 10.0))
-        for name in ('approach_clearance', 'approach_margin', 'retry_lift'):
+        for name in ('approach_clearance', 'approach_margin', 'retry_lift', 'retime_reserve'):
             object.__setattr__(self, name, check_number(name, getattr(self, name), 0.0, 0.5))
         object.__setattr__(self, 'transit_attempts', check_int(
             'transit_attempts', self.transit_attempts, 1, 100))
@@ -352,7 +354,7 @@ class MotionPlanner:
                     break
                 return MotionResult(False, f'top of the descent in collision: {hit}',
                                     checks=world.checks - checks_before)
-            remaining = deadline - time.perf_counter()
+            remaining = deadline - time.perf_counter() - config.retime_reserve
             budget = min(config.planning_time * config.transit_attempts, remaining)
             if budget <= 0:
                 if lift > 0:
