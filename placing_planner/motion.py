@@ -52,8 +52,8 @@ class MotionConfig:
     between them) while the request's deadline allows [1]; retry_lift: when no transit to the
     top of the descent is found, try once more with the descent starting this much higher [m]
     (0: no retry); retime_reserve: the transit planner stops this long before the deadline,
-    leaving time for the checks and the retiming that follow it [s]; range: RRTConnect's step (0: OMPL's
-    default, 20 % of the space's extent) [rad]; resolution: largest joint-space distance
+    leaving time for the checks and the retiming that follow it [s]; range: RRTConnect's step
+    (0: OMPL's default, 20 % of the space's extent) [rad]; resolution: largest joint-space distance
     between two states OMPL checks along an edge [rad]; padding: OMPL checks against obstacles
     grown by this on each side [m], so that a coarse edge check does not graze them;
     check_resolution: joint spacing of the final re-check of the whole path against the real
