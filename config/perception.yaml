@@ -57,6 +57,18 @@
       height_step: 0.01
       # heights grown by this in x and y, over what the sensor's stereo shadow hides beside tall objects [m] (0.0 .. 0.5)
       shadow_margin: 0.015
+      # region points raise their cell at most to their plane plus this [m] (0.0 .. 0.5)
+      region_margin: 0.005
+      # the shadow margin fills only cells that have no points of their own
+      fill_unobserved_only: true
+      # a cell takes the heights of its own points
+      own_points: true
+      # a block spanning more height than this does not raise cells that have points of their own [m] (0.0 .. 1.0)
+      edge_step: 0.02
+      # a point outside every region raises its cell this much above itself [m] (0.0 .. 0.5)
+      own_slack: 0.005
+      # ... or this many noise RMS, whichever is larger (0.0 .. 100.0)
+      own_slack_sigmas: 1.0
     normals:
       # integral-image window radius at 1 m [pixels] (0.5 .. 64.0)
       window_radius: 2.5
@@ -64,6 +76,10 @@
       depth_change_factor: 0.02
       # largest window radius [pixels] (1 .. 64)
       max_radius: 4
+      # a depth edge is at least this many noise RMS of the frame (0.0 .. 100.0)
+      edge_sigmas: 5.0
+      # fill isolated dropouts for the normal windows
+      fill_holes: true
     hope:
       # largest normal tilt of a horizontal point (99th percentile on a flat floor at 0.85 m; thesis set-up: 0.531) [rad] (0.0 .. 1.5707963)
       theta_max: 0.28
@@ -73,6 +89,18 @@
       min_points: 20
       # grid neighbours joined (4, 8)
       connectivity: 4
+      # measure each frame's noise and gate by it (theta_max and dz_max then only apply without a noise estimate)
+      noise_adaptive: true
+      # normal gate in multiples of the expected normal-tilt noise (0.0 .. 100.0)
+      theta_sigmas: 4.0
+      # largest normal gate [rad] (0.0 .. 1.5707963)
+      theta_cap: 0.75
+      # height gate in multiples of the neighbour-difference noise (0.0 .. 100.0)
+      dz_sigmas: 3.5
+      # largest height gate [m] (0.0 .. 1.0)
+      dz_cap: 0.03
+      # points without a normal join a neighbouring region this many grid steps out [pixels] (0 .. 16)
+      attach_steps: 2
     regions:
       # largest plane tilt (thesis: 0.08) [rad] (0.0 .. 1.5707963)
       max_tilt: 0.08
@@ -82,3 +110,23 @@
       min_area: 0.0003
       # regions lower than this world z are ignored (-1: none below the floor) [m] (-1.0 .. 5.0)
       min_height: -1.0
+      # plane-residual cut, in noise RMS (0.0 .. 100.0)
+      trim_sigmas: 3.0
+      # smallest plane-residual cut [m] (0.0 .. 1.0)
+      trim_min: 0.004
+      # fragments this close may merge [pixels] (0 .. 8)
+      merge_gap: 1
+      # fragments merge when their planes agree within this many standard errors (0.0 .. 100.0)
+      merge_sigmas: 4.0
+      # height difference always allowed for a merge [m] (0.0 .. 1.0)
+      merge_min: 0.001
+      # slack of the tilt test, in standard errors of the fitted normal (0.0 .. 100.0)
+      tilt_sigmas: 2.0
+      # largest tilt bound with the slack [rad] (0.0 .. 1.5707963)
+      max_tilt_noisy: 0.12
+      # a region bent more than this is rejected ... [1/m] (0.0 .. 10000.0)
+      max_bend: 2.0
+      # ... when the bend is this significant (standard errors) (0.0 .. 100.0)
+      bend_sigmas: 2.5
+      # grid pixels per independent noise sample (1.0 .. 1000.0)
+      noise_pixels: 4.0

@@ -74,11 +74,25 @@ SCHEMA = ParameterSchema('perception_node', [
                   0.0001, 0.2),
     ParameterSpec('obstacles.shadow_margin', 0.015, 'heights grown by this in x and y, over '
                   "what the sensor's stereo shadow hides beside tall objects", 'm', 0.0, 0.5),
+    ParameterSpec('obstacles.region_margin', 0.005, 'region points raise their cell at most to '
+                  'their plane plus this', 'm', 0.0, 0.5),
+    ParameterSpec('obstacles.fill_unobserved_only', True, 'the shadow margin fills only cells '
+                  'that have no points of their own'),
+    ParameterSpec('obstacles.own_points', True, 'a cell takes the heights of its own points'),
+    ParameterSpec('obstacles.edge_step', 0.02, 'a block spanning more height than this does not '
+                  'raise cells that have points of their own', 'm', 0.0, 1.0),
+    ParameterSpec('obstacles.own_slack', 0.005, 'a point outside every region raises its cell '
+                  'this much above itself', 'm', 0.0, 0.5),
+    ParameterSpec('obstacles.own_slack_sigmas', 1.0, '... or this many noise RMS, whichever is '
+                  'larger', '', 0.0, 100.0),
     ParameterSpec('normals.window_radius', 2.5, 'integral-image window radius at 1 m',
                   'pixels', 0.5, 64.0),
     ParameterSpec('normals.depth_change_factor', 0.02, 'depth edge where a neighbour step '
                   'exceeds this times z^2 (no smoothing across it)', '1/m', 0.0001, 1.0),
     ParameterSpec('normals.max_radius', 4, 'largest window radius', 'pixels', 1, 64),
+    ParameterSpec('normals.edge_sigmas', 5.0, 'a depth edge is at least this many noise RMS of '
+                  'the frame', '', 0.0, 100.0),
+    ParameterSpec('normals.fill_holes', True, 'fill isolated dropouts for the normal windows'),
     ParameterSpec('hope.theta_max', 0.28, 'largest normal tilt of a horizontal point (99th '
                   'percentile on a flat floor at 0.85 m; thesis set-up: 0.531)', 'rad', 0.0,
                   1.5707963),
@@ -87,6 +101,16 @@ SCHEMA = ParameterSchema('perception_node', [
     ParameterSpec('hope.min_points', 20, 'smallest region', 'points', 1, 1_000_000),
     ParameterSpec('hope.connectivity', 4, 'grid neighbours joined', '', 4, 8,
                   choices=(4, 8)),
+    ParameterSpec('hope.noise_adaptive', True, "measure each frame's noise and gate by it "
+                  '(theta_max and dz_max then only apply without a noise estimate)'),
+    ParameterSpec('hope.theta_sigmas', 4.0, 'normal gate in multiples of the expected '
+                  'normal-tilt noise', '', 0.0, 100.0),
+    ParameterSpec('hope.theta_cap', 0.75, 'largest normal gate', 'rad', 0.0, 1.5707963),
+    ParameterSpec('hope.dz_sigmas', 3.5, 'height gate in multiples of the neighbour-difference '
+                  'noise', '', 0.0, 100.0),
+    ParameterSpec('hope.dz_cap', 0.03, 'largest height gate', 'm', 0.0, 1.0),
+    ParameterSpec('hope.attach_steps', 2, 'points without a normal join a neighbouring region '
+                  'this many grid steps out', 'pixels', 0, 16),
     ParameterSpec('regions.max_tilt', 0.08, 'largest plane tilt (thesis: 0.08)', 'rad', 0.0,
                   1.5707963),
     ParameterSpec('regions.max_curvature', 0.02, 'largest surface variation (thesis: 0.02)',
@@ -95,42 +119,50 @@ SCHEMA = ParameterSchema('perception_node', [
                   10.0),
     ParameterSpec('regions.min_height', -1.0, 'regions lower than this world z are ignored '
                   '(-1: none below the floor)', 'm', -1.0, 5.0),
+    ParameterSpec('regions.trim_sigmas', 3.0, 'plane-residual cut, in noise RMS', '', 0.0,
+                  100.0),
+    ParameterSpec('regions.trim_min', 0.004, 'smallest plane-residual cut', 'm', 0.0, 1.0),
+    ParameterSpec('regions.merge_gap', 1, 'fragments this close may merge', 'pixels', 0, 8),
+    ParameterSpec('regions.merge_sigmas', 4.0, 'fragments merge when their planes agree within '
+                  'this many standard errors', '', 0.0, 100.0),
+    ParameterSpec('regions.merge_min', 0.001, 'height difference always allowed for a merge',
+                  'm', 0.0, 1.0),
+    ParameterSpec('regions.tilt_sigmas', 2.0, "slack of the tilt test, in standard errors of "
+                  'the fitted normal', '', 0.0, 100.0),
+    ParameterSpec('regions.max_tilt_noisy', 0.12, 'largest tilt bound with the slack', 'rad',
+                  0.0, 1.5707963),
+    ParameterSpec('regions.max_bend', 2.0, 'a region bent more than this is rejected ...',
+                  '1/m', 0.0, 10000.0),
+    ParameterSpec('regions.bend_sigmas', 2.5, '... when the bend is this significant (standard '
+                  'errors)', '', 0.0, 100.0),
+    ParameterSpec('regions.noise_pixels', 4.0, 'grid pixels per independent noise sample', '',
+                  1.0, 1000.0),
 ])
 
 
 def perception_config(values: dict, stride_in_adapter: bool = False) -> PerceptionConfig:
     """
-    Build the frozen PerceptionConfig from parameter values.
+    Build the frozen PerceptionConfig from parameter values ({dotted name: value}).
 
-    With stride_in_adapter the plain subsampling happens while reading the message (no copy),
-    and the pipeline's decimation factor is 1.
+    Every `section.field` parameter sets that field of that section's dataclass; fields that
+    are not parameters keep their defaults. With stride_in_adapter the plain subsampling
+    happens while reading the message (no copy), and the pipeline's decimation factor is 1.
     """
-    factor = values['decimation.factor']
-    method = values['decimation.method']
-    if stride_in_adapter and method == 'subsample':
-        factor = 1
-    return PerceptionConfig(
-        decimation=DecimationConfig(factor=factor, method=method),
-        temporal=TemporalFilterConfig(alpha=values['temporal.alpha'],
-                                      delta=values['temporal.delta'],
-                                      persistence=values['temporal.persistence'],
-                                      enabled=values['temporal.enabled']),
-        volume=WorkingVolumeConfig(min_depth=values['volume.min_depth'],
-                                   max_depth=values['volume.max_depth'],
-                                   margin=values['volume.margin'],
-                                   floor_tolerance=values['volume.floor_tolerance'],
-                                   max_height=values['volume.max_height'] or math.inf),
-        obstacles=ObstacleConfig(inflation=values['obstacles.inflation'],
-                                 cell_size=values['obstacles.cell_size'],
-                                 height_step=values['obstacles.height_step'],
-                                 shadow_margin=values['obstacles.shadow_margin']),
-        normals=NormalConfig(window_radius=values['normals.window_radius'],
-                             max_radius=values['normals.max_radius'],
-                             depth_change_factor=values['normals.depth_change_factor']),
-        hope=HopeConfig(theta_max=values['hope.theta_max'], dz_max=values['hope.dz_max'],
-                        min_points=values['hope.min_points'],
-                        connectivity=values['hope.connectivity']),
-        regions=RegionFilterConfig(max_tilt=values['regions.max_tilt'],
-                                   max_curvature=values['regions.max_curvature'],
-                                   min_area=values['regions.min_area'],
-                                   min_height=values['regions.min_height']))
+    sections: dict = {}
+    for name, value in values.items():
+        section, dot, leaf = name.partition('.')
+        if dot and section in _SECTIONS:
+            sections.setdefault(section, {})[leaf] = value
+    volume = sections.get('volume', {})
+    if 'max_height' in volume:
+        volume['max_height'] = volume['max_height'] or math.inf  # 0: no limit
+    decimation = sections.get('decimation', {})
+    if stride_in_adapter and decimation.get('method', 'subsample') == 'subsample':
+        decimation['factor'] = 1
+    return PerceptionConfig(**{section: cls(**sections.get(section, {}))
+                               for section, cls in _SECTIONS.items()})
+
+
+_SECTIONS = {'decimation': DecimationConfig, 'temporal': TemporalFilterConfig,
+             'volume': WorkingVolumeConfig, 'obstacles': ObstacleConfig, 'normals': NormalConfig,
+             'hope': HopeConfig, 'regions': RegionFilterConfig}
