@@ -127,7 +127,7 @@ SCHEMA = ParameterSchema('perception_node', [
                   'this many standard errors', '', 0.0, 100.0),
     ParameterSpec('regions.merge_min', 0.001, 'height difference always allowed for a merge',
                   'm', 0.0, 1.0),
-    ParameterSpec('regions.tilt_sigmas', 2.0, "slack of the tilt test, in standard errors of "
+    ParameterSpec('regions.tilt_sigmas', 2.0, 'slack of the tilt test, in standard errors of '
                   'the fitted normal', '', 0.0, 100.0),
     ParameterSpec('regions.max_tilt_noisy', 0.12, 'largest tilt bound with the slack', 'rad',
                   0.0, 1.5707963),
