@@ -31,25 +31,26 @@ from rosbags.highlevel import AnyReader  # noqa: E402
 TOPIC = '/camera/camera/depth/color/points'
 # [s] a task executive's budget; at 1 s the search misses the lower layer for the can package
 # in the boxes scene about one run in four (the feasible set there is a narrow band).
-BUDGET = 2.0
-# Pairs where this project does not reach the thesis's outcome: (reason, strict). Strict ones
-# always miss (a fix shows up as an unexpected pass); the others miss in some runs.
+BUDGET = 10.0  # [s] a bound for a slow machine: the rollouts end the search
+ROLLOUTS = 500
+# Pairs where this project does not reach the thesis's outcome: (reason, strict). In rollout
+# mode each outcome is the same in every run, so every mark is strict: a fix shows up as an
+# unexpected pass.
 SHORT_OF_THE_THESIS = {
     'water_bottles/box_26x20': ('the simulated bottle film is seen as film at 0.41 m and the '
                                 'box under it at 0.20 m alternately: no normals, no region',
                                 True),
-    'pet_food/box_26x20': ('support radius 1.5 cm: 1-2 of about 1700 rollouts find corners '
-                           'whose 2.25 cm overhang past the 16 cm flat top still has points '
-                           'of the curved side within 1.5 cm; found in some runs', False),
-    'clutter/box_26x20': ('one feasible placement in about 1700 rollouts: found in about half '
-                          'of the runs within the budget', False),
+    'pet_food/box_26x20': ('the support test (vertices and points every 1.5 cm along each '
+                           'edge, 1.5 cm radius) accepts the bag with the box over its curved '
+                           'side; against the truth it overhangs about 17.5 mm and drops stably '
+                           '(make eval-planner), where the thesis finds no place', True),
 }
 
 
 class Cell:
     """perception_node, planner_node, a camera stand-in and an executive on one executor."""
 
-    def __init__(self, context):
+    def __init__(self, context, planner_file):
         from placing_interfaces.msg import Scene
         from placing_interfaces.srv import PlaceObject
         from placing_perception.node import PerceptionNode
@@ -58,7 +59,8 @@ class Cell:
         self.perception = PerceptionNode(context=context, parameter_overrides=[
             Parameter('process_latest_only', value=False),
             Parameter('publish_markers', value=False)])
-        self.planner = PlannerNode(context=context)
+        self.planner = PlannerNode(context=context, parameter_overrides=[
+            Parameter('planner_file', value=str(planner_file))])
         self.executive = rclpy.create_node('executive', context=context)
         self.scenes = []
         self.executive.create_subscription(
@@ -122,11 +124,15 @@ class Cell:
 
 
 @pytest.fixture(scope='module')
-def cell():
+def cell(tmp_path_factory):
     import os
     context = rclpy.Context()
     rclpy.init(context=context, domain_id=int(os.environ['ROS_DOMAIN_ID']))
-    graph = Cell(context)
+    # Rollout mode: the search checks ROLLOUTS placements whatever the load, so each outcome
+    # is the same in every run (only RRTConnect's transits are not seeded).
+    planner_file = experiments.rollout_planner_file(
+        tmp_path_factory.mktemp('planner') / 'planner.yaml', ROLLOUTS)
+    graph = Cell(context, planner_file)
     yield graph
     graph.close()
     context.try_shutdown()

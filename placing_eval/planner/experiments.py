@@ -29,9 +29,11 @@ from placing_common.cell import load_cell
 from placing_common.resources import bags_dir
 from placing_eval.sim.ground_truth import load
 from placing_perception.pipeline import PerceptionConfig, PerceptionPipeline
+from placing_planner.planner import DEFAULT_PLANNER_FILE
 from scipy.spatial import ConvexHull
 from shapely.geometry import Polygon
 from shapely.geometry.polygon import orient
+import yaml
 
 __all__ = ['Experiment', 'EXPERIMENTS', 'FOUND', 'NONE', 'OUTCOMES', 'LAYER_CLEARANCE',
            'BAGS_DIR', 'experiment', 'select', 'bag_path', 'load_truth', 'layer_top', 'min_height',
@@ -290,3 +292,19 @@ def spans_stacks(footprint: np.ndarray, stacks: dict, min_area: float = _OVERLAP
     """Return True when a footprint (K, 2) overlaps two or more stack footprints."""
     touched = sum(polygon_overlap(footprint, hull) > min_area for hull in stacks.values())
     return touched >= 2
+
+
+def rollout_planner_file(path: pathlib.Path, rollouts: int,
+                         source: pathlib.Path = DEFAULT_PLANNER_FILE) -> pathlib.Path:
+    """
+    Write a copy of a planner file in rollout mode (rollout_budget = rollouts) to path.
+
+    The search then checks that many placements whatever the machine's load, so the same seed,
+    scene and request give the same placements (demo, end-to-end test). Returns path.
+    """
+    with open(source, encoding='utf-8') as stream:
+        settings = yaml.safe_load(stream)
+    settings['planner']['rollout_budget'] = int(rollouts)
+    path = pathlib.Path(path)
+    path.write_text(yaml.safe_dump(settings, sort_keys=False), encoding='utf-8')
+    return path

@@ -25,14 +25,13 @@ from msg_adapters.factories import stamp_to_ns
 from msg_adapters.scene import msg_to_scene
 from placing_common.cell import load_cell
 from placing_common.resources import share_dir, source_root
+from placing_eval.planner.experiments import rollout_planner_file
 from placing_eval.tools.figures import write_all
 from placing_interfaces.msg import Scene
 from placing_planner.catalog import load_catalog
-from placing_planner.planner import DEFAULT_PLANNER_FILE
 from placing_tools.place_client import format_result, PlaceClient
 import rclpy
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-import yaml
 
 __all__ = ['main']
 
@@ -65,11 +64,7 @@ def _planner_arguments(rollouts: int, out: pathlib.Path) -> list:
     """Return planner_node's arguments: the package's planner file, in rollout mode if asked."""
     if rollouts <= 0:
         return []
-    with open(DEFAULT_PLANNER_FILE, encoding='utf-8') as stream:
-        settings = yaml.safe_load(stream)
-    settings['planner']['rollout_budget'] = int(rollouts)
-    path = out / 'planner_rollouts.yaml'
-    path.write_text(yaml.safe_dump(settings, sort_keys=False), encoding='utf-8')
+    path = rollout_planner_file(out / 'planner_rollouts.yaml', rollouts)
     return ['-p', f'planner_file:={path}']
 
 
