@@ -286,6 +286,28 @@ def estimate_normals(planes, mask, depth, viewpoint, config: NormalConfig | None
     NoiseEstimate (None: the fixed depth-change threshold only).
     """
     config = config if config is not None else NormalConfig()
+    planes, mask, depth, viewpoint = _normal_inputs(planes, mask, depth, viewpoint)
+    shape = planes.shape[1:]
+    empty = NormalField(np.zeros((3,) + shape, np.float32), np.zeros(shape, bool),
+                        np.zeros(shape, np.uint8))
+    if shape[0] < 3 or shape[1] < 3 or not mask.any():
+        return empty
+    inside = mask
+    if config.fill_holes:
+        planes, depth, mask = _fill_holes(planes, depth, mask, config, noise)
+    edge = depth_edges(depth, mask, config, noise)
+    radius = window_radius(depth, edge, config)
+    radius *= inside
+    if int(radius.max()) == 0:
+        return empty
+    grad_u, grad_v = _window_gradients(planes, radius)
+    normals, valid = _oriented_cross(grad_u, grad_v, planes, viewpoint, radius)
+    radius *= valid
+    return NormalField(normals, valid, radius)
+
+
+def _normal_inputs(planes, mask, depth, viewpoint) -> tuple:
+    """Coerce and check estimate_normals' inputs; InputShapeError names a mismatch."""
     planes = organized_planes(planes)
     shape = planes.shape[1:]
     mask = organized_mask(mask, shape, 'mask')
@@ -295,20 +317,18 @@ def estimate_normals(planes, mask, depth, viewpoint, config: NormalConfig | None
     viewpoint = np.asarray(viewpoint, np.float32).reshape(-1)
     if viewpoint.shape != (3,):
         raise InputShapeError(f'viewpoint must have 3 components, got {viewpoint.shape}')
-    height, width = shape
-    empty = NormalField(np.zeros((3,) + shape, np.float32), np.zeros(shape, bool),
-                        np.zeros(shape, np.uint8))
-    if height < 3 or width < 3 or not mask.any():
-        return empty
-    inside = mask
-    if config.fill_holes:
-        planes, depth, mask = _fill_holes(planes, depth, mask, config, noise)
-    edge = depth_edges(depth, mask, config, noise)
-    radius = window_radius(depth, edge, config)
-    radius *= inside
+    return planes, mask, depth, viewpoint
+
+
+def _window_gradients(planes: np.ndarray, radius: np.ndarray) -> tuple:
+    """
+    Return the (3, H, W) horizontal and vertical window differences of every pixel.
+
+    Each pixel's window has its own radius [pixels] (0: none); the sums come from running
+    pair sums, integral-image style, so each radius costs a few passes over the grid.
+    """
+    height, width = radius.shape
     top = int(radius.max())
-    if top == 0:
-        return empty
     pad = top + 1
     padded = np.zeros((3, height + 2 * pad, width + 2 * pad), np.float32)
     padded[:, pad:pad + height, pad:pad + width] = planes
@@ -318,7 +338,8 @@ def estimate_normals(planes, mask, depth, viewpoint, config: NormalConfig | None
     pairs_v = padded[:, :-1] + padded[:, 1:]
     band_u = pairs_u[:, pad:pad + height].copy()
     band_v = pairs_v[:, :, pad:pad + width].copy()
-    grad_u = grad_v = None
+    grad_u = np.zeros((3, height, width), np.float32)
+    grad_v = np.zeros((3, height, width), np.float32)
     for k in range(1, top + 1):
         band_u += pairs_u[:, pad - k:pad - k + height]
         band_u += pairs_u[:, pad + k:pad + k + height]
@@ -329,18 +350,17 @@ def estimate_normals(planes, mask, depth, viewpoint, config: NormalConfig | None
             continue
         chosen = chosen.astype(np.float32)
         right, left = pad + k, pad - k - 1
-        sum_u = band_u[:, :, right:right + width] - band_u[:, :, left:left + width]
-        sum_u *= chosen
-        sum_v = band_v[:, right:right + height] - band_v[:, left:left + height]
-        sum_v *= chosen
-        if grad_u is None:
-            grad_u, grad_v = sum_u, sum_v
-        else:
-            grad_u += sum_u
-            grad_v += sum_v
+        grad_u += (band_u[:, :, right:right + width] - band_u[:, :, left:left + width]) * chosen
+        grad_v += (band_v[:, right:right + height] - band_v[:, left:left + height]) * chosen
+    return grad_u, grad_v
+
+
+def _oriented_cross(grad_u: np.ndarray, grad_v: np.ndarray, planes: np.ndarray,
+                    viewpoint: np.ndarray, radius: np.ndarray) -> tuple:
+    """Return the unit (3, H, W) normals v x u turned towards viewpoint, and their (H, W) mask."""
     ux, uy, uz = grad_u
     vx, vy, vz = grad_v
-    normals = np.empty((3, height, width), np.float32)
+    normals = np.empty(grad_u.shape, np.float32)
     np.subtract(vy * uz, vz * uy, out=normals[0])
     np.subtract(vz * ux, vx * uz, out=normals[1])
     np.subtract(vx * uy, vy * ux, out=normals[2])
@@ -353,9 +373,8 @@ def estimate_normals(planes, mask, depth, viewpoint, config: NormalConfig | None
     np.sqrt(length, out=length)
     valid = radius > 0
     valid &= length > 0
-    scale = np.zeros(shape, np.float32)
+    scale = np.zeros(radius.shape, np.float32)
     np.divide(np.float32(1), length, out=scale, where=valid)
     scale *= np.float32(1) - np.float32(2) * (toward < 0)
     normals *= scale
-    radius *= valid
-    return NormalField(normals, valid, radius)
+    return normals, valid

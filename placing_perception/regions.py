@@ -359,92 +359,126 @@ def describe_regions(planes, labels, point_index, config: RegionFilterConfig | N
     count = int(labels.max()) if labels.size else 0
     if count == 0:
         return (), ()
-    flat_labels = labels.ravel()
-    members = np.flatnonzero(flat_labels)
-    members, bounds = _sort_by_label(members, flat_labels[members], count)
-    coords = planes.reshape(3, -1)[:, members].astype(np.float64)
-    n, mean, cov = _moments(coords, bounds)
-    values, vectors = np.linalg.eigh(cov)
-    values = np.maximum(values, 0.0)
-    normal = vectors[:, :, 0]
-    tilt = np.arccos(np.clip(np.abs(normal[:, 2]), 0.0, 1.0))
-    total = values.sum(axis=1)
-    curvature = np.divide(values[:, 0], total, out=np.zeros(count), where=total > 0)
-    tilt_limit = np.full(count, config.max_tilt)
-    test_curvature = curvature
-    bend = np.zeros(count)
-    bend_error = np.full(count, np.inf)
-    adaptive = noise is not None and depth is not None and noise.diff_per_z2 > 0
-    if adaptive:
-        depth = np.asarray(depth, np.float32)
-        mean_depth = np.bincount(flat_labels, weights=depth.ravel(), minlength=count + 1)[1:]
-        mean_depth /= np.maximum(n, 1)
-        sigma_sq = (noise.diff_rms(mean_depth).astype(np.float64) ** 2) / 2.0
-        samples = np.maximum(n / config.noise_pixels, 1.0)
-        spread = np.sqrt(np.maximum(values[:, 1], 1e-12))
-        tilt_limit = np.minimum(
-            config.max_tilt + config.tilt_sigmas * np.sqrt(sigma_sq / samples) / spread,
-            max(config.max_tilt_noisy, config.max_tilt))
-        test_curvature = np.divide(np.maximum(values[:, 0] - sigma_sq, 0.0), total,
-                                   out=np.zeros(count), where=total > 0)
-        bend, bend_error = _bending(coords, mean, bounds, n, config, sigma_sq)
-    # major axis of each region's horizontal covariance, in closed form
-    sxx, sxy, syy = cov[:, 0, 0], cov[:, 0, 1], cov[:, 1, 1]
-    angle = 0.5 * np.arctan2(2.0 * sxy, sxx - syy)
-    axes = np.stack([np.cos(angle), np.sin(angle)], axis=1)
-    candidates = []
-    regions = []
-    rim = np.flatnonzero(_boundary(labels))
-    rim, rim_bounds = _sort_by_label(rim, flat_labels[rim], count)
-    rim_xy = planes[:2].reshape(2, -1)[:, rim].T.astype(np.float64)
+    stats = _RegionStats(planes, labels, count)
+    limits = _Limits(stats, config, noise, depth)
+    outlines = _Outlines(planes, labels, count)
     flat_index = point_index.ravel()
+    candidates, regions = [], []
     for k in range(count):
-        if n[k] == 0:
+        if stats.n[k] == 0:
             continue
-        label = k + 1
-        common = {'label': label, 'points': int(n[k]), 'tilt': float(tilt[k]),
-                  'curvature': float(curvature[k]), 'bend': float(bend[k]),
-                  'bend_error': float(bend_error[k])}
-        if values[k, 1] <= 1e-9 * max(total[k], 1e-30):
-            candidates.append(RegionCandidate(area=0.0, accepted=False, reason='degenerate',
-                                              **common))
-            continue
-        if mean[k, 2] < config.min_height:
-            candidates.append(RegionCandidate(area=float('nan'), accepted=False,
-                                              reason='height', **common))
-            continue
-        if tilt[k] > tilt_limit[k]:
-            candidates.append(RegionCandidate(area=float('nan'), accepted=False,
-                                              reason='tilt', **common))
-            continue
-        if test_curvature[k] > config.max_curvature:
-            candidates.append(RegionCandidate(area=float('nan'), accepted=False,
-                                              reason='curvature', **common))
-            continue
-        if bend[k] > config.max_bend and bend[k] > config.bend_sigmas * bend_error[k]:
-            candidates.append(RegionCandidate(area=float('nan'), accepted=False,
-                                              reason='bent', **common))
-            continue
-        outline_xy = rim_xy[rim_bounds[k]:rim_bounds[k + 1]]
-        try:
-            hull = ConvexHull(outline_xy)
-        except (QhullError, ValueError):
-            candidates.append(RegionCandidate(area=0.0, accepted=False, reason='outline',
-                                              **common))
-            continue
-        area = float(hull.volume)
-        if area < config.min_area:
-            candidates.append(RegionCandidate(area=area, accepted=False, reason='area',
-                                              **common))
-            continue
-        candidates.append(RegionCandidate(area=area, accepted=True, reason='', **common))
-        major = axes[k]
+        common = {'label': k + 1, 'points': int(stats.n[k]), 'tilt': float(stats.tilt[k]),
+                  'curvature': float(stats.curvature[k]), 'bend': float(limits.bend[k]),
+                  'bend_error': float(limits.bend_error[k])}
+        reason = _shape_verdict(k, stats, limits, config)
+        hull = outline_xy = None
+        if not reason:
+            hull, outline_xy = outlines.hull(k)
+            reason = 'outline' if hull is None else ''
+        if reason:
+            area = 0.0 if reason in ('degenerate', 'outline') else float('nan')
+        else:
+            area = float(hull.volume)
+            reason = 'area' if area < config.min_area else ''
+        candidates.append(RegionCandidate(area=area, accepted=not reason, reason=reason,
+                                          **common))
+        if not reason:
+            members = stats.members[stats.bounds[k]:stats.bounds[k + 1]]
+            regions.append(stats.region(k, len(regions), area, outline_xy[hull.vertices],
+                                        flat_index[members].astype(np.uint32)))
+    return tuple(regions), tuple(candidates)
+
+
+class _RegionStats:
+    """Point moments of every label: count, mean, covariance, eigen-decomposition, tilt."""
+
+    def __init__(self, planes: np.ndarray, labels: np.ndarray, count: int) -> None:
+        self.flat_labels = labels.ravel()
+        members = np.flatnonzero(self.flat_labels)
+        self.members, self.bounds = _sort_by_label(members, self.flat_labels[members], count)
+        self.coords = planes.reshape(3, -1)[:, self.members].astype(np.float64)
+        self.n, self.mean, self.cov = _moments(self.coords, self.bounds)
+        values, vectors = np.linalg.eigh(self.cov)
+        self.values = np.maximum(values, 0.0)
+        self.tilt = np.arccos(np.clip(np.abs(vectors[:, :, 0][:, 2]), 0.0, 1.0))
+        self.total = self.values.sum(axis=1)
+        self.curvature = np.divide(self.values[:, 0], self.total, out=np.zeros(count),
+                                   where=self.total > 0)
+        # major axis of each region's horizontal covariance, in closed form
+        sxx, sxy, syy = self.cov[:, 0, 0], self.cov[:, 0, 1], self.cov[:, 1, 1]
+        angle = 0.5 * np.arctan2(2.0 * sxy, sxx - syy)
+        self.axes = np.stack([np.cos(angle), np.sin(angle)], axis=1)
+
+    def region(self, k: int, region_id: int, area: float, outline: np.ndarray,
+               point_indices: np.ndarray) -> Region:
+        """Return the Region of label k + 1."""
+        major = self.axes[k]
         if major[0] < 0 or (major[0] == 0 and major[1] < 0):
             major = -major
-        regions.append(Region(
-            id=len(regions), height=float(mean[k, 2]), centroid=mean[k],
-            major_axis=[major[0], major[1], 0.0], minor_axis=[-major[1], major[0], 0.0],
-            area=area, tilt=float(tilt[k]), curvature=float(curvature[k]),
-            outline=outline_xy[hull.vertices],
-            point_indices=flat_index[members[bounds[k]:bounds[k + 1]]].astype(np.uint32)))
-    return tuple(regions), tuple(candidates)
+        return Region(id=region_id, height=float(self.mean[k, 2]), centroid=self.mean[k],
+                      major_axis=[major[0], major[1], 0.0],
+                      minor_axis=[-major[1], major[0], 0.0], area=area,
+                      tilt=float(self.tilt[k]), curvature=float(self.curvature[k]),
+                      outline=outline, point_indices=point_indices)
+
+
+class _Limits:
+    """The tilt bound, the curvature tested and the bending of every label (noise-aware)."""
+
+    def __init__(self, stats: _RegionStats, config: RegionFilterConfig,
+                 noise: NoiseEstimate | None, depth) -> None:
+        count = len(stats.n)
+        self.tilt = np.full(count, config.max_tilt)
+        self.curvature = stats.curvature
+        self.bend = np.zeros(count)
+        self.bend_error = np.full(count, np.inf)
+        if noise is None or depth is None or not noise.diff_per_z2 > 0:
+            return
+        depth = np.asarray(depth, np.float32)
+        mean_depth = np.bincount(stats.flat_labels, weights=depth.ravel(),
+                                 minlength=count + 1)[1:] / np.maximum(stats.n, 1)
+        sigma_sq = (noise.diff_rms(mean_depth).astype(np.float64) ** 2) / 2.0
+        samples = np.maximum(stats.n / config.noise_pixels, 1.0)
+        spread = np.sqrt(np.maximum(stats.values[:, 1], 1e-12))
+        self.tilt = np.minimum(
+            config.max_tilt + config.tilt_sigmas * np.sqrt(sigma_sq / samples) / spread,
+            max(config.max_tilt_noisy, config.max_tilt))
+        self.curvature = np.divide(np.maximum(stats.values[:, 0] - sigma_sq, 0.0), stats.total,
+                                   out=np.zeros(count), where=stats.total > 0)
+        self.bend, self.bend_error = _bending(stats.coords, stats.mean, stats.bounds, stats.n,
+                                              config, sigma_sq)
+
+
+def _shape_verdict(k: int, stats: _RegionStats, limits: _Limits,
+                   config: RegionFilterConfig) -> str:
+    """Return why label k + 1 fails a test before its outline ('' when it passes)."""
+    if stats.values[k, 1] <= 1e-9 * max(stats.total[k], 1e-30):
+        return 'degenerate'
+    if stats.mean[k, 2] < config.min_height:
+        return 'height'
+    if stats.tilt[k] > limits.tilt[k]:
+        return 'tilt'
+    if limits.curvature[k] > config.max_curvature:
+        return 'curvature'
+    if limits.bend[k] > config.max_bend and limits.bend[k] > config.bend_sigmas * \
+            limits.bend_error[k]:
+        return 'bent'
+    return ''
+
+
+class _Outlines:
+    """The boundary pixels of every label, for its convex outline."""
+
+    def __init__(self, planes: np.ndarray, labels: np.ndarray, count: int) -> None:
+        flat_labels = labels.ravel()
+        rim = np.flatnonzero(_boundary(labels))
+        rim, self.bounds = _sort_by_label(rim, flat_labels[rim], count)
+        self.xy = planes[:2].reshape(2, -1)[:, rim].T.astype(np.float64)
+
+    def hull(self, k: int) -> tuple:
+        """Return (ConvexHull or None, (M, 2) boundary points [m]) of label k + 1."""
+        outline_xy = self.xy[self.bounds[k]:self.bounds[k + 1]]
+        try:
+            return ConvexHull(outline_xy), outline_xy
+        except (QhullError, ValueError):
+            return None, outline_xy
