@@ -35,9 +35,8 @@ from dataclasses import dataclass
 
 import numpy as np
 from placing_common.cell import Container
-from placing_perception.validation import (check_int, check_number, organized_mask,
-                                           organized_planes)
-from scipy.ndimage import maximum_filter
+from placing_perception.validation import check_int, check_number, organized_mask, organized_planes
+from scipy.ndimage import maximum_filter, uniform_filter
 
 __all__ = ['ObstacleConfig', 'ObstacleMap', 'quad_cuboids', 'estimate_obstacles',
            'points_inside_boxes', 'region_caps']
@@ -308,8 +307,6 @@ def region_caps(planes, mask, regions, point_index=None, depth=None, noise=None,
     NoiseEstimate, pixels whose window mean rises above the plane by more than two standard
     errors of the noise get no cap (the region is not level there). point_index: unused.
     """
-    from scipy.ndimage import uniform_filter
-
     config = config if config is not None else ObstacleConfig()
     mask = np.asarray(mask, bool)
     cap = np.full(mask.shape, np.inf, np.float32)

@@ -14,6 +14,7 @@ import math
 import pathlib
 
 import numpy as np
+import open3d
 from placing_common.geometry import Pose
 from placing_planner.errors import InputError
 from scipy.spatial import ConvexHull, QhullError
@@ -193,7 +194,6 @@ def mesh_object_from_file(path: str | pathlib.Path, mass: float = 1.0, com=None,
 
     scale: multiplies the file's coordinates (e.g. 0.001 for millimetres).
     """
-    import open3d
     path = pathlib.Path(path)
     mesh = open3d.io.read_triangle_mesh(str(path))
     vertices = np.asarray(mesh.vertices, dtype=np.float64) * float(scale)

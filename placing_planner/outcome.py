@@ -13,7 +13,7 @@ import time
 
 import numpy as np
 
-from placing_planner.placement import Evaluation
+from placing_planner.placement import Evaluation, PlacementEvaluator
 
 __all__ = ['Found', 'SearchOutcome', 'Recorder']
 
@@ -124,8 +124,6 @@ class Recorder:
 
     def record_screened(self, codes) -> None:
         """Count placements refused by the cheap tests (codes from PlacementEvaluator.screen)."""
-        from placing_planner.placement import PlacementEvaluator
-
         outcome = self.outcome
         tally = np.bincount(np.asarray(codes, dtype=np.int64),
                             minlength=len(PlacementEvaluator.SCREEN_REASONS) + 1)

@@ -30,7 +30,7 @@ from placing_planner.errors import InputError
 from placing_planner.object_model import ObjectModel
 from placing_planner.objective import Objective
 from placing_planner.robot import IkConfig, RobotModel, tool_down_matrix
-from placing_planner.support import SupportChecker
+from placing_planner.support import edge_points, SupportChecker
 from placing_planner.validation import check_number
 
 __all__ = ['PlacementConfig', 'PlacementProblem', 'Evaluation', 'PlacementEvaluator']
@@ -262,7 +262,6 @@ class PlacementEvaluator:
         # The exact check cuts the object at release + contact_tolerance; the release lies at
         # most contact_tolerance above the region: a cuboid top above this always collides.
         self._screen_cut = config.release_clearance + 2 * config.contact_tolerance + 1e-3
-        from placing_planner.support import edge_points
         rim = edge_points(problem.face.vertices, 0.02)
         centre = problem.face.vertices.mean(axis=0)
         # Object-frame points inside the face: its rim pulled in by 0.1 mm, two rings further

@@ -54,10 +54,20 @@ import sys
 import time
 
 from matplotlib.path import Path as PolygonPath
+from msg_adapters.bags import organized_clouds
 import numpy as np
+import open3d
 from placing_common.cell import Cell, Container
 from placing_common.resources import share_dir, source_root
 from placing_common.scene import Scene
+from placing_eval.perception.realdata import level_pose, load_pcl_table, load_tum_desk
+from placing_eval.sim.camera import CameraModel
+from placing_eval.sim.ground_truth import load
+from placing_eval.sim.materials import MATERIALS
+from placing_eval.sim.noise import calibrated_config
+from placing_eval.sim.random_scenes import random_scene, scene_cell
+from placing_eval.sim.render import D435Simulator, SceneRenderer
+from placing_eval.sim.truth_builder import compute_ground_truth
 from placing_perception.errors import ConfigError
 from placing_perception.obstacles import points_inside_boxes
 from placing_perception.pipeline import PerceptionConfig, PerceptionPipeline
@@ -211,7 +221,6 @@ def polygon_iou(a, b, cell: float = 0.002, holes_a=(), holes_b=()) -> float:
 
 def bag_clouds(path: str | pathlib.Path, limit: int | None = None):
     """Yield the organized clouds (msg_adapters OrganizedCloud) of a bag, at most limit."""
-    from msg_adapters.bags import organized_clouds
     yield from organized_clouds(path, limit)
 
 
@@ -313,8 +322,6 @@ class _TruthScenes:
 
 
 def _truth_scenes(truth) -> _TruthScenes:
-    import open3d
-    from placing_eval.sim.materials import MATERIALS
 
     full, opaque, blocking = (open3d.t.geometry.RaycastingScene() for _ in range(3))
     full_object, opaque_object, clear = [], [], []
@@ -337,8 +344,6 @@ def _truth_scenes(truth) -> _TruthScenes:
 
 def _cast(scene, origin: np.ndarray, directions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Cast (N, 3) rays from origin; return (N,) t [directions' lengths] and geometry ids."""
-    import open3d
-
     rays = np.hstack([np.broadcast_to(origin, directions.shape), directions]).astype(np.float32)
     result = scene.cast_rays(open3d.core.Tensor(rays))
     return (result['t_hit'].numpy().astype(np.float64),
@@ -658,8 +663,6 @@ def evaluate_bag(bag: str | pathlib.Path, config: PerceptionConfig | None = None
                  evaluation: EvaluationConfig | None = None,
                  frames: int | None = None) -> tuple[SceneScore, object]:
     """Run a bag's frames through a fresh pipeline; score the last; return (score, result)."""
-    from placing_eval.sim.ground_truth import load
-
     config = config if config is not None else PerceptionConfig()
     truth = load(bag)
     pipeline = PerceptionPipeline(config, truth_cell(truth))
@@ -807,8 +810,6 @@ def evaluate_realdata(config: PerceptionConfig | None = None, root=None,
     Kinect's depth steps); the largest region above 0.3 m is reported as the desk, the largest
     below as the floor. PCL: realdata.level_pose (dominant plane = z = 0, normal = up).
     """
-    from placing_eval.perception.realdata import level_pose, load_pcl_table, load_tum_desk
-
     config = config if config is not None else PerceptionConfig()
     rng = rng if rng is not None else np.random.default_rng(0)
     big = Container(inner_size=(20.0, 20.0))
@@ -943,7 +944,6 @@ def main(argv=None) -> int:
     print(EXPECTED_TEXT)
     scores, truths = [], []
     began = time.perf_counter()
-    from placing_eval.sim.ground_truth import load
     for name in args.scenes:
         bag = args.bags / name
         if not (bag / 'metadata.yaml').is_file():
@@ -1080,12 +1080,6 @@ def pool_figures(items) -> dict:
 
 def _random_scene_items(task) -> list:
     """Score one randomized scene at every noise scale: [(scale, figures), ...]."""
-    from placing_eval.sim.camera import CameraModel
-    from placing_eval.sim.noise import calibrated_config
-    from placing_eval.sim.random_scenes import random_scene, scene_cell
-    from placing_eval.sim.render import D435Simulator, SceneRenderer
-    from placing_eval.sim.truth_builder import compute_ground_truth
-
     config, split, index, width, height, scales, frames, seed = task
     scene = random_scene(split, index)
     camera = CameraModel(width, height)
@@ -1145,8 +1139,6 @@ def plane_coverage(result, low: float, high: float, seed: int = 1) -> tuple[floa
 
     The plane: Open3D RANSAC (1 cm) on the frame's points with world z in (low, high) [m].
     """
-    import open3d
-
     points = result.scene.support_points.astype(np.float64)
     chosen = np.flatnonzero((points[:, 2] > low) & (points[:, 2] < high))
     if len(chosen) < 3:
@@ -1162,8 +1154,6 @@ def plane_coverage(result, low: float, high: float, seed: int = 1) -> tuple[floa
 
 def realdata_coverage(config: PerceptionConfig | None = None, root=None) -> dict:
     """Return the PCL table's and the TUM desk top's coverage by one region (plane_coverage)."""
-    from placing_eval.perception.realdata import level_pose, load_pcl_table, load_tum_desk
-
     config = config if config is not None else PerceptionConfig()
     big = Container(inner_size=(20.0, 20.0))
     tum = load_tum_desk(root)

@@ -31,16 +31,34 @@ import json
 import math
 import pathlib
 
-import numpy as np
-from placing_common.cell import Cell, Container
-from placing_common.geometry import Pose
-from placing_perception.decimation import decimate_to_planes
-from placing_perception.hope import grow_regions, HopeResult
-from placing_perception.normals import estimate_noise, estimate_normals, NormalField
-from placing_perception.obstacles import estimate_obstacles, ObstacleMap, region_caps
-from placing_perception.pipeline import PerceptionConfig, PerceptionPipeline
-from placing_perception.regions import describe_regions, refine_labels
-from placing_perception.transform import to_world, WorkingVolumeConfig, WorldCloud
+import matplotlib
+
+matplotlib.use('Agg')
+
+from matplotlib.colors import ListedColormap, LogNorm  # noqa: E402
+from matplotlib.patches import Rectangle  # noqa: E402
+import matplotlib.pyplot as plt  # noqa: E402
+from mpl_toolkits.mplot3d.art3d import Poly3DCollection  # noqa: E402
+import numpy as np  # noqa: E402
+from placing_common.cell import Cell, Container  # noqa: E402
+from placing_common.geometry import Pose  # noqa: E402
+from placing_eval.perception.evaluate import bag_clouds, truth_cell  # noqa: E402
+from placing_eval.sim.camera import CameraModel, parse_resolution  # noqa: E402
+from placing_eval.sim.ground_truth import load  # noqa: E402
+from placing_eval.sim.meshes import box_mesh  # noqa: E402
+from placing_eval.sim.model import Part, SceneModel, SceneObject  # noqa: E402
+from placing_eval.sim.noise import (  # noqa: E402
+    CALIBRATED, calibrated_config, D435NoiseConfig, depth_rms, detrended_residual,
+    MEASURED_D435, MEASURED_LAGS, row_correlation)
+from placing_eval.sim.objects import carton_box  # noqa: E402
+from placing_eval.sim.render import D435Simulator, SceneRenderer  # noqa: E402
+from placing_perception.decimation import decimate_to_planes  # noqa: E402
+from placing_perception.hope import grow_regions, HopeResult  # noqa: E402
+from placing_perception.normals import estimate_noise, estimate_normals, NormalField  # noqa: E402,E501
+from placing_perception.obstacles import estimate_obstacles, ObstacleMap, region_caps  # noqa: E402,E501
+from placing_perception.pipeline import PerceptionConfig, PerceptionPipeline  # noqa: E402
+from placing_perception.regions import describe_regions, refine_labels  # noqa: E402
+from placing_perception.transform import to_world, WorkingVolumeConfig, WorldCloud  # noqa: E402
 
 __all__ = ['StageArrays', 'run_stages', 'plot_extraction', 'plot_obstacles',
            'CalibrationResult', 'tilt_calibration', 'plot_calibration', 'NoiseComparison',
@@ -112,9 +130,6 @@ def run_stages(pipeline: PerceptionPipeline, xyz, valid) -> StageArrays:
 
 
 def _pyplot():
-    import matplotlib
-    matplotlib.use('Agg')
-    import matplotlib.pyplot as plt
     return plt
 
 
@@ -134,7 +149,6 @@ def _frame_panel(ax, container: Container, title: str) -> None:
 def plot_extraction(stages: StageArrays, path: str | pathlib.Path, title: str = '') -> None:
     """Write the four-panel plane-extraction figure (chapter-4 tables) as a PNG."""
     plt = _pyplot()
-    from matplotlib.colors import ListedColormap
 
     cloud, normals, hope = stages.cloud, stages.normals, stages.hope
     mask = cloud.mask
@@ -215,8 +229,6 @@ def _box_faces(center: np.ndarray, size: np.ndarray) -> list:
 def plot_obstacles(stages: StageArrays, path: str | pathlib.Path, title: str = '') -> None:
     """Write the obstacle figure (cuboids over the cloud; container in grey) as a PNG."""
     plt = _pyplot()
-    from matplotlib.patches import Rectangle
-    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
     cloud, obstacles = stages.cloud, stages.obstacles
     x, y, z = (cloud.planes[i][cloud.mask] for i in range(3))
@@ -270,9 +282,6 @@ def plot_obstacles(stages: StageArrays, path: str | pathlib.Path, title: str = '
 def figures_from_bag(bag: str | pathlib.Path, frame: int, out: str | pathlib.Path,
                      config: PerceptionConfig | None = None) -> tuple[pathlib.Path, ...]:
     """Draw frame number frame of a bag (frames before it warm the temporal filter)."""
-    from placing_eval.perception.evaluate import bag_clouds, truth_cell
-    from placing_eval.sim.ground_truth import load
-
     bag = pathlib.Path(bag)
     out = pathlib.Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -327,12 +336,6 @@ def tilt_calibration(depth: float, width: int = 1280, height: int = 720, frames:
     down from z = depth. Each frame goes through the pipeline's decimation, temporal filter,
     transform and normals (config: PerceptionConfig, defaults if None).
     """
-    from placing_eval.sim.camera import CameraModel
-    from placing_eval.sim.meshes import box_mesh
-    from placing_eval.sim.model import Part, SceneModel, SceneObject
-    from placing_eval.sim.noise import D435NoiseConfig, depth_rms
-    from placing_eval.sim.render import D435Simulator, SceneRenderer
-
     config = config if config is not None else PerceptionConfig()
     rng = rng if rng is not None else np.random.default_rng(0)
     vertices, triangles = box_mesh((6.0, 6.0, 0.05))
@@ -372,7 +375,6 @@ def tilt_calibration(depth: float, width: int = 1280, height: int = 720, frames:
 def plot_calibration(results, path: str | pathlib.Path, theta_max: float) -> None:
     """Write figure 3.10 (tilt histogram and x, y components per depth) as a PNG."""
     plt = _pyplot()
-    from matplotlib.colors import LogNorm
 
     fig, axes = plt.subplots(len(results), 2, figsize=(12, 4.8 * len(results)), dpi=110,
                              squeeze=False)
@@ -415,7 +417,6 @@ def plot_calibration(results, path: str | pathlib.Path, theta_max: float) -> Non
 
 
 def _calibration(args) -> int:
-    from placing_eval.sim.camera import parse_resolution
 
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -472,14 +473,6 @@ class NoiseComparison:
 
 def noise_comparison(seed: int = 0, noise_scale: float = 1.0) -> list:
     """Render a flat floor per real capture with the calibrated model; return NoiseComparisons."""
-    from placing_eval.sim.camera import CameraModel
-    from placing_eval.sim.model import Part, SceneModel, SceneObject
-    from placing_eval.sim.noise import (calibrated_config, D435NoiseConfig, depth_rms,
-                                        detrended_residual, MEASURED_D435, MEASURED_LAGS,
-                                        row_correlation)
-    from placing_eval.sim.objects import carton_box
-    from placing_eval.sim.render import D435Simulator, SceneRenderer
-
     rng = np.random.default_rng(seed)
     down = Pose([0.0, 0.0, 0.0], [0.7071067811865476, 0.7071067811865476, 0.0, 0.0])
     plate = carton_box((8.0, 8.0, 0.05)).parts[0]
@@ -506,8 +499,6 @@ def noise_comparison(seed: int = 0, noise_scale: float = 1.0) -> list:
 
 def plot_noise(comparisons, path: str | pathlib.Path) -> None:
     """Draw model against measurement: RMS over depth and row correlation over lag."""
-    from placing_eval.sim.noise import CALIBRATED, depth_rms, MEASURED_LAGS
-
     plt = _pyplot()
     fig, (left, right) = plt.subplots(1, 2, figsize=(11, 4.2))
     depths = np.linspace(0.3, 1.2, 50)

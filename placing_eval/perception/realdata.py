@@ -23,6 +23,7 @@ import math
 import pathlib
 
 import numpy as np
+import open3d
 from placing_common.geometry import Pose
 from placing_common.resources import share_dir, source_root
 from placing_perception.errors import PerceptionError
@@ -104,8 +105,6 @@ def _root(root) -> pathlib.Path:
 
 def load_tum_desk(root: str | pathlib.Path | None = None) -> RealFrame:
     """Read the TUM fr1 desk depth frame from root (default REALDATA_DIR)."""
-    import open3d
-
     path = _root(root) / TUM_DEPTH_FILE
     if not path.is_file():
         raise PerceptionError(f'no TUM depth image at {path}')
@@ -143,8 +142,6 @@ def read_organized_pcd(path: str | pathlib.Path) -> tuple[np.ndarray, np.ndarray
     Return (H, W, 3) float32 xyz with NaN points set to 0, (H, W) bool valid and
     (H, W, 3) uint8 rgb (zeros when the file has no colour).
     """
-    import open3d
-
     path = pathlib.Path(path)
     if not path.is_file():
         raise PerceptionError(f'no PCD file at {path}')
@@ -189,8 +186,6 @@ def level_pose(xyz: np.ndarray, valid: np.ndarray, rng: np.random.Generator,
     projected onto the plane; the camera is at (0, 0, its distance to the plane).
     Return the pose, the (3,) unit normal in the optical frame and the inlier share.
     """
-    import open3d
-
     points = np.asarray(xyz, np.float64)[np.asarray(valid, bool)]
     if len(points) < 3:
         raise PerceptionError('fewer than 3 valid points: no plane')

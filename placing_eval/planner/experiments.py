@@ -26,10 +26,9 @@ import pathlib
 from msg_adapters.bags import organized_clouds
 import numpy as np
 from placing_common.cell import load_cell
-from placing_common.resources import bags_dir
+from placing_common.resources import bags_dir, config_file
 from placing_eval.sim.ground_truth import load
 from placing_perception.pipeline import PerceptionConfig, PerceptionPipeline
-from placing_planner.planner import DEFAULT_PLANNER_FILE
 from scipy.spatial import ConvexHull
 from shapely.geometry import Polygon
 from shapely.geometry.polygon import orient
@@ -295,14 +294,15 @@ def spans_stacks(footprint: np.ndarray, stacks: dict, min_area: float = _OVERLAP
 
 
 def rollout_planner_file(path: pathlib.Path, rollouts: int,
-                         source: pathlib.Path = DEFAULT_PLANNER_FILE) -> pathlib.Path:
+                         source: pathlib.Path | None = None) -> pathlib.Path:
     """
     Write a copy of a planner file in rollout mode (rollout_budget = rollouts) to path.
 
-    The search then checks that many placements whatever the machine's load, so the same seed,
-    scene and request give the same placements (demo, end-to-end test). Returns path.
+    source: the planner file to copy (None: the package's config/planner.yaml). The search
+    then checks that many placements whatever the machine's load, so the same seed, scene and
+    request give the same placements (demo, end-to-end test). Returns path.
     """
-    with open(source, encoding='utf-8') as stream:
+    with open(source or config_file('planner.yaml'), encoding='utf-8') as stream:
         settings = yaml.safe_load(stream)
     settings['planner']['rollout_budget'] = int(rollouts)
     path = pathlib.Path(path)

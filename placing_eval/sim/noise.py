@@ -31,7 +31,7 @@ import functools
 
 import numpy as np
 from placing_eval.sim.errors import SimConfigError
-from scipy.ndimage import gaussian_filter, gaussian_filter1d
+from scipy.ndimage import gaussian_filter, gaussian_filter1d, uniform_filter
 
 
 __all__ = ['D435NoiseConfig', 'depth_rms', 'min_depth', 'smooth_field', 'mixed_field',
@@ -240,8 +240,6 @@ def detrended_residual(error: np.ndarray, valid: np.ndarray, size: int = DETREND
     error: (H, W) depth error of a flat surface [m] (its plane already removed); pixels within
     size // 2 of an invalid pixel or the border are nan (the measurement eroded the plane too).
     """
-    from scipy.ndimage import uniform_filter
-
     valid = np.asarray(valid, bool) & np.isfinite(error)
     filled = np.where(valid, error, 0.0)
     mean = uniform_filter(filled, size, mode='constant')

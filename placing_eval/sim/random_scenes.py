@@ -41,7 +41,9 @@ from placing_eval.sim.model import Part, SceneModel, SceneObject, SurfaceSpec
 from placing_eval.sim.noise import D435NoiseConfig
 from placing_eval.sim.objects import (ball, carton_box, circle, container_parts, LocalSurface,
                                       ObjectDesign, pet_food_bag, rectangle)
+from placing_eval.sim.render import D435Simulator, SceneRenderer
 from placing_eval.sim.scenes import convex_overlap, footprint
+from placing_eval.sim.truth_builder import compute_ground_truth
 from scipy.spatial.transform import Rotation
 
 __all__ = ['RandomScene', 'SPLIT_SEEDS', 'SPLIT_SIZE', 'MUST_NOT_KINDS', 'random_scene',
@@ -256,9 +258,6 @@ def render_sequence(scene: RandomScene, camera: CameraModel, noise: D435NoiseCon
 
     seed draws the sensor noise (with the scene's seed), frames: how many.
     """
-    from placing_eval.sim.render import D435Simulator, SceneRenderer
-    from placing_eval.sim.truth_builder import compute_ground_truth
-
     renderer = SceneRenderer(scene.model, camera, scene.camera_pose, noise)
     simulator = D435Simulator(renderer, np.random.default_rng([int(seed), scene.seed]))
     out = [simulator.next_frame() for _ in range(int(frames))]

@@ -19,6 +19,7 @@ from placing_eval.sim.materials import MATERIALS
 from placing_eval.sim.model import SceneModel
 from placing_eval.sim.render import SceneRenderer
 from placing_eval.sim.scenes import convex_overlap, footprint
+from shapely.geometry import Polygon
 
 
 __all__ = ['compute_ground_truth', 'sample_exposed']
@@ -37,8 +38,7 @@ def sample_exposed(surface: SupportSurface, step: float) -> np.ndarray:
 
 
 def _polygon_area(polygon: np.ndarray) -> float:
-    x, y = polygon[:, 0], polygon[:, 1]
-    return 0.5 * abs(float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y)))
+    return float(Polygon(polygon).area)
 
 
 def _cast(scene, origins: np.ndarray, directions: np.ndarray):

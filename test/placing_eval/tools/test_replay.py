@@ -23,7 +23,5 @@ def test_looped_replay_never_goes_backwards(replay):
     assert replay['exit_codes'] == {'perception_node': 0, 'bag_player': 0}, replay
 
 
-@pytest.mark.xfail(strict=True, reason='the can lids of semi_filled flicker around the region '
-                   'size limits: 10 to 15 regions from frame to frame (issue 12)')
 def test_region_count_is_steady_after_the_warm_up(replay):
     assert replay['region_count_jump_max'] <= 1, replay
