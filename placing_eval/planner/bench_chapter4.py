@@ -40,13 +40,13 @@ import time
 import warnings
 
 import numpy as np
-from placing_common.cell import load_cell
+from placing_common.cell import DEFAULT_CELL_FILE, load_cell
 from placing_common.place import PlaceRequest, PlaceStatus
 from placing_eval.planner import experiments as ex
 from placing_eval.planner.baselines import fine_searcher, random_searcher
 from placing_planner.object_model import top_grasp
 from placing_planner.placement import PlacementProblem
-from placing_planner.planner import load_planner_config, PlacementPlanner
+from placing_planner.planner import DEFAULT_PLANNER_FILE, load_planner_config, PlacementPlanner
 from placing_planner.timing import limit_violations
 
 __all__ = ['main', 'run_pair', 'TARGETS', 'WITHIN']
@@ -250,11 +250,16 @@ def main(argv=None) -> int:
                         help='recompute the fine references (cached under out/bench_cache)')
     parser.add_argument('--proposed', action='store_true',
                         help='apply the proposed parameter changes (experiments.PROPOSED)')
+    parser.add_argument('--cell-file', default=None,
+                        help='cell file (default: config/cell.yaml; config/cell_panda.yaml '
+                        'with --planner-file config/planner_panda.yaml for the Panda cell)')
+    parser.add_argument('--planner-file', default=None,
+                        help='planner file of the cell (default: config/planner.yaml)')
     args = parser.parse_args(argv)
     warnings.filterwarnings('ignore', category=DeprecationWarning)
     entries = ex.select(args.pairs)
-    cell = load_cell()
-    config = load_planner_config()
+    cell = load_cell(args.cell_file or DEFAULT_CELL_FILE)
+    config = load_planner_config(args.planner_file or DEFAULT_PLANNER_FILE)
     perception = None
     if args.proposed:
         config, perception = ex.proposed_planner(config), ex.proposed_perception()
