@@ -78,8 +78,9 @@ def _parser() -> argparse.ArgumentParser:
                         help='planning budget [s]; with --rollouts the search stops after that '
                         'many placements, so this only bounds a slow machine')
     parser.add_argument('--rollouts', type=int, default=500,
-                        help="the planner's rollout mode: placements checked (the same answer "
-                        'whatever the load); 0 = deadline mode, the search uses the budget')
+                        help="the planner's rollout mode: placements checked (a search that "
+                        "does not depend on the machine's speed); 0 = deadline mode, the "
+                        'search uses the budget')
     parser.add_argument('--candidates', type=int, default=3, help='ranked candidates wanted')
     parser.add_argument('--out', default='', help='folder for pictures and logs '
                         '(default: out/demo/<bag>_<object>)')
