@@ -116,12 +116,19 @@ def test_installed_nodes_perceive_a_replayed_bag_and_answer_a_place_call(
         assert client.service_is_ready(), 'no place service: ' + _read(logs['planner_node'])
         assert len(scenes[-1].regions) >= 5
         model = load_catalog()['small_box']
-        future = client.call_async(request_to_msg(PlaceRequest(
-            object_name='small_box', grasp=top_grasp(model), time_budget=5.0)))
+        request = request_to_msg(PlaceRequest(object_name='small_box', grasp=top_grasp(model),
+                                              time_budget=5.0))
         deadline = time.monotonic() + 60.0
-        while not future.done() and time.monotonic() < deadline:
-            executor.spin_once(timeout_sec=0.05)
-        result = msg_to_result(future.result())
+        while True:  # planner_node may get the latched scene a moment after this node
+            future = client.call_async(request)
+            while not future.done() and time.monotonic() < deadline:
+                executor.spin_once(timeout_sec=0.05)
+            result = msg_to_result(future.result())
+            if result.status is not PlaceStatus.NO_SCENE or time.monotonic() > deadline:
+                break
+            end = time.monotonic() + 0.5
+            while time.monotonic() < end:
+                executor.spin_once(timeout_sec=0.05)
         assert result.status is PlaceStatus.SUCCESS, result.reason
         # The task executive's call of the README, through the installed place_client.
         called = subprocess.run([str(lib / 'place_client'), '--object', 'small_box',
