@@ -245,16 +245,9 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
     parser.add_argument('--seeds', type=int, default=5, help='runs per pair')
     parser.add_argument('--budget', type=float, default=1.0, help='time budget per call [s]')
-    parser.add_argument('--pairs', default='', help="comma-separated '<scene>/<object>'")
     parser.add_argument('--no-cache', action='store_true',
                         help='recompute the fine references (cached under out/bench_cache)')
-    parser.add_argument('--proposed', action='store_true',
-                        help='apply the proposed parameter changes (experiments.PROPOSED)')
-    parser.add_argument('--cell-file', default=None,
-                        help='cell file (default: config/cell.yaml; config/cell_panda.yaml '
-                        'with --planner-file config/planner_panda.yaml for the Panda cell)')
-    parser.add_argument('--planner-file', default=None,
-                        help='planner file of the cell (default: config/planner.yaml)')
+    ex.add_experiment_arguments(parser)
     args = parser.parse_args(argv)
     warnings.filterwarnings('ignore', category=DeprecationWarning)
     entries = ex.select(args.pairs)

@@ -308,3 +308,15 @@ def rollout_planner_file(path: pathlib.Path, rollouts: int,
     path = pathlib.Path(path)
     path.write_text(yaml.safe_dump(settings, sort_keys=False), encoding='utf-8')
     return path
+
+
+def add_experiment_arguments(parser) -> None:
+    """Add --pairs, --proposed, --cell-file and --planner-file to an argparse parser."""
+    parser.add_argument('--pairs', default='', help="comma-separated '<scene>/<object>'")
+    parser.add_argument('--proposed', action='store_true',
+                        help='apply the proposed parameter changes (experiments.PROPOSED)')
+    parser.add_argument('--cell-file', default=None,
+                        help='cell file (default: config/cell.yaml; config/cell_panda.yaml '
+                        'with --planner-file config/planner_panda.yaml for the Panda cell)')
+    parser.add_argument('--planner-file', default=None,
+                        help='planner file of the cell (default: config/planner.yaml)')

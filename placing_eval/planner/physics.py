@@ -714,14 +714,7 @@ def main(argv=None) -> int:
     parser.add_argument('--seeds', type=int, default=3, help='planner runs per pair')
     parser.add_argument('--budget', type=float, default=1.0, help='time budget per call [s]')
     parser.add_argument('--candidates', type=int, default=5, help='placements per call')
-    parser.add_argument('--pairs', default='', help="comma-separated '<scene>/<object>'")
-    parser.add_argument('--proposed', action='store_true',
-                        help='apply the proposed parameter changes (experiments.PROPOSED)')
-    parser.add_argument('--cell-file', default=None,
-                        help='cell file (default: config/cell.yaml; config/cell_panda.yaml '
-                        'with --planner-file config/planner_panda.yaml for the Panda cell)')
-    parser.add_argument('--planner-file', default=None,
-                        help='planner file of the cell (default: config/planner.yaml)')
+    ex.add_experiment_arguments(parser)
     args = parser.parse_args(argv)
     warnings.filterwarnings('ignore', category=DeprecationWarning)
     entries = ex.select(args.pairs)
