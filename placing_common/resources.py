@@ -17,7 +17,7 @@ import pathlib
 from ament_index_python.packages import get_package_share_directory, PackageNotFoundError
 from placing_common.errors import ResourceError
 
-__all__ = ['PACKAGE', 'share_dir', 'config_file', 'bags_dir', 'source_root']
+__all__ = ['PACKAGE', 'share_dir', 'config_file', 'bags_dir', 'source_root', 'data_root']
 
 PACKAGE = 'placing'
 
@@ -58,3 +58,8 @@ def config_file(name: str) -> pathlib.Path:
 def bags_dir() -> pathlib.Path:
     """Return the folder of the recorded scenes: share/placing/bags (bags/ in a checkout)."""
     return share_dir() / 'bags'
+
+
+def data_root() -> pathlib.Path:
+    """Return the source checkout (its test data, out/) if running from one, else share_dir()."""
+    return source_root() or share_dir()

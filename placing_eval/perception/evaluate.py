@@ -58,7 +58,7 @@ from msg_adapters.bags import organized_clouds
 import numpy as np
 import open3d
 from placing_common.cell import Cell, Container
-from placing_common.resources import share_dir, source_root
+from placing_common.resources import data_root
 from placing_common.scene import Scene
 from placing_eval.perception.realdata import level_pose, load_pcl_table, load_tum_desk
 from placing_eval.sim.camera import CameraModel
@@ -84,7 +84,7 @@ __all__ = ['EvaluationConfig', 'Grid', 'SurfacePiece', 'RegionVerdict', 'SceneSc
            'pool_figures', 'evaluate_random', 'plane_coverage', 'realdata_coverage',
            'thesis_strict', 'JSON_KEYS', 'FREE_HEIGHT']
 
-REPO_ROOT = source_root() or share_dir()
+REPO_ROOT = data_root()
 SCENES = ('toolbox', 'cans', 'pet_food', 'water_bottles', 'boxes', 'semi_filled', 'clutter')
 _NO_REGION_KINDS = ('ball', 'toy_car')
 

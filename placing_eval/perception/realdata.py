@@ -25,7 +25,7 @@ import pathlib
 import numpy as np
 import open3d
 from placing_common.geometry import Pose
-from placing_common.resources import share_dir, source_root
+from placing_common.resources import data_root
 from placing_perception.errors import PerceptionError
 
 __all__ = ['REALDATA_DIR', 'TUM_DEPTH_FILE', 'PCL_TABLE_FILE', 'TUM_DEPTH_SCALE',
@@ -33,7 +33,7 @@ __all__ = ['REALDATA_DIR', 'TUM_DEPTH_FILE', 'PCL_TABLE_FILE', 'TUM_DEPTH_SCALE'
            'depth_to_xyz', 'load_tum_desk', 'load_pcl_table', 'read_organized_pcd',
            'level_pose']
 
-REALDATA_DIR = (source_root() or share_dir()) / 'test' / 'data' / 'realdata'
+REALDATA_DIR = data_root() / 'test' / 'data' / 'realdata'
 TUM_DEPTH_FILE = 'tum_fr1_desk/depth_1305031459.274941.png'
 PCL_TABLE_FILE = 'pcl_table_scene_mug_stereo/table_scene_mug_stereo_textured.pcd'
 TUM_DEPTH_SCALE = 5000.0  # [depth units per m] of the TUM RGB-D benchmark

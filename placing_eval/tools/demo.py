@@ -24,7 +24,7 @@ from msg_adapters.bags import BagSource
 from msg_adapters.factories import stamp_to_ns
 from msg_adapters.scene import msg_to_scene
 from placing_common.cell import load_cell
-from placing_common.resources import share_dir, source_root
+from placing_common.resources import data_root
 from placing_eval.planner.experiments import rollout_planner_file
 from placing_eval.tools.figures import write_all
 from placing_interfaces.msg import Scene
@@ -35,7 +35,7 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 __all__ = ['main']
 
-REPO = source_root() or share_dir()
+REPO = data_root()
 CAMERA_TOPIC = '/camera/camera/depth/color/points'
 
 

@@ -26,7 +26,7 @@ import time
 
 from msg_adapters.bags import raw_clouds
 from msg_adapters.cdr import with_header_stamp
-from placing_common.resources import share_dir, source_root
+from placing_common.resources import data_root
 from placing_interfaces.msg import Scene
 from placing_tools.place_client import PlaceClient
 import rclpy
@@ -35,7 +35,7 @@ from sensor_msgs.msg import PointCloud2
 
 __all__ = ['main', 'run_soak', 'rss_mib']
 
-REPO = source_root() or share_dir()
+REPO = data_root()
 TOPIC = '/camera/camera/depth/color/points'
 
 

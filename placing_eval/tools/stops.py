@@ -25,7 +25,7 @@ import time
 
 from placing_common.resources import bags_dir
 
-__all__ = ['READY', 'start_and_stop', 'main']
+__all__ = ['READY', 'process_env', 'start_and_stop', 'main']
 
 READY = {  # what each executable logs once it runs
     'placing_perception.node': 'scene 1:',
@@ -35,7 +35,8 @@ READY = {  # what each executable logs once it runs
 STOP_LIMIT = 2.0  # [s]
 
 
-def _env(domain: int) -> dict:
+def process_env(domain: int) -> dict:
+    """Return the environment of a started executable: its own domain, localhost only."""
     return dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
                 PYTHONUNBUFFERED='1')
 
@@ -56,7 +57,7 @@ def start_and_stop(module: str, signals: tuple, domain: int, arguments: list = (
     ready = ready or READY[module]
     process = subprocess.Popen([sys.executable, '-m', module, *arguments],
                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                               env=_env(domain))
+                               env=process_env(domain))
     output: list[str] = []
     deadline = time.monotonic() + timeout
     os.set_blocking(process.stdout.fileno(), False)
@@ -96,7 +97,7 @@ def run(count: int, bag: pathlib.Path, domain: int) -> dict:
     figures = {}
     feeder = subprocess.Popen([sys.executable, '-m', 'placing_tools.bag_player',
                                *_player_arguments(bag)], stdout=subprocess.DEVNULL,
-                              stderr=subprocess.DEVNULL, env=_env(domain + 1))
+                              stderr=subprocess.DEVNULL, env=process_env(domain + 1))
     try:
         for module in READY:
             arguments = _player_arguments(bag) if module == 'placing_tools.bag_player' else []

@@ -4,7 +4,6 @@
 
 from __future__ import annotations
 
-import os
 import pathlib
 import signal
 import subprocess
@@ -12,7 +11,7 @@ import sys
 import time
 
 from placing_eval.sim.bag_io import write_bag
-from placing_eval.tools.stops import READY, start_and_stop
+from placing_eval.tools.stops import process_env, READY, start_and_stop
 import pytest
 
 pytestmark = pytest.mark.ros
@@ -23,10 +22,6 @@ PLAYER = ['--ros-args', '-p', f'bag:={BAG}', '-p', 'loop:=true', '-p',
           'wait_for_subscribers:=0.0']
 WAYS = {'SIGINT': (signal.SIGINT,), 'SIGTERM': (signal.SIGTERM,),
         'SIGINT twice': (signal.SIGINT, signal.SIGINT)}
-
-
-def _env(domain: int) -> dict:
-    return dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
 
 
 def _check(code, output, seconds):
@@ -46,7 +41,7 @@ def test_a_signal_stops_the_executable_cleanly(module, way, ros_domain):
 def test_perception_node_stops_cleanly_while_clouds_arrive(way, ros_domain):
     player = subprocess.Popen([sys.executable, '-m', 'placing_tools.bag_player', *PLAYER],
                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                              env=_env(ros_domain))
+                              env=process_env(ros_domain))
     try:
         time.sleep(1.0)
         code, output, seconds = start_and_stop('placing_perception.node', WAYS[way],
@@ -62,7 +57,7 @@ def test_perception_node_stops_cleanly_while_clouds_arrive(way, ros_domain):
 def _player(arguments: list, domain: int) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, '-m', 'placing_tools.bag_player', '--ros-args',
                            *arguments], capture_output=True, text=True, timeout=60,
-                          env=_env(domain))
+                          env=process_env(domain))
 
 
 def test_bag_player_fails_loudly_on_a_bag_it_cannot_play(tmp_path, ros_domain):
@@ -87,7 +82,7 @@ def test_a_node_refuses_a_cell_file_with_a_typo(tmp_path, ros_domain):
     for module in ('placing_perception.node', 'placing_planner.node'):
         result = subprocess.run([sys.executable, '-m', module, '--ros-args', '-p',
                                  f'cell_file:={cell}'], capture_output=True, text=True,
-                                timeout=120, env=_env(ros_domain))
+                                timeout=120, env=process_env(ros_domain))
         assert result.returncode == 1, (module, result.stdout, result.stderr)
         assert "unknown key ['postion'] in 'camera'" in result.stderr, result.stderr
         assert 'Traceback' not in result.stderr + result.stdout
