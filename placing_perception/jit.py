@@ -1,0 +1,21 @@
+# Copyright 2026 The placing authors.
+# Licensed under the Apache License, Version 2.0.
+"""
+The one compiler setting for perception's compiled kernels (numba).
+
+Every kernel is compiled with `kernel`: nopython mode, the GIL released (the node's other
+callbacks keep running), and cached on disk, so a restarted node loads machine code instead of
+compiling it. numba keeps the cache beside the module when that folder is writable, else in the
+user's cache folder; the environment variable NUMBA_CACHE_DIR moves it.
+"""
+
+from __future__ import annotations
+
+import numba
+
+__all__ = ['kernel']
+
+
+def kernel(function):
+    """Compile `function` as a perception kernel (see the module docstring)."""
+    return numba.njit(cache=True, nogil=True)(function)
