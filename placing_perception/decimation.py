@@ -21,6 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from placing_perception.errors import ConfigError
+from placing_perception.jit import kernel
 from placing_perception.validation import (check_int, organized_depth, organized_mask,
                                            organized_xyz)
 
@@ -129,12 +130,31 @@ def decimate_to_planes(xyz, valid, config: DecimationConfig | None = None
     xyz = organized_xyz(xyz)
     if config.method == 'subsample' or config.factor == 1:
         d = config.factor
-        planes = np.ascontiguousarray(xyz[::d, ::d].transpose(2, 0, 1))
-        z = planes[2]
-        small_valid = np.isfinite(z)
-        small_valid &= z > 0
-        if valid is not None:
-            small_valid &= organized_mask(valid, xyz.shape[:2])[::d, ::d]
+        shape = (-(-xyz.shape[0] // d), -(-xyz.shape[1] // d))
+        planes = np.empty((3,) + shape, np.float32)
+        small_valid = np.empty(shape, bool)
+        given = (organized_mask(valid, xyz.shape[:2]) if valid is not None
+                 else np.ones((1, 1), bool))
+        _subsample_planes(xyz, given, valid is not None, d, planes, small_valid)
         return planes, small_valid
     small, small_valid = decimate_xyz(xyz, valid, config)
     return np.ascontiguousarray(small.transpose(2, 0, 1)), small_valid
+
+
+@kernel
+def _subsample_planes(xyz, given, use_given, d, planes, valid):
+    """
+    Every d-th pixel of every d-th row of (H, W, 3) xyz into (3, h, w) planes, in one pass.
+
+    valid: (h, w) finite z > 0, and given (H, W) when use_given.
+    """
+    height, width = valid.shape
+    for i in range(height):
+        for j in range(width):
+            for c in range(3):
+                planes[c, i, j] = xyz[i * d, j * d, c]
+            z = planes[2, i, j]
+            ok = np.isfinite(z) and z > 0
+            if use_given:
+                ok = ok and given[i * d, j * d]
+            valid[i, j] = ok

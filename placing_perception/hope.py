@@ -32,15 +32,11 @@ import math
 
 import numpy as np
 from placing_perception.errors import ConfigError, InputShapeError
+from placing_perception.jit import kernel
 from placing_perception.normals import NoiseEstimate, NormalField
 from placing_perception.validation import check_int, check_number, organized_planes
-from scipy import ndimage
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
 
 __all__ = ['HopeConfig', 'HopeResult', 'grow_regions', 'adaptive_gates']
-
-_CROSS = np.array([[0, 1, 0], [1, 1, 1], [0, 1, 0]], bool)
 
 
 @dataclass(frozen=True)
@@ -115,39 +111,6 @@ class HopeResult:
         return len(self.sizes) - 1
 
 
-def _components_4(horizontal: np.ndarray, join_u: np.ndarray, join_v: np.ndarray) -> np.ndarray:
-    height, width = horizontal.shape
-    grid = np.zeros((2 * height - 1, 2 * width - 1), bool)
-    grid[::2, ::2] = horizontal
-    grid[::2, 1::2] = join_u
-    grid[1::2, ::2] = join_v
-    labels, _ = ndimage.label(grid, structure=_CROSS)
-    return labels[::2, ::2]
-
-
-def _components_8(horizontal: np.ndarray, z: np.ndarray, dz_max: np.float32,
-                  join_u: np.ndarray, join_v: np.ndarray) -> np.ndarray:
-    height, width = horizontal.shape
-    index = np.arange(height * width).reshape(height, width)
-    join_d = horizontal[:-1, :-1] & horizontal[1:, 1:]
-    join_d &= np.abs(z[1:, 1:] - z[:-1, :-1]) < dz_max
-    join_a = horizontal[:-1, 1:] & horizontal[1:, :-1]
-    join_a &= np.abs(z[1:, :-1] - z[:-1, 1:]) < dz_max
-    heads = np.concatenate([index[:, :-1][join_u], index[:-1][join_v],
-                            index[:-1, :-1][join_d], index[:-1, 1:][join_a]])
-    tails = np.concatenate([index[:, 1:][join_u], index[1:][join_v],
-                            index[1:, 1:][join_d], index[1:, :-1][join_a]])
-    graph = coo_matrix((np.ones(len(heads), np.int8), (heads, tails)),
-                       shape=(height * width, height * width)).tocsr()
-    _, component = connected_components(graph, directed=False)
-    labels = np.zeros(height * width, np.int64)
-    flat = horizontal.ravel()
-    # renumber the components that hold horizontal points as 1..n
-    _, inverse = np.unique(component[flat], return_inverse=True)
-    labels[flat] = inverse + 1
-    return labels.reshape(height, width)
-
-
 def adaptive_gates(depth, radius, noise: NoiseEstimate, config: HopeConfig
                    ) -> tuple[np.ndarray, np.ndarray]:
     """
@@ -161,55 +124,16 @@ def adaptive_gates(depth, radius, noise: NoiseEstimate, config: HopeConfig
     theta_cap (dz_cap). Noise in z^2 and a window radius in z keep them nearly constant with
     depth; they grow with the noise.
     """
-    depth = np.asarray(depth, np.float32)
-    spread = noise.diff_rms(depth)
-    width = 2.0 * radius.astype(np.float32) + 1.0
-    tilt = spread / np.maximum(depth * np.float32(max(noise.pitch, 1e-6)), np.float32(1e-6))
-    tilt /= width * np.sqrt(width)
-    theta = np.clip(np.float32(config.theta_sigmas) * tilt, config.theta_max,
-                    max(config.theta_cap, config.theta_max))
-    dz = np.clip(np.float32(config.dz_sigmas) * spread, config.dz_max,
-                 max(config.dz_cap, config.dz_max))
-    return np.cos(theta).astype(np.float32), dz.astype(np.float32)
-
-
-def _attach(labels, z, has_normal, valid, dz_gate, steps: int):
-    """
-    Let valid points without a normal take a 4-neighbour's label (see attach_steps).
-
-    Points beside a height step larger than the gate (a depth edge, a gap between two boxes)
-    are not attached; the others are (no normal next to a hole or the border, or a normal
-    that noise tilted past the gate): a region grows by up to steps pixels over level ground,
-    and the plane-residual trim of refine_labels removes what does not fit its plane.
-    """
-    labels = labels.astype(np.int32, copy=True)
-    free = valid & ~has_normal
-    step = np.zeros(valid.shape, bool)
-    for axis in (0, 1):
-        a = [slice(None), slice(None)]
-        b = [slice(None), slice(None)]
-        a[axis], b[axis] = slice(None, -1), slice(1, None)
-        both = valid[tuple(a)] & valid[tuple(b)]
-        gate = np.maximum(dz_gate[tuple(a)], dz_gate[tuple(b)])
-        jump = both & (np.abs(z[tuple(a)] - z[tuple(b)]) >= gate)
-        step[tuple(a)] |= jump
-        step[tuple(b)] |= jump
-    free &= ~step
-    for _ in range(steps):
-        taken = np.zeros_like(labels)
-        for axis, shift in ((0, 1), (0, -1), (1, 1), (1, -1)):
-            other = np.roll(labels, shift, axis=axis)
-            other_z = np.roll(z, shift, axis=axis)
-            edge = [slice(None), slice(None)]
-            edge[axis] = 0 if shift == 1 else -1
-            other[tuple(edge)] = 0
-            ok = free & (labels == 0) & (taken == 0) & (other > 0)
-            ok &= np.abs(z - other_z) < dz_gate
-            taken[ok] = other[ok]
-        if not taken.any():
-            break
-        labels += taken
-    return labels
+    depth = np.ascontiguousarray(depth, np.float32)
+    theta = np.empty(depth.shape, np.float32)
+    dz = np.empty(depth.shape, np.float32)
+    _gate_angles(depth, np.ascontiguousarray(radius, np.uint8), np.float32(noise.diff_per_z2),
+                 np.float32(max(noise.pitch, 1e-6)), np.float32(config.theta_sigmas),
+                 np.float32(config.theta_max), np.float32(max(config.theta_cap, config.theta_max)),
+                 np.float32(config.dz_sigmas), np.float32(config.dz_max),
+                 np.float32(max(config.dz_cap, config.dz_max)), theta, dz)
+    # numpy's float32 cosine, not libm's: the gates stay those of the numpy implementation
+    return np.cos(theta), dz
 
 
 def grow_regions(planes, normals: NormalField, config: HopeConfig | None = None,
@@ -227,34 +151,27 @@ def grow_regions(planes, normals: NormalField, config: HopeConfig | None = None,
     shape = planes.shape[1:]
     if normals.valid.shape != shape:
         raise InputShapeError(f'normals are {normals.valid.shape}, points {shape}')
-    z = planes[2]
-    if noise is not None and depth is not None and noise.diff_per_z2 > 0:
+    z = np.ascontiguousarray(planes[2])
+    adaptive = noise is not None and depth is not None and noise.diff_per_z2 > 0
+    if adaptive:
         cos_gate, dz_gate = adaptive_gates(depth, normals.radius, noise, config)
         horizontal = normals.normals[2] >= cos_gate
-        dz_u = np.maximum(dz_gate[:, 1:], dz_gate[:, :-1])
-        dz_v = np.maximum(dz_gate[1:], dz_gate[:-1])
         dz_max = np.float32(float(dz_gate.max()))
     else:
         horizontal = normals.normals[2] >= np.float32(math.cos(config.theta_max))
-        dz_u = dz_v = dz_max = np.float32(config.dz_max)
+        dz_gate = np.full(shape, np.float32(config.dz_max))
+        dz_max = np.float32(config.dz_max)
     horizontal &= normals.valid
     if not horizontal.any():
         return HopeResult(np.zeros(shape, np.int32), np.zeros(1, np.int64), horizontal)
-    join_u = horizontal[:, :-1] & horizontal[:, 1:]
-    join_u &= np.abs(z[:, 1:] - z[:, :-1]) < dz_u
-    join_v = horizontal[:-1] & horizontal[1:]
-    join_v &= np.abs(z[1:] - z[:-1]) < dz_v
-    if config.connectivity == 4:
-        labels = _components_4(horizontal, join_u, join_v)
-    else:
-        labels = _components_8(horizontal, z, dz_max, join_u, join_v)
+    labels = np.empty(shape, np.int32)
+    own = _label_components(horizontal, z, dz_gate, dz_max, config.connectivity == 8, labels)
     # min_points counts the points that passed the normal test, not the attached ones
-    own = np.bincount(labels.ravel())
-    own[0] = 0
-    if noise is not None and depth is not None and noise.diff_per_z2 > 0:
+    if adaptive:
         valid = (np.asarray(mask, bool) if mask is not None
                  else np.isfinite(z) & (np.asarray(depth) > 0))
-        labels = _attach(labels, z, normals.valid, valid, dz_gate, config.attach_steps)
+        _attach(labels, z, np.ascontiguousarray(normals.valid), np.ascontiguousarray(valid),
+                dz_gate, config.attach_steps)
     sizes = np.bincount(labels.ravel(), minlength=len(own))
     sizes[0] = 0
     keep = own >= config.min_points
@@ -262,3 +179,172 @@ def grow_regions(planes, normals: NormalField, config: HopeConfig | None = None,
     renumber[keep] = np.arange(1, int(keep.sum()) + 1, dtype=np.int32)
     labels = renumber[labels]
     return HopeResult(labels, np.concatenate([[0], sizes[keep]]).astype(np.int64), horizontal)
+
+
+@kernel
+def _gate_angles(depth, radius, diff_per_z2, pitch, theta_sigmas, theta_low, theta_high,
+                 dz_sigmas, dz_low, dz_high, theta, dz):
+    """Write the (H, W) normal gate angle [rad] and height gate [m] (see adaptive_gates)."""
+    height, width = depth.shape
+    for i in range(height):
+        for j in range(width):
+            z = depth[i, j]
+            spread = diff_per_z2 * z * z
+            window = np.float32(2) * np.float32(radius[i, j]) + np.float32(1)
+            tilt = spread / max(z * pitch, np.float32(1e-6))
+            tilt /= window * np.sqrt(window)
+            theta[i, j] = min(max(theta_sigmas * tilt, theta_low), theta_high)
+            dz[i, j] = min(max(dz_sigmas * spread, dz_low), dz_high)
+
+
+@kernel
+def _root(parent, node):
+    """Return node's root in the union-find forest, halving the path on the way."""
+    while parent[node] != node:
+        parent[node] = parent[parent[node]]
+        node = parent[node]
+    return node
+
+
+@kernel
+def _join(parent, a, b):
+    """Merge the trees of a and b (the smaller root index becomes the root)."""
+    a, b = _root(parent, a), _root(parent, b)
+    if a < b:
+        parent[b] = a
+    elif b < a:
+        parent[a] = b
+
+
+@kernel
+def _label_components(horizontal, z, dz_gate, dz_max, diagonal, labels):
+    """
+    Label the connected horizontal points 1..n in raster order of their first point.
+
+    Grid neighbours join when both are horizontal and their heights differ by less than the
+    larger of their height gates (diagonal neighbours, when diagonal: less than dz_max).
+    Write (H, W) int32 labels (0 = not horizontal); return the (n + 1,) points per label.
+    """
+    height, width = horizontal.shape
+    parent = np.arange(height * width)
+    for i in range(height):
+        for j in range(width):
+            if not horizontal[i, j]:
+                continue
+            node = i * width + j
+            if j + 1 < width and horizontal[i, j + 1]:
+                if abs(z[i, j + 1] - z[i, j]) < max(dz_gate[i, j + 1], dz_gate[i, j]):
+                    _join(parent, node, node + 1)
+            if i + 1 < height and horizontal[i + 1, j]:
+                if abs(z[i + 1, j] - z[i, j]) < max(dz_gate[i + 1, j], dz_gate[i, j]):
+                    _join(parent, node, node + width)
+            if diagonal and i + 1 < height:
+                if j + 1 < width and horizontal[i + 1, j + 1]:
+                    if abs(z[i + 1, j + 1] - z[i, j]) < dz_max:
+                        _join(parent, node, node + width + 1)
+                if j > 0 and horizontal[i + 1, j - 1]:
+                    if abs(z[i + 1, j - 1] - z[i, j]) < dz_max:
+                        _join(parent, node, node + width - 1)
+    return _number_roots(parent, horizontal, labels)
+
+
+@kernel
+def _number_roots(parent, points, labels):
+    """
+    Label the union-find trees of the points 1..n in raster order of their first point.
+
+    Write (H, W) int32 labels (0 = not a point); return the (n + 1,) points per label.
+    """
+    height, width = points.shape
+    label_of = np.zeros(height * width, np.int32)
+    sizes = np.zeros(height * width + 1, np.int64)
+    count = 0
+    for i in range(height):
+        for j in range(width):
+            labels[i, j] = 0
+            if not points[i, j]:
+                continue
+            root = _root(parent, i * width + j)
+            if label_of[root] == 0:
+                count += 1
+                label_of[root] = count
+            labels[i, j] = label_of[root]
+            sizes[label_of[root]] += 1
+    return sizes[:count + 1].copy()
+
+
+@kernel
+def _join_components(points, join_u, join_v, labels):
+    """_components_4's kernel: join_u (H, W - 1), join_v (H - 1, W) link grid neighbours."""
+    height, width = points.shape
+    parent = np.arange(height * width)
+    for i in range(height):
+        for j in range(width):
+            if j + 1 < width and join_u[i, j]:
+                _join(parent, i * width + j, i * width + j + 1)
+            if i + 1 < height and join_v[i, j]:
+                _join(parent, i * width + j, (i + 1) * width + j)
+    return _number_roots(parent, points, labels)
+
+
+def _components_4(points: np.ndarray, join_u: np.ndarray, join_v: np.ndarray) -> np.ndarray:
+    """
+    Label the 4-connected components of points linked by join_u and join_v.
+
+    points: (H, W) bool; join_u: (H, W - 1) bool, (i, j) linked to (i, j + 1); join_v:
+    (H - 1, W) bool, (i, j) linked to (i + 1, j) (links only between points). Return (H, W)
+    int32 labels 1..n in raster order of each component's first point, 0 elsewhere.
+    """
+    labels = np.empty(points.shape, np.int32)
+    _join_components(np.ascontiguousarray(points, bool), np.ascontiguousarray(join_u, bool),
+                     np.ascontiguousarray(join_v, bool), labels)
+    return labels
+
+
+@kernel
+def _attach(labels, z, has_normal, valid, dz_gate, steps):
+    """
+    Let valid points without a normal take a 4-neighbour's label (see attach_steps), in place.
+
+    Points beside a height step larger than the gate (a depth edge, a gap between two boxes)
+    are not attached; the others are (no normal next to a hole or the border, or a normal
+    that noise tilted past the gate): a region grows by up to steps pixels over level ground,
+    and the plane-residual trim of refine_labels removes what does not fit its plane. Each
+    step looks at the labels of the step before, neighbours in the order above, below, left,
+    right.
+    """
+    height, width = labels.shape
+    free = np.empty((height, width), np.bool_)
+    for i in range(height):
+        for j in range(width):
+            free[i, j] = valid[i, j] and not has_normal[i, j]
+    for i in range(height):
+        for j in range(width):
+            if not valid[i, j]:
+                continue
+            if i + 1 < height and valid[i + 1, j]:
+                if abs(z[i, j] - z[i + 1, j]) >= max(dz_gate[i, j], dz_gate[i + 1, j]):
+                    free[i, j] = free[i + 1, j] = False
+            if j + 1 < width and valid[i, j + 1]:
+                if abs(z[i, j] - z[i, j + 1]) >= max(dz_gate[i, j], dz_gate[i, j + 1]):
+                    free[i, j] = free[i, j + 1] = False
+    before = np.empty((height, width), np.int32)
+    for _ in range(steps):
+        before[:, :] = labels
+        taken = False
+        for i in range(height):
+            for j in range(width):
+                if not free[i, j] or before[i, j] != 0:
+                    continue
+                gate = dz_gate[i, j]
+                for di, dj in ((-1, 0), (1, 0), (0, -1), (0, 1)):
+                    row, col = i + di, j + dj
+                    if row < 0 or row >= height or col < 0 or col >= width:
+                        continue
+                    other = before[row, col]
+                    if other > 0 and abs(z[i, j] - z[row, col]) < gate:
+                        labels[i, j] = other
+                        taken = True
+                        break
+        if not taken:
+            break

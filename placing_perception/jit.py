@@ -17,5 +17,5 @@ __all__ = ['kernel']
 
 
 def kernel(function):
-    """Compile `function` as a perception kernel (see the module docstring)."""
+    """Return `function` compiled with the perception setting (see the module docstring)."""
     return numba.njit(cache=True, nogil=True)(function)

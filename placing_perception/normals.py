@@ -36,6 +36,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from placing_perception.errors import InputShapeError
+from placing_perception.jit import kernel
 from placing_perception.validation import (check_int, check_number, organized_depth,
                                            organized_mask, organized_planes)
 
@@ -129,30 +130,14 @@ def estimate_noise(planes, depth, mask) -> NoiseEstimate:
     median: sensors with coarse depth steps (a Kinect's disparity steps) give dz = 0 for more
     than half of the pairs.
     """
-    planes = np.asarray(planes, np.float32)
-    depth = np.asarray(depth, np.float32)
-    mask = np.asarray(mask, bool)
-    # every other row is plenty (thousands of pairs) and a quarter of the work
-    height, depth, mask, x, y = (a[::2] for a in (planes[2], depth, mask, planes[0], planes[1]))
-    ratios, pitches = [], []
-    for axis in (0, 1):
-        a = [slice(None), slice(None)]
-        b = [slice(None), slice(None)]
-        a[axis], b[axis] = slice(None, -1), slice(1, None)
-        a, b = tuple(a), tuple(b)
-        both = mask[a] & mask[b]
-        mean_depth = (depth[a][both] + depth[b][both]) * np.float32(0.5)
-        safe = np.maximum(mean_depth, np.float32(1e-3))
-        ratios.append(np.abs(height[a][both] - height[b][both]) / (safe * safe))
-        if axis == 1:
-            step = np.abs(x[a][both] - x[b][both]) + np.abs(y[a][both] - y[b][both])
-            pitches.append(step / safe)
-    values = np.concatenate(ratios)
+    planes = np.ascontiguousarray(planes, np.float32)
+    depth = np.ascontiguousarray(depth, np.float32)
+    mask = np.ascontiguousarray(mask, bool)
+    values, pitch = _neighbour_ratios(planes, depth, mask)
     if len(values) < 50:
         return NoiseEstimate(0.0, int(len(values)), 0.0)
     k = int(_TRIMMED_SHARE * (len(values) - 1))
     kept = np.partition(values, k)[:k + 1].astype(np.float64)
-    pitch = np.concatenate(pitches)
     # |dx| + |dy| of a step in a random direction is 4 / pi of its length on average
     pitch = float(np.median(pitch)) * np.pi / 4 if len(pitch) else 0.0
     return NoiseEstimate(float(np.sqrt(np.mean(kept * kept) / _TRIMMED_VARIANCE)),
@@ -173,29 +158,22 @@ class NormalField:
     radius: np.ndarray
 
 
-def depth_edges(depth: np.ndarray, valid: np.ndarray, config: NormalConfig,
-                noise: NoiseEstimate | None = None) -> np.ndarray:
-    """Return the (H, W) bool map of edge pixels (see the module docstring)."""
+def _edge_factor(config: NormalConfig, noise: NoiseEstimate | None) -> float:
+    """Return the depth-edge threshold per squared depth [1/m]."""
     factor = config.depth_change_factor
     if noise is not None:
         factor = max(factor, config.edge_sigmas * noise.diff_per_z2)
-    threshold = depth * depth
-    threshold *= np.float32(factor)
-    np.maximum(threshold, np.float32(config.min_depth_change), out=threshold)
-    invalid = ~valid
-    edge = invalid.copy()
-    edge[:, :-1] |= invalid[:, 1:]
-    edge[:, 1:] |= invalid[:, :-1]
-    edge[:-1] |= invalid[1:]
-    edge[1:] |= invalid[:-1]
-    jump = np.abs(depth[:, 1:] - depth[:, :-1]) > threshold[:, :-1]
-    edge[:, :-1] |= jump
-    edge[:, 1:] |= jump
-    jump = np.abs(depth[1:] - depth[:-1]) > threshold[:-1]
-    edge[:-1] |= jump
-    edge[1:] |= jump
-    edge[0] = edge[-1] = True
-    edge[:, 0] = edge[:, -1] = True
+    return factor
+
+
+def depth_edges(depth: np.ndarray, valid: np.ndarray, config: NormalConfig,
+                noise: NoiseEstimate | None = None) -> np.ndarray:
+    """Return the (H, W) bool map of edge pixels (see the module docstring)."""
+    depth = np.ascontiguousarray(depth, np.float32)
+    edge = np.empty(depth.shape, bool)
+    _depth_edges(depth, np.ascontiguousarray(valid, bool),
+                 np.float32(_edge_factor(config, noise)), np.float32(config.min_depth_change),
+                 edge)
     return edge
 
 
@@ -209,69 +187,9 @@ def window_radius(depth: np.ndarray, edge: np.ndarray, config: NormalConfig) -> 
     else:
         size = int(np.clip(round(config.window_radius), 1, config.max_radius))
         wanted = np.full(depth.shape, size, np.uint8)
-    # radius = how many 3 x 3 erosions of the edge-free set a pixel survives (chessboard
-    # distance to the nearest edge pixel minus one), capped by the wanted radius
-    radius = np.zeros(depth.shape, np.uint8)
-    free = ~edge
-    top = int(wanted.max())
-    shrunk = np.zeros_like(free)
-    for _ in range(top):
-        shrunk[:, 1:-1] = free[:, 1:-1] & free[:, :-2]
-        shrunk[:, 1:-1] &= free[:, 2:]
-        free = np.zeros_like(free)
-        free[1:-1] = shrunk[1:-1] & shrunk[:-2]
-        free[1:-1] &= shrunk[2:]
-        radius += free
-    np.minimum(radius, wanted, out=radius)
+    radius = np.empty(depth.shape, np.uint8)
+    _fitting_radius(np.ascontiguousarray(edge, bool), wanted, radius)
     return radius
-
-
-def _fill_holes(planes, depth, mask, config: NormalConfig, noise):
-    """Return planes, depth and mask with the isolated dropouts filled (see fill_holes)."""
-    height, width = mask.shape
-    inner = mask.astype(np.uint8)
-    count = np.zeros((height - 2, width - 2), np.uint8)
-    for dr in (0, 1, 2):
-        for dc in (0, 1, 2):
-            if (dr, dc) != (1, 1):
-                count += inner[dr:dr + height - 2, dc:dc + width - 2]
-    rows, cols = np.nonzero((count >= 5) & ~mask[1:-1, 1:-1])
-    if len(rows) == 0:
-        return planes, depth, mask
-    rows += 1
-    cols += 1
-    offsets = [(dr, dc) for dr in (-1, 0, 1) for dc in (-1, 0, 1) if (dr, dc) != (0, 0)]
-    near_r = rows[:, None] + np.array([o[0] for o in offsets])[None]
-    near_c = cols[:, None] + np.array([o[1] for o in offsets])[None]
-    ok = mask[near_r, near_c]
-    count = ok.sum(axis=1)
-    chosen = count >= 5
-    if not chosen.any():
-        return planes, depth, mask
-    rows, cols, near_r, near_c, ok, count = (
-        a[chosen] for a in (rows, cols, near_r, near_c, ok, count))
-    near_depth = depth[near_r, near_c]
-    high = np.where(ok, near_depth, -np.inf).max(axis=1)
-    low = np.where(ok, near_depth, np.inf).min(axis=1)
-    mean_depth = np.where(ok, near_depth, 0.0).sum(axis=1) / count
-    factor = config.depth_change_factor
-    if noise is not None:
-        factor = max(factor, config.edge_sigmas * noise.diff_per_z2)
-    threshold = np.maximum(np.float32(factor) * mean_depth * mean_depth,
-                           np.float32(config.min_depth_change))
-    good = (high - low) <= threshold
-    if not good.any():
-        return planes, depth, mask
-    rows, cols, near_r, near_c, ok, count = (
-        a[good] for a in (rows, cols, near_r, near_c, ok, count))
-    planes = planes.copy()
-    for i in range(3):
-        planes[i][rows, cols] = np.where(ok, planes[i][near_r, near_c], 0.0).sum(axis=1) / count
-    depth = depth.copy()
-    depth[rows, cols] = mean_depth[good]
-    mask = mask.copy()
-    mask[rows, cols] = True
-    return planes, depth, mask
 
 
 def estimate_normals(planes, mask, depth, viewpoint, config: NormalConfig | None = None,
@@ -292,16 +210,23 @@ def estimate_normals(planes, mask, depth, viewpoint, config: NormalConfig | None
                         np.zeros(shape, np.uint8))
     if shape[0] < 3 or shape[1] < 3 or not mask.any():
         return empty
-    inside = mask
+    factor = _edge_factor(config, noise)
     if config.fill_holes:
-        planes, depth, mask = _fill_holes(planes, depth, mask, config, noise)
-    edge = depth_edges(depth, mask, config, noise)
-    radius = window_radius(depth, edge, config)
-    radius *= inside
+        filled_planes, filled_depth, filled_mask = planes.copy(), depth.copy(), mask.copy()
+        _fill_holes(planes, depth, mask, np.float32(factor), np.float32(config.min_depth_change),
+                    filled_planes, filled_depth, filled_mask)
+    else:
+        filled_planes, filled_depth, filled_mask = planes, depth, mask
+    edge = np.empty(shape, bool)
+    _depth_edges(filled_depth, filled_mask, np.float32(factor),
+                 np.float32(config.min_depth_change), edge)
+    radius = window_radius(filled_depth, edge, config)
+    radius *= mask
     if int(radius.max()) == 0:
         return empty
-    grad_u, grad_v = _window_gradients(planes, radius)
-    normals, valid = _oriented_cross(grad_u, grad_v, planes, viewpoint, radius)
+    normals = np.empty((3,) + shape, np.float32)
+    valid = np.empty(shape, bool)
+    _window_normals(filled_planes, radius, viewpoint, normals, valid)
     radius *= valid
     return NormalField(normals, valid, radius)
 
@@ -320,61 +245,228 @@ def _normal_inputs(planes, mask, depth, viewpoint) -> tuple:
     return planes, mask, depth, viewpoint
 
 
-def _window_gradients(planes: np.ndarray, radius: np.ndarray) -> tuple:
+@kernel
+def _neighbour_ratios(planes, depth, mask):
     """
-    Return the (3, H, W) horizontal and vertical window differences of every pixel.
+    Return |dz| / z^2 of the valid 4-neighbour pairs on every other row, and the pitches.
 
-    Each pixel's window has its own radius [pixels] (0: none); the sums come from running
-    pair sums, integral-image style, so each radius costs a few passes over the grid.
+    Vertical pairs first, then horizontal ones, each in row-major order; pitches: (|dx| +
+    |dy|) / z of the horizontal pairs (float32, like the rest).
+    """
+    height, width = mask.shape
+    rows = (height + 1) // 2
+    values = np.empty(2 * rows * width, np.float32)
+    pitches = np.empty(rows * width, np.float32)
+    count = 0
+    for k in range(rows - 1):
+        for j in range(width):
+            a, b = 2 * k, 2 * k + 2
+            if mask[a, j] and mask[b, j]:
+                safe = max((depth[a, j] + depth[b, j]) * np.float32(0.5), np.float32(1e-3))
+                values[count] = abs(planes[2, a, j] - planes[2, b, j]) / (safe * safe)
+                count += 1
+    steps = 0
+    for k in range(rows):
+        i = 2 * k
+        for j in range(width - 1):
+            if mask[i, j] and mask[i, j + 1]:
+                safe = max((depth[i, j] + depth[i, j + 1]) * np.float32(0.5), np.float32(1e-3))
+                values[count] = abs(planes[2, i, j] - planes[2, i, j + 1]) / (safe * safe)
+                count += 1
+                step = (abs(planes[0, i, j] - planes[0, i, j + 1])
+                        + abs(planes[1, i, j] - planes[1, i, j + 1]))
+                pitches[steps] = step / safe
+                steps += 1
+    return values[:count], pitches[:steps]
+
+
+@kernel
+def _sum8(values):
+    """Sum 8 float32 values in numpy's order for 8 contiguous values (pairwise)."""
+    return (((values[0] + values[1]) + (values[2] + values[3]))
+            + ((values[4] + values[5]) + (values[6] + values[7])))
+
+
+@kernel
+def _fill_holes(planes, depth, mask, factor, min_change, out_planes, out_depth, out_mask):
+    """
+    Fill isolated dropouts into out_* copies (see NormalConfig.fill_holes).
+
+    A pixel without depth, not on the border, with at least 5 valid 8-neighbours whose depths
+    span at most the edge threshold at their mean depth gets their mean point and depth.
+    """
+    height, width = mask.shape
+    near = np.zeros(8, np.float32)
+    for i in range(1, height - 1):
+        for j in range(1, width - 1):
+            if mask[i, j]:
+                continue
+            count = 0
+            for di in range(-1, 2):
+                for dj in range(-1, 2):
+                    if (di != 0 or dj != 0) and mask[i + di, j + dj]:
+                        count += 1
+            if count < 5:
+                continue
+            high, low = np.float32(-np.inf), np.float32(np.inf)
+            n = 0
+            for di in range(-1, 2):
+                for dj in range(-1, 2):
+                    if di == 0 and dj == 0:
+                        continue
+                    ok = mask[i + di, j + dj]
+                    value = depth[i + di, j + dj]
+                    near[n] = value if ok else np.float32(0)
+                    if ok:
+                        high, low = max(high, value), min(low, value)
+                    n += 1
+            mean_depth = np.float64(_sum8(near)) / count
+            threshold = max(np.float64(factor) * mean_depth * mean_depth, np.float64(min_change))
+            if np.float64(high - low) > threshold:
+                continue
+            for c in range(3):
+                n = 0
+                for di in range(-1, 2):
+                    for dj in range(-1, 2):
+                        if di == 0 and dj == 0:
+                            continue
+                        ok = mask[i + di, j + dj]
+                        near[n] = planes[c, i + di, j + dj] if ok else np.float32(0)
+                        n += 1
+                out_planes[c, i, j] = np.float64(_sum8(near)) / count
+            out_depth[i, j] = mean_depth
+            out_mask[i, j] = True
+
+
+@kernel
+def _depth_edges(depth, valid, factor, min_change, edge):
+    """Write the (H, W) edge map: invalid pixels, their 4-neighbours, depth jumps, border."""
+    height, width = depth.shape
+    for i in range(height):
+        for j in range(width):
+            edge[i, j] = not valid[i, j]
+    for i in range(height):
+        for j in range(width):
+            threshold = max(depth[i, j] * depth[i, j] * factor, min_change)
+            if j + 1 < width:
+                if (not valid[i, j + 1] or not valid[i, j]
+                        or abs(depth[i, j + 1] - depth[i, j]) > threshold):
+                    edge[i, j] = edge[i, j + 1] = True
+            if i + 1 < height:
+                if (not valid[i + 1, j] or not valid[i, j]
+                        or abs(depth[i + 1, j] - depth[i, j]) > threshold):
+                    edge[i, j] = edge[i + 1, j] = True
+    for j in range(width):
+        edge[0, j] = edge[height - 1, j] = True
+    for i in range(height):
+        edge[i, 0] = edge[i, width - 1] = True
+
+
+@kernel
+def _fitting_radius(edge, wanted, radius):
+    """
+    Write min(wanted, chessboard distance to the nearest edge pixel - 1) per pixel (uint8).
+
+    Horizontal distances to the nearest edge in each row first (capped), then the minimum
+    over the rows within reach of max(row offset, horizontal distance).
+    """
+    height, width = edge.shape
+    reach = 1
+    for i in range(height):
+        for j in range(width):
+            reach = max(reach, int(wanted[i, j]) + 1)
+    across = np.empty((height, width), np.int64)
+    for i in range(height):
+        last = -reach - 1
+        for j in range(width):
+            if edge[i, j]:
+                last = j
+            across[i, j] = min(j - last, reach)
+        last = width + reach + 1
+        for j in range(width - 1, -1, -1):
+            if edge[i, j]:
+                last = j
+            across[i, j] = min(across[i, j], last - j)
+    for i in range(height):
+        for j in range(width):
+            distance = reach
+            for di in range(-reach + 1, reach):
+                row = i + di
+                offset = abs(di)
+                if offset >= distance:
+                    continue
+                if row < 0 or row >= height:
+                    distance = offset
+                    continue
+                distance = min(distance, max(offset, across[row, j]))
+            radius[i, j] = max(min(distance - 1, int(wanted[i, j])), 0)
+
+
+@kernel
+def _window_normals(planes, radius, viewpoint, normals, valid):
+    """
+    Write unit normals (3, H, W), turned towards viewpoint, and their (H, W) mask.
+
+    A pixel of radius k: the horizontal (vertical) gradients summed over its window telescope
+    to the pair of columns (rows) right of it minus the pair left of it, summed over 2k + 1
+    rows (columns); those band sums grow by two pairs per k, over the zero-padded grid.
     """
     height, width = radius.shape
-    top = int(radius.max())
+    top = 0
+    for i in range(height):
+        for j in range(width):
+            top = max(top, int(radius[i, j]))
     pad = top + 1
     padded = np.zeros((3, height + 2 * pad, width + 2 * pad), np.float32)
     padded[:, pad:pad + height, pad:pad + width] = planes
-    # pairs of horizontal (vertical) neighbours, then their running sums over 2k+1 rows
-    # (columns): a window's telescoped sum is the pair right of it minus the pair left of it
-    pairs_u = padded[:, :, :-1] + padded[:, :, 1:]
-    pairs_v = padded[:, :-1] + padded[:, 1:]
-    band_u = pairs_u[:, pad:pad + height].copy()
-    band_v = pairs_v[:, :, pad:pad + width].copy()
-    grad_u = np.zeros((3, height, width), np.float32)
-    grad_v = np.zeros((3, height, width), np.float32)
+    band_u = np.empty((3, height, width + 2 * pad - 1), np.float32)
+    band_v = np.empty((3, height + 2 * pad - 1, width), np.float32)
+    for c in range(3):
+        for i in range(height):
+            for j in range(width + 2 * pad - 1):
+                band_u[c, i, j] = padded[c, pad + i, j] + padded[c, pad + i, j + 1]
+        for i in range(height + 2 * pad - 1):
+            for j in range(width):
+                band_v[c, i, j] = padded[c, i, pad + j] + padded[c, i + 1, pad + j]
+    for i in range(height):
+        for j in range(width):
+            for c in range(3):
+                normals[c, i, j] = 0
+            valid[i, j] = False
+    grad_u = np.empty(3, np.float32)
+    grad_v = np.empty(3, np.float32)
     for k in range(1, top + 1):
-        band_u += pairs_u[:, pad - k:pad - k + height]
-        band_u += pairs_u[:, pad + k:pad + k + height]
-        band_v += pairs_v[:, :, pad - k:pad - k + width]
-        band_v += pairs_v[:, :, pad + k:pad + k + width]
-        chosen = radius == k
-        if not chosen.any():
-            continue
-        chosen = chosen.astype(np.float32)
-        right, left = pad + k, pad - k - 1
-        grad_u += (band_u[:, :, right:right + width] - band_u[:, :, left:left + width]) * chosen
-        grad_v += (band_v[:, right:right + height] - band_v[:, left:left + height]) * chosen
-    return grad_u, grad_v
+        for c in range(3):
+            for i in range(height):
+                for j in range(width + 2 * pad - 1):
+                    band_u[c, i, j] += padded[c, pad + i - k, j] + padded[c, pad + i - k, j + 1]
+                    band_u[c, i, j] += padded[c, pad + i + k, j] + padded[c, pad + i + k, j + 1]
+            for i in range(height + 2 * pad - 1):
+                for j in range(width):
+                    band_v[c, i, j] += padded[c, i, pad + j - k] + padded[c, i + 1, pad + j - k]
+                    band_v[c, i, j] += padded[c, i, pad + j + k] + padded[c, i + 1, pad + j + k]
+        for i in range(height):
+            for j in range(width):
+                if radius[i, j] != k:
+                    continue
+                for c in range(3):
+                    grad_u[c] = band_u[c, i, pad + k + j] - band_u[c, i, pad - k - 1 + j]
+                    grad_v[c] = band_v[c, pad + k + i, j] - band_v[c, pad - k - 1 + i, j]
+                _oriented_cross(grad_u, grad_v, planes, i, j, viewpoint, normals, valid)
 
 
-def _oriented_cross(grad_u: np.ndarray, grad_v: np.ndarray, planes: np.ndarray,
-                    viewpoint: np.ndarray, radius: np.ndarray) -> tuple:
-    """Return the unit (3, H, W) normals v x u turned towards viewpoint, and their (H, W) mask."""
-    ux, uy, uz = grad_u
-    vx, vy, vz = grad_v
-    normals = np.empty(grad_u.shape, np.float32)
-    np.subtract(vy * uz, vz * uy, out=normals[0])
-    np.subtract(vz * ux, vx * uz, out=normals[1])
-    np.subtract(vx * uy, vy * ux, out=normals[2])
-    toward = (viewpoint[0] - planes[0]) * normals[0]
-    toward += (viewpoint[1] - planes[1]) * normals[1]
-    toward += (viewpoint[2] - planes[2]) * normals[2]
-    length = normals[0] * normals[0]
-    length += normals[1] * normals[1]
-    length += normals[2] * normals[2]
-    np.sqrt(length, out=length)
-    valid = radius > 0
-    valid &= length > 0
-    scale = np.zeros(radius.shape, np.float32)
-    np.divide(np.float32(1), length, out=scale, where=valid)
-    scale *= np.float32(1) - np.float32(2) * (toward < 0)
-    normals *= scale
-    return normals, valid
+@kernel
+def _oriented_cross(grad_u, grad_v, planes, i, j, viewpoint, normals, valid):
+    """Write pixel (i, j)'s unit normal v x u turned towards viewpoint, and its validity."""
+    nx = grad_v[1] * grad_u[2] - grad_v[2] * grad_u[1]
+    ny = grad_v[2] * grad_u[0] - grad_v[0] * grad_u[2]
+    nz = grad_v[0] * grad_u[1] - grad_v[1] * grad_u[0]
+    toward = ((viewpoint[0] - planes[0, i, j]) * nx + (viewpoint[1] - planes[1, i, j]) * ny
+              + (viewpoint[2] - planes[2, i, j]) * nz)
+    length = np.sqrt(nx * nx + ny * ny + nz * nz)
+    if length > 0:
+        scale = np.float32(1) / length
+        if toward < 0:
+            scale = -scale
+        normals[0, i, j], normals[1, i, j], normals[2, i, j] = nx * scale, ny * scale, nz * scale
+        valid[i, j] = True

@@ -28,7 +28,7 @@ from placing_perception.normals import estimate_noise, estimate_normals, NormalC
 from placing_perception.obstacles import estimate_obstacles, ObstacleConfig, region_caps
 from placing_perception.regions import describe_regions, refine_labels, RegionFilterConfig
 from placing_perception.temporal_filter import TemporalFilter, TemporalFilterConfig
-from placing_perception.transform import to_world, WorkingVolumeConfig
+from placing_perception.transform import to_world_window, WorkingVolumeConfig
 from placing_perception.validation import organized_mask, organized_xyz
 
 __all__ = ['PerceptionConfig', 'PerceptionStatus', 'PerceptionResult', 'PerceptionPipeline',
@@ -141,9 +141,8 @@ class PerceptionPipeline:
         planes, small_valid = self.temporal.apply_planes(planes, small_valid)
         tick = self._lap(timings, 'temporal', tick)
 
-        cloud = to_world(planes, small_valid, world_T_optical, self.cell.container, config.volume)
-        rows, cols = cloud.bounding_window()
-        cloud = cloud.window(rows, cols)
+        cloud = to_world_window(planes, small_valid, world_T_optical, self.cell.container,
+                                config.volume)
         count = cloud.count
         tick = self._lap(timings, 'transform', tick)
         if count == 0:

@@ -28,6 +28,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from placing_perception.jit import kernel
 from placing_perception.validation import (check_int, check_number, organized_depth,
                                            organized_mask, organized_planes, organized_xyz)
 
@@ -91,7 +92,7 @@ def persistence_table(persistence: int) -> np.ndarray:
 
 class TemporalFilter:
     """
-    Stateful temporal filter over an organized depth image or cloud (vectorised per pixel).
+    Stateful temporal filter over an organized depth image or cloud (one compiled pass).
 
     apply_depth: (H, W) depth [m], 0 or non-finite = no depth.
     apply_planes: (3, H, W) x, y, z planes [m] in the camera optical frame with an (H, W)
@@ -131,33 +132,9 @@ class TemporalFilter:
             self._last_planes = np.zeros((3,) + shape, np.float32)
         self.frames = 0
 
-    def _step(self, cur: np.ndarray, cur_valid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """
-        Advance one frame on (H, W) depth in units (0 where invalid).
-
-        Return the output in units and the (H, W) mask of pixels filled from the history.
-        """
-        prev = self._last
-        prev_valid = prev > 0
-        agree = np.abs(cur - prev) < self._delta
-        agree &= cur_valid
-        agree &= prev_valid
-        filtered = cur * self._alpha
-        filtered += prev * self._one_minus_alpha
-        if self.config.quantize:
-            np.floor(filtered, out=filtered)
-        out = np.where(agree, filtered, cur)
-        self._last = np.where(cur_valid, out, prev)
-        fill = self._table[self._history]
-        fill &= prev_valid
-        fill &= ~cur_valid
-        np.copyto(out, prev, where=fill)
-        history = np.left_shift(self._history, 1)
-        history[cur_valid & ~agree] = 0
-        history |= cur_valid
-        self._history = history
-        self.frames += 1
-        return out, fill
+    def _state(self) -> tuple:
+        return (self._last, self._history, self._table, self._alpha, self._one_minus_alpha,
+                self._delta, self._unit, self.config.quantize)
 
     def apply_depth(self, depth) -> np.ndarray:
         """Filter one (H, W) depth image [m]; return the filtered (H, W) float32 image [m]."""
@@ -165,13 +142,9 @@ class TemporalFilter:
         if not self.config.enabled:
             return np.where(np.isfinite(depth) & (depth > 0), depth, np.float32(0))
         self._prepare('depth', depth.shape)
-        cur_valid = np.isfinite(depth) & (depth > 0)
-        cur = np.where(cur_valid, depth, np.float32(0)) / self._unit
-        if self.config.quantize:
-            np.rint(cur, out=cur)
-            cur_valid &= cur > 0
-        out, _ = self._step(cur, cur_valid)
-        out *= self._unit
+        out = np.empty(depth.shape, np.float32)
+        _filter_depth(depth, np.ones((1, 1), bool), out, *self._state())
+        self.frames += 1
         return out
 
     def apply_planes(self, planes, valid=None) -> tuple[np.ndarray, np.ndarray]:
@@ -184,27 +157,23 @@ class TemporalFilter:
         """
         planes = organized_planes(planes)
         z = planes[2]
-        cur_valid = np.isfinite(z) & (z > 0)
         if valid is not None:
-            cur_valid &= organized_mask(valid, z.shape)
+            valid = organized_mask(valid, z.shape)
         if not self.config.enabled:
+            cur_valid = np.isfinite(z) & (z > 0)
+            if valid is not None:
+                cur_valid &= valid
             out = np.zeros(planes.shape, np.float32)
             np.copyto(out, planes, where=cur_valid)
             return out, cur_valid
         self._prepare('planes', z.shape)
-        cur = np.zeros(z.shape, np.float32)
-        np.divide(z, self._unit, out=cur, where=cur_valid)
-        if self.config.quantize:
-            np.rint(cur, out=cur)
-            cur_valid &= cur > 0
-        out_units, fill = self._step(cur, cur_valid)
-        ratio = np.zeros(z.shape, np.float32)
-        np.divide(out_units * self._unit, z, out=ratio, where=cur_valid)
-        out = np.zeros(planes.shape, np.float32)
-        np.multiply(planes, ratio, out=out, where=cur_valid)
-        np.copyto(self._last_planes, out, where=cur_valid)
-        np.copyto(out, self._last_planes, where=fill)
-        return out, cur_valid | fill
+        out = np.empty(planes.shape, np.float32)
+        out_valid = np.empty(z.shape, bool)
+        given = valid if valid is not None else np.ones((1, 1), bool)
+        _filter_planes(planes, given, valid is not None, self._last_planes, out, out_valid,
+                       *self._state())
+        self.frames += 1
+        return out, out_valid
 
     def apply_xyz(self, xyz, valid=None) -> tuple[np.ndarray, np.ndarray]:
         """
@@ -219,3 +188,90 @@ class TemporalFilter:
 
     def __repr__(self) -> str:
         return f'TemporalFilter({self.config!r}, frames={self.frames})'
+
+
+@kernel
+def _step_pixel(cur, cur_valid, i, j, last, history, table, alpha, one_minus_alpha, delta,
+                quantize):
+    """
+    Advance pixel (i, j) one frame; cur: its depth [units] (0 when not cur_valid).
+
+    Update last and history in place; return (output [units], filled from the history).
+    """
+    prev = last[i, j]
+    prev_valid = prev > 0
+    agree = cur_valid and prev_valid and abs(cur - prev) < delta
+    out = cur
+    if agree:
+        out = cur * alpha + prev * one_minus_alpha
+        if quantize:
+            out = np.floor(out)
+    fill = False
+    if cur_valid:
+        last[i, j] = out
+    else:
+        fill = prev_valid and table[history[i, j]]
+        if fill:
+            out = prev
+    shifted = np.uint8((history[i, j] << 1) & 0xFF)
+    if cur_valid:
+        shifted = np.uint8(shifted | 1) if agree else np.uint8(1)
+    history[i, j] = shifted
+    return out, fill
+
+
+@kernel
+def _measure(z, given, use_given, i, j, unit, quantize):
+    """Return pixel (i, j)'s depth in units (0 when invalid) and its validity."""
+    ok = np.isfinite(z) and z > 0
+    if use_given:
+        ok = ok and given[i, j]
+    cur = z / unit if ok else np.float32(0)
+    if quantize:
+        cur = np.rint(cur)
+        ok = ok and cur > 0
+    return cur, ok
+
+
+@kernel
+def _filter_depth(depth, no_mask, out, last, history, table, alpha, one_minus_alpha, delta, unit,
+                  quantize):
+    """One frame of the filter on an (H, W) depth image [m]; out: (H, W) filtered [m]."""
+    height, width = depth.shape
+    for i in range(height):
+        for j in range(width):
+            cur, ok = _measure(depth[i, j], no_mask, False, i, j, unit, quantize)
+            value, _ = _step_pixel(cur, ok, i, j, last, history, table, alpha,
+                                   one_minus_alpha, delta, quantize)
+            out[i, j] = value * unit
+
+
+@kernel
+def _filter_planes(planes, given, use_given, last_planes, out, out_valid, last, history, table,
+                   alpha, one_minus_alpha, delta, unit, quantize):
+    """
+    One frame of the filter on (3, H, W) planes [m], fused: measure, step, scale x and y.
+
+    given: (H, W) validity when use_given; last_planes: (3, H, W) last filtered point per
+    pixel, updated; out, out_valid: (3, H, W) filtered planes (0 where invalid) and mask.
+    """
+    height, width = planes.shape[1:]
+    for i in range(height):
+        for j in range(width):
+            z = planes[2, i, j]
+            cur, ok = _measure(z, given, use_given, i, j, unit, quantize)
+            value, fill = _step_pixel(cur, ok, i, j, last, history, table, alpha,
+                                      one_minus_alpha, delta, quantize)
+            out_valid[i, j] = ok or fill
+            if ok:
+                ratio = value * unit / z
+                for c in range(3):
+                    point = planes[c, i, j] * ratio
+                    out[c, i, j] = point
+                    last_planes[c, i, j] = point
+            elif fill:
+                for c in range(3):
+                    out[c, i, j] = last_planes[c, i, j]
+            else:
+                for c in range(3):
+                    out[c, i, j] = 0

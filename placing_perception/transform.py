@@ -18,9 +18,10 @@ import numpy as np
 
 from placing_common.cell import Container
 from placing_common.geometry import Pose
+from placing_perception.jit import kernel
 from placing_perception.validation import check_number, organized_mask, organized_planes
 
-__all__ = ['WorkingVolumeConfig', 'WorldCloud', 'to_world']
+__all__ = ['WorkingVolumeConfig', 'WorldCloud', 'to_world', 'to_world_window']
 
 
 @dataclass(frozen=True)
@@ -90,6 +91,19 @@ class WorldCloud:
         return slice(rows[0], rows[-1] + 1), slice(cols[0], cols[-1] + 1)
 
 
+def _limits(world_T_optical: Pose, container: Container, config: WorkingVolumeConfig) -> tuple:
+    """Return the float32 rotation, translation and crop limits the kernels take."""
+    matrix = world_T_optical.matrix()
+    limits = np.array([config.min_depth, config.max_depth,
+                       container.inner_size[0] / 2 + config.margin,
+                       container.inner_size[1] / 2 + config.margin,
+                       -config.floor_tolerance,
+                       config.max_height if math.isfinite(config.max_height) else np.inf],
+                      np.float32)
+    return (matrix[:3, :3].astype(np.float32), matrix[:3, 3].astype(np.float32), limits,
+            matrix[:3, 3].copy())
+
+
 def to_world(planes, valid, world_T_optical: Pose, container: Container,
              config: WorkingVolumeConfig | None = None) -> WorldCloud:
     """
@@ -105,20 +119,84 @@ def to_world(planes, valid, world_T_optical: Pose, container: Container,
     planes = organized_planes(planes)
     shape = planes.shape[1:]
     valid = organized_mask(valid, shape)
-    matrix = world_T_optical.matrix()
-    rotation = matrix[:3, :3].astype(np.float32)
-    translation = matrix[:3, 3].astype(np.float32)
-    depth = planes[2]
-    mask = valid & (depth >= np.float32(config.min_depth))
-    mask &= depth <= np.float32(config.max_depth)
-    world = (rotation @ planes.reshape(3, -1)).reshape((3,) + shape)
-    world += translation[:, None, None]
-    half_x = np.float32(container.inner_size[0] / 2 + config.margin)
-    half_y = np.float32(container.inner_size[1] / 2 + config.margin)
-    mask &= np.abs(world[0]) <= half_x
-    mask &= np.abs(world[1]) <= half_y
-    mask &= world[2] >= np.float32(-config.floor_tolerance)
-    if math.isfinite(config.max_height):
-        mask &= world[2] <= np.float32(config.max_height)
-    world *= mask
-    return WorldCloud(world, mask, depth * mask, matrix[:3, 3].copy())
+    rotation, translation, limits, viewpoint = _limits(world_T_optical, container, config)
+    mask = np.empty(shape, bool)
+    _crop(planes, valid, rotation, translation, limits, mask)
+    world = np.empty(planes.shape, np.float32)
+    depth = np.empty(shape, np.float32)
+    _world_window(planes, mask, rotation, translation, 0, 0, world, depth)
+    return WorldCloud(world, mask, depth, viewpoint)
+
+
+def to_world_window(planes, valid, world_T_optical: Pose, container: Container,
+                    config: WorkingVolumeConfig | None = None) -> WorldCloud:
+    """
+    to_world(...).window(*to_world(...).bounding_window()), in two passes over the grid.
+
+    The first pass crops and finds the window, the second writes the world points of the
+    window only.
+    """
+    config = config if config is not None else WorkingVolumeConfig()
+    planes = organized_planes(planes)
+    shape = planes.shape[1:]
+    valid = organized_mask(valid, shape)
+    rotation, translation, limits, viewpoint = _limits(world_T_optical, container, config)
+    mask = np.empty(shape, bool)
+    top, bottom, left, right = _crop(planes, valid, rotation, translation, limits, mask)
+    if bottom <= top:
+        top = bottom = left = right = 0
+    mask = np.ascontiguousarray(mask[top:bottom, left:right])
+    world = np.empty((3,) + mask.shape, np.float32)
+    depth = np.empty(mask.shape, np.float32)
+    _world_window(planes, mask, rotation, translation, top, left, world, depth)
+    return WorldCloud(world, mask, depth, viewpoint)
+
+
+@kernel
+def _world_point(planes, i, j, rotation, translation):
+    """Return world x, y, z of pixel (i, j) (float32, rotation then translation)."""
+    x, y, z = planes[0, i, j], planes[1, i, j], planes[2, i, j]
+    wx = rotation[0, 0] * x + rotation[0, 1] * y + rotation[0, 2] * z + translation[0]
+    wy = rotation[1, 0] * x + rotation[1, 1] * y + rotation[1, 2] * z + translation[1]
+    wz = rotation[2, 0] * x + rotation[2, 1] * y + rotation[2, 2] * z + translation[2]
+    return wx, wy, wz
+
+
+@kernel
+def _crop(planes, valid, rotation, translation, limits, mask):
+    """
+    Write the working-volume (H, W) mask; return its window (top, bottom, left, right).
+
+    limits: min depth, max depth, half x, half y, lowest z, highest z. An empty mask gives
+    bottom <= top.
+    """
+    height, width = mask.shape
+    top, bottom, left, right = height, 0, width, 0
+    for i in range(height):
+        for j in range(width):
+            depth = planes[2, i, j]
+            inside = valid[i, j] and limits[0] <= depth <= limits[1]
+            if inside:
+                wx, wy, wz = _world_point(planes, i, j, rotation, translation)
+                inside = (abs(wx) <= limits[2] and abs(wy) <= limits[3]
+                          and limits[4] <= wz <= limits[5])
+            mask[i, j] = inside
+            if inside:
+                top, bottom = min(top, i), max(bottom, i + 1)
+                left, right = min(left, j), max(right, j + 1)
+    return top, bottom, left, right
+
+
+@kernel
+def _world_window(planes, mask, rotation, translation, top, left, world, depth):
+    """Write world planes and optical depth of the window at (top, left); 0 outside mask."""
+    height, width = mask.shape
+    for i in range(height):
+        for j in range(width):
+            if mask[i, j]:
+                wx, wy, wz = _world_point(planes, top + i, left + j, rotation, translation)
+                world[0, i, j], world[1, i, j], world[2, i, j] = wx, wy, wz
+                depth[i, j] = planes[2, top + i, left + j]
+            else:
+                world[0, i, j] = world[1, i, j] = world[2, i, j] = 0
+                depth[i, j] = 0
