@@ -179,16 +179,12 @@ def depth_edges(depth: np.ndarray, valid: np.ndarray, config: NormalConfig,
 
 def window_radius(depth: np.ndarray, edge: np.ndarray, config: NormalConfig) -> np.ndarray:
     """Return the (H, W) uint8 window radius per pixel; 0 where no window fits."""
-    if config.depth_dependent:
-        wanted = depth * np.float32(config.window_radius / config.reference_depth)
-        np.rint(wanted, out=wanted)
-        np.clip(wanted, 1, config.max_radius, out=wanted)
-        wanted = wanted.astype(np.uint8)
-    else:
-        size = int(np.clip(round(config.window_radius), 1, config.max_radius))
-        wanted = np.full(depth.shape, size, np.uint8)
+    depth = np.ascontiguousarray(depth, np.float32)
+    size = int(np.clip(round(config.window_radius), 1, config.max_radius))
+    scale = np.float32(config.window_radius / config.reference_depth)
     radius = np.empty(depth.shape, np.uint8)
-    _fitting_radius(np.ascontiguousarray(edge, bool), wanted, radius)
+    _fitting_radius(np.ascontiguousarray(edge, bool), depth, config.depth_dependent, scale, size,
+                    config.max_radius, radius)
     return radius
 
 
@@ -363,18 +359,25 @@ def _depth_edges(depth, valid, factor, min_change, edge):
 
 
 @kernel
-def _fitting_radius(edge, wanted, radius):
+def _fitting_radius(edge, depth, depth_dependent, scale, size, max_radius, radius):
     """
     Write min(wanted, chessboard distance to the nearest edge pixel - 1) per pixel (uint8).
 
+    wanted: rint(depth * scale) within 1..max_radius when depth_dependent, else size.
     Horizontal distances to the nearest edge in each row first (capped), then the minimum
     over the rows within reach of max(row offset, horizontal distance).
     """
     height, width = edge.shape
+    wanted = np.empty((height, width), np.int64)
     reach = 1
     for i in range(height):
         for j in range(width):
-            reach = max(reach, int(wanted[i, j]) + 1)
+            want = size
+            if depth_dependent:
+                want = int(min(max(np.rint(depth[i, j] * scale), np.float32(1)),
+                               np.float32(max_radius)))
+            wanted[i, j] = want
+            reach = max(reach, want + 1)
     across = np.empty((height, width), np.int64)
     for i in range(height):
         last = -reach - 1
@@ -389,17 +392,22 @@ def _fitting_radius(edge, wanted, radius):
             across[i, j] = min(across[i, j], last - j)
     for i in range(height):
         for j in range(width):
-            distance = reach
-            for di in range(-reach + 1, reach):
-                row = i + di
-                offset = abs(di)
-                if offset >= distance:
-                    continue
-                if row < 0 or row >= height:
+            if edge[i, j]:
+                radius[i, j] = 0
+                continue
+            distance = min(reach, wanted[i, j] + 1, across[i, j])
+            offset = 1
+            while offset < distance:
+                if i - offset < 0 or i + offset >= height:
                     distance = offset
-                    continue
-                distance = min(distance, max(offset, across[row, j]))
-            radius[i, j] = max(min(distance - 1, int(wanted[i, j])), 0)
+                    break
+                nearest = min(across[i - offset, j], across[i + offset, j])
+                if nearest <= offset:
+                    distance = offset
+                    break
+                distance = min(distance, nearest)
+                offset += 1
+            radius[i, j] = max(distance - 1, 0)
 
 
 @kernel
@@ -409,64 +417,120 @@ def _window_normals(planes, radius, viewpoint, normals, valid):
 
     A pixel of radius k: the horizontal (vertical) gradients summed over its window telescope
     to the pair of columns (rows) right of it minus the pair left of it, summed over 2k + 1
-    rows (columns); those band sums grow by two pairs per k, over the zero-padded grid.
+    rows (columns) of the zero-padded grid. Those band sums grow by two pairs per k, in this
+    order: the pair of the pixel's row (column), then the pairs k rows (columns) before and
+    after it. One sweep over the rows: the horizontal bands of the row for every k, and a ring
+    of the vertical bands of the 2 (k_max + 1) pair rows around it.
     """
     height, width = radius.shape
     top = 0
     for i in range(height):
         for j in range(width):
             top = max(top, int(radius[i, j]))
-    pad = top + 1
-    padded = np.zeros((3, height + 2 * pad, width + 2 * pad), np.float32)
-    padded[:, pad:pad + height, pad:pad + width] = planes
-    band_u = np.empty((3, height, width + 2 * pad - 1), np.float32)
-    band_v = np.empty((3, height + 2 * pad - 1, width), np.float32)
-    for c in range(3):
-        for i in range(height):
-            for j in range(width + 2 * pad - 1):
-                band_u[c, i, j] = padded[c, pad + i, j] + padded[c, pad + i, j + 1]
-        for i in range(height + 2 * pad - 1):
-            for j in range(width):
-                band_v[c, i, j] = padded[c, i, pad + j] + padded[c, i + 1, pad + j]
-    for i in range(height):
-        for j in range(width):
             for c in range(3):
                 normals[c, i, j] = 0
             valid[i, j] = False
-    grad_u = np.empty(3, np.float32)
-    grad_v = np.empty(3, np.float32)
-    for k in range(1, top + 1):
-        for c in range(3):
-            for i in range(height):
-                for j in range(width + 2 * pad - 1):
-                    band_u[c, i, j] += padded[c, pad + i - k, j] + padded[c, pad + i - k, j + 1]
-                    band_u[c, i, j] += padded[c, pad + i + k, j] + padded[c, pad + i + k, j + 1]
-            for i in range(height + 2 * pad - 1):
-                for j in range(width):
-                    band_v[c, i, j] += padded[c, i, pad + j - k] + padded[c, i + 1, pad + j - k]
-                    band_v[c, i, j] += padded[c, i, pad + j + k] + padded[c, i + 1, pad + j + k]
+    if top == 0:
+        return
+    pad = top + 1
+    grad_u = np.zeros((3, height, width), np.float32)
+    grad_v = np.zeros((3, height, width), np.float32)
+    padded = np.zeros((3, height + 2 * pad, width + 2 * pad), np.float32)
+    for c in range(3):
         for i in range(height):
             for j in range(width):
-                if radius[i, j] != k:
-                    continue
-                for c in range(3):
-                    grad_u[c] = band_u[c, i, pad + k + j] - band_u[c, i, pad - k - 1 + j]
-                    grad_v[c] = band_v[c, pad + k + i, j] - band_v[c, pad - k - 1 + i, j]
-                _oriented_cross(grad_u, grad_v, planes, i, j, viewpoint, normals, valid)
+                padded[c, pad + i, pad + j] = planes[c, i, j]
+    columns = width + 2 * pad - 1
+    band_u = np.empty((3, top + 1, columns), np.float32)
+    slots = 2 * pad
+    band_v = np.empty((slots, 3, top + 1, width), np.float32)
+    filled = -1
+    for i in range(height):
+        row_top = 0
+        for j in range(width):
+            row_top = max(row_top, int(radius[i, j]))
+        if row_top == 0:
+            continue
+        r = pad + i
+        for c in range(3):
+            _grow_band(band_u[c], padded[c], r, 0, 0, 1, row_top)
+        for row in range(max(filled + 1, r - pad), r + top + 1):
+            for c in range(3):
+                _grow_band(band_v[row % slots, c], padded[c], row, pad, 1, 0, top)
+            filled = row
+        for k in range(1, row_top + 1):
+            _row_gradients(band_u[:, k], band_v[(r + k) % slots, :, k],
+                           band_v[(r - k - 1) % slots, :, k], pad + k, pad - k - 1, k, radius[i],
+                           grad_u[:, i], grad_v[:, i])
+    _oriented_cross(grad_u, grad_v, planes, radius, viewpoint, normals, valid)
 
 
 @kernel
-def _oriented_cross(grad_u, grad_v, planes, i, j, viewpoint, normals, valid):
-    """Write pixel (i, j)'s unit normal v x u turned towards viewpoint, and its validity."""
-    nx = grad_v[1] * grad_u[2] - grad_v[2] * grad_u[1]
-    ny = grad_v[2] * grad_u[0] - grad_v[0] * grad_u[2]
-    nz = grad_v[0] * grad_u[1] - grad_v[1] * grad_u[0]
-    toward = ((viewpoint[0] - planes[0, i, j]) * nx + (viewpoint[1] - planes[1, i, j]) * ny
-              + (viewpoint[2] - planes[2, i, j]) * nz)
-    length = np.sqrt(nx * nx + ny * ny + nz * nz)
-    if length > 0:
-        scale = np.float32(1) / length
-        if toward < 0:
-            scale = -scale
-        normals[0, i, j], normals[1, i, j], normals[2, i, j] = nx * scale, ny * scale, nz * scale
-        valid[i, j] = True
+def _row_gradients(band_u, after, before, right, left, k, radius, grad_u, grad_v):
+    """
+    Write the window gradients of one row's pixels of radius k.
+
+    band_u: (3, columns) horizontal bands of the row; after, before: (3, W) vertical bands of
+    the pair rows k after and k + 1 before it; right, left: offsets of the horizontal bands'
+    columns; radius: (W,); grad_u, grad_v: (3, W).
+    """
+    for j in range(radius.shape[0]):
+        if radius[j] == k:
+            for c in range(3):
+                grad_u[c, j] = band_u[c, right + j] - band_u[c, left + j]
+                grad_v[c, j] = after[c, j] - before[c, j]
+
+
+@kernel
+def _grow_band(bands, plane, row, first, down, right, top):
+    """
+    Write bands[k] = the pair sums of row of plane grown by k pairs on both sides, k <= top.
+
+    A pair: plane[row, first + m] + plane[row + down, first + m + right] for every m of the
+    band (bands[k] has bands.shape[1] columns); bands[k] = (bands[k - 1] + the pair k before)
+    + the pair k after, along the other axis than the pair's (rows for horizontal pairs).
+    """
+    count = bands.shape[1]
+    this, below = plane[row], plane[row + down]
+    out = bands[0]
+    for m in range(count):
+        out[m] = this[first + m] + below[first + m + right]
+    for k in range(1, top + 1):
+        last, out = bands[k - 1], bands[k]
+        if down == 0:
+            early, late = plane[row - k], plane[row + k]
+            for m in range(count):
+                out[m] = ((last[m] + (early[m] + early[m + 1]))
+                          + (late[m] + late[m + 1]))
+        else:
+            for m in range(count):
+                early = this[first + m - k] + below[first + m - k]
+                late = this[first + m + k] + below[first + m + k]
+                out[m] = (last[m] + early) + late
+
+
+@kernel
+def _oriented_cross(grad_u, grad_v, planes, radius, viewpoint, normals, valid):
+    """Write the unit normals v x u of the pixels with a window, turned towards viewpoint."""
+    height, width = radius.shape
+    for i in range(height):
+        for j in range(width):
+            if radius[i, j] == 0:
+                continue
+            ux, uy, uz = grad_u[0, i, j], grad_u[1, i, j], grad_u[2, i, j]
+            vx, vy, vz = grad_v[0, i, j], grad_v[1, i, j], grad_v[2, i, j]
+            nx = vy * uz - vz * uy
+            ny = vz * ux - vx * uz
+            nz = vx * uy - vy * ux
+            toward = ((viewpoint[0] - planes[0, i, j]) * nx
+                      + (viewpoint[1] - planes[1, i, j]) * ny
+                      + (viewpoint[2] - planes[2, i, j]) * nz)
+            length = np.sqrt(nx * nx + ny * ny + nz * nz)
+            if length > 0:
+                scale = np.float32(1) / length
+                if toward < 0:
+                    scale = -scale
+                normals[0, i, j] = nx * scale
+                normals[1, i, j] = ny * scale
+                normals[2, i, j] = nz * scale
+                valid[i, j] = True
