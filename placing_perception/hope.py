@@ -172,13 +172,8 @@ def grow_regions(planes, normals: NormalField, config: HopeConfig | None = None,
                  else np.isfinite(z) & (np.asarray(depth) > 0))
         _attach(labels, z, np.ascontiguousarray(normals.valid), np.ascontiguousarray(valid),
                 dz_gate, config.attach_steps)
-    sizes = np.bincount(labels.ravel(), minlength=len(own))
-    sizes[0] = 0
-    keep = own >= config.min_points
-    renumber = np.zeros(len(sizes), np.int32)
-    renumber[keep] = np.arange(1, int(keep.sum()) + 1, dtype=np.int32)
-    labels = renumber[labels]
-    return HopeResult(labels, np.concatenate([[0], sizes[keep]]).astype(np.int64), horizontal)
+    sizes = _keep_large(labels, own, config.min_points)
+    return HopeResult(labels, sizes, horizontal)
 
 
 @kernel
@@ -328,23 +323,60 @@ def _attach(labels, z, has_normal, valid, dz_gate, steps):
             if j + 1 < width and valid[i, j + 1]:
                 if abs(z[i, j] - z[i, j + 1]) >= max(dz_gate[i, j], dz_gate[i, j + 1]):
                     free[i, j] = free[i, j + 1] = False
-    before = np.empty((height, width), np.int32)
+    candidates = np.empty(height * width, np.int64)
+    count = 0
+    for i in range(height):
+        for j in range(width):
+            if free[i, j] and labels[i, j] == 0:
+                candidates[count] = i * width + j
+                count += 1
+    taken = np.zeros(count, np.int32)
     for _ in range(steps):
-        before[:, :] = labels
-        taken = False
-        for i in range(height):
-            for j in range(width):
-                if not free[i, j] or before[i, j] != 0:
-                    continue
-                gate = dz_gate[i, j]
-                for di, dj in ((-1, 0), (1, 0), (0, -1), (0, 1)):
-                    row, col = i + di, j + dj
-                    if row < 0 or row >= height or col < 0 or col >= width:
-                        continue
-                    other = before[row, col]
-                    if other > 0 and abs(z[i, j] - z[row, col]) < gate:
-                        labels[i, j] = other
-                        taken = True
-                        break
-        if not taken:
+        changed = False
+        for n in range(count):
+            i, j = candidates[n] // width, candidates[n] % width
+            if labels[i, j] != 0:
+                continue
+            gate = dz_gate[i, j]
+            other = 0
+            if i > 0 and labels[i - 1, j] > 0 and abs(z[i, j] - z[i - 1, j]) < gate:
+                other = labels[i - 1, j]
+            elif i + 1 < height and labels[i + 1, j] > 0 and abs(z[i, j] - z[i + 1, j]) < gate:
+                other = labels[i + 1, j]
+            elif j > 0 and labels[i, j - 1] > 0 and abs(z[i, j] - z[i, j - 1]) < gate:
+                other = labels[i, j - 1]
+            elif j + 1 < width and labels[i, j + 1] > 0 and abs(z[i, j] - z[i, j + 1]) < gate:
+                other = labels[i, j + 1]
+            taken[n] = other
+            changed = changed or other > 0
+        if not changed:
             break
+        for n in range(count):
+            if taken[n] > 0:
+                labels[candidates[n] // width, candidates[n] % width] = taken[n]
+                taken[n] = 0
+
+
+@kernel
+def _keep_large(labels, own, min_points):
+    """
+    Renumber in place the labels whose own point count is at least min_points as 1..n.
+
+    own: (count + 1,) points per label before attaching; the rest become 0. Return the
+    (n + 1,) int64 points per new label, attached ones included (0 for label 0).
+    """
+    renumber = np.zeros(own.shape[0], np.int32)
+    kept = 0
+    for label in range(1, own.shape[0]):
+        if own[label] >= min_points:
+            kept += 1
+            renumber[label] = kept
+    sizes = np.zeros(kept + 1, np.int64)
+    height, width = labels.shape
+    for i in range(height):
+        for j in range(width):
+            label = renumber[labels[i, j]]
+            labels[i, j] = label
+            if label > 0:
+                sizes[label] += 1
+    return sizes

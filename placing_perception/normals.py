@@ -139,9 +139,18 @@ def estimate_noise(planes, depth, mask) -> NoiseEstimate:
     k = int(_TRIMMED_SHARE * (len(values) - 1))
     kept = np.partition(values, k)[:k + 1].astype(np.float64)
     # |dx| + |dy| of a step in a random direction is 4 / pi of its length on average
-    pitch = float(np.median(pitch)) * np.pi / 4 if len(pitch) else 0.0
+    pitch = float(_median(pitch)) * np.pi / 4 if len(pitch) else 0.0
     return NoiseEstimate(float(np.sqrt(np.mean(kept * kept) / _TRIMMED_VARIANCE)),
                          int(len(values)), pitch)
+
+
+def _median(values: np.ndarray) -> np.float32:
+    """np.median of a non-empty float32 array without NaN, by one partition."""
+    half = len(values) // 2
+    if len(values) % 2:
+        return np.partition(values, half)[half]
+    part = np.partition(values, (half - 1, half))
+    return (part[half - 1] + part[half]) / np.float32(2)
 
 
 @dataclass(frozen=True, eq=False)

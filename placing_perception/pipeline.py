@@ -32,7 +32,7 @@ from placing_perception.transform import to_world_window, WorkingVolumeConfig
 from placing_perception.validation import organized_mask, organized_xyz
 
 __all__ = ['PerceptionConfig', 'PerceptionStatus', 'PerceptionResult', 'PerceptionPipeline',
-           'STAGES']
+           'STAGES', 'warm_up_frame']
 
 STAGES = ('decimate', 'temporal', 'transform', 'obstacles', 'normals', 'hope', 'regions')
 
@@ -85,13 +85,50 @@ class PerceptionResult:
     points_in_volume: int = 0
 
 
-class PerceptionPipeline:
-    """Stateful (the temporal filter) pipeline for one camera in one cell."""
+def warm_up_frame(cell: Cell, rng: np.random.Generator, shape: tuple = (96, 128),
+                  pitch: float = 0.004) -> np.ndarray:
+    """
+    Return a small synthetic organized cloud for warming the kernels up.
 
-    def __init__(self, config: PerceptionConfig | None = None, cell: Cell | None = None) -> None:
+    A shape (H, W) grid of floor points pitch [m] apart around the container's centre with
+    1 mm of height noise, and a box 4 cm high on one side, in the cell camera's optical frame,
+    as (H, W, 3) float32 [m]: enough of a frame for every stage to run (a region, a noise
+    estimate, an obstacle).
+    """
+    rows, cols = shape
+    y, x = np.mgrid[:rows, :cols].astype(np.float64) * pitch
+    x -= x.mean()
+    y -= y.mean()
+    z = rng.normal(0.0, 0.001, shape) + np.where(x > x.max() / 2, 0.04, 0.0)
+    world = np.stack([x, y, z], axis=-1).reshape(-1, 3)
+    matrix = cell.camera_pose.matrix()
+    optical = (world - matrix[:3, 3]) @ matrix[:3, :3]
+    return optical.reshape(rows, cols, 3).astype(np.float32)
+
+
+class PerceptionPipeline:
+    """
+    Stateful (the temporal filter) pipeline for one camera in one cell.
+
+    warm_up: run a small synthetic frame (warm_up_frame) through a throwaway copy when built,
+    so that the compiled kernels are loaded (or compiled, the first time) before the first
+    real frame.
+    """
+
+    def __init__(self, config: PerceptionConfig | None = None, cell: Cell | None = None,
+                 warm_up: bool = True) -> None:
         self.config = config if config is not None else PerceptionConfig()
         self.cell = cell if cell is not None else Cell()
         self.temporal = TemporalFilter(self.config.temporal)
+        if warm_up:
+            self.warm_up()
+
+    def warm_up(self) -> PerceptionResult:
+        """Process two synthetic frames on a throwaway pipeline (this one keeps no state)."""
+        spare = PerceptionPipeline(self.config, self.cell, warm_up=False)
+        xyz = warm_up_frame(self.cell, np.random.default_rng(0))
+        spare.process(xyz)
+        return spare.process(xyz, np.isfinite(xyz[..., 2]))
 
     def reset(self) -> None:
         """Forget the temporal history (call when the camera moved)."""

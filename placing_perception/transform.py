@@ -84,11 +84,8 @@ class WorldCloud:
 
     def bounding_window(self) -> tuple[slice, slice]:
         """Return the (rows, cols) slices of the smallest window holding every masked pixel."""
-        rows = np.flatnonzero(self.mask.any(axis=1))
-        cols = np.flatnonzero(self.mask.any(axis=0))
-        if len(rows) == 0:
-            return slice(0, 0), slice(0, 0)
-        return slice(rows[0], rows[-1] + 1), slice(cols[0], cols[-1] + 1)
+        top, bottom, left, right = _window(np.ascontiguousarray(self.mask))
+        return slice(top, bottom), slice(left, right)
 
 
 def _limits(world_T_optical: Pose, container: Container, config: WorkingVolumeConfig) -> tuple:
@@ -120,36 +117,19 @@ def to_world(planes, valid, world_T_optical: Pose, container: Container,
     shape = planes.shape[1:]
     valid = organized_mask(valid, shape)
     rotation, translation, limits, viewpoint = _limits(world_T_optical, container, config)
-    mask = np.empty(shape, bool)
-    _crop(planes, valid, rotation, translation, limits, mask)
     world = np.empty(planes.shape, np.float32)
     depth = np.empty(shape, np.float32)
-    _world_window(planes, mask, rotation, translation, 0, 0, world, depth)
+    mask = np.empty(shape, bool)
+    _world_crop(planes, valid, rotation, translation, limits, world, depth, mask)
     return WorldCloud(world, mask, depth, viewpoint)
 
 
 def to_world_window(planes, valid, world_T_optical: Pose, container: Container,
                     config: WorkingVolumeConfig | None = None) -> WorldCloud:
-    """
-    to_world(...).window(*to_world(...).bounding_window()), in two passes over the grid.
-
-    The first pass crops and finds the window, the second writes the world points of the
-    window only.
-    """
-    config = config if config is not None else WorkingVolumeConfig()
-    planes = organized_planes(planes)
-    shape = planes.shape[1:]
-    valid = organized_mask(valid, shape)
-    rotation, translation, limits, viewpoint = _limits(world_T_optical, container, config)
-    mask = np.empty(shape, bool)
-    top, bottom, left, right = _crop(planes, valid, rotation, translation, limits, mask)
-    if bottom <= top:
-        top = bottom = left = right = 0
-    mask = np.ascontiguousarray(mask[top:bottom, left:right])
-    world = np.empty((3,) + mask.shape, np.float32)
-    depth = np.empty(mask.shape, np.float32)
-    _world_window(planes, mask, rotation, translation, top, left, world, depth)
-    return WorldCloud(world, mask, depth, viewpoint)
+    """to_world(...).window(*to_world(...).bounding_window()): the cropped cloud's window."""
+    cloud = to_world(planes, valid, world_T_optical, container, config)
+    top, bottom, left, right = _window(cloud.mask)
+    return cloud.window(slice(top, bottom), slice(left, right))
 
 
 @kernel
@@ -163,40 +143,38 @@ def _world_point(planes, i, j, rotation, translation):
 
 
 @kernel
-def _crop(planes, valid, rotation, translation, limits, mask):
+def _world_crop(planes, valid, rotation, translation, limits, world, depth, mask):
     """
-    Write the working-volume (H, W) mask; return its window (top, bottom, left, right).
+    Write world planes, optical depth and the working-volume mask (0 outside it), one pass.
 
-    limits: min depth, max depth, half x, half y, lowest z, highest z. An empty mask gives
-    bottom <= top.
+    limits: min depth, max depth, half x, half y, lowest z, highest z.
     """
+    height, width = mask.shape
+    for i in range(height):
+        for j in range(width):
+            z = planes[2, i, j]
+            wx, wy, wz = _world_point(planes, i, j, rotation, translation)
+            inside = (valid[i, j] & (z >= limits[0]) & (z <= limits[1])
+                      & (abs(wx) <= limits[2]) & (abs(wy) <= limits[3])
+                      & (wz >= limits[4]) & (wz <= limits[5]))
+            mask[i, j] = inside
+            zero = np.float32(0)
+            world[0, i, j] = wx if inside else zero
+            world[1, i, j] = wy if inside else zero
+            world[2, i, j] = wz if inside else zero
+            depth[i, j] = z if inside else zero
+
+
+@kernel
+def _window(mask):
+    """Return (top, bottom, left, right) of the smallest window holding mask; 0s if empty."""
     height, width = mask.shape
     top, bottom, left, right = height, 0, width, 0
     for i in range(height):
         for j in range(width):
-            depth = planes[2, i, j]
-            inside = valid[i, j] and limits[0] <= depth <= limits[1]
-            if inside:
-                wx, wy, wz = _world_point(planes, i, j, rotation, translation)
-                inside = (abs(wx) <= limits[2] and abs(wy) <= limits[3]
-                          and limits[4] <= wz <= limits[5])
-            mask[i, j] = inside
-            if inside:
+            if mask[i, j]:
                 top, bottom = min(top, i), max(bottom, i + 1)
                 left, right = min(left, j), max(right, j + 1)
+    if bottom <= top:
+        return 0, 0, 0, 0
     return top, bottom, left, right
-
-
-@kernel
-def _world_window(planes, mask, rotation, translation, top, left, world, depth):
-    """Write world planes and optical depth of the window at (top, left); 0 outside mask."""
-    height, width = mask.shape
-    for i in range(height):
-        for j in range(width):
-            if mask[i, j]:
-                wx, wy, wz = _world_point(planes, top + i, left + j, rotation, translation)
-                world[0, i, j], world[1, i, j], world[2, i, j] = wx, wy, wz
-                depth[i, j] = planes[2, top + i, left + j]
-            else:
-                world[0, i, j] = world[1, i, j] = world[2, i, j] = 0
-                depth[i, j] = 0

@@ -19,9 +19,10 @@ like with like) and on the full cloud (`speedup_full_input`), and the share of t
 large regions that the baseline finds too is reported (`same_surfaces`), so that the ratio
 compares methods that see the same surfaces. Prints per resolution the per-stage medians and
 90th percentiles of both, the median totals, the stride-4 message read and the first frame of a
-new pipeline after start; then one JSON object per resolution, and last one JSON line with
-median_ms, read_ms_median, speedup, speedup_full_input, same_surfaces (per resolution) and
-first_frame_ms.
+new pipeline after start (the pipeline's construction, which warms the compiled kernels up, is
+startup_ms); then one JSON object per resolution, and last one JSON line with median_ms,
+read_ms_median, speedup, speedup_full_input, same_surfaces (per resolution), first_frame_ms and
+startup_ms.
 """
 
 from __future__ import annotations
@@ -161,7 +162,10 @@ def run_resolution(folder: pathlib.Path, scenes, frames: int, repeat: int, basel
         data.append((scene, truth_cell(truth), loaded))
     scene, cell, loaded = data[0]
     tick = time.perf_counter_ns()
-    PerceptionPipeline(config, cell).process(*loaded[0])
+    first = PerceptionPipeline(config, cell)
+    startup_ms = (time.perf_counter_ns() - tick) / 1e6
+    tick = time.perf_counter_ns()
+    first.process(*loaded[0])
     first_frame_ms = (time.perf_counter_ns() - tick) / 1e6
     if baseline:  # one warm-up frame (imports, caches, Open3D's thread pool)
         BaselineOpen3D(cell=cell, rng=np.random.default_rng(0)).process(*loaded[0])
@@ -189,6 +193,7 @@ def run_resolution(folder: pathlib.Path, scenes, frames: int, repeat: int, basel
            'repeat': repeat, 'points_in_volume_median': float(np.median(points))}
     out['median_ms'], out['p90_ms'] = _stats(pipe[:, -1])
     out['first_frame_ms'] = first_frame_ms
+    out['startup_ms'] = startup_ms
     out['stages'] = {s: float(np.median(pipe[:, i])) for i, s in enumerate(STAGES)}
     out['stages_p90'] = {s: float(np.percentile(pipe[:, i], 90)) for i, s in enumerate(STAGES)}
     out['adapter_ms_median'] = float(np.median(adapter['adapter']))
@@ -234,7 +239,8 @@ def _print_result(result: dict) -> None:
               f'({result["baseline_full_input_median_ms"]:.1f} ms)')
         print(f'  regions of >= 100 cm^2 that the baseline also finds: '
               f'{result["same_surfaces"]:.0%}')
-    print(f'  first frame of a new pipeline after start: {result["first_frame_ms"]:.1f} ms')
+    print(f'  first frame of a new pipeline after start: {result["first_frame_ms"]:.1f} ms '
+          f'(building it, with the kernels\' warm-up: {result["startup_ms"]:.0f} ms)')
 
 
 def main(argv=None) -> int:
@@ -300,7 +306,8 @@ def summary(results: list) -> dict:
     return {'median_ms': per('median_ms'), 'read_ms_median': per('adapter_stride4_ms_median'),
             'speedup': per('speedup'), 'speedup_full_input': per('speedup_full_input'),
             'same_surfaces': per('same_surfaces'),
-            'first_frame_ms': max(r['first_frame_ms'] for r in results)}
+            'first_frame_ms': max(r['first_frame_ms'] for r in results),
+            'startup_ms': max(r['startup_ms'] for r in results)}
 
 
 if __name__ == '__main__':
