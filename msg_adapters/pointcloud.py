@@ -116,12 +116,23 @@ def _strided(buffer: np.ndarray, offset: int, dtype: np.dtype, shape: tuple,
 
 
 def _xyz(msg, table: dict, buffer: np.ndarray, height: int, width: int, point_step: int,
-         row_step: int) -> np.ndarray:
+         row_step: int, gather: bool = False) -> np.ndarray:
+    """
+    Return the (H, W, 3) points: a view of buffer when the layout allows, else a copy.
+
+    gather: return a contiguous copy; when x, y, z are float32 side by side, one strided copy
+    of 12-byte records (a per-point memcpy instead of numpy's loop over 3-element rows).
+    """
     order = '>' if msg.is_bigendian else '<'
     (ox, tx, _), (oy, ty, _), (oz, tz, _) = table['x'], table['y'], table['z']
     if tx == ty == tz == PointFieldType.FLOAT32 and oy == ox + 4 and oz == ox + 8:
-        xyz = _strided(buffer, ox, np.dtype(order + 'f4'), (height, width, 3),
-                       (row_step, point_step, 4))
+        if gather:
+            records = _strided(buffer, ox, np.dtype((np.void, 12)), (height, width),
+                               (row_step, point_step))
+            xyz = np.ascontiguousarray(records).view(order + 'f4').reshape(height, width, 3)
+        else:
+            xyz = _strided(buffer, ox, np.dtype(order + 'f4'), (height, width, 3),
+                           (row_step, point_step, 4))
         return xyz if bool(msg.is_bigendian) == _NATIVE_BIG else xyz.astype(np.float32)
     xyz = np.empty((height, width, 3), dtype=np.float32)
     for axis, (offset, datatype, _) in enumerate((table['x'], table['y'], table['z'])):
@@ -184,7 +195,7 @@ def _read(msg, with_rgb: bool, stride: int = 1):
         # Plain subsampling (thesis Eq. 3.1) by reading every stride-th row and column.
         height, width = -(-height // stride), -(-width // stride)
         point_step, row_step = point_step * stride, row_step * stride
-    xyz = _xyz(msg, table, buffer, height, width, point_step, row_step)
+    xyz = _xyz(msg, table, buffer, height, width, point_step, row_step, gather=stride > 1)
     rgb = _rgb(msg, table, buffer, height, width, point_step, row_step) if with_rgb else None
     return xyz, rgb
 
@@ -209,11 +220,8 @@ def pointcloud2_to_organized(msg, *, with_rgb: bool = True, stride: int = 1) -> 
             'cloud is needed: start realsense-ros with pointcloud.ordered_pc:=true')
     if int(stride) < 1:
         raise AdapterError(f'stride must be a positive integer, got {stride}')
+    # stride > 1: the kept 1 / stride^2 of the points are gathered once (contiguous).
     xyz, rgb = _read(msg, with_rgb, int(stride))
-    if stride > 1:
-        # Gather the kept 1 / stride^2 of the points once; every later pass is then contiguous.
-        xyz = np.ascontiguousarray(xyz)
-        rgb = None if rgb is None else np.ascontiguousarray(rgb)
     return OrganizedCloud(xyz=xyz, valid=valid_mask(xyz), rgb=rgb,
                           frame_id=str(msg.header.frame_id),
                           stamp_ns=stamp_to_ns(msg.header.stamp))
