@@ -19,6 +19,7 @@ import pathlib
 import shutil
 import signal
 import subprocess
+import tempfile
 import time
 
 from msg_adapters.place import msg_to_result, request_to_msg
@@ -152,6 +153,78 @@ def test_installed_nodes_perceive_a_replayed_bag_and_answer_a_place_call(
     for name, process in processes.items():
         output = _read(logs[name])
         assert process.returncode == 0 and 'Traceback' not in output, (name, output)
+
+
+_KERNEL_CACHE_SCRIPT = """
+import json, time
+began = time.perf_counter()
+from numba.core.registry import CPUDispatcher
+from placing_perception import decimation, hope, normals, pipeline, temporal_filter, transform
+pipeline.PerceptionPipeline()
+kernels = [obj for module in (decimation, hope, normals, temporal_filter, transform)
+           for obj in vars(module).values()
+           if isinstance(obj, CPUDispatcher) and obj.signatures]
+print(json.dumps({'seconds': time.perf_counter() - began, 'kernels': len(kernels),
+                  'hits': sum(len(k.stats.cache_hits) for k in kernels),
+                  'misses': sum(len(k.stats.cache_misses) for k in kernels),
+                  'paths': sorted({k.stats.cache_path for k in kernels})}))
+"""
+
+
+def test_installed_kernels_are_cached_outside_a_read_only_install(workspace, ros_domain,
+                                                                  tmp_path):
+    """
+    With the installed package read-only, numba caches the kernels in the user's cache.
+
+    The first start compiles the kernels (the pipeline warms them up when built) and writes
+    them to the user cache folder; the second loads every one of them from there, faster.
+    """
+    env = _install_env(workspace, ros_domain)
+    env.pop('NUMBA_CACHE_DIR', None)
+    env['XDG_CACHE_HOME'] = str(tmp_path / 'cache')
+    package = pathlib.Path(subprocess.run(
+        ['python3', '-c', 'import placing_perception; print(placing_perception.__file__)'],
+        cwd=tmp_path, env=env, capture_output=True, text=True, check=True).stdout.strip()).parent
+    assert str(package).startswith(str(workspace / 'install'))
+    folders = [package] + [path for path in package.rglob('*') if path.is_dir()]
+    modes = {folder: folder.stat().st_mode for folder in folders}
+    immutable = []
+    try:
+        for folder in folders:
+            folder.chmod(0o555)
+        if _writable(package) and shutil.which('chattr'):  # root writes to 0o555 folders
+            for folder in folders:
+                if subprocess.run(['chattr', '+i', str(folder)]).returncode == 0:
+                    immutable.append(folder)
+        if _writable(package):
+            pytest.skip('this user can write to a read-only folder (root without chattr)')
+        runs = []
+        for _ in range(2):
+            result = subprocess.run(['python3', '-c', _KERNEL_CACHE_SCRIPT], cwd=tmp_path,
+                                    env=env, capture_output=True, text=True, timeout=300)
+            assert result.returncode == 0, result.stderr[-3000:]
+            runs.append(json.loads(result.stdout.splitlines()[-1]))
+    finally:
+        for folder in immutable:
+            subprocess.run(['chattr', '-i', str(folder)], check=True)
+        for folder, mode in modes.items():
+            folder.chmod(mode)
+    first, second = runs
+    assert first['kernels'] >= 10 and first['misses'] == first['kernels'], first
+    assert second['hits'] == second['kernels'] == first['kernels'], second
+    assert second['misses'] == 0, second
+    assert all(path.startswith(str(tmp_path / 'cache' / 'numba')) for path in second['paths']), runs
+    assert not list(package.rglob('*.nbi'))
+    assert second['seconds'] < first['seconds'] / 3, runs
+
+
+def _writable(folder: pathlib.Path) -> bool:
+    """Return whether a file can be created in folder (numba's test of a cache folder)."""
+    try:
+        tempfile.TemporaryFile(dir=folder).close()
+    except OSError:
+        return False
+    return True
 
 
 def _read(log) -> str:
