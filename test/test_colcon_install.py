@@ -213,7 +213,8 @@ def test_installed_kernels_are_cached_outside_a_read_only_install(workspace, ros
     assert first['kernels'] >= 10 and first['misses'] == first['kernels'], first
     assert second['hits'] == second['kernels'] == first['kernels'], second
     assert second['misses'] == 0, second
-    assert all(path.startswith(str(tmp_path / 'cache' / 'numba')) for path in second['paths']), runs
+    cache = str(tmp_path / 'cache' / 'numba')
+    assert all(path.startswith(cache) for path in second['paths']), runs
     assert not list(package.rglob('*.nbi'))
     assert second['seconds'] < first['seconds'] / 3, runs
 
