@@ -453,6 +453,7 @@ def _window_normals(planes, radius, viewpoint, normals, valid):
     band_u = np.empty((3, top + 1, columns), np.float32)
     slots = 2 * pad
     band_v = np.empty((slots, 3, top + 1, width), np.float32)
+    pairs = np.empty(width + 2 * pad, np.float32)
     filled = -1
     for i in range(height):
         row_top = 0
@@ -462,10 +463,10 @@ def _window_normals(planes, radius, viewpoint, normals, valid):
             continue
         r = pad + i
         for c in range(3):
-            _grow_band(band_u[c], padded[c], r, 0, 0, 1, row_top)
+            _grow_band(band_u[c], padded[c], r, 0, 0, 1, row_top, pairs)
         for row in range(max(filled + 1, r - pad), r + top + 1):
             for c in range(3):
-                _grow_band(band_v[row % slots, c], padded[c], row, pad, 1, 0, top)
+                _grow_band(band_v[row % slots, c], padded[c], row, pad, 1, 0, top, pairs)
             filled = row
         for k in range(1, row_top + 1):
             _row_gradients(band_u[:, k], band_v[(r + k) % slots, :, k],
@@ -491,31 +492,34 @@ def _row_gradients(band_u, after, before, right, left, k, radius, grad_u, grad_v
 
 
 @kernel
-def _grow_band(bands, plane, row, first, down, right, top):
+def _grow_band(bands, plane, row, first, down, right, top, pairs):
     """
     Write bands[k] = the pair sums of row of plane grown by k pairs on both sides, k <= top.
 
     A pair: plane[row, first + m] + plane[row + down, first + m + right] for every m of the
     band (bands[k] has bands.shape[1] columns); bands[k] = (bands[k - 1] + the pair k before)
     + the pair k after, along the other axis than the pair's (rows for horizontal pairs).
+    pairs: scratch of at least plane.shape[1] values (vertical pairs of the row).
     """
     count = bands.shape[1]
     this, below = plane[row], plane[row + down]
     out = bands[0]
     for m in range(count):
         out[m] = this[first + m] + below[first + m + right]
-    for k in range(1, top + 1):
-        last, out = bands[k - 1], bands[k]
-        if down == 0:
+    if down == 0:
+        for k in range(1, top + 1):
+            last, out = bands[k - 1], bands[k]
             early, late = plane[row - k], plane[row + k]
             for m in range(count):
                 out[m] = ((last[m] + (early[m] + early[m + 1]))
                           + (late[m] + late[m + 1]))
-        else:
-            for m in range(count):
-                early = this[first + m - k] + below[first + m - k]
-                late = this[first + m + k] + below[first + m + k]
-                out[m] = (last[m] + early) + late
+        return
+    for m in range(plane.shape[1]):
+        pairs[m] = this[m] + below[m]
+    for k in range(1, top + 1):
+        last, out = bands[k - 1], bands[k]
+        for m in range(count):
+            out[m] = (last[m] + pairs[first + m - k]) + pairs[first + m + k]
 
 
 @kernel

@@ -5,7 +5,7 @@ Benchmark: the pipeline against the Open3D baseline on the same frames of the ch
 
     python -m placing_eval.perception.bench [--frames 3] [--scenes toolbox ...] [--repeat 2]
         [--resolutions 1280x720 848x480] [--generated bags/generated] [--no-baseline]
-        [--set decimation.factor=8 ...]
+        [--compare-reference] [--set decimation.factor=8 ...]
 
 848 x 480 frames come from the committed bags (bags/); 1280 x 720 frames from bags/generated, made
 on the fly with placing_eval.sim.generate when a scene is missing there, has another resolution or
@@ -19,10 +19,11 @@ like with like) and on the full cloud (`speedup_full_input`), and the share of t
 large regions that the baseline finds too is reported (`same_surfaces`), so that the ratio
 compares methods that see the same surfaces. Prints per resolution the per-stage medians and
 90th percentiles of both, the median totals, the stride-4 message read and the first frame of a
-new pipeline after start (the pipeline's construction, which warms the compiled kernels up, is
-startup_ms); then one JSON object per resolution, and last one JSON line with median_ms,
-read_ms_median, speedup, speedup_full_input, same_surfaces (per resolution), first_frame_ms and
-startup_ms.
+new pipeline after start (building the pipeline, which warms its compiled kernels up, is
+startup_ms); --compare-reference adds each compiled stage's time beside its numpy reference's,
+side by side on the same input. Then one JSON object per resolution, and last one JSON line
+with median_ms, read_ms_median, speedup, speedup_full_input, same_surfaces (per resolution),
+first_frame_ms and startup_ms.
 """
 
 from __future__ import annotations
@@ -37,12 +38,19 @@ import time
 from msg_adapters.bags import POINTCLOUD2, raw_clouds
 from msg_adapters.pointcloud import pointcloud2_to_organized
 import numpy as np
+from placing_eval.perception import numpy_reference as reference
 from placing_eval.perception.baseline_open3d import BASELINE_STAGES, BaselineOpen3D
 from placing_eval.perception.evaluate import apply_overrides, REPO_ROOT, SCENES, truth_cell
 from placing_eval.sim.camera import CameraModel, parse_resolution
 from placing_eval.sim.generate import generate_scene, GeneratorOptions
 from placing_eval.sim.ground_truth import load
+from placing_perception.decimation import decimate_to_planes
+from placing_perception.hope import grow_regions as kernel_grow
+from placing_perception.normals import estimate_noise as kernel_noise
+from placing_perception.normals import estimate_normals as kernel_normals
 from placing_perception.pipeline import PerceptionConfig, PerceptionPipeline, STAGES
+from placing_perception.temporal_filter import TemporalFilter
+from placing_perception.transform import to_world_window
 from rosbags.typesys import get_typestore, Stores
 from shapely.geometry import Polygon
 
@@ -214,6 +222,69 @@ def run_resolution(folder: pathlib.Path, scenes, frames: int, repeat: int, basel
     return out
 
 
+def compare_reference(folder: pathlib.Path, scenes, frames: int, repeat: int,
+                      config: PerceptionConfig | None = None) -> dict:
+    """
+    Time each compiled stage against its numpy reference on the same input, side by side.
+
+    Per frame and stage, the kernel and the reference (placing_eval.perception.numpy_reference)
+    run one after the other on the reference's output of the stage before; return per stage
+    the median ms of both and their ratio. 'noise' and 'normals' together are the pipeline's
+    normals stage; the pipeline's hope stage adds regions.refine_labels to 'grow_regions'.
+    """
+    config = config if config is not None else PerceptionConfig()
+    times: dict = {}
+
+    def timed(stage, kernel, numpy_reference):
+        for side, function in (('kernel', kernel), ('numpy', numpy_reference)):
+            tick = time.perf_counter_ns()
+            result = function()
+            times.setdefault(stage, {}).setdefault(side, []).append(
+                (time.perf_counter_ns() - tick) / 1e6)
+        return result
+
+    for scene in scenes:
+        cell = truth_cell(load(folder / scene))
+        loaded, _ = load_frames(folder / scene, frames)
+        pose, box = cell.camera_pose, cell.container
+        for _ in range(repeat):
+            ours, theirs = (TemporalFilter(config.temporal),
+                            reference.TemporalFilter(config.temporal))
+            for xyz, valid in loaded:
+                small = timed('decimate',
+                              lambda: decimate_to_planes(xyz, valid, config.decimation),
+                              lambda: reference.decimate_to_planes(xyz, valid,
+                                                                   config.decimation))
+                filtered = timed('temporal', lambda: ours.apply_planes(*small),
+                                 lambda: theirs.apply_planes(*small))
+                cloud = timed('transform',
+                              lambda: to_world_window(*filtered, pose, box, config.volume),
+                              lambda: _reference_window(filtered, pose, box, config))
+                if cloud.count == 0:
+                    continue
+                args = (cloud.planes, cloud.depth, cloud.mask)
+                noise = timed('noise', lambda: kernel_noise(*args),
+                              lambda: reference.estimate_noise(*args))
+                args = (cloud.planes, cloud.mask, cloud.depth, cloud.viewpoint, config.normals,
+                        noise)
+                field = timed('normals', lambda: kernel_normals(*args),
+                              lambda: reference.estimate_normals(*args))
+                args = (cloud.planes, field, config.hope, noise, cloud.depth, cloud.mask)
+                timed('grow_regions', lambda: kernel_grow(*args),
+                      lambda: reference.grow_regions(*args))
+    out = {}
+    for stage, sides in times.items():
+        kernel_ms, numpy_ms = float(np.median(sides['kernel'])), float(np.median(sides['numpy']))
+        out[stage] = {'kernel_ms': kernel_ms, 'numpy_ms': numpy_ms,
+                      'ratio': numpy_ms / kernel_ms if kernel_ms > 0 else None}
+    return out
+
+
+def _reference_window(filtered, pose, container, config: PerceptionConfig):
+    cloud = reference.to_world(*filtered, pose, container, config.volume)
+    return cloud.window(*reference.bounding_window(cloud))
+
+
 def _print_result(result: dict) -> None:
     print(f'\n== {result["resolution"]}: {result["frames"]} frames ({len(result["scenes"])} '
           f'scenes x {result["frames"] // max(len(result["scenes"]) * result["repeat"], 1)} '
@@ -239,6 +310,9 @@ def _print_result(result: dict) -> None:
               f'({result["baseline_full_input_median_ms"]:.1f} ms)')
         print(f'  regions of >= 100 cm^2 that the baseline also finds: '
               f'{result["same_surfaces"]:.0%}')
+    for stage, row in result.get('kernels_vs_numpy', {}).items():
+        print(f'  kernel {stage:<14} {row["kernel_ms"]:>7.3f} ms, numpy reference '
+              f'{row["numpy_ms"]:>7.3f} ms: {row["ratio"]:.1f} x')
     print(f'  first frame of a new pipeline after start: {result["first_frame_ms"]:.1f} ms '
           f'(building it, with the kernels\' warm-up: {result["startup_ms"]:.0f} ms)')
 
@@ -258,6 +332,8 @@ def main(argv=None) -> int:
                         default=REPO_ROOT / 'bags' / 'generated',
                         help='where 1280 x 720 bags are found or generated')
     parser.add_argument('--no-baseline', action='store_true', help='time the pipeline only')
+    parser.add_argument('--compare-reference', action='store_true',
+                        help='also time every compiled stage against its numpy reference')
     parser.add_argument('--set', action='append', default=[], metavar='STAGE.FIELD=VALUE',
                         help='override a PerceptionConfig field, e.g. decimation.factor=8')
     args = parser.parse_args(argv)
@@ -287,6 +363,9 @@ def main(argv=None) -> int:
                     return 2
         result = run_resolution(folder, args.scenes, args.frames, args.repeat,
                                 not args.no_baseline, config)
+        if args.compare_reference:
+            result['kernels_vs_numpy'] = compare_reference(folder, args.scenes, args.frames,
+                                                           args.repeat, config)
         result['settings'] = args.set
         result['targets'] = {'median_ms': TARGET_MS, 'speedup': TARGET_SPEEDUP}
         result['machine'] = {'cpus': os.cpu_count(), 'load_average': list(load)}
