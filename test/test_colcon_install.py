@@ -188,6 +188,8 @@ def test_installed_kernels_are_cached_outside_a_read_only_install(workspace, ros
     assert str(package).startswith(str(workspace / 'install'))
     folders = [package] + [path for path in package.rglob('*') if path.is_dir()]
     modes = {folder: folder.stat().st_mode for folder in folders}
+    # the node of another test of this module may have cached kernels in the writable install
+    cached = set(package.rglob('*.nb[ic]'))
     immutable = []
     try:
         for folder in folders:
@@ -215,7 +217,7 @@ def test_installed_kernels_are_cached_outside_a_read_only_install(workspace, ros
     assert second['misses'] == 0, second
     cache = str(tmp_path / 'cache' / 'numba')
     assert all(path.startswith(cache) for path in second['paths']), runs
-    assert not list(package.rglob('*.nbi'))
+    assert set(package.rglob('*.nb[ic]')) == cached
     assert second['seconds'] < first['seconds'] / 3, runs
 
 
