@@ -6,9 +6,9 @@ HoPE region growing on the organized grid (Dong et al. 2018; thesis Alg. 6).
 A point is horizontal when its normal is within theta_max of +z (world). Horizontal points are
 joined across grid neighbours (4 or 8) whose heights differ by less than dz_max; since every
 accepted point becomes a seed, a region is a connected component of that graph, found here in
-one pass (scipy.ndimage.label on a grid with a node per pixel and one per edge for 4-neighbours,
-scipy.sparse.csgraph for 8) instead of a breadth-first search. Regions with fewer than
-min_points points are dropped.
+one pass of a compiled union-find over the grid (numbered in raster order of each region's
+first point, as scipy.ndimage.label numbers them) instead of a breadth-first search. Regions
+with fewer than min_points points are dropped.
 
 Choice of dz_max = 5 mm (HoPE's launch file: 20 mm on a 1 cm voxel grid; 2-4 mm elsewhere):
 neighbours on the decimated grid are about 5 mm apart at 0.85 m (1280 px, d = 4); the depth

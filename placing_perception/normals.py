@@ -26,8 +26,8 @@ the two sums, turned towards the camera. Differences from PCL, on purpose:
   a radius in pixels proportional to z keeps the normal noise about constant.
 
 Because every gradient inside a window is valid, a window's sums telescope to the four columns
-(rows) at its sides; sums of those are running sums over the rows (columns), so the cost is a few
-array operations per window radius in use, independent of the window's area.
+(rows) at its sides; sums of those grow by two pairs per radius, so one compiled sweep over the
+rows costs a few operations per pixel and radius, independent of the window's area.
 """
 
 from __future__ import annotations
