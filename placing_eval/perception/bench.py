@@ -228,7 +228,8 @@ def compare_reference(folder: pathlib.Path, scenes, frames: int, repeat: int,
     Time each compiled stage against its numpy reference on the same input, side by side.
 
     Per frame and stage, the kernel and the reference (placing_eval.perception.numpy_reference)
-    run one after the other on the reference's output of the stage before; return per stage
+    run one after the other (taking turns at going first) on the reference's output of the
+    stage before; return per stage
     the median ms of both and their ratio. 'noise' and 'normals' together are the pipeline's
     normals stage; the pipeline's hope stage adds regions.refine_labels to 'grow_regions'.
     """
@@ -236,12 +237,16 @@ def compare_reference(folder: pathlib.Path, scenes, frames: int, repeat: int,
     times: dict = {}
 
     def timed(stage, kernel, numpy_reference):
-        for side, function in (('kernel', kernel), ('numpy', numpy_reference)):
+        sides = [('kernel', kernel), ('numpy', numpy_reference)]
+        runs = times.setdefault(stage, {'kernel': [], 'numpy': []})
+        if len(runs['kernel']) % 2:  # who runs first (reading the input from memory) alternates
+            sides.reverse()
+        results = {}
+        for side, function in sides:
             tick = time.perf_counter_ns()
-            result = function()
-            times.setdefault(stage, {}).setdefault(side, []).append(
-                (time.perf_counter_ns() - tick) / 1e6)
-        return result
+            results[side] = function()
+            runs[side].append((time.perf_counter_ns() - tick) / 1e6)
+        return results['numpy']
 
     for scene in scenes:
         cell = truth_cell(load(folder / scene))
