@@ -15,11 +15,12 @@ of a crop limit may fall on the other side.
 
 from __future__ import annotations
 
+from dataclasses import replace
 import pathlib
 
 import numpy as np
 from placing_eval.perception import numpy_reference as reference
-from placing_eval.perception.bench import load_frames
+from placing_eval.perception.bench import compare_reference, load_frames
 from placing_eval.perception.evaluate import REPO_ROOT, SCENES, truth_cell
 from placing_eval.sim.camera import CameraModel
 from placing_eval.sim.ground_truth import load
@@ -139,15 +140,11 @@ def test_randomized_dev_scenes(index, size):
 def test_other_settings():
     """8-connectivity, no hole filling, fixed windows, no quantisation, decimation 2."""
     frames, cell = _thesis('clutter')
-    config = reference_config = PerceptionConfig()
-    from dataclasses import replace
-    config = replace(reference_config,
-                     decimation=replace(reference_config.decimation, factor=2),
-                     temporal=replace(reference_config.temporal, quantize=False,
-                                      persistence=8),
-                     normals=replace(reference_config.normals, fill_holes=False,
-                                     depth_dependent=False),
-                     hope=replace(reference_config.hope, connectivity=8))
+    default = PerceptionConfig()
+    config = replace(default, decimation=replace(default.decimation, factor=2),
+                     temporal=replace(default.temporal, quantize=False, persistence=8),
+                     normals=replace(default.normals, fill_holes=False, depth_dependent=False),
+                     hope=replace(default.hope, connectivity=8))
     assert _check_sequence(frames, cell, config) > 0
 
 
@@ -162,3 +159,12 @@ def test_components_4():
         got = hope._components_4(points, join_u, join_v)
         assert want.max() > 1
         np.testing.assert_array_equal(got, want)
+
+
+def test_bench_times_every_kernel_beside_its_reference():
+    rows = compare_reference(pathlib.Path(REPO_ROOT) / 'bags', ['boxes'], 2, 1)
+    assert set(rows) == {'decimate', 'temporal', 'transform', 'noise', 'normals',
+                         'grow_regions'}
+    for row in rows.values():
+        assert row['kernel_ms'] > 0 and row['numpy_ms'] > 0
+        assert row['ratio'] == pytest.approx(row['numpy_ms'] / row['kernel_ms'])
