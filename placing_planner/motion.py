@@ -10,10 +10,13 @@ Arm motion to a placement: OMPL RRTConnect in joint space, then a straight verti
 2. Transit: RRTConnect (OMPL 2, python-fcl state validity, edges checked every `resolution`
    rad) from the start (pre-place) configuration to the top of the descent, shortcut by OMPL's
    path simplifier and re-checked densely.
-3. Timing: the transit (a spline through its waypoints, re-checked densely; straight edges
-   with stops where the spline would touch an obstacle), the descent down to approach_height
-   above the placement, then its last approach_height with the tool within descent_speed,
-   each retimed time-optimally within the joint limits (placing_planner.timing, TOPP-RA).
+3. Timing: one spline from the start through the transit, a rounded corner at the top of the
+   descent (motion.blend_corner) and the descent, retimed time-optimally within the joint
+   limits with the tool within descent_speed over the last approach_height, the arm stopping
+   only at the placement; used when that spline is free and keeps the last approach_height on
+   the vertical line, and when it is faster than stopping. Otherwise the parts are retimed
+   one by one, the arm stopping between them (and at the waypoints of a part whose spline
+   would touch an obstacle) (placing_planner.timing, TOPP-RA).
 
 OMPL draws its samples from its own generator (not seeded here): the motion may differ between
 runs; the placement does not depend on it.
@@ -63,7 +66,11 @@ class MotionConfig:
     (container walls included) within approach_margin [m] of its footprint, so that RRTConnect
     never has to thread the object into a gap; descent_step: IK spacing along it [m];
     max_joint_jump: largest joint change between descent steps [rad];
-    descent_speed: tool speed limit on the descent [m/s]; log_level: OMPL's console output.
+    descent_speed: tool speed limit on the descent [m/s]; blend: the transit blends into the
+    descent, which slows to descent_speed without stopping, where that spline is free and
+    keeps the tool within blend_tolerance [m] of the descent's vertical line (else the arm
+    stops at the top of the descent and approach_height above the placement);
+    log_level: OMPL's console output.
     """
 
     planning_time: float = 0.15
@@ -81,6 +88,8 @@ class MotionConfig:
     descent_step: float = 0.01
     max_joint_jump: float = 0.15
     descent_speed: float = 0.10
+    blend: bool = True
+    blend_tolerance: float = 0.001
     log_level: str = 'error'
     timing: TimingConfig = field(default_factory=TimingConfig)
 
@@ -95,6 +104,9 @@ class MotionConfig:
             object.__setattr__(self, name, check_number(name, getattr(self, name), low, high,
                                                         low_open=True))
         object.__setattr__(self, 'range', check_number('range', self.range, 0.0, 10.0))
+        object.__setattr__(self, 'blend', bool(self.blend))
+        object.__setattr__(self, 'blend_tolerance', check_number(
+            'blend_tolerance', self.blend_tolerance, 0.0, 0.05))
         for name in ('approach_clearance', 'approach_margin', 'retry_lift', 'retime_reserve'):
             object.__setattr__(self, name, check_number(name, getattr(self, name), 0.0, 0.5))
         object.__setattr__(self, 'transit_attempts', check_int(
@@ -158,6 +170,53 @@ def check_path(world: CollisionWorld, path: np.ndarray, resolution: float,
         if hit:
             return f'state {index}: {hit}'
     return ''
+
+
+def blend_corner(path_over: np.ndarray, path_down: np.ndarray, slow: int,
+                 spacing: float = 0.05, samples: int = 8) -> tuple[np.ndarray, int, int]:
+    """
+    Return the transit and the descent joined by a rounded corner at the top of the descent.
+
+    path_over: (T, n) transit ending where path_down (D, n) begins [rad]; slow: index in
+    path_down where its last part (kept exactly) begins. The curve leaves the transit's last
+    edge r before its end (r: half the shorter of that edge and the descent above slow, or
+    half the edge when there is no descent above slow) and meets the descent at its first
+    waypoint at least r below the top (at the top itself when slow is 0), tangent to both: a
+    cubic Bezier curve of samples points. The transit's last edge gets points every spacing
+    [rad], so that a spline through the result stays close to it.
+    Return ((W, n) waypoints, index of the last transit waypoint (before the curve), index of
+    path_down[slow]).
+    """
+    over = np.asarray(path_over, dtype=np.float64)
+    down = np.asarray(path_down, dtype=np.float64)
+    above = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(down[:slow + 1], axis=0),
+                                                            axis=1))])
+    edge = float(np.linalg.norm(over[-1] - over[-2])) if len(over) > 1 else 0.0
+    r = 0.5 * (min(edge, float(above[-1])) if slow > 0 else edge)
+    heading = down[min(len(down) - 1, max(1, slow))] - down[0] if len(down) > 1 else None
+    if r <= 1e-6 or heading is None or np.linalg.norm(heading) < 1e-9:
+        joined = np.vstack([over, down[1:]])
+        return joined, len(over) - 1, len(over) - 1 + slow
+    into = (over[-1] - over[-2]) / edge
+    entry = over[-1] - r * into
+    after = max(1, min(slow, int(np.searchsorted(above, r, side='left')))) if slow > 0 else 0
+    goal = down[after]
+    if after > 0:
+        local = down[after] - down[after - 1]
+    else:
+        local = heading
+    local = local / max(1e-12, float(np.linalg.norm(local)))
+    steps = max(1, int(math.ceil((edge - r) / spacing)))
+    lead = over[-2] + (np.arange(1, steps + 1)[:, None] / steps) * (entry - over[-2])
+    reach = float(np.linalg.norm(goal - entry)) / 3.0
+    first, second = entry + reach * into, goal - reach * local
+    t = np.arange(1, samples)[:, None] / samples
+    curve = ((1 - t) ** 3 * entry + 3 * t * (1 - t) ** 2 * first
+             + 3 * t ** 2 * (1 - t) * second + t ** 3 * goal)
+    joined = np.vstack([over[:-1], lead, curve, down[after:]])
+    top = len(over) - 2 + len(lead)
+    slow_at = len(joined) - (len(down) - slow)
+    return joined, top, slow_at
 
 
 class MotionPlanner:
@@ -391,12 +450,14 @@ class MotionPlanner:
         """
         Return the time-optimal trajectory along transit then descent, and whether it is smooth.
 
-        Three parts, the arm stopping between them: the transit (a spline through its
-        waypoints) and the descent down to approach_height above the placement, both at the
-        joint limits, then the last approach_height with the tool within descent_speed. Every
-        spline is checked every check_resolution against the world (the descent with the
-        contact shape); where one touches an obstacle, that part stops at its waypoints
-        instead (straight, checked edges).
+        Within the joint limits, the tool within descent_speed over the last approach_height.
+        First choice: one spline through every waypoint, the arm stopping only at the
+        placement (the transit blends into the descent, which slows to descent_speed without a
+        stop). It is used when it is free (checked every check_resolution: the transit's part
+        with the held object, the descent's with the contact shape) and keeps the tool within
+        blend_tolerance of the straight descent's vertical line. Else the arm stops 5 cm above
+        the placement, then also at the top of the descent, then also at every waypoint of a
+        part whose spline touches an obstacle (straight, checked edges).
         """
         config = self.config
         robot = self.robot
@@ -409,31 +470,76 @@ class MotionPlanner:
         ratio = float(np.max(tool[joint > 1e-12] / joint[joint > 1e-12])) if np.any(
             joint > 1e-12) else 0.0
         descent_rate = config.descent_speed / ratio if ratio > 0 else 0.0
+        line = tools[-1, :2]
 
-        def free(waypoints: np.ndarray, shape=None) -> bool:
-            spline = segment_spline(waypoints) if len(waypoints) > 2 else None
+        def free(waypoints: np.ndarray, parts=(), ends: str = 'clamped') -> bool:
+            """
+            Check the spline through waypoints every check_resolution.
+
+            parts: (last waypoint index, shape or None for the held object, must stay on the
+            descent's vertical line) of consecutive pieces; none: one piece, as held.
+            """
+            spline = segment_spline(waypoints, ends) if len(waypoints) > 2 else None
             if spline is None:
                 return True
             low, high = spline.path_interval
             count = max(2, int(math.ceil((high - low) / config.check_resolution)) + 1)
+            s = np.linspace(low, high, count)
+            states = np.asarray(spline(s))
+            lengths = np.concatenate([[0.0], np.cumsum(np.linalg.norm(
+                np.diff(waypoints, axis=0), axis=1))])
             held = world.held()
-            if shape is not None and tool_T_object is not None:
-                world.attach(shape, tool_T_object)
+            begin = 0
             try:
-                return check_path(world, np.asarray(spline(np.linspace(low, high, count))),
-                                  config.check_resolution) == ''
+                for last, shape, on_line in parts or ((len(waypoints) - 1, None, False),):
+                    end = min(count, int(np.searchsorted(s, lengths[last], side='right')) + 1)
+                    piece = states[begin:end]
+                    begin = max(begin, end - 1)
+                    if not len(piece):
+                        continue
+                    if on_line and np.max(np.linalg.norm(np.array(
+                            [robot.tool_pose(q)[:2, 3] for q in piece]) - line, axis=1)) > (
+                                config.blend_tolerance):
+                        return False
+                    world.attach(*(held if shape is None else (shape, tool_T_object)))
+                    if check_path(world, piece, config.check_resolution):
+                        return False
+                return True
             finally:
                 world.attach(*held)
 
-        first = [path_over] if free(path_over) else corner_stops([path_over])
-        if len(upper) > 1:
-            first += [upper] if free(upper, contact_shape) else corner_stops([upper])
-        last = [lower] if free(lower, contact_shape) else corner_stops([lower])
+        robot_names, limits = robot.joint_names, robot.velocity_limits
+        top = len(path_over) - 1
+        contact = contact_shape if tool_T_object is not None else None
+        # The transit as held, the upper descent with the whole object (it may leave the
+        # vertical line), the last approach_height with the contact shape on the line.
+        blended = None
+        if config.blend:
+            whole, top_at, slow_at = blend_corner(path_over, path_down, slow)
+            pieces = ((top_at, None, False), (slow_at, None, False),
+                      (len(whole) - 1, contact, True))
+            if free(whole, pieces, 'natural'):
+                blended = time_parameterise([whole], robot_names, limits, config.timing,
+                                            path_speeds=[descent_rate], slow_from=[slow_at],
+                                            ends='natural')
+        above = np.vstack([path_over, upper[1:]])
+        if config.blend and len(upper) > 1 and free(above, ((top, None, False),
+                                                            (len(above) - 1, None, False))):
+            first = [above]
+        else:
+            first = [path_over] if free(path_over) else corner_stops([path_over])
+            if len(upper) > 1:
+                first += ([upper] if free(upper, ((len(upper) - 1, contact, False),))
+                          else corner_stops([upper]))
+        last = ([lower] if free(lower, ((len(lower) - 1, contact, False),))
+                else corner_stops([lower]))
         smooth = len(first) <= 2 and len(last) == 1
         segments = first + last
         speeds = [0.0] * len(first) + [descent_rate] * len(last)
-        trajectory = time_parameterise(segments, robot.joint_names, robot.velocity_limits,
-                                       config.timing, path_speeds=speeds)
+        trajectory = time_parameterise(segments, robot_names, limits, config.timing,
+                                       path_speeds=speeds)
+        if blended is not None and blended.duration < trajectory.duration:
+            return blended, True
         return trajectory, smooth
 
 

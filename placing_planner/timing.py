@@ -104,40 +104,62 @@ def _distinct(waypoints: np.ndarray) -> np.ndarray:
     return waypoints[keep]
 
 
-def segment_spline(waypoints: np.ndarray):
+def segment_spline(waypoints: np.ndarray, ends: str = 'clamped'):
     """
     Return the toppra path through waypoints (W, n) [rad], or None for a single point.
 
     Parameterised by joint-space chord length [rad]; two waypoints give the straight segment
-    between them, more a cubic spline with clamped ends (zero slope).
+    between them, more a cubic spline with ends `ends` (scipy's bc_type: 'clamped', zero
+    slope, or 'natural', no curvature, which keeps the rate near 1 up to the ends).
     """
     points = _distinct(np.asarray(waypoints, dtype=np.float64))
     if len(points) < 2:
         return None
     ss = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(points, axis=0), axis=1))])
-    # Two waypoints: the straight line at a constant rate (natural ends); more: clamped ends.
+    # Two waypoints: the straight line at a constant rate (natural ends).
     return toppra.SplineInterpolator(ss, points,
-                                     bc_type='natural' if len(points) == 2 else 'clamped')
+                                     bc_type='natural' if len(points) == 2 else ends)
 
 
 def _toppra(path, velocity: np.ndarray, acceleration: np.ndarray, path_speed: float,
-            gridpoints: int):
-    """Return the time-optimal trajectory along path (a toppra spline), or None."""
+            gridpoints: int, slow_from: float = -math.inf):
+    """
+    Return the time-optimal trajectory along path (a toppra spline), or None.
+
+    path_speed > 0 bounds the joint-space speed [rad/s] from the path position slow_from
+    [rad] on (a grid interval earlier, so that the bound holds between the grid points too).
+    """
     algorithm, constraint = toppra_algorithm, toppra_constraint
     toppra.setup_logging('CRITICAL')
+    low, high = path.path_interval
+    velocity_constraint = constraint.JointVelocityConstraint(
+        np.column_stack([-velocity, velocity]))
     if path_speed > 0:
         # Bound the path speed with one more coordinate equal to the path parameter itself.
         # The joint-space speed is |dq/ds| ds/dt: bound ds/dt by path_speed / max |dq/ds|.
-        ss = np.linspace(path.path_interval[0], path.path_interval[1], gridpoints)
-        slope = float(np.max(np.linalg.norm(np.asarray(path(ss, 1)), axis=1)))
+        ss = np.linspace(low, high, gridpoints)
+        start = slow_from - 2 * (high - low) / max(1, gridpoints - 1)
+        slope = float(np.max(np.linalg.norm(np.asarray(path(ss[ss >= start], 1)), axis=1),
+                             initial=1e-9))
         limit = path_speed / max(slope, 1e-9)
         augmented = np.column_stack([path(ss), ss])
         path = toppra.SplineInterpolator(ss, augmented, bc_type='natural')
-        velocity = np.append(velocity, limit)
+        fast = np.column_stack([-velocity, velocity])
+        if start <= low:
+            velocity_constraint = constraint.JointVelocityConstraint(
+                np.vstack([fast, [[-limit, limit]]]))
+        else:
+            # Before start only the joint limits bind (the extra coordinate moves freely).
+            unbounded = float(np.max(velocity)) * 1e3 + 1e3 * limit
+
+            def bounds(s: float) -> np.ndarray:
+                extra = limit if s >= start else unbounded
+                return np.vstack([fast, [[-extra, extra]]])
+
+            velocity_constraint = constraint.JointVelocityConstraintVarying(bounds)
         acceleration = np.append(acceleration, 1e3 * limit)
-    constraints = [constraint.JointVelocityConstraint(np.column_stack([-velocity, velocity])),
-                   constraint.JointAccelerationConstraint(
-                       np.column_stack([-acceleration, acceleration]))]
+    constraints = [velocity_constraint, constraint.JointAccelerationConstraint(
+        np.column_stack([-acceleration, acceleration]))]
     grid = np.linspace(path.path_interval[0], path.path_interval[1], gridpoints)
     instance = algorithm.TOPPRA(constraints, path, gridpoints=grid,
                                 parametrizer='ParametrizeConstAccel')
@@ -147,13 +169,17 @@ def _toppra(path, velocity: np.ndarray, acceleration: np.ndarray, path_speed: fl
 def time_parameterise(segments: list, joint_names: tuple, velocity_limits: np.ndarray,
                       config: TimingConfig = TimingConfig(),
                       minimum_durations: list | None = None,
-                      path_speeds: list | None = None) -> JointTrajectory:
+                      path_speeds: list | None = None,
+                      slow_from: list | None = None, ends: str = 'clamped') -> JointTrajectory:
     """
     Return the time-optimal JointTrajectory through segments (list of (W_i, n) arrays [rad]).
 
     velocity_limits: (n,) [rad/s]; minimum_durations: optional per-segment lower bounds [s]
     (time is stretched uniformly, which keeps every limit); path_speeds: optional per-segment
-    bounds on the joint-space speed |dq/dt| [rad/s] (0: none). The arm stops at the end of each
+    bounds on the joint-space speed |dq/dt| [rad/s] (0: none); slow_from: optional
+    per-segment index of the waypoint from which its path speed bound holds (0: the whole
+    segment; the arm does not stop there); ends: the splines' end conditions
+    (segment_spline). The arm stops at the end of each
     segment. The result is resampled at 1 kHz (limit_violations); while it exceeds a limit
     between its points it is planned again on a finer grid, then with more headroom. Raises
     InputError when TOPP-RA finds no parameterisation within the limits.
@@ -165,7 +191,7 @@ def time_parameterise(segments: list, joint_names: tuple, velocity_limits: np.nd
     for grid, headroom in ((0, 1.0), (full, 1.0), (full, 0.9), (2 * full, 0.8)):
         trajectory = _parameterise(segments, joint_names, velocity * config.headroom * headroom,
                                    acceleration * config.headroom * headroom, config,
-                                   minimum_durations, path_speeds, grid)
+                                   minimum_durations, path_speeds, grid, slow_from, ends)
         if limit_violations(trajectory, velocity_limits, config) == 0:
             return trajectory
     raise InputError('the retimed trajectory keeps exceeding the limits between its points; '
@@ -175,7 +201,8 @@ def time_parameterise(segments: list, joint_names: tuple, velocity_limits: np.nd
 def _parameterise(segments: list, joint_names: tuple, velocity: np.ndarray,
                   acceleration: np.ndarray, config: TimingConfig,
                   minimum_durations: list | None, path_speeds: list | None,
-                  gridpoints: int = 0) -> JointTrajectory:
+                  gridpoints: int = 0, slow_from: list | None = None,
+                  ends: str = 'clamped') -> JointTrajectory:
     """Parameterise every segment; gridpoints 0: 8 per waypoint within the config's bounds."""
     count = len(joint_names)
     times, positions, velocities = [0.0], [], []
@@ -185,21 +212,24 @@ def _parameterise(segments: list, joint_names: tuple, velocity: np.ndarray,
         if not positions:
             positions.append(waypoints[0])
             velocities.append(np.zeros(count))
-        path = segment_spline(waypoints)
+        path = segment_spline(waypoints, ends)
         if path is None:
             continue
         speed = path_speeds[index] if path_speeds else 0.0
         # A few grid points per waypoint are enough for a short segment.
         grid = gridpoints or int(min(config.gridpoints,
                                      max(config.min_gridpoints, 8 * len(waypoints))))
-        trajectory = _toppra(path, velocity, acceleration, speed, grid)
+        begin = -math.inf
+        if speed > 0 and slow_from and slow_from[index] > 0:
+            points = _distinct(waypoints[:slow_from[index] + 1])
+            begin = float(np.sum(np.linalg.norm(np.diff(points, axis=0), axis=1)))
+        trajectory = _toppra(path, velocity, acceleration, speed, grid, begin)
         if trajectory is None:
             raise InputError(f'TOPP-RA found no time parameterisation of segment {index}')
         duration = float(trajectory.duration)
         minimum = minimum_durations[index] if minimum_durations else 0.0
         stretch = max(1.0, minimum / duration) if duration > 0 else 1.0
-        samples = max(2, int(math.ceil(duration * stretch / config.sample_period)) + 1)
-        local = np.linspace(0.0, duration, samples)
+        local = _sample_times(trajectory, duration, config.sample_period / stretch)
         points = np.asarray(trajectory(local))[:, :count]
         rates = np.asarray(trajectory(local, 1))[:, :count]
         points[0], points[-1] = waypoints[0], waypoints[-1]
@@ -222,6 +252,27 @@ def _parameterise(segments: list, joint_names: tuple, velocity: np.ndarray,
                                np.zeros(0))
     return JointTrajectory(joint_names, np.array(positions), np.array(velocities),
                            np.array(times[:len(positions)]))
+
+
+def _sample_times(trajectory, duration: float, period: float) -> np.ndarray:
+    """
+    Return the times [s] at which to sample a TOPP-RA trajectory, at most period apart.
+
+    Every instant where its path acceleration switches (TOPP-RA's grid points, constant
+    acceleration between them) is one of them, so that a controller's cubic interpolation
+    between two samples follows one constant-acceleration piece instead of rounding a switch.
+    """
+    switches = np.asarray(getattr(trajectory, '_ts', None) if hasattr(trajectory, '_ts')
+                          else [0.0, duration], dtype=np.float64)
+    if switches.ndim != 1 or len(switches) < 2 or not np.isclose(switches[-1], duration):
+        switches = np.array([0.0, duration])
+    pieces = [np.zeros(1)]
+    for begin, end in zip(switches[:-1], switches[1:]):
+        if end - begin <= 1e-12:
+            continue
+        count = max(1, int(math.ceil((end - begin) / period)))
+        pieces.append(begin + (end - begin) * np.arange(1, count + 1) / count)
+    return np.concatenate(pieces)
 
 
 def corner_stops(segments: list) -> list:

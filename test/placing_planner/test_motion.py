@@ -2,6 +2,7 @@
 # Licensed under the Apache License, Version 2.0.
 """Motion: RRTConnect paths and descents are valid along their whole length; timing limits."""
 
+from dataclasses import replace
 import pathlib
 import subprocess
 import sys
@@ -163,3 +164,59 @@ def test_a_sharp_corner_inside_a_segment_keeps_the_limits_at_1khz():
     slow = time_parameterise([corner[:2]], ('a', 'b'), velocity, config, path_speeds=[0.2])
     assert np.max(np.linalg.norm(slow.velocities, axis=1)) <= 0.2 * (1 + 1e-3)
     assert slow.duration >= 1.0 / 0.2
+
+
+def test_a_path_speed_bound_from_a_waypoint_on_needs_no_stop_there():
+    velocity = np.array([1.0, 1.0])
+    config = TimingConfig(velocity_scale=1.0, acceleration_scale=1.0,
+                          acceleration_limits=(3.0, 3.0))
+    line = np.column_stack([np.linspace(0.0, 2.0, 21), np.zeros(21)])
+    trajectory = time_parameterise([line], ('a', 'b'), velocity, config, path_speeds=[0.2],
+                                   slow_from=[15])
+    assert limit_violations(trajectory, velocity, config) == 0
+    t, q, qd, _ = resample(trajectory, 1000.0)
+    speed = np.linalg.norm(qd, axis=1)
+    # Fast before the waypoint at 1.5 rad, within the bound from there on, never at rest.
+    assert speed[q[:, 0] < 1.0].max() > 0.5
+    assert speed[q[:, 0] >= 1.5].max() <= 0.2 * (1 + 1e-3)
+    # It does not stop at the waypoint where the bound begins.
+    assert speed[np.abs(q[:, 0] - 1.5) < 0.02].min() > 0.1
+    slow_all = time_parameterise([line], ('a', 'b'), velocity, config, path_speeds=[0.2])
+    assert trajectory.duration < 0.5 * slow_all.duration
+
+
+def test_the_transit_blends_into_the_descent_at_its_speed(planner, placements):
+    scene, problem, evaluations = placements
+    world = planner.scene_data(scene).world
+    config = planner.motion.config
+    stopping = MotionPlanner(planner.robot, replace(config, blend=False),
+                             planner.config.ik)
+    timing = config.timing
+    blended = 0
+    for evaluation in evaluations:
+        rng = np.random.default_rng(1)
+        result = planner.motion.plan(world, planner.robot.preplace, evaluation.q, rng,
+                                     time.perf_counter() + 5.0, problem.full_shape,
+                                     problem.descent_shape, problem.tool_T_object,
+                                     problem.model.hull)
+        assert result.success, result.reason
+        trajectory = result.trajectory
+        assert limit_violations(trajectory, planner.robot.velocity_limits, timing) == 0
+        t, q, qd, _ = resample(trajectory, 1000.0)
+        tools = np.array([planner.robot.tool_pose(state)[:3, 3] for state in q[::5]])
+        final = planner.robot.tool_pose(evaluation.q)[:3, 3]
+        low = tools[:, 2] - final[2] <= config.approach_height - 1e-3
+        # The last approach_height: on the vertical line, within the descent speed.
+        assert np.abs(tools[low, :2] - final[:2]).max() <= config.blend_tolerance + 1e-4
+        speed = np.linalg.norm(np.diff(tools[low], axis=0), axis=1) / 0.005
+        assert speed.max() <= config.descent_speed * 1.05
+        world.attach(problem.full_shape, problem.tool_T_object)
+        over = result.path[:result.descent_index + 1]
+        down = result.path[result.descent_index:]
+        stops, _ = stopping.retime(world, over, down, problem.descent_shape,
+                                   problem.tool_T_object)
+        assert trajectory.duration <= stops.duration + 1e-9
+        moving = np.linalg.norm(qd, axis=1)[(t > 0.05) & (t < t[-1] - 0.05)]
+        blended += bool(moving.min() > 1e-3)
+    # At least one motion goes down without stopping at the top of the descent or above.
+    assert blended >= 1
