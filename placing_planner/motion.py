@@ -18,8 +18,9 @@ Arm motion to a placement: OMPL RRTConnect in joint space, then a straight verti
    one by one, the arm stopping between them (and at the waypoints of a part whose spline
    would touch an obstacle) (placing_planner.timing, TOPP-RA).
 
-OMPL draws its samples from its own generator (not seeded here): the motion may differ between
-runs; the placement does not depend on it.
+In deadline mode OMPL draws its samples from its own generator (not seeded): the motion may
+differ between runs. Given a seed (the planner's rollout mode draws one from the request's
+generator) OMPL is seeded per call, so the same seed gives the same path (seed_ompl).
 """
 
 from __future__ import annotations
@@ -41,9 +42,27 @@ from placing_planner.timing import corner_stops, segment_spline, time_parameteri
     TimingConfig
 from placing_planner.validation import check_int, check_number
 
-__all__ = ['MotionConfig', 'MotionResult', 'MotionPlanner', 'check_path', 'interpolate_path']
+__all__ = ['MotionConfig', 'MotionResult', 'MotionPlanner', 'check_path', 'interpolate_path',
+           'blend_corner', 'seed_ompl', 'SEEDED_SIMPLIFY_TIME']
 
 _LOG_LEVELS = ('debug', 'info', 'warn', 'error', 'none')
+# The path simplifier's time limit when OMPL is seeded: it converges long before [s].
+SEEDED_SIMPLIFY_TIME = 1.0
+
+
+def seed_ompl(seed: int) -> None:
+    """
+    Seed OMPL's generator of seeds (ompl.util.RNG.setSeed): planners built next repeat.
+
+    OMPL logs an error when it is reseeded after its first use although the reseeding takes
+    effect; it is silenced here.
+    """
+    level = ou.getLogLevel()
+    ou.setLogLevel(ou.LogLevel.LOG_NONE)
+    try:
+        ou.RNG.setSeed(int(seed))
+    finally:
+        ou.setLogLevel(level)
 
 
 @dataclass(frozen=True)
@@ -296,14 +315,21 @@ class MotionPlanner:
     # -- transit ------------------------------------------------------------------------------
 
     def transit(self, world: CollisionWorld, start: np.ndarray, goal: np.ndarray,
-                planning_time: float) -> tuple[np.ndarray | None, str, int]:
+                planning_time: float, seed: int = 0) -> tuple[np.ndarray | None, str, int]:
         """
         Return ((W, n) path, '', checks) from start to goal, or (None, reason, checks).
+
+        seed > 0: OMPL's generators are seeded with it first and the path simplifier runs
+        until it converges (up to SEEDED_SIMPLIFY_TIME), so that the same seed gives the same
+        path whenever RRTConnect finds one within its first planning_time (OMPL's seed is
+        process-wide: two transits planned at the same time share its sequence).
 
         Planned against the world padded by config.padding (unless start or goal are not free
         there); the result is not re-checked against the real world (plan() does that).
         """
         robot, config = self.robot, self.config
+        if seed > 0:
+            seed_ompl(seed)
         padded = world.padded(config.padding)
         if padded is not world and (padded.arm_collision(start) or padded.arm_collision(goal)):
             padded = world
@@ -350,7 +376,8 @@ class MotionPlanner:
                     break
             if setup.haveExactSolutionPath():
                 if config.simplify_time > 0:
-                    setup.simplifySolution(config.simplify_time)
+                    setup.simplifySolution(max(config.simplify_time, SEEDED_SIMPLIFY_TIME)
+                                           if seed > 0 else config.simplify_time)
                 solution = setup.getSolutionPath()
                 path = np.array([[state[j] for j in range(dof)]
                                  for state in solution.getStates()])
@@ -369,7 +396,7 @@ class MotionPlanner:
              rng: np.random.Generator, deadline: float = math.inf,
              full_shape=None, contact_shape=None, tool_T_object=None,
              hull=None, descent_path: np.ndarray | None = None,
-             ik_config: IkConfig | None = None) -> MotionResult:
+             ik_config: IkConfig | None = None, seed: int = 0) -> MotionResult:
         """
         Plan from start (n,) to placement_q (n,) [rad] before deadline [perf_counter s].
 
@@ -377,6 +404,7 @@ class MotionPlanner:
         slab cut off, at tool_T_object (4, 4); hull: (V, 3) its vertices in the object frame
         (sets the descent's height); None plans for the bare arm. descent_path: (W, n) a
         descent already checked with the placement (used as it is), or None to compute it.
+        seed > 0: seed OMPL with it (see transit).
         """
         config = self.config
         checks_before = world.checks
@@ -421,7 +449,7 @@ class MotionPlanner:
                 return MotionResult(False, 'no time left for motion planning',
                                     checks=world.checks - checks_before)
             began = time.perf_counter()
-            path_over, why, _ = self.transit(world, start, path_down[0], budget)
+            path_over, why, _ = self.transit(world, start, path_down[0], budget, seed)
             planning_time += time.perf_counter() - began
             if path_over is not None:
                 break

@@ -11,7 +11,8 @@ The placement planner: a Scene and a PlaceRequest -> a PlaceResult.
    budget runs out, so the answer may change with the machine's load. Rollout mode
    (rollout_budget > 0) stops after that many checked placements and never looks at the clock
    during the search (IK is bounded by iterations only): the same seed, scene and request give
-   the same placements and status.
+   the same placements and status, and the same trajectory (OMPL is seeded from the seed)
+   when RRTConnect finds its path within its first planning_time.
 4. Rank the distinct feasible placements; plan the arm motion to the best one, falling back to
    the next ones when no motion is found.
 
@@ -341,6 +342,8 @@ class PlacementPlanner:
         chosen, trajectory, reasons, timed_out = None, JointTrajectory(), [], False
         tried = set()
         attempts = ranked[:self.config.max_motion_attempts]
+        # Rollout mode: OMPL is seeded from the request's generator, so the motion repeats too.
+        seed = int(rng.integers(1, 2 ** 31 - 1)) if self.config.rollout_budget else 0
         for index, found in enumerate(attempts):
             now = time.perf_counter()
             if now >= deadline:
@@ -355,7 +358,7 @@ class PlacementPlanner:
                 math.inf if self.config.rollout_budget else share,
                 problem.full_shape, problem.descent_shape, problem.tool_T_object,
                 problem.model.hull, descent_path=found.evaluation.descent,
-                ik_config=self._ik_config())
+                ik_config=self._ik_config(), seed=seed)
             if result.success:
                 chosen, trajectory = index, result.trajectory
                 break

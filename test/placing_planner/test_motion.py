@@ -93,6 +93,24 @@ def test_rrt_connect_goes_around_an_obstacle(planner, make_world):
         assert check_path(world, path, DENSE) == ''
 
 
+def test_a_seeded_transit_repeats_its_path(planner, make_world):
+    robot = planner.robot
+    start = robot.preplace
+    goal = start + np.array([1.2, 0.3, 0.0, 0.3, 0.0, -0.2, 0.0])
+    middle = robot.tool_pose((start + goal) / 2)[:3, 3]
+    world = make_world([middle], [[0.12, 0.12, 0.12]], Container())
+    motion = MotionPlanner(robot, MotionConfig(planning_time=2.0))
+    paths = {}
+    for seed in (5, 6, 5, 6, 5):
+        path, reason, _ = motion.transit(world, start, goal, 2.0, seed=seed)
+        assert path is not None and len(path) > 2, reason
+        if seed in paths:
+            np.testing.assert_array_equal(path, paths[seed])
+        paths[seed] = path
+    # Another seed draws other samples: another path.
+    assert paths[5].shape != paths[6].shape or not np.array_equal(paths[5], paths[6])
+
+
 def test_time_parameterisation_respects_limits():
     velocity = np.array([1.0, 2.0])
     # A fine TOPP-RA grid (min_gridpoints 200) and no headroom: near the time optimum.

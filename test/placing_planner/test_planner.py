@@ -150,6 +150,10 @@ def test_rollout_mode_gives_the_same_answer_every_time(planner):
             np.testing.assert_array_equal(a.pose.matrix(), b.pose.matrix())
             np.testing.assert_array_equal(a.joint_positions, b.joint_positions)
         assert other.statistics.rollouts == first.statistics.rollouts
+        # OMPL is seeded from the seed too: the same trajectory.
+        np.testing.assert_array_equal(other.trajectory.positions, first.trajectory.positions)
+        np.testing.assert_array_equal(other.trajectory.time_from_start,
+                                      first.trajectory.time_from_start)
     # Another seed may find another answer, but it is reproducible too.
     again = [fixed.plan(scene, request, np.random.default_rng(8)) for _ in range(2)]
     np.testing.assert_array_equal(again[0].candidates[0].pose.matrix(),
