@@ -106,6 +106,7 @@ planner:
     prune_regions: true          # close regions that cannot tie with the best placement
     regions_by_bound: true       # open regions lowest first
     batch: 8                     # samples per rollout, screened together [1]
+    max_batch: 1024              # doubled up to this while a batch has no survivors [1]
     sweep_chunk: 256             # cells screened per sweep step while nothing is found [1]
     area_prior: true             # weight the root's regions by their point count
 
@@ -131,6 +132,8 @@ planner:
     descent_step: 0.01           # IK spacing on the descent [m]
     max_joint_jump: 0.15         # between descent steps [rad]
     descent_speed: 0.10          # tool speed limit on the descent [m/s]
+    blend: true                  # the transit flows into the descent (no stops) where free
+    blend_tolerance: 0.001       # ... keeping the last approach_height on the vertical [m]
     log_level: error             # OMPL console output: debug | info | warn | error | none
     timing:
       velocity_scale: 0.5        # of the URDF velocity limits [1]

@@ -16,14 +16,19 @@ The search is anytime: it runs until the deadline, a rollout cap, or (optionally
 placement reaches the objective's upper bound.
 
 Additions to Haustein et al.:
-- batched rollouts: a rollout draws `batch` samples from its leaf at once, runs the cheap
-  vectorised tests on all of them and the exact checks (IK, FCL) on the first that passes;
+- batched rollouts: a rollout draws `batch` samples from the selected node's subtree at once
+  (a random point of the node and a yaw in its interval each: a rollout to a random leaf
+  weighted by its points), runs the cheap vectorised tests on all of them and the exact checks
+  (IK, FCL) on the first that passes outside the cells the sweep has refuted; the batch
+  doubles (up to max_batch) while batches have no survivors, so a barren region costs few
+  iterations;
 - a root prior: at the root, UCB1's exploration term of a region (and the score for opening
   one) is scaled by sqrt(R p) with p the region's share of the support points, so that many
   tiny regions do not dilute the tree;
 - a sweep that refutes the search space cell by cell (search_tree.Lattice): while no feasible
-  placement is known, every iteration also screens the next `sweep_chunk` open cells (lowest
-  region first) and checks one survivor exactly. Every check marks its cell; when no cell is
+  placement is known, every iteration also screens the next `sweep_chunk` open cells (the
+  regions take turns, lowest first in each round, so that a large infeasible low region does
+  not hold back the others) and checks one survivor exactly. Every check marks its cell; when no cell is
   left open the search is exhausted and NO_PLACEMENT is proven at that resolution (the
   rollouts' own samples never refute a cell, so the sweep alone decides what is refuted).
 """
@@ -39,7 +44,7 @@ import numpy as np
 from placing_planner.errors import ConfigError
 from placing_planner.outcome import Recorder, SearchOutcome
 from placing_planner.placement import Evaluation, PlacementEvaluator
-from placing_planner.search_tree import Lattice, SearchNode, SearchSpace
+from placing_planner.search_tree import Lattice, sample_many, SearchNode, SearchSpace
 from placing_planner.validation import check_int, check_number
 
 __all__ = ['MctsConfig', 'relaxation_reward', 'run_mcts']
@@ -60,7 +65,8 @@ class MctsConfig:
     Haustein et al., whose reward keeps returning to a solved region (0.75 for a feasible
     placement that does not improve); regions_by_bound: open the regions in order of their
     objective bound (lowest first) rather than randomly (also an addition); batch: samples
-    drawn per rollout and screened together [1]; sweep_chunk: open cells screened per sweep
+    drawn per rollout and screened together [1], doubled after a batch without survivors up
+    to max_batch [1]; sweep_chunk: open cells screened per sweep
     step, doubled while the chunks have no survivors (0: no sweep) [1]; area_prior: weight
     the root's regions by their point count.
     """
@@ -76,6 +82,7 @@ class MctsConfig:
     prune_regions: bool = True
     regions_by_bound: bool = True
     batch: int = 8
+    max_batch: int = 1024
     sweep_chunk: int = 256
     area_prior: bool = True
 
@@ -96,6 +103,7 @@ class MctsConfig:
         object.__setattr__(self, 'prune_regions', bool(self.prune_regions))
         object.__setattr__(self, 'regions_by_bound', bool(self.regions_by_bound))
         object.__setattr__(self, 'batch', check_int('batch', self.batch, 1, 4096))
+        object.__setattr__(self, 'max_batch', check_int('max_batch', self.max_batch, 1, 65536))
         object.__setattr__(self, 'sweep_chunk', check_int('sweep_chunk', self.sweep_chunk, 0))
         object.__setattr__(self, 'area_prior', bool(self.area_prior))
 
@@ -186,24 +194,33 @@ def _sweep_step(lattice: Lattice, evaluator: PlacementEvaluator, recorder: Recor
     return None
 
 
-def _batch_rollout(space: SearchSpace, leaf: SearchNode, evaluator: PlacementEvaluator,
-                   recorder: Recorder, lattice: Lattice | None, batch: int,
+def _batch_rollout(space: SearchSpace, node: SearchNode, evaluator: PlacementEvaluator,
+                   recorder: Recorder, lattice: Lattice | None, batch: list,
                    rng: np.random.Generator) -> Evaluation:
-    """Draw batch samples from leaf, screen them, check the first survivor exactly."""
-    samples = [space.sample(leaf, rng) for _ in range(batch)]
-    region = leaf.region
-    xs = np.array([sample[1] for sample in samples])
-    ys = np.array([sample[2] for sample in samples])
-    yaws = np.array([sample[3] for sample in samples])
+    """
+    Draw a batch of samples from node's subtree, screen them, check one survivor exactly.
+
+    batch: [samples per rollout, configured size, largest size]; doubled after a batch
+    without survivors, back to the configured size after one with survivors. The survivor
+    checked is the first whose lattice cell the sweep has not refuted (else the first).
+    """
+    count = batch[0]
+    region = node.region
+    xs, ys, yaws = sample_many(space, node, count, rng)
     codes = evaluator.screen(region, xs, ys, yaws)
     survivors = np.flatnonzero(codes == 0)
-    used = int(survivors[0]) + 1 if len(survivors) else batch
-    recorder.record_screened(codes[:used])
+    batch[0] = batch[1] if len(survivors) else min(batch[2], 2 * batch[0])
     if not len(survivors):
-        last = batch - 1
+        recorder.record_screened(codes)
+        last = count - 1
         return evaluator.screened_evaluation(region, float(xs[last]), float(ys[last]),
                                              float(yaws[last]), int(codes[last]))
     i = int(survivors[0])
+    if lattice is not None and len(survivors) > 1:
+        states = lattice.states(region, xs[survivors], ys[survivors], yaws[survivors])
+        fresh = np.flatnonzero(states != Lattice.REFUTED)
+        i = int(survivors[fresh[0]]) if len(fresh) else i
+    recorder.record_screened(codes[:i + 1])
     evaluation = evaluator.evaluate(region, float(xs[i]), float(ys[i]), float(yaws[i]), rng,
                                     screen=False)
     if lattice is not None and evaluation.feasible:
@@ -241,6 +258,7 @@ def run_mcts(space: SearchSpace, evaluator: PlacementEvaluator, deadline: float,
     stopped = 'budget'
     pending = []
     chunk = [config.sweep_chunk, config.sweep_chunk]
+    batch = [config.batch, config.batch, max(config.batch, config.max_batch)]
     retried = set()
     iterations = 0
     while True:
@@ -261,9 +279,7 @@ def run_mcts(space: SearchSpace, evaluator: PlacementEvaluator, deadline: float,
         if node.region < 0:
             stopped = 'exhausted'
             break
-        leaf = space.random_leaf(node, rng)
-        evaluation = _batch_rollout(space, leaf, evaluator, recorder, lattice, config.batch,
-                                    rng)
+        evaluation = _batch_rollout(space, node, evaluator, recorder, lattice, batch, rng)
         improved = (recorder.record(evaluation) if not evaluation.screened else False)
         if evaluation.feasible and improved:
             reward = 1.0

@@ -20,7 +20,7 @@ import numpy as np
 
 from placing_planner.validation import check_int, check_number
 
-__all__ = ['SearchTreeConfig', 'SearchNode', 'SearchSpace', 'Lattice']
+__all__ = ['SearchTreeConfig', 'SearchNode', 'SearchSpace', 'Lattice', 'sample_many']
 
 
 @dataclass(frozen=True)
@@ -261,6 +261,27 @@ class SearchSpace:
         return leaf.region, x, y, yaw
 
 
+def sample_many(space: SearchSpace, node: SearchNode, count: int,
+                rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """
+    Return count placements (x, y [m], yaw [rad], each (count,)) drawn from node's subtree.
+
+    Each is a random point of the node (moved within position_jitter, as SearchSpace.sample)
+    and a yaw uniform in its interval: a rollout to a random leaf weighted by its points, for
+    a whole batch at once.
+    """
+    ids = node.cell.indices
+    points = space.points[ids[rng.integers(len(ids), size=count)]]
+    x, y = points[:, 0].copy(), points[:, 1].copy()
+    jitter = space.config.position_jitter
+    if jitter > 0:
+        radius = jitter * np.sqrt(rng.random(count))
+        angle = rng.uniform(-math.pi, math.pi, count)
+        x += radius * np.cos(angle)
+        y += radius * np.sin(angle)
+    return x, y, rng.uniform(node.yaw_low, node.yaw_high, count)
+
+
 def _axes(region, points: np.ndarray) -> np.ndarray:
     """Return the region's (2, 2) horizontal principal axes (rows: major, minor)."""
     major = np.asarray(region.major_axis, dtype=np.float64)[:2]
@@ -285,8 +306,8 @@ class Lattice:
     frame), as the exhaustive grid baseline does. Each cell is OPEN until the check at its
     centre refutes it (REFUTED) or finds a feasible placement (FEASIBLE), or its region is
     pruned by the objective bound (PRUNED); a sample elsewhere in the cell may mark it FEASIBLE,
-    never REFUTED. The sweep order visits regions in decreasing priority, the cells of a region
-    in a random order drawn from rng.
+    never REFUTED. The sweep visits the regions in turns (decreasing priority within a round),
+    the cells of a region in a random order drawn from rng.
     """
 
     OPEN, REFUTED, FEASIBLE, PRUNED = 0, 1, 2, 3
@@ -310,9 +331,9 @@ class Lattice:
         if priority is not None:
             priority = np.asarray(priority, dtype=np.float64)
             order.sort(key=lambda r: -priority[r])
-        self._queue = [(r, rng.permutation(int(self.offsets[r + 1] - self.offsets[r])))
+        self._queue = [[r, rng.permutation(int(self.offsets[r + 1] - self.offsets[r])), 0]
                        for r in order if self.offsets[r + 1] > self.offsets[r]]
-        self._cursor = 0
+        self._turn = 0
 
     @property
     def size(self) -> int:
@@ -327,6 +348,19 @@ class Lattice:
             return -1
         part = int(round((yaw + math.pi) / (2 * math.pi) * self.yaws)) % self.yaws
         return int(self.offsets[region] + local * self.yaws + part)
+
+    def states(self, region: int, x: np.ndarray, y: np.ndarray, yaw: np.ndarray) -> np.ndarray:
+        """Return (N,) the states of the cells of N placements on region (-1: in no cell)."""
+        out = np.full(len(x), -1, dtype=np.int64)
+        mapping = self._maps[region]
+        parts = np.rint((np.asarray(yaw) + math.pi) / (2 * math.pi) * self.yaws).astype(
+            np.int64) % self.yaws
+        for i, (a, b) in enumerate(zip(np.rint(np.asarray(x) / self.step).astype(np.int64),
+                                       np.rint(np.asarray(y) / self.step).astype(np.int64))):
+            local = mapping.get((int(a), int(b)))
+            if local is not None:
+                out[i] = self.state[self.offsets[region] + local * self.yaws + parts[i]]
+        return out
 
     def mark(self, index: int, state: int) -> None:
         """Set an OPEN cell's state (a FEASIBLE cell stays FEASIBLE)."""
@@ -358,23 +392,27 @@ class Lattice:
         """
         Return up to count OPEN cells in sweep order: (region, cells (M,), x, y, yaw (M,)).
 
-        All from one region (the next one with OPEN cells); region -1 when none is left.
-        x, y: the cells' centres [m]; yaw: the yaw cells' centres [rad] in [-pi, pi).
+        All from one region; the regions take turns, in decreasing priority (one chunk each per
+        round), so that a large region early in the order does not hold back the others;
+        region -1 when none is left. x, y: the cells' centres [m]; yaw: the yaw cells' centres
+        [rad] in [-pi, pi).
         """
         while self._queue:
-            region, order = self._queue[0]
+            self._turn %= len(self._queue)
+            entry = self._queue[self._turn]
+            region, order, cursor = entry
             base = int(self.offsets[region])
-            cells = base + order[self._cursor:]
+            cells = base + order[cursor:]
             cells = cells[self.state[cells] == self.OPEN][:count]
             if len(cells):
                 position = np.flatnonzero(order == cells[-1] - base)[0]
-                self._cursor = int(position) + 1
+                entry[2] = int(position) + 1
+                self._turn += 1
                 local = (cells - base) // self.yaws
                 part = (cells - base) % self.yaws
                 centres = self._centres[region][local]
                 yaw = -math.pi + part * 2 * math.pi / self.yaws
                 return region, cells, centres[:, 0], centres[:, 1], yaw
-            self._queue.pop(0)
-            self._cursor = 0
+            self._queue.pop(self._turn)
         empty = np.zeros(0)
         return -1, empty.astype(np.int64), empty, empty, empty
