@@ -300,7 +300,8 @@ class PlacementEvaluator:
             else:
                 low = high = np.zeros(2)
             from placing_planner.support import SupportMask
-            mask = SupportMask(self.support, region.height, low, high)
+            mask = SupportMask(self.support, region.height, low, high,
+                               self.problem.config.contact_tolerance)
             self._masks[region_index] = mask
         return mask
 
@@ -390,7 +391,8 @@ class PlacementEvaluator:
                               bottom_z=bottom, reason=f'no IK ({solution.status.value})')
         self.object_checks += 1
         object_free = not self.world.object_collides(problem.check_object, pose)
-        support = self.support.check(footprint, problem.com(pose), height)
+        # The face is tested where it is released: on a crest the edges may hang in the air.
+        support = self.support.check(footprint, problem.com(pose), max(height, release))
         arm_hit = self.world.arm_collision(solution.q, attached=False)
         if arm_hit == '' and object_free:
             # The held object against the arm's non-gripper links.

@@ -21,7 +21,10 @@ supported corners. Points every edge_spacing along each edge of the face get the
 the vertices, which bounds the overhang at every edge to about r.
 
 Release height: the object is let go above the highest support point under its footprint (not
-the region's mean height), so that bumps of the surface never start inside the object.
+the region's mean height), so that bumps of the surface never start inside the object. The
+vertex and edge tests run there, at the face's real height: on a crest (the top of a soft bag)
+the face rests on the highest points, and an edge whose surface falls away more than r below it
+has no support within r, however many points the slope has lower down.
 
 Screening (SupportMask): a conservative raster of the vertex test for many candidates at once:
 the points within r in height of the face are binned on a 5 mm grid and counted over a disk of
@@ -236,12 +239,13 @@ class SupportMask:
     """
     Conservative raster of the vertex test at one height (screening many placements at once).
 
-    checker: the scene's SupportChecker; height: the face's height [m]; low, high: (2,) world
-    xy corners of the raster [m]. Test points outside the raster pass (unknown).
+    checker: the scene's SupportChecker; height: the region's height [m]; rise: the face may
+    be tested up to this much higher (at its release height) [m]; low, high: (2,) world xy
+    corners of the raster [m]. Test points outside the raster pass (unknown).
     """
 
     def __init__(self, checker: SupportChecker, height: float, low: np.ndarray,
-                 high: np.ndarray) -> None:
+                 high: np.ndarray, rise: float = 0.0) -> None:
         """Initialise; see the class docstring."""
         config = checker.config
         step = config.mask_step
@@ -253,8 +257,8 @@ class SupportMask:
         # A point within r of a test point lies within r of it in xy too and within r in z;
         # test point and point are each at most step / sqrt(2) from their grid nodes.
         band = config.vertex_band or config.radius
-        near = points[np.abs(points[:, 2] - height) <= band] if len(points) else \
-            np.zeros((0, 3))
+        near = points[(points[:, 2] >= height - band) & (points[:, 2] <= height + rise + band)] \
+            if len(points) else np.zeros((0, 3))
         reach = int(np.ceil((config.radius + np.sqrt(2.0) * step) / step))
         padded = (self.shape[0] + 2 * reach, self.shape[1] + 2 * reach)
         index = np.rint((near[:, :2] - self.low) / step).astype(np.int64) + reach

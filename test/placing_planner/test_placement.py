@@ -5,6 +5,8 @@
 import math
 
 import numpy as np
+from placing_common.scene import Scene
+from placing_eval.planner import synthetic
 from placing_eval.planner.synthetic import four_box_scene, two_box_scene
 from placing_planner.object_model import top_grasp
 from placing_planner.objective import make_objective
@@ -25,9 +27,15 @@ def test_batched_geometry_matches_the_single_pose(planner):
             np.testing.assert_allclose(tools[i], problem.tool_pose(pose)[:3, 3], atol=1e-12)
 
 
+def _crest(x: np.ndarray) -> np.ndarray:
+    """Return the height [m] of a soft bag's crest at x [m]: flat 10 cm wide, then falling."""
+    return 0.13 - 9 * np.maximum(np.abs(x) - 0.05, 0) ** 2
+
+
 @pytest.mark.parametrize('scene_maker, name', [(two_box_scene, 'box_26x20'),
                                                (four_box_scene, 'can_package'),
-                                               (four_box_scene, 'small_box')])
+                                               (four_box_scene, 'small_box'),
+                                               (lambda: _surface_scene(_crest), 'small_box')])
 def test_the_cheap_tests_never_refuse_a_feasible_placement(planner, scene_maker, name):
     scene = scene_maker()
     data = planner.scene_data(scene)
@@ -62,3 +70,38 @@ def test_the_cheap_tests_never_refuse_a_feasible_placement(planner, scene_maker,
                 else:
                     assert not exact.reachable, exact.reason
     assert refused > 0
+
+
+def _surface_scene(height_of) -> Scene:
+    """Return a scene whose only region is the surface z = height_of(x), 0.26 x 0.4 m."""
+    xs, ys = np.meshgrid(np.arange(-0.13, 0.13, 0.006), np.arange(-0.3, 0.1, 0.006))
+    points = np.column_stack([xs.ravel(), ys.ravel(), height_of(xs.ravel())]).astype(np.float32)
+    region = synthetic._region(0, points, np.arange(len(points), dtype=np.uint32), 0.006)
+    return Scene(frame_id='world', obstacle_centers=np.zeros((0, 3)),
+                 obstacle_sizes=np.zeros((0, 3)), regions=(region,), support_points=points)
+
+
+def test_a_box_on_the_crest_of_a_curved_surface_is_not_supported(planner):
+    # A soft bag's crest: flat 10 cm wide, then falling away, 2.5 cm lower under the edges of
+    # the 20.5 cm side of the box released on it: no support there, although the slope has
+    # points within r of the region's mean height, a little below the crest.
+    model = planner.catalog['box_26x20']
+    problem = PlacementProblem(model, top_grasp(model), planner.config.placement)
+    results = {}
+    for name, height_of in (('crest', _crest),
+                            ('flat', lambda x: np.full_like(x, 0.11))):
+        scene = _surface_scene(height_of)
+        data = planner.scene_data(scene)
+        objective = make_objective(planner.config.objective, data.world.obstacle_centers,
+                                   data.world.obstacle_sizes, planner.cell.container)
+        evaluator = PlacementEvaluator(planner.robot, data.world, data.support, problem,
+                                       objective, scene.regions, planner.config.ik)
+        # Turned a quarter: the 20.5 cm side across the crest.
+        results[name] = evaluator.evaluate(0, 0.0, -0.1, math.pi / 2,
+                                           np.random.default_rng(0), screen=False)
+        # The face is tested where it is released, above the highest point under it.
+        face = problem.footprint(results[name].world_T_object)
+        assert face[:, 2].min() >= float(height_of(np.zeros(1))[0]) - 1e-6
+    assert results['flat'].stable, results['flat'].reason
+    assert not results['crest'].stable
+    assert 'support points within' in results['crest'].reason, results['crest'].reason
