@@ -183,7 +183,7 @@ def _sweep_step(lattice: Lattice, evaluator: PlacementEvaluator, recorder: Recor
         if lattice.state[cell] != Lattice.OPEN:
             continue
         evaluation = evaluator.evaluate(region, x, y, yaw, rng, screen=False)
-        if (not evaluation.reachable and not evaluation.screened
+        if (not evaluation.reachable and not evaluation.screened and evaluation.reach_checked
                 and 'out of reach' not in evaluation.reason and cell not in retried):
             # IK that timed out or did not converge proves nothing: once more, later.
             retried.add(cell)
@@ -271,7 +271,7 @@ def run_mcts(space: SearchSpace, evaluator: PlacementEvaluator, deadline: float,
         if lattice is not None and lattice.exhausted():
             stopped = 'exhausted'
             break
-        if lattice is not None and config.sweep_chunk and recorder.outcome.best is None:
+        if lattice is not None and config.sweep_chunk:
             swept = _sweep_step(lattice, evaluator, recorder, pending, chunk, rng, retried)
             if swept is not None:
                 recorder.record(swept)

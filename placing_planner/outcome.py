@@ -103,7 +103,9 @@ class Recorder:
             outcome.failures[_SCREENED[evaluation.screened]] += 1
             return False
         outcome.exact += 1
-        if not evaluation.reachable:
+        if not evaluation.reach_checked:
+            outcome.failures['support'] += 1
+        elif not evaluation.reachable:
             outcome.failures['no IK'] += 1
         else:
             outcome.failures['arm'] += not evaluation.arm_free

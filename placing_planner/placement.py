@@ -8,7 +8,7 @@ the straight descent starts), arm and object collision and support; plus the obj
 
 Checks are staged: cheap vectorised tests first (the tool's reach sphere, a conservative raster
 of the support test, a conservative heightmap of the obstacle cuboids), which only refuse
-placements that the exact checks would refuse too; then IK, FCL and the exact support test;
+placements that the exact checks would refuse too; then the exact support test, then IK and FCL;
 then the descent's IK for the few placements that pass everything else.
 
 A placement is sampled as (x, y) of the placement face's centroid, the height of the surface it
@@ -201,7 +201,9 @@ class Evaluation:
     bottom_z: height of the bottom face [m]; reason: first failed constraint or '';
     approach_free: the descent onto it has IK and is free (True when not checked);
     descent: (W, n) its states from the approach pose down to q, or None;
-    screened: which cheap test refused it ('' when it passed or was not screened).
+    screened: which cheap test refused it ('' when it passed or was not screened);
+    reach_checked: False when the support test refused it before IK and FCL ran (reachable,
+    arm_free and object_free are then False, not evaluated).
     """
 
     region_index: int
@@ -218,6 +220,7 @@ class Evaluation:
     approach_free: bool = True
     descent: np.ndarray | None = None
     screened: str = ''
+    reach_checked: bool = True
 
     @property
     def feasible(self) -> bool:
@@ -359,11 +362,13 @@ class PlacementEvaluator:
                           objective=-math.inf, reason=f'screened: {what}', screened=what)
 
     def evaluate(self, region_index: int, x: float, y: float, yaw: float,
-                 rng: np.random.Generator, screen: bool = True) -> Evaluation:
+                 rng: np.random.Generator, screen: bool = True,
+                 complete: bool = False) -> Evaluation:
         """
         Check the placement on region region_index at (x, y) [m], yaw [rad].
 
-        screen: run the cheap tests first (when configured).
+        screen: run the cheap tests first (when configured). The support test runs first; a
+        placement it refuses is not checked further (reach_checked False) unless complete.
         """
         if not 0 <= region_index < len(self.regions):
             raise InputError(f'region index {region_index} out of range')
@@ -384,15 +389,19 @@ class PlacementEvaluator:
             footprint = problem.footprint(pose)
         bottom = float(footprint[:, 2].min())
         objective = self.objective.value(footprint, bottom)
+        # The face is tested where it is released: on a crest the edges may hang in the air.
+        support = self.support.check(footprint, problem.com(pose), max(height, release))
+        if not support.stable and not complete:
+            return Evaluation(region_index, yaw, pose, False, objective=objective,
+                              bottom_z=bottom, reason=support.reason, reach_checked=False)
         self.ik_calls += 1
         solution = self.robot.ik(problem.tool_pose(pose), self.seed, rng, self.ik_config)
         if not solution.success:
             return Evaluation(region_index, yaw, pose, False, objective=objective,
-                              bottom_z=bottom, reason=f'no IK ({solution.status.value})')
+                              bottom_z=bottom, reason=f'no IK ({solution.status.value})',
+                              stable=support.stable)
         self.object_checks += 1
         object_free = not self.world.object_collides(problem.check_object, pose)
-        # The face is tested where it is released: on a crest the edges may hang in the air.
-        support = self.support.check(footprint, problem.com(pose), max(height, release))
         arm_hit = self.world.arm_collision(solution.q, attached=False)
         if arm_hit == '' and object_free:
             # The held object against the arm's non-gripper links.

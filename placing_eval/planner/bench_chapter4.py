@@ -57,6 +57,9 @@ TARGETS = {'first_feasible': 0.020, 'best_within_5mm_median': 0.100,
 CACHE_DIR = pathlib.Path(__file__).resolve().parents[1] / 'out' / 'bench_cache'
 # "Near the optimum": within this much of the reference objective [m of height].
 WITHIN = 0.005
+# Part of a reference's cache key: raised when the checks change what is feasible (2: the
+# support test at the release height), so that no stale reference is reused.
+REFERENCE_VERSION = 2
 
 
 def _median(values) -> float:
@@ -78,7 +81,7 @@ def _time_to(outcome, reference: float) -> float | None:
 
 def _digest(scene, entry, planner) -> str:
     """Key of a fine reference: the scene's arrays, the object and the planner's settings."""
-    digest = hashlib.sha1()
+    digest = hashlib.sha1(f'reference {REFERENCE_VERSION}'.encode())
     for array in (scene.support_points, scene.obstacle_centers, scene.obstacle_sizes):
         digest.update(np.ascontiguousarray(array).tobytes())
     for region in scene.regions:

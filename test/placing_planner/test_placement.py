@@ -57,7 +57,8 @@ def test_the_cheap_tests_never_refuse_a_feasible_placement(planner, scene_maker,
         yaw = rng.uniform(-math.pi, math.pi, len(picks))
         codes = evaluator.screen(region_index, x, y, yaw)
         for i in range(len(picks)):
-            exact = evaluator.evaluate(region_index, x[i], y[i], yaw[i], rng, screen=False)
+            exact = evaluator.evaluate(region_index, x[i], y[i], yaw[i], rng, screen=False,
+                                       complete=True)
             feasible += exact.feasible
             if codes[i]:
                 refused += 1
