@@ -41,9 +41,10 @@ SHORT_OF_THE_THESIS = {
                                 'box under it at 0.20 m alternately: no normals, no region',
                                 True),
     'pet_food/box_26x20': ('the support test (vertices and points every 1.5 cm along each '
-                           'edge, 1.5 cm radius) accepts the bag with the box over its curved '
-                           'side; against the truth it overhangs about 17.5 mm and drops stably '
-                           '(make eval-planner), where the thesis finds no place', True),
+                           'edge, 1.5 cm radius, at the release height) accepts a few spots on '
+                           'the bag; against the truth the box overhangs at most about 10.5 mm '
+                           'there and drops stably (make eval-planner), where the thesis finds '
+                           'no place', True),
 }
 
 
