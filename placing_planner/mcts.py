@@ -275,6 +275,8 @@ def run_mcts(space: SearchSpace, evaluator: PlacementEvaluator, deadline: float,
             swept = _sweep_step(lattice, evaluator, recorder, pending, chunk, rng, retried)
             if swept is not None:
                 recorder.record(swept)
+            if time.perf_counter() >= deadline:
+                break
         node = _select(space, root, config.exploration, rng, prior)
         if node.region < 0:
             stopped = 'exhausted'

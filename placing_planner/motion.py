@@ -14,9 +14,9 @@ Arm motion to a placement: OMPL RRTConnect in joint space, then a straight verti
    descent (motion.blend_corner) and the descent, retimed time-optimally within the joint
    limits with the tool within descent_speed over the last approach_height, the arm stopping
    only at the placement; used when that spline is free and keeps the last approach_height on
-   the vertical line, and when it is faster than stopping. Otherwise the parts are retimed
-   one by one, the arm stopping between them (and at the waypoints of a part whose spline
-   would touch an obstacle) (placing_planner.timing, TOPP-RA).
+   the vertical line. Otherwise the parts are retimed one by one, the arm stopping between
+   them (and at the waypoints of a part whose spline would touch an obstacle)
+   (placing_planner.timing, TOPP-RA).
 
 In deadline mode OMPL draws its samples from its own generator (not seeded): the motion may
 differ between runs. Given a seed (the planner's rollout mode draws one from the request's
@@ -541,15 +541,15 @@ class MotionPlanner:
         contact = contact_shape if tool_T_object is not None else None
         # The transit as held, the upper descent with the whole object (it may leave the
         # vertical line), the last approach_height with the contact shape on the line.
-        blended = None
         if config.blend:
             whole, top_at, slow_at = blend_corner(path_over, path_down, slow)
             pieces = ((top_at, None, False), (slow_at, None, False),
                       (len(whole) - 1, contact, True))
             if free(whole, pieces, 'natural'):
-                blended = time_parameterise([whole], robot_names, limits, config.timing,
-                                            path_speeds=[descent_rate], slow_from=[slow_at],
-                                            ends='natural')
+                # Never slower than stopping on the way (it drops two stops and a corner).
+                return time_parameterise([whole], robot_names, limits, config.timing,
+                                         path_speeds=[descent_rate], slow_from=[slow_at],
+                                         ends='natural'), True
         above = np.vstack([path_over, upper[1:]])
         if config.blend and len(upper) > 1 and free(above, ((top, None, False),
                                                             (len(above) - 1, None, False))):
@@ -566,8 +566,6 @@ class MotionPlanner:
         speeds = [0.0] * len(first) + [descent_rate] * len(last)
         trajectory = time_parameterise(segments, robot_names, limits, config.timing,
                                        path_speeds=speeds)
-        if blended is not None and blended.duration < trajectory.duration:
-            return blended, True
         return trajectory, smooth
 
 
