@@ -107,7 +107,8 @@ planner:
     regions_by_bound: true       # open regions lowest first
     batch: 8                     # samples per rollout, screened together [1]
     max_batch: 1024              # doubled up to this while a batch has no survivors [1]
-    sweep_chunk: 256             # cells screened per sweep step while nothing is found [1]
+    sweep_chunk: 256             # cells screened per sweep step (the regions take turns) [1]
+    sweep_gain: 0.01             # then only regions that may beat the best by more [m]
     area_prior: true             # weight the root's regions by their point count
 
   objective:

@@ -25,12 +25,14 @@ Additions to Haustein et al.:
 - a root prior: at the root, UCB1's exploration term of a region (and the score for opening
   one) is scaled by sqrt(R p) with p the region's share of the support points, so that many
   tiny regions do not dilute the tree;
-- a sweep that refutes the search space cell by cell (search_tree.Lattice): while no feasible
-  placement is known, every iteration also screens the next `sweep_chunk` open cells (the
-  regions take turns, lowest first in each round, so that a large infeasible low region does
-  not hold back the others) and checks one survivor exactly. Every check marks its cell; when no cell is
-  left open the search is exhausted and NO_PLACEMENT is proven at that resolution (the
-  rollouts' own samples never refute a cell, so the sweep alone decides what is refuted).
+- a sweep that refutes the search space cell by cell (search_tree.Lattice): every iteration
+  also screens the next `sweep_chunk` open cells (the regions take turns, lowest first in each
+  round, so that a large infeasible low region does not hold back the others; regions pruned
+  by the objective bound drop out, and once a feasible placement is known so do those that
+  could beat it by less than sweep_gain) and checks one survivor exactly. Every check marks its
+  cell; when no cell is left open the search is exhausted and NO_PLACEMENT is proven at that
+  resolution (the rollouts' own samples never refute a cell, so the sweep alone decides what
+  is refuted).
 """
 
 from __future__ import annotations
@@ -67,7 +69,9 @@ class MctsConfig:
     objective bound (lowest first) rather than randomly (also an addition); batch: samples
     drawn per rollout and screened together [1], doubled after a batch without survivors up
     to max_batch [1]; sweep_chunk: open cells screened per sweep
-    step, doubled while the chunks have no survivors (0: no sweep) [1]; area_prior: weight
+    step, doubled while the chunks have no survivors (0: no sweep) [1]; sweep_gain: once a
+    feasible placement is known, the sweep passes over the regions whose bound beats it by
+    at most this (the rollouts still search them) [objective units]; area_prior: weight
     the root's regions by their point count.
     """
 
@@ -84,6 +88,7 @@ class MctsConfig:
     batch: int = 8
     max_batch: int = 1024
     sweep_chunk: int = 256
+    sweep_gain: float = 0.01
     area_prior: bool = True
 
     def __post_init__(self) -> None:
@@ -105,6 +110,8 @@ class MctsConfig:
         object.__setattr__(self, 'batch', check_int('batch', self.batch, 1, 4096))
         object.__setattr__(self, 'max_batch', check_int('max_batch', self.max_batch, 1, 65536))
         object.__setattr__(self, 'sweep_chunk', check_int('sweep_chunk', self.sweep_chunk, 0))
+        object.__setattr__(self, 'sweep_gain', check_number('sweep_gain', self.sweep_gain, 0.0,
+                                                            10.0))
         object.__setattr__(self, 'area_prior', bool(self.area_prior))
 
 
@@ -158,7 +165,7 @@ def _select(space: SearchSpace, node: SearchNode, c: float,
 
 def _sweep_step(lattice: Lattice, evaluator: PlacementEvaluator, recorder: Recorder,
                 pending: list, chunk: list, rng: np.random.Generator,
-                retried: set) -> Evaluation | None:
+                retried: set, skip=frozenset()) -> Evaluation | None:
     """
     Screen the next chunk of open cells, check one survivor exactly; return its evaluation.
 
@@ -168,7 +175,7 @@ def _sweep_step(lattice: Lattice, evaluator: PlacementEvaluator, recorder: Recor
     (retried: the cells checked twice).
     """
     if not pending:
-        region, cells, xs, ys, yaws = lattice.next_open(chunk[0])
+        region, cells, xs, ys, yaws = lattice.next_open(chunk[0], skip)
         if region < 0:
             return None
         codes = evaluator.screen(region, xs, ys, yaws)
@@ -260,6 +267,7 @@ def run_mcts(space: SearchSpace, evaluator: PlacementEvaluator, deadline: float,
     chunk = [config.sweep_chunk, config.sweep_chunk]
     batch = [config.batch, config.batch, max(config.batch, config.max_batch)]
     retried = set()
+    skip, skip_below = frozenset(), None
     iterations = 0
     while True:
         if time.perf_counter() >= deadline:
@@ -272,7 +280,16 @@ def run_mcts(space: SearchSpace, evaluator: PlacementEvaluator, deadline: float,
             stopped = 'exhausted'
             break
         if lattice is not None and config.sweep_chunk:
-            swept = _sweep_step(lattice, evaluator, recorder, pending, chunk, rng, retried)
+            best = recorder.outcome.best
+            if best is not None and best.evaluation.objective != skip_below:
+                # Regions that could improve the best by less than sweep_gain are left to the
+                # rollouts (their cells stay open).
+                skip_below = best.evaluation.objective
+                skip = frozenset(int(r) for r in np.flatnonzero(
+                    region_bounds <= skip_below + config.sweep_gain))
+                pending[:] = [p for p in pending if p[0] not in skip]
+            swept = _sweep_step(lattice, evaluator, recorder, pending, chunk, rng, retried,
+                                skip)
             if swept is not None:
                 recorder.record(swept)
             if time.perf_counter() >= deadline:

@@ -388,19 +388,26 @@ class Lattice:
         """Return True when no cell is OPEN."""
         return not np.any(self.state == self.OPEN)
 
-    def next_open(self, count: int) -> tuple:
+    def next_open(self, count: int, skip=frozenset()) -> tuple:
         """
         Return up to count OPEN cells in sweep order: (region, cells (M,), x, y, yaw (M,)).
 
         All from one region; the regions take turns, in decreasing priority (one chunk each per
         round), so that a large region early in the order does not hold back the others;
-        region -1 when none is left. x, y: the cells' centres [m]; yaw: the yaw cells' centres
-        [rad] in [-pi, pi).
+        regions in skip are passed over (their cells stay OPEN); region -1 when none is left.
+        x, y: the cells' centres [m]; yaw: the yaw cells' centres [rad] in [-pi, pi).
         """
+        passed = 0
         while self._queue:
             self._turn %= len(self._queue)
             entry = self._queue[self._turn]
             region, order, cursor = entry
+            if region in skip:
+                passed += 1
+                if passed >= len(self._queue):
+                    break
+                self._turn += 1
+                continue
             base = int(self.offsets[region])
             cells = base + order[cursor:]
             cells = cells[self.state[cells] == self.OPEN][:count]
