@@ -422,6 +422,7 @@ class MotionPlanner:
         path_over, path_down = None, None
         # The checked descent first; when RRTConnect finds no way to its top, once more from a
         # descent raised by retry_lift (its top further from the goods, easier to reach).
+        first = ''
         for lift in (0.0, config.retry_lift) if config.retry_lift > 0 else (0.0,):
             if lift == 0.0 and descent_path is not None:
                 path_down, reason = np.asarray(descent_path, dtype=np.float64), ''
@@ -433,11 +434,13 @@ class MotionPlanner:
                 world.attach(full_shape, tool_T_object)
             if path_down is None:
                 if lift > 0:
+                    first += f'; from {lift:.2f} m higher: {reason}'
                     break
                 return MotionResult(False, reason, checks=world.checks - checks_before)
             hit = world.arm_collision(path_down[0], explain=True)
             if hit:
                 if lift > 0:
+                    first += f'; from {lift:.2f} m higher the top is in collision'
                     break
                 return MotionResult(False, f'top of the descent in collision: {hit}',
                                     checks=world.checks - checks_before)
@@ -445,6 +448,7 @@ class MotionPlanner:
             budget = min(config.planning_time * config.transit_attempts, remaining)
             if budget <= 0:
                 if lift > 0:
+                    first += '; no time left to try from higher'
                     break
                 return MotionResult(False, 'no time left for motion planning',
                                     checks=world.checks - checks_before)
@@ -453,9 +457,9 @@ class MotionPlanner:
             planning_time += time.perf_counter() - began
             if path_over is not None:
                 break
-            reason = why if lift == 0.0 else f'{reason}; from {lift:.2f} m higher: {why}'
+            first = why if lift == 0.0 else f'{first}; from {lift:.2f} m higher: {why}'
         if path_over is None:
-            return MotionResult(False, reason, planning_time=planning_time,
+            return MotionResult(False, first, planning_time=planning_time,
                                 checks=world.checks - checks_before)
         hit = check_path(world, path_over, config.check_resolution)
         if hit:
