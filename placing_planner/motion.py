@@ -551,9 +551,12 @@ class MotionPlanner:
                       (len(whole) - 1, contact, True))
             if free(whole, pieces, 'natural'):
                 # Never slower than stopping on the way (it drops two stops and a corner).
-                return time_parameterise([whole], robot_names, limits, config.timing,
-                                         path_speeds=[descent_rate], slow_from=[slow_at],
-                                         ends='natural'), True
+                try:
+                    return time_parameterise([whole], robot_names, limits, config.timing,
+                                             path_speeds=[descent_rate], slow_from=[slow_at],
+                                             ends='natural'), True
+                except InputError:
+                    pass  # no parameterisation within the limits: stop on the way instead
         above = np.vstack([path_over, upper[1:]])
         if config.blend and len(upper) > 1 and free(above, ((top, None, False),
                                                             (len(above) - 1, None, False))):
