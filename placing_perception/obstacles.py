@@ -36,7 +36,7 @@ from dataclasses import dataclass
 import numpy as np
 from placing_common.cell import Container
 from placing_perception.validation import check_int, check_number, organized_mask, organized_planes
-from scipy.ndimage import maximum_filter, uniform_filter
+from scipy.ndimage import distance_transform_edt, maximum_filter, uniform_filter
 
 __all__ = ['ObstacleConfig', 'ObstacleMap', 'quad_cuboids', 'estimate_obstacles',
            'points_inside_boxes', 'region_caps']
@@ -85,6 +85,9 @@ class ObstacleConfig:
     edge_step: float = 0.02
     own_slack: float = 0.005
     own_slack_sigmas: float = 1.0
+    shadow_run: int = 16
+    absorb_pixels: int = 2
+    absorb_sigmas: float = 3.5
 
     def __post_init__(self) -> None:
         object.__setattr__(self, 'quad_block', check_int('quad_block', self.quad_block, 1, 8))
@@ -104,6 +107,11 @@ class ObstacleConfig:
         object.__setattr__(self, 'own_points', bool(self.own_points))
         object.__setattr__(self, 'edge_step', check_number('edge_step', self.edge_step, 0.0, 1.0))
         object.__setattr__(self, 'own_slack', check_number('own_slack', self.own_slack, 0.0, 0.5))
+        object.__setattr__(self, 'absorb_pixels',
+                           check_int('absorb_pixels', self.absorb_pixels, 0, 16))
+        object.__setattr__(self, 'absorb_sigmas',
+                           check_number('absorb_sigmas', self.absorb_sigmas, 0.0, 100.0))
+        object.__setattr__(self, 'shadow_run', check_int('shadow_run', self.shadow_run, 0, 256))
         object.__setattr__(self, 'own_slack_sigmas',
                            check_number('own_slack_sigmas', self.own_slack_sigmas, 0.0, 100.0))
 
@@ -185,22 +193,115 @@ def _block_bottom(z: np.ndarray, mask: np.ndarray, block: int) -> np.ndarray:
     return _windows(filled, block, np.minimum)
 
 
+def _run_samples(planes, mask, cell: float, longest: int) -> np.ndarray:
+    """
+    Return (3, S) points on the segments that bridge the short runs of pixels without depth.
+
+    Along a grid row (the stereo baseline), a run of at most longest pixels without a point
+    between two valid pixels is bridged by the straight segment between their points, sampled
+    every quarter cell: in the stereo shadow beside a near object the hidden surface lies under
+    the right imager's ray that grazes the occluder's edge (the run's near end) and meets the
+    background at the first point both imagers see (its far end), so under that segment.
+    """
+    width = mask.shape[1]
+    valid = np.flatnonzero(mask.ravel())
+    if len(valid) < 2 or longest < 1:
+        return np.zeros((3, 0), np.float32)
+    gap = np.diff(valid)
+    same_row = (valid[1:] // width) == (valid[:-1] // width)
+    bridge = np.flatnonzero(same_row & (gap > 1) & (gap <= longest + 1))
+    if len(bridge) == 0:
+        return np.zeros((3, 0), np.float32)
+    flat = planes.reshape(3, -1)
+    start = flat[:, valid[bridge]].astype(np.float64)
+    end = flat[:, valid[bridge + 1]].astype(np.float64)
+    length = np.hypot(end[0] - start[0], end[1] - start[1])
+    steps = np.ceil(length / (0.25 * cell)).astype(np.int64) + 1
+    owner = np.repeat(np.arange(len(bridge)), steps)
+    offset = np.arange(len(owner)) - np.repeat(np.cumsum(steps) - steps, steps)
+    share = offset / np.maximum(steps[owner] - 1, 1)
+    samples = start[:, owner] + (end - start)[:, owner] * share
+    # the segment's highest point over a sample's quarter cell, not its own
+    rise = np.abs(end[2] - start[2])[owner] / np.maximum(steps[owner] - 1, 1)
+    samples[2] += rise
+    return samples.astype(np.float32)
+
+
 def _own_levels(planes, mask, origin_x: float, origin_y: float, cell: float, grid_x: int,
-                grid_y: int, config) -> tuple[np.ndarray, np.ndarray]:
-    """Return the (GX, GY) highest level of the points in each cell and which cells hold one."""
+                grid_y: int, config, extra=None, reach=None) -> tuple[np.ndarray, np.ndarray]:
+    """
+    Return the (GX, GY) highest level of the points in each cell and which cells hold one.
+
+    extra: optional (3, S) further points (the bridged runs); reach: None (a point's level
+    reaches the 8 neighbouring cells) or the (H, W) half edge of the square a point stands for
+    [m] (one grid spacing at its depth: the surface between it and its neighbours), the extra
+    points taking the median reach.
+    """
     x, y, z = (planes[i][mask] for i in range(3))
-    i = np.floor((x - np.float32(origin_x)) * np.float32(1.0 / cell)).astype(np.int64)
-    j = np.floor((y - np.float32(origin_y)) * np.float32(1.0 / cell)).astype(np.int64)
+    half = None if reach is None else reach[mask]
+    if extra is not None and extra.shape[1]:
+        x, y, z = (np.concatenate([a, b]) for a, b in zip((x, y, z), extra))
+        if half is not None:
+            fill = np.median(half) if len(half) else np.float32(cell)
+            half = np.concatenate([half, np.full(extra.shape[1], fill, np.float32)])
+    scale = np.float32(1.0 / cell)
+    i = np.floor((x - np.float32(origin_x)) * scale).astype(np.int64)
+    j = np.floor((y - np.float32(origin_y)) * scale).astype(np.int64)
     inside = (i >= 0) & (i < grid_x) & (j >= 0) & (j < grid_y)
     flat = i[inside] * grid_y + j[inside]
     level = np.ceil((z[inside] + np.float32(_GUARD) - np.float32(config.floor_height))
                     * np.float32(1.0 / config.height_step)).astype(np.int32)
     np.maximum(level, 0, out=level)
-    own = np.zeros(grid_x * grid_y, np.int32)
-    np.maximum.at(own, flat, level)
     has = np.zeros(grid_x * grid_y, bool)
     has[flat] = True
-    return own.reshape(grid_x, grid_y), has.reshape(grid_x, grid_y)
+    if half is None:
+        own = np.zeros(grid_x * grid_y, np.int32)
+        np.maximum.at(own, flat, level)
+        own = maximum_filter(own.reshape(grid_x, grid_y), size=3, mode='constant')
+        return own, has.reshape(grid_x, grid_y)
+    x, y, half = x[inside], y[inside], half[inside]
+    i0 = np.floor((x - half - np.float32(origin_x)) * scale).astype(np.int32)
+    i1 = np.floor((x + half - np.float32(origin_x)) * scale).astype(np.int32)
+    j0 = np.floor((y - half - np.float32(origin_y)) * scale).astype(np.int32)
+    j1 = np.floor((y + half - np.float32(origin_y)) * scale).astype(np.int32)
+    np.clip(i0, 0, grid_x - 1, out=i0)
+    np.clip(i1, 0, grid_x - 1, out=i1)
+    np.clip(j0, 0, grid_y - 1, out=j0)
+    np.clip(j1, 0, grid_y - 1, out=j1)
+    own = _rasterise(i0, i1, j0, j1, level, grid_x, grid_y)
+    return own, has.reshape(grid_x, grid_y)
+
+
+def _edge_samples(planes, mask, reach, step: float) -> np.ndarray:
+    """
+    Return (3, S) points that carry the top of a step edge one grid spacing towards the step.
+
+    A valid pixel with a valid 4-neighbour lower by more than step is the last point of its
+    top: the top's edge lies somewhere before the next point, up to one spacing (reach, (H, W)
+    [m]) beyond it. The points lie at the top's height at a half and a whole spacing towards
+    the lower neighbour (never beyond it).
+    """
+    out = []
+    x, y, z = planes
+    for axis in (0, 1):
+        for forward in (True, False):
+            a = [slice(None), slice(None)]
+            b = [slice(None), slice(None)]
+            a[axis], b[axis] = (slice(None, -1), slice(1, None)) if forward else \
+                (slice(1, None), slice(None, -1))
+            a, b = tuple(a), tuple(b)
+            edge = mask[a] & mask[b] & (z[a] - z[b] > np.float32(step))
+            if not edge.any():
+                continue
+            top = np.stack([x[a][edge], y[a][edge], z[a][edge]])
+            dx, dy = x[b][edge] - top[0], y[b][edge] - top[1]
+            scale = np.minimum(1.0, reach[a][edge] / np.maximum(np.hypot(dx, dy), 1e-6))
+            for share in (0.5, 1.0):
+                out.append(np.stack([top[0] + share * scale * dx, top[1] + share * scale * dy,
+                                     top[2]]))
+    if not out:
+        return np.zeros((3, 0), np.float32)
+    return np.concatenate(out, axis=1).astype(np.float32)
 
 
 def _full_blocks(mask: np.ndarray, block: int) -> np.ndarray:
@@ -312,18 +413,19 @@ def region_caps(planes, mask, regions, point_index=None, depth=None, noise=None,
     cap = np.full(mask.shape, np.inf, np.float32)
     pixels = np.flatnonzero(mask.ravel())
     x, y, z = (planes[i].ravel().astype(np.float64) for i in range(3))
-    plane = np.zeros(mask.size)
-    residual = np.zeros(mask.size)
-    member = np.zeros(mask.size)
-    for region in regions:
+    coefs = np.zeros((len(regions) + 1, 3))
+    owner = np.zeros(mask.size, np.int64)
+    for number, region in enumerate(regions, start=1):
         chosen = pixels[np.asarray(region.point_indices, np.int64)]
         design = np.column_stack([np.ones(len(chosen)), x[chosen], y[chosen]])
-        coef, *_ = np.linalg.lstsq(design, z[chosen], rcond=None)
-        plane[chosen] = design @ coef
-        residual[chosen] = z[chosen] - plane[chosen]
-        member[chosen] = 1.0
-    if not member.any():
+        coefs[number], *_ = np.linalg.lstsq(design, z[chosen], rcond=None)
+        owner[chosen] = number
+    if not owner.any():
         return cap
+    _absorb(owner, mask, x, y, z, coefs, config)
+    member = (owner > 0).astype(np.float64)
+    plane = coefs[owner, 0] + coefs[owner, 1] * x + coefs[owner, 2] * y
+    residual = np.where(owner > 0, z - plane, 0.0)
     shape = mask.shape
     total = uniform_filter(residual.reshape(shape), smoothing, mode='constant')
     count = uniform_filter(member.reshape(shape), smoothing, mode='constant')
@@ -337,9 +439,69 @@ def region_caps(planes, mask, regions, point_index=None, depth=None, noise=None,
         # standard errors), it is not level there (a ramp's foot, a bump): no cap
         sigma = noise.diff_rms(depth).astype(np.float64) / np.sqrt(2.0)
         error = sigma * np.sqrt(4.0 / np.maximum(count * smoothing * smoothing, 1.0))
-        rising = inside & (local > 2.0 * error)
+        # spatially correlated noise moves window means more than independent samples would:
+        # the region's own spread of its window means (robust: 1.4826 x their median
+        # absolute deviation) bounds what its noise explains
+        spread = _robust_spread(local[inside], owner.reshape(shape)[inside], len(regions))
+        bound = np.maximum(2.0 * error[inside], 3.0 * spread[owner.reshape(shape)[inside]])
+        rising = np.zeros(shape, bool)
+        rising[inside] = local[inside] > bound
         cap[rising] = np.inf
     return cap
+
+
+def _absorb(owner: np.ndarray, mask: np.ndarray, x, y, z, coefs: np.ndarray,
+            config: ObstacleConfig) -> None:
+    """
+    Give the valid pixels near a region that its noise explains to that region (in place).
+
+    owner: (H * W,) region number per pixel (0: none); x, y, z: (H * W,) world points [m];
+    coefs: (K + 1, 3) plane z = c0 + c1 x + c2 y per region number. A pixel outside every
+    region joins the region of its nearest region pixel when that is at most absorb_pixels
+    away and the pixel lies within absorb_sigmas robust residual spreads (1.4826 x the
+    median |residual|, all of the noise, spatially correlated or not) of the region's plane:
+    HoPE's normal gate leaves a level surface's noisiest points out, and on their own they
+    would raise their cells by the noise.
+    """
+    if config.absorb_pixels < 1:
+        return
+    shape = mask.shape
+    inside = owner.reshape(shape) > 0
+    residual = np.abs(z - coefs[owner, 0] - coefs[owner, 1] * x - coefs[owner, 2] * y)
+    spread = 1.4826 * _robust_spread_median(residual[inside.ravel()], owner[inside.ravel()],
+                                            len(coefs) - 1)
+    distance, (near_row, near_col) = distance_transform_edt(~inside, return_indices=True)
+    candidate = (mask & ~inside & (distance <= config.absorb_pixels)).ravel()
+    chosen = np.flatnonzero(candidate)
+    nearest = owner[near_row.ravel()[chosen] * shape[1] + near_col.ravel()[chosen]]
+    off = np.abs(z[chosen] - coefs[nearest, 0] - coefs[nearest, 1] * x[chosen]
+                 - coefs[nearest, 2] * y[chosen])
+    join = off <= config.absorb_sigmas * spread[nearest]
+    owner[chosen[join]] = nearest[join]
+
+
+def _robust_spread_median(values: np.ndarray, owner: np.ndarray, count: int) -> np.ndarray:
+    """Return per owner 0..count the median of values (0 when none)."""
+    out = np.zeros(count + 1)
+    order = np.argsort(owner, kind='stable')
+    bounds = np.searchsorted(owner[order], np.arange(count + 2))
+    for k in range(1, count + 1):
+        part = values[order[bounds[k]:bounds[k + 1]]]
+        if len(part):
+            out[k] = np.median(part)
+    return out
+
+
+def _robust_spread(values: np.ndarray, owner: np.ndarray, count: int) -> np.ndarray:
+    """Return per owner 0..count 1.4826 x the median absolute deviation of its values."""
+    spread = np.zeros(count + 1)
+    order = np.argsort(owner, kind='stable')
+    bounds = np.searchsorted(owner[order], np.arange(count + 2))
+    for k in range(1, count + 1):
+        part = values[order[bounds[k]:bounds[k + 1]]]
+        if len(part):
+            spread[k] = 1.4826 * np.median(np.abs(part - np.median(part)))
+    return spread
 
 
 def estimate_obstacles(planes, mask, container: Container | None = None,
@@ -357,7 +519,9 @@ def estimate_obstacles(planes, mask, container: Container | None = None,
     planes = organized_planes(planes)
     mask = organized_mask(mask, planes.shape[1:], 'mask')
     if cap is not None:
-        planes = np.stack([planes[0], planes[1], np.minimum(planes[2], cap)])
+        # a region's point stands for its level surface: the region's plane plus the margin
+        # (a point measured low by the noise would otherwise leave the surface above it free)
+        planes = np.stack([planes[0], planes[1], np.where(np.isfinite(cap), cap, planes[2])])
     centers, sizes = [], []
     merged = blocks = 0
     if mask.any():
@@ -399,13 +563,16 @@ def estimate_obstacles(planes, mask, container: Container | None = None,
                 free = np.isinf(cap) if cap is not None else np.ones(mask.shape, bool)
                 raised = np.stack([planes[0], planes[1],
                                    planes[2] + np.where(free, slack, np.float32(0.0))])
+            bridged = _run_samples(planes, mask, cell, config.shadow_run)
+            reach = None
+            if noise is not None and depth is not None and noise.pitch > 0:
+                reach = np.float32(noise.pitch) * np.asarray(depth, np.float32) + guard
+                bridged = np.concatenate(
+                    [bridged, _edge_samples(planes, mask, reach, config.edge_step)], axis=1)
             own, has_own = _own_levels(raised, mask, origin_x, origin_y, cell, grid_x, grid_y,
-                                       config)
+                                       config, bridged, reach)
             smooth_levels = _rasterise(i0[smooth], i1[smooth], j0[smooth], j1[smooth],
                                        level[smooth], grid_x, grid_y)
-            # a point stands for the surface up to about one spacing around it: its level
-            # reaches the 8 neighbouring cells too
-            own = maximum_filter(own, size=3, mode='constant')
             levels = np.where(has_own, np.maximum(own, smooth_levels), levels)
         grow = int(np.ceil(config.shadow_margin / cell - 1e-9))
         if grow:

@@ -222,7 +222,12 @@ def refine_labels(planes, labels, depth, noise: NoiseEstimate,
     owner = labels.ravel()[members] - 1
     coords = planes.reshape(3, -1)[:, members].astype(np.float64)
     residual = np.abs(np.einsum('ij,ji->i', normal[owner], coords - mean[owner].T))
-    cut = np.maximum(config.trim_min, config.trim_sigmas * sigma[members])
+    # the neighbour differences see only the uncorrelated part of a spatially correlated
+    # noise: each region's own robust residual spread (1.4826 x the median |residual|)
+    # measures all of it
+    spread = 1.4826 * _median_by_owner(residual, owner, count)
+    cut = np.maximum(config.trim_min,
+                     config.trim_sigmas * np.maximum(sigma[members], spread[owner]))
     keep = np.zeros(labels.size, bool)
     keep[members[residual <= cut]] = True
     labels = _relabel(keep.reshape(labels.shape), labels)
@@ -285,6 +290,21 @@ def refine_labels(planes, labels, depth, noise: NoiseEstimate,
     component = np.array([root(k) for k in range(count)])
     renumber = np.concatenate([[0], component + 1]).astype(np.int32)
     return renumber[labels]
+
+
+def _median_by_owner(values: np.ndarray, owner: np.ndarray, count: int) -> np.ndarray:
+    """Return (count,) the median of values (N,) per owner 0..count - 1 (0 when none)."""
+    order = np.lexsort((values, owner))
+    bounds = np.searchsorted(owner[order], np.arange(count + 1))
+    sizes = np.diff(bounds)
+    middle = bounds[:-1] + np.maximum(sizes - 1, 0) // 2
+    upper = bounds[:-1] + sizes // 2
+    ranked = values[order]
+    if len(ranked) == 0:
+        return np.zeros(count)
+    low = ranked[np.minimum(middle, len(ranked) - 1)]
+    high = ranked[np.minimum(upper, len(ranked) - 1)]
+    return np.where(sizes > 0, (low + high) / 2, 0.0)
 
 
 def _relabel(keep: np.ndarray, labels: np.ndarray) -> np.ndarray:
