@@ -167,8 +167,9 @@ class PerceptionPipeline:
         mask_flat = cloud.mask.ravel()
         point_index = (np.cumsum(mask_flat) - 1).reshape(cloud.mask.shape)
         support = np.stack([cloud.planes[i].ravel()[mask_flat] for i in range(3)], axis=1)
+        inner = np.asarray(self.cell.container.inner_size, np.float64) / 2
         regions, candidates = describe_regions(cloud.planes, labels, point_index,
-                                               config.regions, noise, cloud.depth)
+                                               config.regions, noise, cloud.depth, inner)
         tick = self._lap(timings, 'regions', tick)
 
         cap = None

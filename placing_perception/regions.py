@@ -109,8 +109,8 @@ class RegionCandidate:
 
     label, points, tilt [rad], curvature [1], area [m^2] (nan when not computed), accepted,
     reason ('' when accepted; else 'degenerate' (points on a line), 'height' (below
-    min_height), 'tilt', 'curvature', 'bent' (the quadratic fit's bending), 'outline' (no
-    hull) or 'area'); bend, bend_error: the quadratic fit's largest principal curvature and
+    min_height), 'tilt', 'curvature', 'bent' (the quadratic fit's bending), 'outside' (on
+    the container's wall tops), 'outline' (no hull) or 'area'); bend, bend_error: the quadratic fit's largest principal curvature and
     its standard error [1/m] (0 and inf without a noise estimate).
     """
 
@@ -358,7 +358,7 @@ def _bending(coords, mean, bounds, n, config: RegionFilterConfig, sigma_sq):
 
 
 def describe_regions(planes, labels, point_index, config: RegionFilterConfig | None = None,
-                     noise: NoiseEstimate | None = None, depth=None
+                     noise: NoiseEstimate | None = None, depth=None, inside=None
                      ) -> tuple[tuple[Region, ...], tuple[RegionCandidate, ...]]:
     """
     Filter HoPE's regions and describe the accepted ones.
@@ -366,8 +366,10 @@ def describe_regions(planes, labels, point_index, config: RegionFilterConfig | N
     planes: (3, H, W) float32 world x, y, z [m]; labels: (H, W) int, 0 = none, 1..K;
     point_index: (H, W) int, row of each pixel in the support cloud (used where labels > 0);
     noise, depth: the frame's NoiseEstimate and (H, W) optical z [m] for the noise-aware tests
-    (None: the plain tests of the thesis). Return the accepted Regions (ids 0..) and a
-    RegionCandidate per region tested.
+    (None: the plain tests of the thesis); inside: optional (x, y) half extents of the
+    container's inner footprint [m] about the world origin: a region with most of its points
+    beyond it lies on the container's wall tops (known boxes, no support) and is rejected as
+    'outside'. Return the accepted Regions (ids 0..) and a RegionCandidate per region tested.
     """
     config = config if config is not None else RegionFilterConfig()
     planes = organized_planes(planes)
@@ -382,6 +384,7 @@ def describe_regions(planes, labels, point_index, config: RegionFilterConfig | N
     stats = _RegionStats(planes, labels, count)
     limits = _Limits(stats, config, noise, depth)
     outlines = _Outlines(planes, labels, count)
+    outside = _outside_share(stats, inside)
     flat_index = point_index.ravel()
     candidates, regions = [], []
     for k in range(count):
@@ -391,6 +394,8 @@ def describe_regions(planes, labels, point_index, config: RegionFilterConfig | N
                   'curvature': float(stats.curvature[k]), 'bend': float(limits.bend[k]),
                   'bend_error': float(limits.bend_error[k])}
         reason = _shape_verdict(k, stats, limits, config)
+        if not reason and outside[k] > 0.5:
+            reason = 'outside'
         hull = outline_xy = None
         if not reason:
             hull, outline_xy = outlines.hull(k)
@@ -407,6 +412,19 @@ def describe_regions(planes, labels, point_index, config: RegionFilterConfig | N
             regions.append(stats.region(k, len(regions), area, outline_xy[hull.vertices],
                                         flat_index[members].astype(np.uint32)))
     return tuple(regions), tuple(candidates)
+
+
+def _outside_share(stats, inside) -> np.ndarray:
+    """Return per label the share of its points beyond the (x, y) half extents inside."""
+    count = len(stats.n)
+    if inside is None or count == 0:
+        return np.zeros(count)
+    half_x, half_y = (float(v) for v in inside)
+    beyond = (np.abs(stats.coords[0]) > half_x) | (np.abs(stats.coords[1]) > half_y)
+    totals = np.add.reduceat(beyond.astype(np.float64),
+                             np.minimum(stats.bounds[:-1], max(len(beyond) - 1, 0)))
+    totals[np.diff(stats.bounds) == 0] = 0.0
+    return totals / np.maximum(stats.n, 1.0)
 
 
 class _RegionStats:
@@ -452,6 +470,7 @@ class _Limits:
         self.curvature = stats.curvature
         self.bend = np.zeros(count)
         self.bend_error = np.full(count, np.inf)
+        self.slope = stats.tilt
         if noise is None or depth is None or not noise.diff_per_z2 > 0:
             return
         depth = np.asarray(depth, np.float32)
@@ -467,6 +486,19 @@ class _Limits:
                                    out=np.zeros(count), where=stats.total > 0)
         self.bend, self.bend_error = _bending(stats.coords, stats.mean, stats.bounds, stats.n,
                                               config, sigma_sq)
+        # the least-squares plane's normal of a narrow region turns towards its long axis when
+        # the noise variance nears its width's variance; the regression of z on x, y does not
+        self.slope = _regression_tilt(stats.cov)
+
+
+def _regression_tilt(cov: np.ndarray) -> np.ndarray:
+    """Return per (K, 3, 3) covariance the tilt [rad] of the regression z = a + g . (x, y)."""
+    xy = cov[:, :2, :2]
+    det = xy[:, 0, 0] * xy[:, 1, 1] - xy[:, 0, 1] ** 2
+    safe = np.where(np.abs(det) > 1e-18, det, np.inf)
+    gx = (xy[:, 1, 1] * cov[:, 0, 2] - xy[:, 0, 1] * cov[:, 1, 2]) / safe
+    gy = (xy[:, 0, 0] * cov[:, 1, 2] - xy[:, 0, 1] * cov[:, 0, 2]) / safe
+    return np.arctan(np.hypot(gx, gy))
 
 
 def _shape_verdict(k: int, stats: _RegionStats, limits: _Limits,
@@ -476,7 +508,7 @@ def _shape_verdict(k: int, stats: _RegionStats, limits: _Limits,
         return 'degenerate'
     if stats.mean[k, 2] < config.min_height:
         return 'height'
-    if stats.tilt[k] > limits.tilt[k]:
+    if max(stats.tilt[k], limits.slope[k]) > limits.tilt[k]:
         return 'tilt'
     if limits.curvature[k] > config.max_curvature:
         return 'curvature'
