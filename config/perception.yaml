@@ -69,6 +69,12 @@
       own_slack: 0.005
       # ... or this many noise RMS, whichever is larger (0.0 .. 100.0)
       own_slack_sigmas: 1.0
+      # runs of at most this many pixels without depth along a row are bridged by the segment between their ends [pixels] (0 .. 256)
+      shadow_run: 16
+      # points outside every region this close to one may join it [pixels] (0 .. 16)
+      absorb_pixels: 2
+      # ... when within this many of the region's robust residual spreads of its plane (0.0 .. 100.0)
+      absorb_sigmas: 3.5
     normals:
       # integral-image window radius at 1 m [pixels] (0.5 .. 64.0)
       window_radius: 2.5

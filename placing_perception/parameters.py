@@ -85,6 +85,12 @@ SCHEMA = ParameterSchema('perception_node', [
                   'this much above itself', 'm', 0.0, 0.5),
     ParameterSpec('obstacles.own_slack_sigmas', 1.0, '... or this many noise RMS, whichever is '
                   'larger', '', 0.0, 100.0),
+    ParameterSpec('obstacles.shadow_run', 16, 'runs of at most this many pixels without depth '
+                  'along a row are bridged by the segment between their ends', 'pixels', 0, 256),
+    ParameterSpec('obstacles.absorb_pixels', 2, 'points outside every region this close to one '
+                  'may join it', 'pixels', 0, 16),
+    ParameterSpec('obstacles.absorb_sigmas', 3.5, "... when within this many of the region's "
+                  'robust residual spreads of its plane', '', 0.0, 100.0),
     ParameterSpec('normals.window_radius', 2.5, 'integral-image window radius at 1 m',
                   'pixels', 0.5, 64.0),
     ParameterSpec('normals.depth_change_factor', 0.02, 'depth edge where a neighbour step '

@@ -110,8 +110,9 @@ class RegionCandidate:
     label, points, tilt [rad], curvature [1], area [m^2] (nan when not computed), accepted,
     reason ('' when accepted; else 'degenerate' (points on a line), 'height' (below
     min_height), 'tilt', 'curvature', 'bent' (the quadratic fit's bending), 'outside' (on
-    the container's wall tops), 'outline' (no hull) or 'area'); bend, bend_error: the quadratic fit's largest principal curvature and
-    its standard error [1/m] (0 and inf without a noise estimate).
+    the container's wall tops), 'outline' (no hull) or 'area'); bend, bend_error: the
+    quadratic fit's largest principal curvature and its standard error [1/m] (0 and inf
+    without a noise estimate).
     """
 
     label: int
