@@ -161,7 +161,7 @@ class PerceptionPipeline:
         labels = hope.labels
         if noise is not None:
             labels = refine_labels(cloud.planes, labels, cloud.depth, noise, config.regions,
-                                   config.hope.min_points)
+                                   config.hope.min_points, cloud.mask)
         tick = self._lap(timings, 'hope', tick)
 
         mask_flat = cloud.mask.ravel()

@@ -80,6 +80,8 @@ class RegionFilterConfig:
     max_bend: float = 2.0
     bend_sigmas: float = 2.5
     noise_pixels: float = 4.0
+    grow_steps: int = 2
+    grow_sigmas: float = 3.0
 
     def __post_init__(self) -> None:
         object.__setattr__(self, 'max_tilt',
@@ -98,6 +100,10 @@ class RegionFilterConfig:
                            check_number('max_tilt_noisy', self.max_tilt_noisy, 0.0, np.pi / 2))
         object.__setattr__(self, 'noise_pixels',
                            check_number('noise_pixels', self.noise_pixels, 1.0, 1e3))
+        if int(self.grow_steps) != self.grow_steps or not 0 <= self.grow_steps <= 64:
+            raise ConfigError(f'grow_steps must be an integer in 0..64, got {self.grow_steps!r}')
+        object.__setattr__(self, 'grow_sigmas',
+                           check_number('grow_sigmas', self.grow_sigmas, 0.0, 100.0))
         if int(self.merge_gap) != self.merge_gap or not 0 <= self.merge_gap <= 8:
             raise ConfigError(f'merge_gap must be an integer in 0..8, got {self.merge_gap!r}')
 
@@ -204,13 +210,75 @@ def _label_planes(planes, labels, count):
 
 
 def refine_labels(planes, labels, depth, noise: NoiseEstimate,
-                  config: RegionFilterConfig | None = None, min_points: int = 1) -> np.ndarray:
+                  config: RegionFilterConfig | None = None, min_points: int = 1,
+                  mask=None) -> np.ndarray:
     """
-    Trim and merge HoPE's regions (see the module docstring); return new (H, W) int32 labels.
+    Trim, merge and grow HoPE's regions (see the module docstring); return (H, W) int32 labels.
 
     planes: (3, H, W) world x, y, z [m]; labels: (H, W) int, 0 = none; depth: (H, W) optical
-    z [m]; min_points: pieces smaller than this are dropped.
+    z [m]; min_points: pieces smaller than this are dropped; mask: (H, W) bool valid points
+    (None: no growth).
     """
+    labels = _trim_and_merge(planes, labels, depth, noise, config, min_points)
+    if mask is not None:
+        config = config if config is not None else RegionFilterConfig()
+        labels = _grow_on_planes(planes, labels, np.asarray(mask, bool), config)
+    return labels
+
+
+def _grow_on_planes(planes, labels: np.ndarray, mask: np.ndarray,
+                    config: RegionFilterConfig) -> np.ndarray:
+    """
+    Let valid points outside every region join a 4-neighbour's region when its plane holds them.
+
+    A point joins when it lies within grow_sigmas robust residual spreads (1.4826 x the
+    median |residual|: all of the noise, spatially correlated or not) of the region's
+    least-squares plane, or trim_min; repeated grow_steps times (one grid pixel each). HoPE's
+    normal gate drops a level surface's noisiest points (a normal needs a window of them);
+    the plane of the region around them does not.
+    """
+    count = int(labels.max()) if labels.size else 0
+    if count == 0 or config.grow_steps < 1:
+        return labels
+    n, mean, normal = _label_planes(planes, labels, count)
+    flat = labels.ravel()
+    members = np.flatnonzero(flat)
+    owner = flat[members] - 1
+    coords = planes.reshape(3, -1).astype(np.float64)
+    x, y, z = coords
+    nz = np.maximum(normal[:, 2], 1e-6)
+    slope_x, slope_y = -normal[:, 0] / nz, -normal[:, 1] / nz
+
+    def offset(pixels, k):
+        return np.abs(z[pixels] - mean[k, 2] - slope_x[k] * (x[pixels] - mean[k, 0])
+                      - slope_y[k] * (y[pixels] - mean[k, 1]))
+
+    spread = 1.4826 * _median_by_owner(offset(members, owner), owner, count)
+    gate = np.maximum(config.trim_min, config.grow_sigmas * spread)
+    labels = labels.astype(np.int32, copy=True)
+    height, width = labels.shape
+    free = mask & (labels == 0)
+    for _ in range(int(config.grow_steps)):
+        best = np.zeros(labels.shape, np.int32)
+        best[1:] = np.maximum(best[1:], labels[:-1])
+        best[:-1] = np.maximum(best[:-1], labels[1:])
+        best[:, 1:] = np.maximum(best[:, 1:], labels[:, :-1])
+        best[:, :-1] = np.maximum(best[:, :-1], labels[:, 1:])
+        chosen = np.flatnonzero((free & (best > 0)).ravel())
+        if len(chosen) == 0:
+            break
+        k = best.ravel()[chosen] - 1
+        join = offset(chosen, k) <= gate[k]
+        if not join.any():
+            break
+        labels.ravel()[chosen[join]] = k[join] + 1
+        free.ravel()[chosen[join]] = False
+    return labels
+
+
+def _trim_and_merge(planes, labels, depth, noise: NoiseEstimate,
+                    config: RegionFilterConfig | None, min_points: int) -> np.ndarray:
+    """Trim and merge HoPE's regions (see refine_labels)."""
     config = config if config is not None else RegionFilterConfig()
     labels = np.asarray(labels)
     count = int(labels.max()) if labels.size else 0
