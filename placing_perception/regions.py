@@ -82,6 +82,7 @@ class RegionFilterConfig:
     noise_pixels: float = 4.0
     grow_steps: int = 2
     grow_sigmas: float = 3.0
+    merge_share: float = 0.9
 
     def __post_init__(self) -> None:
         object.__setattr__(self, 'max_tilt',
@@ -102,6 +103,8 @@ class RegionFilterConfig:
                            check_number('noise_pixels', self.noise_pixels, 1.0, 1e3))
         if int(self.grow_steps) != self.grow_steps or not 0 <= self.grow_steps <= 64:
             raise ConfigError(f'grow_steps must be an integer in 0..64, got {self.grow_steps!r}')
+        object.__setattr__(self, 'merge_share',
+                           check_number('merge_share', self.merge_share, 0.0, 1.0))
         object.__setattr__(self, 'grow_sigmas',
                            check_number('grow_sigmas', self.grow_sigmas, 0.0, 100.0))
         if int(self.merge_gap) != self.merge_gap or not 0 <= self.merge_gap <= 8:
@@ -273,7 +276,36 @@ def _grow_on_planes(planes, labels: np.ndarray, mask: np.ndarray,
             break
         labels.ravel()[chosen[join]] = k[join] + 1
         free.ravel()[chosen[join]] = False
-    return labels
+    return _merge_on_planes(labels, count, offset, gate, config)
+
+
+def _merge_on_planes(labels: np.ndarray, count: int, offset, gate: np.ndarray,
+                     config: RegionFilterConfig) -> np.ndarray:
+    """
+    Join regions within merge_gap pixels when the larger one's plane holds the smaller one.
+
+    Held: at least merge_share of the smaller region's points lie within the larger one's
+    growth gate (gate: (K,) [m]; offset(pixels, k): distance of pixels to plane k [m]). A
+    fragment of a level surface cut off by an occluder's shadow or by noise is held; a lid, a
+    step or a ramp next to it is not.
+    """
+    pairs = _touching_pairs(labels, max(int(config.merge_gap), 1))
+    if len(pairs) == 0:
+        return labels
+    flat = labels.ravel()
+    members = np.flatnonzero(flat)
+    members, bounds = _sort_by_label(members, flat[members], count)
+    sizes = np.diff(bounds)
+    small = np.where(sizes[pairs[:, 0]] <= sizes[pairs[:, 1]], pairs[:, 0], pairs[:, 1])
+    large = np.where(small == pairs[:, 0], pairs[:, 1], pairs[:, 0])
+    join = np.zeros(len(pairs), bool)
+    for row, (a, b) in enumerate(zip(small.tolist(), large.tolist())):
+        if sizes[a]:
+            held = offset(members[bounds[a]:bounds[a + 1]], b) <= gate[b]
+            join[row] = held.mean() >= config.merge_share
+    if not join.any():
+        return labels
+    return _join(labels, count, small[join], large[join])
 
 
 def _trim_and_merge(planes, labels, depth, noise: NoiseEstimate,
@@ -313,20 +345,9 @@ def _trim_and_merge(planes, labels, depth, noise: NoiseEstimate,
     # standard error of a region's height: noise / sqrt(independent samples)
     error = noise.diff_rms(mean_depth) / np.sqrt(2.0) * np.sqrt(
         config.noise_pixels / np.maximum(n, 1))
-    pairs = []
-    gap = int(config.merge_gap)
-    for du in range(0, gap + 1):
-        for dv in range(-gap, gap + 1):
-            if (du, dv) <= (0, 0):
-                continue
-            a = labels[du:, max(dv, 0):labels.shape[1] + min(dv, 0)]
-            b = labels[:labels.shape[0] - du, max(-dv, 0):labels.shape[1] + min(-dv, 0)]
-            both = (a > 0) & (b > 0) & (a != b)
-            if both.any():
-                pairs.append(np.stack([a[both], b[both]], axis=1))
-    if not pairs:
+    pairs = _touching_pairs(labels, int(config.merge_gap))
+    if len(pairs) == 0:
         return labels
-    pairs = np.unique(np.sort(np.concatenate(pairs), axis=1), axis=0) - 1
     i, j = pairs[:, 0], pairs[:, 1]
     middle = (mean[i] + mean[j]) / 2
 
@@ -344,6 +365,28 @@ def _trim_and_merge(planes, labels, depth, noise: NoiseEstimate,
     join = step <= allowed
     if not join.any():
         return labels
+    return _join(labels, count, i[join], j[join])
+
+
+def _touching_pairs(labels: np.ndarray, gap: int) -> np.ndarray:
+    """Return (P, 2) sorted unique pairs of labels - 1 whose pixels come within gap pixels."""
+    pairs = []
+    for du in range(0, gap + 1):
+        for dv in range(-gap, gap + 1):
+            if (du, dv) <= (0, 0):
+                continue
+            a = labels[du:, max(dv, 0):labels.shape[1] + min(dv, 0)]
+            b = labels[:labels.shape[0] - du, max(-dv, 0):labels.shape[1] + min(-dv, 0)]
+            both = (a > 0) & (b > 0) & (a != b)
+            if both.any():
+                pairs.append(np.stack([a[both], b[both]], axis=1))
+    if not pairs:
+        return np.zeros((0, 2), np.int64)
+    return np.unique(np.sort(np.concatenate(pairs), axis=1), axis=0).astype(np.int64) - 1
+
+
+def _join(labels: np.ndarray, count: int, i: np.ndarray, j: np.ndarray) -> np.ndarray:
+    """Return labels with the pairs (i, j) of labels - 1 joined (union-find), renumbered."""
     parent = np.arange(count)
 
     def root(k: int) -> int:
@@ -352,7 +395,7 @@ def _trim_and_merge(planes, labels, depth, noise: NoiseEstimate,
             k = parent[k]
         return k
 
-    for a, b in zip(i[join].tolist(), j[join].tolist()):
+    for a, b in zip(np.asarray(i).tolist(), np.asarray(j).tolist()):
         ra, rb = root(a), root(b)
         if ra != rb:
             parent[max(ra, rb)] = min(ra, rb)
