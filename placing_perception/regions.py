@@ -43,6 +43,7 @@ from placing_perception.errors import ConfigError, InputShapeError
 from placing_perception.hope import _components_4
 from placing_perception.normals import NoiseEstimate
 from placing_perception.validation import check_number, organized_planes
+from scipy.ndimage import maximum_filter, minimum_filter
 from scipy.spatial import ConvexHull
 from scipy.spatial import QhullError
 
@@ -83,6 +84,7 @@ class RegionFilterConfig:
     grow_steps: int = 2
     grow_sigmas: float = 3.0
     merge_share: float = 0.9
+    held_gap: int = 3
 
     def __post_init__(self) -> None:
         object.__setattr__(self, 'max_tilt',
@@ -101,6 +103,8 @@ class RegionFilterConfig:
                            check_number('max_tilt_noisy', self.max_tilt_noisy, 0.0, np.pi / 2))
         object.__setattr__(self, 'noise_pixels',
                            check_number('noise_pixels', self.noise_pixels, 1.0, 1e3))
+        if int(self.held_gap) != self.held_gap or not 0 <= self.held_gap <= 16:
+            raise ConfigError(f'held_gap must be an integer in 0..16, got {self.held_gap!r}')
         if int(self.grow_steps) != self.grow_steps or not 0 <= self.grow_steps <= 64:
             raise ConfigError(f'grow_steps must be an integer in 0..64, got {self.grow_steps!r}')
         object.__setattr__(self, 'merge_share',
@@ -289,7 +293,7 @@ def _merge_on_planes(labels: np.ndarray, count: int, offset, gate: np.ndarray,
     fragment of a level surface cut off by an occluder's shadow or by noise is held; a lid, a
     step or a ramp next to it is not.
     """
-    pairs = _touching_pairs(labels, max(int(config.merge_gap), 1))
+    pairs = _near_pairs(labels, int(config.held_gap))
     if len(pairs) == 0:
         return labels
     flat = labels.ravel()
@@ -380,6 +384,30 @@ def _touching_pairs(labels: np.ndarray, gap: int) -> np.ndarray:
             both = (a > 0) & (b > 0) & (a != b)
             if both.any():
                 pairs.append(np.stack([a[both], b[both]], axis=1))
+    if not pairs:
+        return np.zeros((0, 2), np.int64)
+    return np.unique(np.sort(np.concatenate(pairs), axis=1), axis=0).astype(np.int64) - 1
+
+
+def _near_pairs(labels: np.ndarray, gap: int) -> np.ndarray:
+    """
+    Return (P, 2) unique pairs of labels - 1 within gap pixels (Chebyshev) of each other.
+
+    From the largest and the smallest other label in each pixel's window: a pixel near three
+    or more regions may miss one of its pairs.
+    """
+    if gap < 1:
+        return np.zeros((0, 2), np.int64)
+    size = 2 * gap + 1
+    top = maximum_filter(labels, size=size, mode='constant', cval=0)
+    marked = np.where(labels > 0, labels, np.iinfo(np.int32).max).astype(np.int32)
+    bottom = minimum_filter(marked, size=size, mode='constant', cval=np.iinfo(np.int32).max)
+    own = labels > 0
+    pairs = []
+    for other in (top, bottom):
+        both = own & (other != labels) & (other > 0) & (other < np.iinfo(np.int32).max)
+        if both.any():
+            pairs.append(np.stack([labels[both], other[both]], axis=1))
     if not pairs:
         return np.zeros((0, 2), np.int64)
     return np.unique(np.sort(np.concatenate(pairs), axis=1), axis=0).astype(np.int64) - 1
