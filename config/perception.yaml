@@ -68,7 +68,7 @@
       # a point outside every region raises its cell this much above itself [m] (0.0 .. 0.5)
       own_slack: 0.005
       # ... or this many noise RMS, whichever is larger (0.0 .. 100.0)
-      own_slack_sigmas: 1.0
+      own_slack_sigmas: 2.0
       # runs of at most this many pixels without depth along a row are bridged by the segment between their ends [pixels] (0 .. 256)
       shadow_run: 16
       # points outside every region this close to one may join it [pixels] (0 .. 16)

@@ -39,7 +39,7 @@ from placing_perception.validation import check_int, check_number, organized_mas
 from scipy.ndimage import distance_transform_edt, maximum_filter, uniform_filter
 
 __all__ = ['ObstacleConfig', 'ObstacleMap', 'quad_cuboids', 'estimate_obstacles',
-           'points_inside_boxes', 'region_caps']
+           'points_inside_boxes', 'region_caps', 'region_caps_and_noise']
 
 _GUARD = 1e-5  # [m] added to every extent before rasterising
 
@@ -69,7 +69,8 @@ class ObstacleConfig:
     every cell takes the highest block that touches it (Alg. 5 as is); own_slack: a point
     outside every region raises its cell this much above itself [m] (its measured height may
     be below the surface's by the noise), or own_slack_sigmas times the noise RMS at its
-    depth when the pipeline passes the frame's NoiseEstimate, whichever is larger [1].
+    depth when the pipeline passes the frame's NoiseEstimate (times its noise ratio, see
+    region_caps_and_noise), whichever is larger [1].
     """
 
     inflation: float = 1.10
@@ -84,7 +85,7 @@ class ObstacleConfig:
     own_points: bool = True
     edge_step: float = 0.02
     own_slack: float = 0.005
-    own_slack_sigmas: float = 1.0
+    own_slack_sigmas: float = 2.0
     shadow_run: int = 16
     absorb_pixels: int = 2
     absorb_sigmas: float = 3.5
@@ -396,8 +397,20 @@ def _runs_to_boxes(levels: np.ndarray) -> tuple[np.ndarray, ...]:
 
 def region_caps(planes, mask, regions, point_index=None, depth=None, noise=None,
                 config: ObstacleConfig | None = None, smoothing: int = 5) -> np.ndarray:
+    """Return the (H, W) float32 caps of region_caps_and_noise (its first value)."""
+    return region_caps_and_noise(planes, mask, regions, depth, noise, config, smoothing)[0]
+
+
+def region_caps_and_noise(planes, mask, regions, depth=None, noise=None,
+                          config: ObstacleConfig | None = None, smoothing: int = 5
+                          ) -> tuple[np.ndarray, float]:
     """
     Return the (H, W) float32 highest obstacle height each pixel may raise [m] (inf: any).
+
+    Also returned: the frame's noise ratio [1], the median over regions of at least
+    _RATIO_POINTS points of their robust residual spread over the noise the neighbour
+    differences predict at their depth (at least 1; 1 without depth and noise): spatially
+    correlated noise makes neighbours differ less than the surface scatters.
 
     planes: (3, H, W) world points [m]; mask: (H, W) bool; regions: placing_common Regions
     whose point_indices index the masked points in row-major order. A region's pixel gets
@@ -406,7 +419,7 @@ def region_caps(planes, mask, regions, point_index=None, depth=None, noise=None,
     when it is positive: the noise of one point averages out, a bump or a dome of a soft top
     wider than the window stays covered; with depth ((H, W) optical z [m]) and the frame's
     NoiseEstimate, pixels whose window mean rises above the plane by more than two standard
-    errors of the noise get no cap (the region is not level there). point_index: unused.
+    errors of the noise get no cap (the region is not level there).
     """
     config = config if config is not None else ObstacleConfig()
     mask = np.asarray(mask, bool)
@@ -421,8 +434,9 @@ def region_caps(planes, mask, regions, point_index=None, depth=None, noise=None,
         coefs[number], *_ = np.linalg.lstsq(design, z[chosen], rcond=None)
         owner[chosen] = number
     if not owner.any():
-        return cap
-    _absorb(owner, mask, x, y, z, coefs, config)
+        return cap, 1.0
+    residual_spread = _absorb(owner, mask, x, y, z, coefs, config)
+    ratio = _noise_ratio(owner, residual_spread, depth, noise)
     member = (owner > 0).astype(np.float64)
     plane = coefs[owner, 0] + coefs[owner, 1] * x + coefs[owner, 2] * y
     residual = np.where(owner > 0, z - plane, 0.0)
@@ -447,13 +461,34 @@ def region_caps(planes, mask, regions, point_index=None, depth=None, noise=None,
         rising = np.zeros(shape, bool)
         rising[inside] = local[inside] > bound
         cap[rising] = np.inf
-    return cap
+    return cap, ratio
+
+
+_RATIO_POINTS = 200
+
+
+def _noise_ratio(owner: np.ndarray, spread: np.ndarray, depth, noise) -> float:
+    """Return the frame's noise ratio (see region_caps_and_noise)."""
+    if noise is None or depth is None or not noise.diff_per_z2 > 0:
+        return 1.0
+    count = len(spread) - 1
+    sizes = np.bincount(owner, minlength=count + 1)
+    depth_sum = np.bincount(owner, weights=np.asarray(depth, np.float64).ravel(),
+                            minlength=count + 1)
+    big = np.flatnonzero(sizes >= _RATIO_POINTS)
+    big = big[big > 0]
+    if len(big) == 0:
+        return 1.0
+    expected = noise.diff_rms(depth_sum[big] / sizes[big]).astype(np.float64) / np.sqrt(2.0)
+    return float(max(np.median(spread[big] / np.maximum(expected, 1e-9)), 1.0))
 
 
 def _absorb(owner: np.ndarray, mask: np.ndarray, x, y, z, coefs: np.ndarray,
-            config: ObstacleConfig) -> None:
+            config: ObstacleConfig) -> np.ndarray:
     """
     Give the valid pixels near a region that its noise explains to that region (in place).
+
+    Return per region number the robust residual spread of its plane [m] (0 for none).
 
     owner: (H * W,) region number per pixel (0: none); x, y, z: (H * W,) world points [m];
     coefs: (K + 1, 3) plane z = c0 + c1 x + c2 y per region number. A pixel outside every
@@ -463,13 +498,13 @@ def _absorb(owner: np.ndarray, mask: np.ndarray, x, y, z, coefs: np.ndarray,
     HoPE's normal gate leaves a level surface's noisiest points out, and on their own they
     would raise their cells by the noise.
     """
-    if config.absorb_pixels < 1:
-        return
     shape = mask.shape
     inside = owner.reshape(shape) > 0
     residual = np.abs(z - coefs[owner, 0] - coefs[owner, 1] * x - coefs[owner, 2] * y)
     spread = 1.4826 * _robust_spread_median(residual[inside.ravel()], owner[inside.ravel()],
                                             len(coefs) - 1)
+    if config.absorb_pixels < 1:
+        return spread
     distance, (near_row, near_col) = distance_transform_edt(~inside, return_indices=True)
     candidate = (mask & ~inside & (distance <= config.absorb_pixels)).ravel()
     chosen = np.flatnonzero(candidate)
@@ -478,6 +513,7 @@ def _absorb(owner: np.ndarray, mask: np.ndarray, x, y, z, coefs: np.ndarray,
                  - coefs[nearest, 2] * y[chosen])
     join = off <= config.absorb_sigmas * spread[nearest]
     owner[chosen[join]] = nearest[join]
+    return spread
 
 
 def _robust_spread_median(values: np.ndarray, owner: np.ndarray, count: int) -> np.ndarray:
@@ -506,14 +542,16 @@ def _robust_spread(values: np.ndarray, owner: np.ndarray, count: int) -> np.ndar
 
 def estimate_obstacles(planes, mask, container: Container | None = None,
                        config: ObstacleConfig | None = None, cap=None, depth=None,
-                       noise=None) -> ObstacleMap:
+                       noise=None, noise_ratio: float = 1.0) -> ObstacleMap:
     """
     Return the merged obstacle boxes of an organized world cloud.
 
     planes: (3, H, W) float32 world x, y, z [m]; mask: (H, W) bool, points to use;
     container: appended as known boxes when config.include_container (None: no container);
     cap: optional (H, W) highest height a pixel raises its cuboids to [m] (region_caps);
-    depth, noise: optional (H, W) optical z [m] and the frame's NoiseEstimate (own_slack_sigmas).
+    depth, noise: optional (H, W) optical z [m] and the frame's NoiseEstimate (own_slack_sigmas);
+    noise_ratio: the noise RMS over the neighbour differences' prediction [1]
+    (region_caps_and_noise).
     """
     config = config if config is not None else ObstacleConfig()
     planes = organized_planes(planes)
@@ -557,8 +595,8 @@ def estimate_obstacles(planes, mask, container: Container | None = None,
             raised = planes
             slack = np.float32(config.own_slack)
             if noise is not None and depth is not None and config.own_slack_sigmas > 0:
-                slack = np.maximum(slack, np.float32(config.own_slack_sigmas / np.sqrt(2.0))
-                                   * noise.diff_rms(depth))
+                slack = np.maximum(slack, np.float32(config.own_slack_sigmas * noise_ratio
+                                                     / np.sqrt(2.0)) * noise.diff_rms(depth))
             if np.any(slack > 0):
                 free = np.isinf(cap) if cap is not None else np.ones(mask.shape, bool)
                 raised = np.stack([planes[0], planes[1],

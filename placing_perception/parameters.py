@@ -83,7 +83,7 @@ SCHEMA = ParameterSchema('perception_node', [
                   'raise cells that have points of their own', 'm', 0.0, 1.0),
     ParameterSpec('obstacles.own_slack', 0.005, 'a point outside every region raises its cell '
                   'this much above itself', 'm', 0.0, 0.5),
-    ParameterSpec('obstacles.own_slack_sigmas', 1.0, '... or this many noise RMS, whichever is '
+    ParameterSpec('obstacles.own_slack_sigmas', 2.0, '... or this many noise RMS, whichever is '
                   'larger', '', 0.0, 100.0),
     ParameterSpec('obstacles.shadow_run', 16, 'runs of at most this many pixels without depth '
                   'along a row are bridged by the segment between their ends', 'pixels', 0, 256),

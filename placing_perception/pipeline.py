@@ -25,7 +25,8 @@ from placing_perception.decimation import decimate_to_planes, DecimationConfig
 from placing_perception.errors import ConfigError
 from placing_perception.hope import grow_regions, HopeConfig
 from placing_perception.normals import estimate_noise, estimate_normals, NormalConfig
-from placing_perception.obstacles import estimate_obstacles, ObstacleConfig, region_caps
+from placing_perception.obstacles import (estimate_obstacles, ObstacleConfig,
+                                          region_caps_and_noise)
 from placing_perception.regions import describe_regions, refine_labels, RegionFilterConfig
 from placing_perception.temporal_filter import TemporalFilter, TemporalFilterConfig
 from placing_perception.transform import to_world, WorkingVolumeConfig
@@ -172,12 +173,12 @@ class PerceptionPipeline:
                                                config.regions, noise, cloud.depth, inner)
         tick = self._lap(timings, 'regions', tick)
 
-        cap = None
+        cap, ratio = None, 1.0
         if noise is not None and regions:
-            cap = region_caps(cloud.planes, cloud.mask, regions, point_index, cloud.depth,
-                              noise, config.obstacles)
+            cap, ratio = region_caps_and_noise(cloud.planes, cloud.mask, regions, cloud.depth,
+                                               noise, config.obstacles)
         obstacles = estimate_obstacles(cloud.planes, cloud.mask, self.cell.container,
-                                       config.obstacles, cap, cloud.depth, noise)
+                                       config.obstacles, cap, cloud.depth, noise, ratio)
         self._lap(timings, 'obstacles', tick)
 
         timings['total'] = (time.perf_counter_ns() - start) / 1e6
