@@ -560,6 +560,14 @@ def estimate_obstacles(planes, mask, container: Container | None = None,
         # a region's point stands for its level surface: the region's plane plus the margin
         # (a point measured low by the noise would otherwise leave the surface above it free)
         planes = np.stack([planes[0], planes[1], np.where(np.isfinite(cap), cap, planes[2])])
+    if config.include_container and container is not None:
+        # points beyond the container's inner faces lie on its walls, which are known boxes:
+        # they raise nothing (kept as points: a hole would be bridged or filled)
+        half_x, half_y = (np.float32(v / 2) for v in container.inner_size)
+        beyond = (np.abs(planes[0]) > half_x) | (np.abs(planes[1]) > half_y)
+        floor = np.float32(config.floor_height)
+        planes = np.stack([planes[0], planes[1],
+                           np.where(beyond, np.minimum(planes[2], floor), planes[2])])
     centers, sizes = [], []
     merged = blocks = 0
     if mask.any():
