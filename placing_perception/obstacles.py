@@ -35,8 +35,10 @@ from dataclasses import dataclass
 
 import numpy as np
 from placing_common.cell import Container
+from placing_perception.jit import kernel
+from placing_perception.regions import _median_by_owner
 from placing_perception.validation import check_int, check_number, organized_mask, organized_planes
-from scipy.ndimage import distance_transform_edt, maximum_filter, uniform_filter
+from scipy.ndimage import maximum_filter, uniform_filter
 
 __all__ = ['ObstacleConfig', 'ObstacleMap', 'quad_cuboids', 'estimate_obstacles',
            'points_inside_boxes', 'region_caps', 'region_caps_and_noise']
@@ -274,6 +276,51 @@ def _own_levels(planes, mask, origin_x: float, origin_y: float, cell: float, gri
 
 
 def _edge_samples(planes, mask, reach, step: float) -> np.ndarray:
+    """Return the (3, S) float32 points of edge_samples_numpy (compiled; in another order)."""
+    if _NUMPY_ONLY:
+        return edge_samples_numpy(planes, mask, reach, step)
+    x, y, z = (np.ascontiguousarray(planes[i], np.float32) for i in range(3))
+    return _edge_samples_kernel(x, y, z, np.ascontiguousarray(mask),
+                                np.ascontiguousarray(reach, np.float32), np.float32(step))
+
+
+@kernel
+def _edge_samples_kernel(x, y, z, mask, reach, step):
+    """Compute edge_samples_numpy's points (compiled)."""
+    height, width = mask.shape
+    moves = ((1, 0), (-1, 0), (0, 1), (0, -1))
+    count = 0
+    for r in range(height):
+        for c in range(width):
+            if not mask[r, c]:
+                continue
+            for du, dv in moves:
+                rr, cc = r + du, c + dv
+                if 0 <= rr < height and 0 <= cc < width and mask[rr, cc] and \
+                        z[r, c] - z[rr, cc] > step:
+                    count += 2
+    out = np.empty((3, count), np.float32)
+    k = 0
+    for r in range(height):
+        for c in range(width):
+            if not mask[r, c]:
+                continue
+            for du, dv in moves:
+                rr, cc = r + du, c + dv
+                if 0 <= rr < height and 0 <= cc < width and mask[rr, cc] and \
+                        z[r, c] - z[rr, cc] > step:
+                    dx, dy = x[rr, cc] - x[r, c], y[rr, cc] - y[r, c]
+                    scale = min(np.float32(1.0), reach[r, c]
+                                / max(np.float32(np.sqrt(dx * dx + dy * dy)), np.float32(1e-6)))
+                    for share in (np.float32(0.5), np.float32(1.0)):
+                        out[0, k] = x[r, c] + share * scale * dx
+                        out[1, k] = y[r, c] + share * scale * dy
+                        out[2, k] = z[r, c]
+                        k += 1
+    return out
+
+
+def edge_samples_numpy(planes, mask, reach, step: float) -> np.ndarray:
     """
     Return (3, S) points that carry the top of a step edge one grid spacing towards the step.
 
@@ -334,8 +381,33 @@ def quad_cuboids(planes, mask, config: ObstacleConfig | None = None
 
 
 def _rasterise(i0, i1, j0, j1, level, grid_x: int, grid_y: int) -> np.ndarray:
+    """(GX, GY) int32 grid of the highest level of the cell rectangles [i0, i1] x [j0, j1]."""
+    if _NUMPY_ONLY:
+        return rasterise_numpy(i0, i1, j0, j1, level, grid_x, grid_y)
+    i0, i1, j0, j1 = (np.ascontiguousarray(a, np.int64) for a in (i0, i1, j0, j1))
+    return _rasterise_kernel(i0, i1, j0, j1, np.ascontiguousarray(level, np.int32), int(grid_x),
+                             int(grid_y))
+
+
+_NUMPY_ONLY = False  # the kernels' tests switch to the numpy versions
+
+
+@kernel
+def _rasterise_kernel(i0, i1, j0, j1, level, grid_x, grid_y):
+    """Compute _rasterise, compiled (rectangles clipped to the grid)."""
+    out = np.zeros((grid_x, grid_y), np.int32)
+    for q in range(len(level)):
+        value = level[q]
+        for i in range(max(i0[q], 0), min(i1[q], grid_x - 1) + 1):
+            for j in range(max(j0[q], 0), min(j1[q], grid_y - 1) + 1):
+                if out[i, j] < value:
+                    out[i, j] = value
+    return out
+
+
+def rasterise_numpy(i0, i1, j0, j1, level, grid_x: int, grid_y: int) -> np.ndarray:
     """
-    (GX, GY) int32 grid of the highest level of the cell rectangles [i0, i1] x [j0, j1].
+    Compute _rasterise_kernel with numpy (its reference in the tests).
 
     Most quads touch at most 2 x 2 cells: those go in four scatter passes; larger ones
     (at occlusion edges) are expanded cell by cell.
@@ -426,15 +498,12 @@ def region_caps_and_noise(planes, mask, regions, depth=None, noise=None,
     cap = np.full(mask.shape, np.inf, np.float32)
     pixels = np.flatnonzero(mask.ravel())
     x, y, z = (planes[i].ravel().astype(np.float64) for i in range(3))
-    coefs = np.zeros((len(regions) + 1, 3))
     owner = np.zeros(mask.size, np.int64)
     for number, region in enumerate(regions, start=1):
-        chosen = pixels[np.asarray(region.point_indices, np.int64)]
-        design = np.column_stack([np.ones(len(chosen)), x[chosen], y[chosen]])
-        coefs[number], *_ = np.linalg.lstsq(design, z[chosen], rcond=None)
-        owner[chosen] = number
+        owner[pixels[np.asarray(region.point_indices, np.int64)]] = number
     if not owner.any():
         return cap, 1.0
+    coefs = _plane_fits(owner, x, y, z, len(regions))
     residual_spread = _absorb(owner, mask, x, y, z, coefs, config)
     ratio = _noise_ratio(owner, residual_spread, depth, noise)
     member = (owner > 0).astype(np.float64)
@@ -465,6 +534,38 @@ def region_caps_and_noise(planes, mask, regions, depth=None, noise=None,
 
 
 _RATIO_POINTS = 200
+
+
+def _plane_fits(owner: np.ndarray, x, y, z, count: int) -> np.ndarray:
+    """
+    Return (count + 1, 3) least-squares planes z = c0 + c1 x + c2 y per owner 1..count.
+
+    owner: (N,) int (0: none); x, y, z: (N,) float64 [m]. From the owners' moments, about
+    the first owned point (row 0 stays zero).
+    """
+    chosen = np.flatnonzero(owner)
+    who = owner[chosen]
+    origin = np.array([x[chosen[0]], y[chosen[0]], z[chosen[0]]])
+    u, v, w = x[chosen] - origin[0], y[chosen] - origin[1], z[chosen] - origin[2]
+
+    def total(weights=None):
+        return np.bincount(who, weights=weights, minlength=count + 1)
+
+    n = total().astype(np.float64)
+    su, sv, sw = total(u), total(v), total(w)
+    normal = np.empty((count + 1, 3, 3))
+    normal[:, 0] = np.stack([n, su, sv], axis=1)
+    normal[:, 1] = np.stack([su, total(u * u), total(u * v)], axis=1)
+    normal[:, 2] = np.stack([sv, total(u * v), total(v * v)], axis=1)
+    rhs = np.stack([sw, total(u * w), total(v * w)], axis=1)
+    normal += np.eye(3) * 1e-12
+    normal[n < 3] = np.eye(3)
+    rhs[n < 3] = 0.0
+    local = np.linalg.solve(normal, rhs[:, :, None])[:, :, 0]
+    coefs = np.stack([local[:, 0] + origin[2] - local[:, 1] * origin[0]
+                      - local[:, 2] * origin[1], local[:, 1], local[:, 2]], axis=1)
+    coefs[0] = 0.0
+    return coefs
 
 
 def _noise_ratio(owner: np.ndarray, spread: np.ndarray, depth, noise) -> float:
@@ -505,10 +606,13 @@ def _absorb(owner: np.ndarray, mask: np.ndarray, x, y, z, coefs: np.ndarray,
                                             len(coefs) - 1)
     if config.absorb_pixels < 1:
         return spread
-    distance, (near_row, near_col) = distance_transform_edt(~inside, return_indices=True)
-    candidate = (mask & ~inside & (distance <= config.absorb_pixels)).ravel()
-    chosen = np.flatnonzero(candidate)
-    nearest = owner[near_row.ravel()[chosen] * shape[1] + near_col.ravel()[chosen]]
+    offsets = _window_offsets(int(config.absorb_pixels))
+    if _NUMPY_ONLY:
+        near = nearest_owner_numpy(owner.reshape(shape), mask, offsets)
+    else:
+        near = _nearest_owner(np.ascontiguousarray(owner.reshape(shape)), mask, offsets)
+    chosen = np.flatnonzero((near > 0).ravel())
+    nearest = near.ravel()[chosen]
     off = np.abs(z[chosen] - coefs[nearest, 0] - coefs[nearest, 1] * x[chosen]
                  - coefs[nearest, 2] * y[chosen])
     join = off <= config.absorb_sigmas * spread[nearest]
@@ -516,28 +620,66 @@ def _absorb(owner: np.ndarray, mask: np.ndarray, x, y, z, coefs: np.ndarray,
     return spread
 
 
+def _window_offsets(radius: int) -> np.ndarray:
+    """Return (M, 2) int64 offsets (du, dv) within radius, nearest first (then du, dv)."""
+    span = np.arange(-radius, radius + 1)
+    du, dv = (a.ravel() for a in np.meshgrid(span, span, indexing='ij'))
+    keep = (du * du + dv * dv <= radius * radius) & ((du != 0) | (dv != 0))
+    du, dv = du[keep], dv[keep]
+    order = np.lexsort((dv, du, du * du + dv * dv))
+    return np.ascontiguousarray(np.stack([du[order], dv[order]], axis=1), np.int64)
+
+
+def nearest_owner_numpy(owner: np.ndarray, mask: np.ndarray, offsets: np.ndarray) -> np.ndarray:
+    """
+    Return (H, W) the owner of the nearest owned pixel of every valid unowned pixel (0: none).
+
+    owner: (H, W) int region numbers (0: none); offsets: _window_offsets, searched in order.
+    The numpy version of _nearest_owner.
+    """
+    height, width = owner.shape
+    out = np.zeros(owner.shape, np.int64)
+    open_ = mask & (owner == 0)
+    for du, dv in offsets.tolist():
+        shifted = np.zeros(owner.shape, np.int64)
+        rows = slice(max(-du, 0), height - max(du, 0))
+        cols = slice(max(-dv, 0), width - max(dv, 0))
+        shifted[rows, cols] = owner[max(du, 0):height + min(du, 0),
+                                    max(dv, 0):width + min(dv, 0)]
+        take = open_ & (out == 0) & (shifted > 0)
+        out[take] = shifted[take]
+    return out
+
+
+@kernel
+def _nearest_owner(owner, mask, offsets):
+    """Compute nearest_owner_numpy, compiled."""
+    height, width = owner.shape
+    out = np.zeros((height, width), np.int64)
+    for r in range(height):
+        for c in range(width):
+            if not mask[r, c] or owner[r, c] != 0:
+                continue
+            for m in range(offsets.shape[0]):
+                rr, cc = r + offsets[m, 0], c + offsets[m, 1]
+                if 0 <= rr < height and 0 <= cc < width and owner[rr, cc] > 0:
+                    out[r, c] = owner[rr, cc]
+                    break
+    return out
+
+
 def _robust_spread_median(values: np.ndarray, owner: np.ndarray, count: int) -> np.ndarray:
-    """Return per owner 0..count the median of values (0 when none)."""
+    """Return per owner 0..count the median of values (0 when none; owners >= 1 used)."""
     out = np.zeros(count + 1)
-    order = np.argsort(owner, kind='stable')
-    bounds = np.searchsorted(owner[order], np.arange(count + 2))
-    for k in range(1, count + 1):
-        part = values[order[bounds[k]:bounds[k + 1]]]
-        if len(part):
-            out[k] = np.median(part)
+    used = owner > 0
+    out[1:] = _median_by_owner(values[used], owner[used] - 1, count)
     return out
 
 
 def _robust_spread(values: np.ndarray, owner: np.ndarray, count: int) -> np.ndarray:
     """Return per owner 0..count 1.4826 x the median absolute deviation of its values."""
-    spread = np.zeros(count + 1)
-    order = np.argsort(owner, kind='stable')
-    bounds = np.searchsorted(owner[order], np.arange(count + 2))
-    for k in range(1, count + 1):
-        part = values[order[bounds[k]:bounds[k + 1]]]
-        if len(part):
-            spread[k] = 1.4826 * np.median(np.abs(part - np.median(part)))
-    return spread
+    center = _robust_spread_median(values, owner, count)
+    return 1.4826 * _robust_spread_median(np.abs(values - center[owner]), owner, count)
 
 
 def estimate_obstacles(planes, mask, container: Container | None = None,

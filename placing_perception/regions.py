@@ -41,9 +41,9 @@ import numpy as np
 from placing_common.scene import Region
 from placing_perception.errors import ConfigError, InputShapeError
 from placing_perception.hope import _components_4
+from placing_perception.jit import kernel
 from placing_perception.normals import NoiseEstimate
 from placing_perception.validation import check_number, organized_planes
-from scipy.ndimage import maximum_filter, minimum_filter
 from scipy.spatial import ConvexHull
 from scipy.spatial import QhullError
 
@@ -262,24 +262,10 @@ def _grow_on_planes(planes, labels: np.ndarray, mask: np.ndarray,
 
     spread = 1.4826 * _median_by_owner(offset(members, owner), owner, count)
     gate = np.maximum(config.trim_min, config.grow_sigmas * spread)
-    labels = labels.astype(np.int32, copy=True)
-    height, width = labels.shape
-    free = mask & (labels == 0)
-    for _ in range(int(config.grow_steps)):
-        best = np.zeros(labels.shape, np.int32)
-        best[1:] = np.maximum(best[1:], labels[:-1])
-        best[:-1] = np.maximum(best[:-1], labels[1:])
-        best[:, 1:] = np.maximum(best[:, 1:], labels[:, :-1])
-        best[:, :-1] = np.maximum(best[:, :-1], labels[:, 1:])
-        chosen = np.flatnonzero((free & (best > 0)).ravel())
-        if len(chosen) == 0:
-            break
-        k = best.ravel()[chosen] - 1
-        join = offset(chosen, k) <= gate[k]
-        if not join.any():
-            break
-        labels.ravel()[chosen[join]] = k[join] + 1
-        free.ravel()[chosen[join]] = False
+    labels = grow_numpy(labels, mask, coords, mean, slope_x, slope_y, gate,
+                        int(config.grow_steps)) if _NUMPY_ONLY else _grow(
+        labels.astype(np.int32), mask, coords, mean, slope_x, slope_y, gate,
+        int(config.grow_steps))
     return _merge_on_planes(labels, count, offset, gate, config)
 
 
@@ -310,6 +296,69 @@ def _merge_on_planes(labels: np.ndarray, count: int, offset, gate: np.ndarray,
     if not join.any():
         return labels
     return _join(labels, count, small[join], large[join])
+
+
+_NUMPY_ONLY = False  # the kernels' tests switch to the numpy versions
+
+
+def grow_numpy(labels, mask, coords, mean, slope_x, slope_y, gate, steps: int) -> np.ndarray:
+    """Compute the kernel _grow with numpy (its reference in the tests)."""
+    labels = labels.astype(np.int32, copy=True)
+    x, y, z = coords
+    free = mask & (labels == 0)
+    for _ in range(steps):
+        best = np.zeros(labels.shape, np.int32)
+        best[1:] = np.maximum(best[1:], labels[:-1])
+        best[:-1] = np.maximum(best[:-1], labels[1:])
+        best[:, 1:] = np.maximum(best[:, 1:], labels[:, :-1])
+        best[:, :-1] = np.maximum(best[:, :-1], labels[:, 1:])
+        chosen = np.flatnonzero((free & (best > 0)).ravel())
+        if len(chosen) == 0:
+            break
+        k = best.ravel()[chosen] - 1
+        off = np.abs(z[chosen] - mean[k, 2] - slope_x[k] * (x[chosen] - mean[k, 0])
+                     - slope_y[k] * (y[chosen] - mean[k, 1]))
+        join = off <= gate[k]
+        if not join.any():
+            break
+        labels.ravel()[chosen[join]] = k[join] + 1
+        free.ravel()[chosen[join]] = False
+    return labels
+
+
+@kernel
+def _grow(labels, mask, coords, mean, slope_x, slope_y, gate, steps):
+    """Grow (H, W) int32 labels on their planes steps times (see _grow_on_planes)."""
+    height, width = labels.shape
+    for _ in range(steps):
+        before = labels.copy()
+        joined = 0
+        for r in range(height):
+            for c in range(width):
+                if before[r, c] != 0 or not mask[r, c]:
+                    continue
+                best = 0
+                if r > 0 and before[r - 1, c] > best:
+                    best = before[r - 1, c]
+                if r + 1 < height and before[r + 1, c] > best:
+                    best = before[r + 1, c]
+                if c > 0 and before[r, c - 1] > best:
+                    best = before[r, c - 1]
+                if c + 1 < width and before[r, c + 1] > best:
+                    best = before[r, c + 1]
+                if best == 0:
+                    continue
+                k = best - 1
+                flat = r * width + c
+                off = abs(coords[2, flat] - mean[k, 2]
+                          - slope_x[k] * (coords[0, flat] - mean[k, 0])
+                          - slope_y[k] * (coords[1, flat] - mean[k, 1]))
+                if off <= gate[k]:
+                    labels[r, c] = best
+                    joined += 1
+        if joined == 0:
+            break
+    return labels
 
 
 def _trim_and_merge(planes, labels, depth, noise: NoiseEstimate,
@@ -390,27 +439,72 @@ def _touching_pairs(labels: np.ndarray, gap: int) -> np.ndarray:
 
 
 def _near_pairs(labels: np.ndarray, gap: int) -> np.ndarray:
+    """Return near_pairs_numpy's pairs, compiled (every pair of labels within gap pixels)."""
+    if _NUMPY_ONLY:
+        return near_pairs_numpy(labels, gap)
+    if gap < 1:
+        return np.zeros((0, 2), np.int64)
+    found = _near_pairs_kernel(np.ascontiguousarray(labels, np.int32), int(gap))
+    if len(found) == 0:
+        return np.zeros((0, 2), np.int64)
+    base = int(labels.max()) + 1
+    keys = np.unique(found[:, 0] * base + found[:, 1])
+    return np.stack([keys // base, keys % base], axis=1) - 1
+
+
+@kernel
+def _near_pairs_kernel(labels, gap):
+    """Return (P, 2) int64 label pairs (a < b) within gap pixels (Chebyshev), repeated."""
+    height, width = labels.shape
+    out = np.empty((0, 2), np.int64)
+    found = []
+    for r in range(height):
+        for c in range(width):
+            a = labels[r, c]
+            if a <= 0:
+                continue
+            # only pixels next to another label or none look around them
+            edge = False
+            for rr in range(max(r - 1, 0), min(r + 2, height)):
+                for cc in range(max(c - 1, 0), min(c + 2, width)):
+                    if labels[rr, cc] != a:
+                        edge = True
+            if not edge:
+                continue
+            for rr in range(max(r - gap, 0), min(r + gap + 1, height)):
+                for cc in range(max(c - gap, 0), min(c + gap + 1, width)):
+                    b = labels[rr, cc]
+                    if b > a:
+                        found.append((a, b))
+    if len(found) == 0:
+        return out
+    out = np.empty((len(found), 2), np.int64)
+    for k in range(len(found)):
+        out[k, 0] = found[k][0]
+        out[k, 1] = found[k][1]
+    return out
+
+
+def near_pairs_numpy(labels: np.ndarray, gap: int) -> np.ndarray:
     """
     Return (P, 2) unique pairs of labels - 1 within gap pixels (Chebyshev) of each other.
 
-    From the largest and the smallest other label in each pixel's window: a pixel near three
-    or more regions may miss one of its pairs.
+    The numpy version of _near_pairs_kernel.
     """
     if gap < 1:
         return np.zeros((0, 2), np.int64)
-    size = 2 * gap + 1
-    top = maximum_filter(labels, size=size, mode='constant', cval=0)
-    marked = np.where(labels > 0, labels, np.iinfo(np.int32).max).astype(np.int32)
-    bottom = minimum_filter(marked, size=size, mode='constant', cval=np.iinfo(np.int32).max)
-    own = labels > 0
+    height, width = labels.shape
     pairs = []
-    for other in (top, bottom):
-        both = own & (other != labels) & (other > 0) & (other < np.iinfo(np.int32).max)
-        if both.any():
-            pairs.append(np.stack([labels[both], other[both]], axis=1))
+    for du in range(-gap, gap + 1):
+        for dv in range(-gap, gap + 1):
+            a = labels[max(du, 0):height + min(du, 0), max(dv, 0):width + min(dv, 0)]
+            b = labels[max(-du, 0):height + min(-du, 0), max(-dv, 0):width + min(-dv, 0)]
+            both = (a > 0) & (b > a)
+            if both.any():
+                pairs.append(np.stack([a[both], b[both]], axis=1))
     if not pairs:
         return np.zeros((0, 2), np.int64)
-    return np.unique(np.sort(np.concatenate(pairs), axis=1), axis=0).astype(np.int64) - 1
+    return np.unique(np.concatenate(pairs), axis=0).astype(np.int64) - 1
 
 
 def _join(labels: np.ndarray, count: int, i: np.ndarray, j: np.ndarray) -> np.ndarray:
@@ -434,6 +528,12 @@ def _join(labels: np.ndarray, count: int, i: np.ndarray, j: np.ndarray) -> np.nd
 
 def _median_by_owner(values: np.ndarray, owner: np.ndarray, count: int) -> np.ndarray:
     """Return (count,) the median of values (N,) per owner 0..count - 1 (0 when none)."""
+    return _group_median(np.ascontiguousarray(values, np.float64),
+                         np.ascontiguousarray(owner, np.int64), int(count))
+
+
+def group_median_numpy(values: np.ndarray, owner: np.ndarray, count: int) -> np.ndarray:
+    """Compute the kernel _group_median with numpy (its reference in the tests)."""
     order = np.lexsort((values, owner))
     bounds = np.searchsorted(owner[order], np.arange(count + 1))
     sizes = np.diff(bounds)
@@ -445,6 +545,26 @@ def _median_by_owner(values: np.ndarray, owner: np.ndarray, count: int) -> np.nd
     low = ranked[np.minimum(middle, len(ranked) - 1)]
     high = ranked[np.minimum(upper, len(ranked) - 1)]
     return np.where(sizes > 0, (low + high) / 2, 0.0)
+
+
+@kernel
+def _group_median(values, owner, count):
+    """Return (count,) the median of float64 values (N,) per int64 owner 0..count - 1."""
+    starts = np.zeros(count + 1, np.int64)
+    for n in range(len(owner)):
+        starts[owner[n] + 1] += 1
+    for k in range(count):
+        starts[k + 1] += starts[k]
+    fill = starts[:-1].copy()
+    grouped = np.empty(len(values), np.float64)
+    for n in range(len(values)):
+        grouped[fill[owner[n]]] = values[n]
+        fill[owner[n]] += 1
+    out = np.zeros(count, np.float64)
+    for k in range(count):
+        if starts[k + 1] > starts[k]:
+            out[k] = np.median(grouped[starts[k]:starts[k + 1]])
+    return out
 
 
 def _relabel(keep: np.ndarray, labels: np.ndarray) -> np.ndarray:

@@ -1,0 +1,90 @@
+# Copyright 2026 The placing authors.
+# Licensed under the Apache License, Version 2.0.
+"""The compiled kernels of the region refinement and the obstacle map equal their numpy code."""
+
+import numpy as np
+from placing_eval.sim.camera import CameraModel
+from placing_eval.sim.noise import calibrated_config
+from placing_eval.sim.random_scenes import random_scene, render_sequence, scene_cell
+from placing_perception import obstacles, regions
+from placing_perception.pipeline import PerceptionPipeline
+import pytest
+
+
+def _scene_result(index: int, numpy_only: bool, monkeypatch):
+    monkeypatch.setattr(regions, '_NUMPY_ONLY', numpy_only)
+    monkeypatch.setattr(obstacles, '_NUMPY_ONLY', numpy_only)
+    scene = random_scene('test', index)
+    _, frames = render_sequence(scene, CameraModel(848, 480), calibrated_config(1.0), 2)
+    pipeline = PerceptionPipeline(cell=scene_cell(scene))
+    for frame in frames:
+        result = pipeline.process(frame.xyz, frame.valid)
+    return result
+
+
+@pytest.mark.parametrize('index', [0, 1, 2])
+def test_pipeline_with_kernels_equals_numpy_on_test_scenes(index, monkeypatch):
+    compiled = _scene_result(index, False, monkeypatch)
+    reference = _scene_result(index, True, monkeypatch)
+    assert len(compiled.scene.regions) == len(reference.scene.regions) > 0
+    for a, b in zip(compiled.scene.regions, reference.scene.regions):
+        np.testing.assert_array_equal(a.point_indices, b.point_indices)
+        assert a.height == pytest.approx(b.height, abs=1e-9)
+    order_a = np.lexsort(compiled.scene.obstacle_centers.T)
+    order_b = np.lexsort(reference.scene.obstacle_centers.T)
+    np.testing.assert_allclose(compiled.scene.obstacle_centers[order_a],
+                               reference.scene.obstacle_centers[order_b], atol=1e-9)
+    np.testing.assert_allclose(compiled.scene.obstacle_sizes[order_a],
+                               reference.scene.obstacle_sizes[order_b], atol=1e-9)
+
+
+def test_group_median_kernel_equals_numpy():
+    rng = np.random.default_rng(4)
+    values = rng.normal(size=5000)
+    owner = rng.integers(0, 37, size=5000)
+    np.testing.assert_allclose(regions._median_by_owner(values, owner, 40),
+                               regions.group_median_numpy(values, owner, 40))
+
+
+def test_near_pairs_kernel_equals_numpy():
+    rng = np.random.default_rng(5)
+    labels = rng.integers(0, 6, size=(40, 50)).astype(np.int32)
+    labels[rng.random(labels.shape) < 0.5] = 0
+    for gap in (1, 3):
+        np.testing.assert_array_equal(regions._near_pairs(labels, gap),
+                                      regions.near_pairs_numpy(labels, gap))
+
+
+def test_rasterise_kernel_equals_numpy():
+    rng = np.random.default_rng(6)
+    i0 = rng.integers(0, 30, 400)
+    j0 = rng.integers(0, 20, 400)
+    i1 = i0 + rng.integers(0, 4, 400)
+    j1 = j0 + rng.integers(0, 4, 400)
+    level = rng.integers(1, 50, 400).astype(np.int32)
+    grid = (int(i1.max()) + 1, int(j1.max()) + 1)
+    np.testing.assert_array_equal(obstacles._rasterise(i0, i1, j0, j1, level, *grid),
+                                  obstacles.rasterise_numpy(i0, i1, j0, j1, level, *grid))
+
+
+def test_nearest_owner_kernel_equals_numpy():
+    rng = np.random.default_rng(7)
+    owner = np.where(rng.random((30, 40)) < 0.2, rng.integers(1, 5, (30, 40)), 0)
+    mask = rng.random((30, 40)) < 0.8
+    offsets = obstacles._window_offsets(2)
+    np.testing.assert_array_equal(obstacles._nearest_owner(owner, mask, offsets),
+                                  obstacles.nearest_owner_numpy(owner, mask, offsets))
+
+
+def test_edge_samples_kernel_holds_the_numpy_points():
+    rng = np.random.default_rng(8)
+    x, y = np.meshgrid(np.arange(30) * 0.006, np.arange(20) * 0.006, indexing='ij')
+    z = np.where(rng.random((30, 20)) < 0.3, 0.1, 0.0) + rng.normal(0, 0.002, (30, 20))
+    planes = np.stack([x, y, z]).astype(np.float32)
+    mask = rng.random((30, 20)) < 0.9
+    reach = np.full((30, 20), 0.006, np.float32)
+    compiled = obstacles._edge_samples(planes, mask, reach, 0.02)
+    reference = obstacles.edge_samples_numpy(planes, mask, reach, 0.02)
+    assert compiled.shape == reference.shape and compiled.shape[1] > 0
+    np.testing.assert_allclose(compiled[:, np.lexsort(compiled)],
+                               reference[:, np.lexsort(reference)], atol=1e-6)
