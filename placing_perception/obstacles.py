@@ -702,7 +702,7 @@ def estimate_obstacles(planes, mask, container: Container | None = None,
         # a region's point stands for its level surface: the region's plane plus the margin
         # (a point measured low by the noise would otherwise leave the surface above it free)
         planes = np.stack([planes[0], planes[1], np.where(np.isfinite(cap), cap, planes[2])])
-    if config.include_container and container is not None:
+    if config.own_points and config.include_container and container is not None:
         # points beyond the container's inner faces lie on its walls, which are known boxes:
         # they raise nothing (kept as points: a hole would be bridged or filled)
         half_x, half_y = (np.float32(v / 2) for v in container.inner_size)

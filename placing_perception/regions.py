@@ -84,7 +84,7 @@ class RegionFilterConfig:
     grow_steps: int = 2
     grow_sigmas: float = 3.0
     merge_share: float = 0.9
-    held_gap: int = 3
+    held_gap: int = 1
 
     def __post_init__(self) -> None:
         object.__setattr__(self, 'max_tilt',
