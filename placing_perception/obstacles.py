@@ -196,12 +196,13 @@ def _block_bottom(z: np.ndarray, mask: np.ndarray, block: int) -> np.ndarray:
     return _windows(filled, block, np.minimum)
 
 
-def _run_samples(planes, mask, cell: float, longest: int) -> np.ndarray:
+def _run_samples(planes, mask, cell: float, longest: int, min_step: float) -> np.ndarray:
     """
     Return (3, S) points on the segments that bridge the short runs of pixels without depth.
 
     Along a grid row (the stereo baseline), a run of at most longest pixels without a point
-    between two valid pixels is bridged by the straight segment between their points, sampled
+    between two valid pixels whose right one is higher by more than min_step [m] (an
+    occluder) is bridged by the straight segment between their points, sampled
     every quarter cell: in the stereo shadow beside a near object the hidden surface lies under
     the right imager's ray that grazes the occluder's edge (the run's near end) and meets the
     background at the first point both imagers see (its far end), so under that segment.
@@ -213,9 +214,13 @@ def _run_samples(planes, mask, cell: float, longest: int) -> np.ndarray:
     gap = np.diff(valid)
     same_row = (valid[1:] // width) == (valid[:-1] // width)
     bridge = np.flatnonzero(same_row & (gap > 1) & (gap <= longest + 1))
+    flat = planes.reshape(3, -1)
+    # the stereo shadow lies left of a near object (the right imager sits at +x, along the
+    # row): the run's right end is the occluder, higher than its left end by a step
+    step = flat[2, valid[bridge + 1]] - flat[2, valid[bridge]]
+    bridge = bridge[step > np.float32(min_step)]
     if len(bridge) == 0:
         return np.zeros((3, 0), np.float32)
-    flat = planes.reshape(3, -1)
     start = flat[:, valid[bridge]].astype(np.float64)
     end = flat[:, valid[bridge + 1]].astype(np.float64)
     length = np.hypot(end[0] - start[0], end[1] - start[1])
@@ -224,9 +229,6 @@ def _run_samples(planes, mask, cell: float, longest: int) -> np.ndarray:
     offset = np.arange(len(owner)) - np.repeat(np.cumsum(steps) - steps, steps)
     share = offset / np.maximum(steps[owner] - 1, 1)
     samples = start[:, owner] + (end - start)[:, owner] * share
-    # the segment's highest point over a sample's quarter cell, not its own
-    rise = np.abs(end[2] - start[2])[owner] / np.maximum(steps[owner] - 1, 1)
-    samples[2] += rise
     return samples.astype(np.float32)
 
 
@@ -475,11 +477,13 @@ def region_caps(planes, mask, regions, point_index=None, depth=None, noise=None,
 
 def region_caps_and_noise(planes, mask, regions, depth=None, noise=None,
                           config: ObstacleConfig | None = None, smoothing: int = 5
-                          ) -> tuple[np.ndarray, float]:
+                          ) -> tuple[np.ndarray, float, np.ndarray]:
     """
     Return the (H, W) float32 highest obstacle height each pixel may raise [m] (inf: any).
 
-    Also returned: the frame's noise ratio [1], the median over regions of at least
+    Also returned: the (H, W) float32 plane height under each capped pixel [m] (-inf
+    elsewhere; estimate_obstacles raises a capped point measured below its plane to it), and
+    the frame's noise ratio [1], the median over regions of at least
     _RATIO_POINTS points of their robust residual spread over the noise the neighbour
     differences predict at their depth (at least 1; 1 without depth and noise): spatially
     correlated noise makes neighbours differ less than the surface scatters.
@@ -502,7 +506,7 @@ def region_caps_and_noise(planes, mask, regions, depth=None, noise=None,
     for number, region in enumerate(regions, start=1):
         owner[pixels[np.asarray(region.point_indices, np.int64)]] = number
     if not owner.any():
-        return cap, 1.0
+        return cap, 1.0, np.full(mask.shape, -np.inf, np.float32)
     coefs = _plane_fits(owner, x, y, z, len(regions))
     residual_spread = _absorb(owner, mask, x, y, z, coefs, config)
     ratio = _noise_ratio(owner, residual_spread, depth, noise)
@@ -530,7 +534,9 @@ def region_caps_and_noise(planes, mask, regions, depth=None, noise=None,
         rising = np.zeros(shape, bool)
         rising[inside] = local[inside] > bound
         cap[rising] = np.inf
-    return cap, ratio
+    level = np.full(mask.shape, -np.inf, np.float32)
+    level[np.isfinite(cap)] = plane.reshape(shape)[np.isfinite(cap)]
+    return cap, ratio, level
 
 
 _RATIO_POINTS = 200
@@ -684,7 +690,7 @@ def _robust_spread(values: np.ndarray, owner: np.ndarray, count: int) -> np.ndar
 
 def estimate_obstacles(planes, mask, container: Container | None = None,
                        config: ObstacleConfig | None = None, cap=None, depth=None,
-                       noise=None, noise_ratio: float = 1.0) -> ObstacleMap:
+                       noise=None, noise_ratio: float = 1.0, plane=None) -> ObstacleMap:
     """
     Return the merged obstacle boxes of an organized world cloud.
 
@@ -692,16 +698,19 @@ def estimate_obstacles(planes, mask, container: Container | None = None,
     container: appended as known boxes when config.include_container (None: no container);
     cap: optional (H, W) highest height a pixel raises its cuboids to [m] (region_caps);
     depth, noise: optional (H, W) optical z [m] and the frame's NoiseEstimate (own_slack_sigmas);
-    noise_ratio: the noise RMS over the neighbour differences' prediction [1]
-    (region_caps_and_noise).
+    noise_ratio: the noise RMS over the neighbour differences' prediction [1]; plane: optional
+    (H, W) region plane height per capped pixel [m] (both from region_caps_and_noise).
     """
     config = config if config is not None else ObstacleConfig()
     planes = organized_planes(planes)
     mask = organized_mask(mask, planes.shape[1:], 'mask')
     if cap is not None:
-        # a region's point stands for its level surface: the region's plane plus the margin
-        # (a point measured low by the noise would otherwise leave the surface above it free)
-        planes = np.stack([planes[0], planes[1], np.where(np.isfinite(cap), cap, planes[2])])
+        # a region's point stands for its level surface: at least the region's plane (a
+        # point measured low by the noise would otherwise leave the surface above it free)
+        raised = np.minimum(planes[2], cap)
+        if plane is not None:
+            raised = np.maximum(raised, plane)
+        planes = np.stack([planes[0], planes[1], raised])
     if config.own_points and config.include_container and container is not None:
         # points beyond the container's inner faces lie on its walls, which are known boxes:
         # they raise nothing (kept as points: a hole would be bridged or filled)
@@ -751,7 +760,7 @@ def estimate_obstacles(planes, mask, container: Container | None = None,
                 free = np.isinf(cap) if cap is not None else np.ones(mask.shape, bool)
                 raised = np.stack([planes[0], planes[1],
                                    planes[2] + np.where(free, slack, np.float32(0.0))])
-            bridged = _run_samples(planes, mask, cell, config.shadow_run)
+            bridged = _run_samples(planes, mask, cell, config.shadow_run, config.edge_step)
             reach = None
             if noise is not None and depth is not None and noise.pitch > 0:
                 reach = np.float32(noise.pitch) * np.asarray(depth, np.float32) + guard

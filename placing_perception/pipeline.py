@@ -173,12 +173,12 @@ class PerceptionPipeline:
                                                config.regions, noise, cloud.depth, inner)
         tick = self._lap(timings, 'regions', tick)
 
-        cap, ratio = None, 1.0
+        cap, ratio, plane = None, 1.0, None
         if noise is not None and regions:
-            cap, ratio = region_caps_and_noise(cloud.planes, cloud.mask, regions, cloud.depth,
-                                               noise, config.obstacles)
+            cap, ratio, plane = region_caps_and_noise(cloud.planes, cloud.mask, regions,
+                                                      cloud.depth, noise, config.obstacles)
         obstacles = estimate_obstacles(cloud.planes, cloud.mask, self.cell.container,
-                                       config.obstacles, cap, cloud.depth, noise, ratio)
+                                       config.obstacles, cap, cloud.depth, noise, ratio, plane)
         self._lap(timings, 'obstacles', tick)
 
         timings['total'] = (time.perf_counter_ns() - start) / 1e6
