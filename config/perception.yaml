@@ -136,3 +136,11 @@
       bend_sigmas: 2.5
       # grid pixels per independent noise sample (1.0 .. 1000.0)
       noise_pixels: 4.0
+      # regions grow on their own planes this many pixels [pixels] (0 .. 64)
+      grow_steps: 2
+      # ... taking points within this many robust residual spreads of the plane (0.0 .. 100.0)
+      grow_sigmas: 3.0
+      # a fragment merges into a neighbour whose plane holds this share of its points (0.0 .. 1.0)
+      merge_share: 0.9
+      # ... when they come this close [pixels] (0 .. 16)
+      held_gap: 1

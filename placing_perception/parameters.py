@@ -143,6 +143,13 @@ SCHEMA = ParameterSchema('perception_node', [
                   'errors)', '', 0.0, 100.0),
     ParameterSpec('regions.noise_pixels', 4.0, 'grid pixels per independent noise sample', '',
                   1.0, 1000.0),
+    ParameterSpec('regions.grow_steps', 2, 'regions grow on their own planes this many pixels',
+                  'pixels', 0, 64),
+    ParameterSpec('regions.grow_sigmas', 3.0, '... taking points within this many robust '
+                  'residual spreads of the plane', '', 0.0, 100.0),
+    ParameterSpec('regions.merge_share', 0.9, 'a fragment merges into a neighbour whose plane '
+                  'holds this share of its points', '', 0.0, 1.0),
+    ParameterSpec('regions.held_gap', 1, '... when they come this close', 'pixels', 0, 16),
 ])
 
 
