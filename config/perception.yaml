@@ -144,3 +144,5 @@
       merge_share: 0.9
       # ... when they come this close [pixels] (0 .. 16)
       held_gap: 1
+      # ... and it has at most this share of its neighbour's points (0.0 .. 1.0)
+      fragment_share: 0.25

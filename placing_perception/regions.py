@@ -85,6 +85,7 @@ class RegionFilterConfig:
     grow_sigmas: float = 3.0
     merge_share: float = 0.9
     held_gap: int = 1
+    fragment_share: float = 0.25
 
     def __post_init__(self) -> None:
         object.__setattr__(self, 'max_tilt',
@@ -107,6 +108,8 @@ class RegionFilterConfig:
             raise ConfigError(f'held_gap must be an integer in 0..16, got {self.held_gap!r}')
         if int(self.grow_steps) != self.grow_steps or not 0 <= self.grow_steps <= 64:
             raise ConfigError(f'grow_steps must be an integer in 0..64, got {self.grow_steps!r}')
+        object.__setattr__(self, 'fragment_share',
+                           check_number('fragment_share', self.fragment_share, 0.0, 1.0))
         object.__setattr__(self, 'merge_share',
                            check_number('merge_share', self.merge_share, 0.0, 1.0))
         object.__setattr__(self, 'grow_sigmas',
@@ -229,12 +232,12 @@ def refine_labels(planes, labels, depth, noise: NoiseEstimate,
     labels = _trim_and_merge(planes, labels, depth, noise, config, min_points)
     if mask is not None:
         config = config if config is not None else RegionFilterConfig()
-        labels = _grow_on_planes(planes, labels, np.asarray(mask, bool), config)
+        labels = _grow_on_planes(planes, labels, np.asarray(mask, bool), config, depth, noise)
     return labels
 
 
-def _grow_on_planes(planes, labels: np.ndarray, mask: np.ndarray,
-                    config: RegionFilterConfig) -> np.ndarray:
+def _grow_on_planes(planes, labels: np.ndarray, mask: np.ndarray, config: RegionFilterConfig,
+                    depth, noise: NoiseEstimate) -> np.ndarray:
     """
     Let valid points outside every region join a 4-neighbour's region when its plane holds them.
 
@@ -261,7 +264,15 @@ def _grow_on_planes(planes, labels: np.ndarray, mask: np.ndarray,
                       - slope_y[k] * (y[pixels] - mean[k, 1]))
 
     spread = 1.4826 * _median_by_owner(offset(members, owner), owner, count)
-    gate = np.maximum(config.trim_min, config.grow_sigmas * spread)
+    # a region that scatters more than the frame's level surfaces (a film, a bumpy top) grows
+    # with the frame's typical spread at its depth, not with its own
+    mean_depth = np.bincount(flat, weights=np.asarray(depth, np.float64).ravel(),
+                             minlength=count + 1)[1:] / np.maximum(n, 1)
+    expected = np.maximum(noise.diff_rms(mean_depth).astype(np.float64) / np.sqrt(2.0), 1e-9)
+    big = n >= _TYPICAL_POINTS
+    typical = np.median(spread[big] / expected[big]) if big.any() else np.inf
+    gate = np.maximum(config.trim_min,
+                      config.grow_sigmas * np.minimum(spread, typical * expected))
     labels = grow_numpy(labels, mask, coords, mean, slope_x, slope_y, gate,
                         int(config.grow_steps)) if _NUMPY_ONLY else _grow(
         labels.astype(np.int32), mask, coords, mean, slope_x, slope_y, gate,
@@ -292,13 +303,17 @@ def _merge_on_planes(labels: np.ndarray, count: int, offset, gate: np.ndarray,
     for row, (a, b) in enumerate(zip(small.tolist(), large.tolist())):
         if sizes[a]:
             held = offset(members[bounds[a]:bounds[a + 1]], b) <= gate[b]
-            join[row] = held.mean() >= config.merge_share
+            # a fragment: much smaller than the surface it joins (two boxes of one height
+            # side by side are two surfaces)
+            join[row] = (held.mean() >= config.merge_share
+                         and sizes[a] <= config.fragment_share * sizes[b])
     if not join.any():
         return labels
     return _join(labels, count, small[join], large[join])
 
 
 _NUMPY_ONLY = False  # the kernels' tests switch to the numpy versions
+_TYPICAL_POINTS = 200  # regions this large set the frame's typical residual spread
 
 
 def grow_numpy(labels, mask, coords, mean, slope_x, slope_y, gate, steps: int) -> np.ndarray:
