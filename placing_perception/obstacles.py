@@ -705,11 +705,13 @@ def estimate_obstacles(planes, mask, container: Container | None = None,
     planes = organized_planes(planes)
     mask = organized_mask(mask, planes.shape[1:], 'mask')
     if cap is not None:
-        # a region's point stands for its level surface: at least the region's plane (a
-        # point measured low by the noise would otherwise leave the surface above it free)
+        # a region's point stands for its level surface: its cap, the region's plane plus
+        # the margin (a point measured low by the noise would otherwise leave the surface
+        # above it free)
         raised = np.minimum(planes[2], cap)
         if plane is not None:
-            raised = np.maximum(raised, plane)
+            # the region's plane plus the margin, whatever the point's own noise
+            raised = np.where(np.isfinite(plane), cap, raised)
         planes = np.stack([planes[0], planes[1], raised])
     if config.own_points and config.include_container and container is not None:
         # points beyond the container's inner faces lie on its walls, which are known boxes:
