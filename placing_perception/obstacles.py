@@ -24,6 +24,18 @@ the floor blocks the floor), and the shadow margin fills only the cells that no 
 points touches (the stereo shadow, pixels without depth) with the highest cell within the
 margin: observed cells keep their own height.
 
+With the frame's noise (the pipeline's default) a cell takes its own points' heights, each
+point standing for a square of one grid spacing (noise.pitch x depth) instead of the 8
+neighbouring cells; valid points next to a region that its plane explains (absorb_sigmas
+robust residual spreads, within absorb_pixels) are capped with it; a region's points stand at
+their cap; the last point of a top before a step down carries the top one spacing towards the
+step; short runs without depth left of an occluder (the stereo shadow, along a grid row) are
+filled under the segment from the occluder's edge to the first point both imagers see; points
+beyond the container's inner faces raise nothing (its walls are known boxes); a point outside
+every region is raised by own_slack_sigmas times the noise RMS, scaled by the frame's noise
+ratio (region_caps_and_noise). The hot loops run as compiled kernels (placing_perception.jit),
+each with a numpy version that the tests compare it to.
+
 Note for planning: the boxes reach the top of the measured surfaces plus up to one height_step,
 so a placement resting on a surface touches them; collision checks of the placed object need a
 clearance of at least height_step above the support.

@@ -24,6 +24,13 @@ rim), pieces with fewer than min_points are dropped; then fragments of one plane
 regions whose pixels come within merge_gap grid pixels of each other and whose planes agree
 at the midpoint of their centroids within merge_sigmas standard errors of the two heights (or
 merge_min, or one neighbour-difference RMS at their depth, for a sensor's systematic errors).
+After the merge the regions grow on their own planes (grow_steps times, a 4-neighbour outside
+every region joins when it lies within grow_sigmas robust residual spreads of the plane, the
+spread at most the frame's typical one at the region's depth), and a fragment (at most
+fragment_share of a neighbour's points, within held_gap pixels) joins the neighbour whose plane
+holds merge_share of its points. Regions with most points beyond the container's inner
+footprint (its wall tops) are rejected as 'outside'; the tilt test also takes the slope of the
+regression z = a + g . (x, y), which a narrow region's least-squares normal understates.
 The tests then allow for the noise: the tilt bound grows by tilt_sigmas standard errors of the
 fitted normal (up to max_tilt_noisy), the surface
 variation is taken after removing the expected noise variance, and a quadratic fit
