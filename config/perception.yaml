@@ -68,7 +68,13 @@
       # a point outside every region raises its cell this much above itself [m] (0.0 .. 0.5)
       own_slack: 0.005
       # ... or this many noise RMS, whichever is larger (0.0 .. 100.0)
-      own_slack_sigmas: 1.0
+      own_slack_sigmas: 2.0
+      # runs of at most this many pixels without depth along a row are bridged by the segment between their ends [pixels] (0 .. 256)
+      shadow_run: 16
+      # points outside every region this close to one may join it [pixels] (0 .. 16)
+      absorb_pixels: 2
+      # ... when within this many of the region's robust residual spreads of its plane (0.0 .. 100.0)
+      absorb_sigmas: 3.5
     normals:
       # integral-image window radius at 1 m [pixels] (0.5 .. 64.0)
       window_radius: 2.5
@@ -130,3 +136,13 @@
       bend_sigmas: 2.5
       # grid pixels per independent noise sample (1.0 .. 1000.0)
       noise_pixels: 4.0
+      # regions grow on their own planes this many pixels [pixels] (0 .. 64)
+      grow_steps: 2
+      # ... taking points within this many robust residual spreads of the plane (0.0 .. 100.0)
+      grow_sigmas: 3.0
+      # a fragment merges into a neighbour whose plane holds this share of its points (0.0 .. 1.0)
+      merge_share: 0.9
+      # ... when they come this close [pixels] (0 .. 16)
+      held_gap: 1
+      # ... and it has at most this share of its neighbour's points (0.0 .. 1.0)
+      fragment_share: 0.25

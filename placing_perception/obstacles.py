@@ -24,6 +24,18 @@ the floor blocks the floor), and the shadow margin fills only the cells that no 
 points touches (the stereo shadow, pixels without depth) with the highest cell within the
 margin: observed cells keep their own height.
 
+With the frame's noise (the pipeline's default) a cell takes its own points' heights, each
+point standing for a square of one grid spacing (noise.pitch x depth) instead of the 8
+neighbouring cells; valid points next to a region that its plane explains (absorb_sigmas
+robust residual spreads, within absorb_pixels) are capped with it; a region's points stand at
+their cap; the last point of a top before a step down carries the top one spacing towards the
+step; short runs without depth left of an occluder (the stereo shadow, along a grid row) are
+filled under the segment from the occluder's edge to the first point both imagers see; points
+beyond the container's inner faces raise nothing (its walls are known boxes); a point outside
+every region is raised by own_slack_sigmas times the noise RMS, scaled by the frame's noise
+ratio (region_caps_and_noise). The hot loops run as compiled kernels (placing_perception.jit),
+each with a numpy version that the tests compare it to.
+
 Note for planning: the boxes reach the top of the measured surfaces plus up to one height_step,
 so a placement resting on a surface touches them; collision checks of the placed object need a
 clearance of at least height_step above the support.
@@ -35,11 +47,13 @@ from dataclasses import dataclass
 
 import numpy as np
 from placing_common.cell import Container
+from placing_perception.jit import kernel
+from placing_perception.regions import _median_by_owner
 from placing_perception.validation import check_int, check_number, organized_mask, organized_planes
 from scipy.ndimage import maximum_filter, uniform_filter
 
 __all__ = ['ObstacleConfig', 'ObstacleMap', 'quad_cuboids', 'estimate_obstacles',
-           'points_inside_boxes', 'region_caps']
+           'points_inside_boxes', 'region_caps', 'region_caps_and_noise']
 
 _GUARD = 1e-5  # [m] added to every extent before rasterising
 
@@ -69,7 +83,8 @@ class ObstacleConfig:
     every cell takes the highest block that touches it (Alg. 5 as is); own_slack: a point
     outside every region raises its cell this much above itself [m] (its measured height may
     be below the surface's by the noise), or own_slack_sigmas times the noise RMS at its
-    depth when the pipeline passes the frame's NoiseEstimate, whichever is larger [1].
+    depth when the pipeline passes the frame's NoiseEstimate (times its noise ratio, see
+    region_caps_and_noise), whichever is larger [1].
     """
 
     inflation: float = 1.10
@@ -84,7 +99,10 @@ class ObstacleConfig:
     own_points: bool = True
     edge_step: float = 0.02
     own_slack: float = 0.005
-    own_slack_sigmas: float = 1.0
+    own_slack_sigmas: float = 2.0
+    shadow_run: int = 16
+    absorb_pixels: int = 2
+    absorb_sigmas: float = 3.5
 
     def __post_init__(self) -> None:
         object.__setattr__(self, 'quad_block', check_int('quad_block', self.quad_block, 1, 8))
@@ -104,6 +122,11 @@ class ObstacleConfig:
         object.__setattr__(self, 'own_points', bool(self.own_points))
         object.__setattr__(self, 'edge_step', check_number('edge_step', self.edge_step, 0.0, 1.0))
         object.__setattr__(self, 'own_slack', check_number('own_slack', self.own_slack, 0.0, 0.5))
+        object.__setattr__(self, 'absorb_pixels',
+                           check_int('absorb_pixels', self.absorb_pixels, 0, 16))
+        object.__setattr__(self, 'absorb_sigmas',
+                           check_number('absorb_sigmas', self.absorb_sigmas, 0.0, 100.0))
+        object.__setattr__(self, 'shadow_run', check_int('shadow_run', self.shadow_run, 0, 256))
         object.__setattr__(self, 'own_slack_sigmas',
                            check_number('own_slack_sigmas', self.own_slack_sigmas, 0.0, 100.0))
 
@@ -185,22 +208,162 @@ def _block_bottom(z: np.ndarray, mask: np.ndarray, block: int) -> np.ndarray:
     return _windows(filled, block, np.minimum)
 
 
+def _run_samples(planes, mask, cell: float, longest: int, min_step: float) -> np.ndarray:
+    """
+    Return (3, S) points on the segments that bridge the short runs of pixels without depth.
+
+    Along a grid row (the stereo baseline), a run of at most longest pixels without a point
+    between two valid pixels whose right one is higher by more than min_step [m] (an
+    occluder) is bridged by the straight segment between their points, sampled
+    every quarter cell: in the stereo shadow beside a near object the hidden surface lies under
+    the right imager's ray that grazes the occluder's edge (the run's near end) and meets the
+    background at the first point both imagers see (its far end), so under that segment.
+    """
+    width = mask.shape[1]
+    valid = np.flatnonzero(mask.ravel())
+    if len(valid) < 2 or longest < 1:
+        return np.zeros((3, 0), np.float32)
+    gap = np.diff(valid)
+    same_row = (valid[1:] // width) == (valid[:-1] // width)
+    bridge = np.flatnonzero(same_row & (gap > 1) & (gap <= longest + 1))
+    flat = planes.reshape(3, -1)
+    # the stereo shadow lies left of a near object (the right imager sits at +x, along the
+    # row): the run's right end is the occluder, higher than its left end by a step
+    step = flat[2, valid[bridge + 1]] - flat[2, valid[bridge]]
+    bridge = bridge[step > np.float32(min_step)]
+    if len(bridge) == 0:
+        return np.zeros((3, 0), np.float32)
+    start = flat[:, valid[bridge]].astype(np.float64)
+    end = flat[:, valid[bridge + 1]].astype(np.float64)
+    length = np.hypot(end[0] - start[0], end[1] - start[1])
+    steps = np.ceil(length / (0.25 * cell)).astype(np.int64) + 1
+    owner = np.repeat(np.arange(len(bridge)), steps)
+    offset = np.arange(len(owner)) - np.repeat(np.cumsum(steps) - steps, steps)
+    share = offset / np.maximum(steps[owner] - 1, 1)
+    samples = start[:, owner] + (end - start)[:, owner] * share
+    return samples.astype(np.float32)
+
+
 def _own_levels(planes, mask, origin_x: float, origin_y: float, cell: float, grid_x: int,
-                grid_y: int, config) -> tuple[np.ndarray, np.ndarray]:
-    """Return the (GX, GY) highest level of the points in each cell and which cells hold one."""
+                grid_y: int, config, extra=None, reach=None) -> tuple[np.ndarray, np.ndarray]:
+    """
+    Return the (GX, GY) highest level of the points in each cell and which cells hold one.
+
+    extra: optional (3, S) further points (the bridged runs); reach: None (a point's level
+    reaches the 8 neighbouring cells) or the (H, W) half edge of the square a point stands for
+    [m] (one grid spacing at its depth: the surface between it and its neighbours), the extra
+    points taking the median reach.
+    """
     x, y, z = (planes[i][mask] for i in range(3))
-    i = np.floor((x - np.float32(origin_x)) * np.float32(1.0 / cell)).astype(np.int64)
-    j = np.floor((y - np.float32(origin_y)) * np.float32(1.0 / cell)).astype(np.int64)
+    half = None if reach is None else reach[mask]
+    if extra is not None and extra.shape[1]:
+        x, y, z = (np.concatenate([a, b]) for a, b in zip((x, y, z), extra))
+        if half is not None:
+            fill = np.median(half) if len(half) else np.float32(cell)
+            half = np.concatenate([half, np.full(extra.shape[1], fill, np.float32)])
+    scale = np.float32(1.0 / cell)
+    i = np.floor((x - np.float32(origin_x)) * scale).astype(np.int64)
+    j = np.floor((y - np.float32(origin_y)) * scale).astype(np.int64)
     inside = (i >= 0) & (i < grid_x) & (j >= 0) & (j < grid_y)
     flat = i[inside] * grid_y + j[inside]
     level = np.ceil((z[inside] + np.float32(_GUARD) - np.float32(config.floor_height))
                     * np.float32(1.0 / config.height_step)).astype(np.int32)
     np.maximum(level, 0, out=level)
-    own = np.zeros(grid_x * grid_y, np.int32)
-    np.maximum.at(own, flat, level)
     has = np.zeros(grid_x * grid_y, bool)
     has[flat] = True
-    return own.reshape(grid_x, grid_y), has.reshape(grid_x, grid_y)
+    if half is None:
+        own = np.zeros(grid_x * grid_y, np.int32)
+        np.maximum.at(own, flat, level)
+        own = maximum_filter(own.reshape(grid_x, grid_y), size=3, mode='constant')
+        return own, has.reshape(grid_x, grid_y)
+    x, y, half = x[inside], y[inside], half[inside]
+    i0 = np.floor((x - half - np.float32(origin_x)) * scale).astype(np.int32)
+    i1 = np.floor((x + half - np.float32(origin_x)) * scale).astype(np.int32)
+    j0 = np.floor((y - half - np.float32(origin_y)) * scale).astype(np.int32)
+    j1 = np.floor((y + half - np.float32(origin_y)) * scale).astype(np.int32)
+    np.clip(i0, 0, grid_x - 1, out=i0)
+    np.clip(i1, 0, grid_x - 1, out=i1)
+    np.clip(j0, 0, grid_y - 1, out=j0)
+    np.clip(j1, 0, grid_y - 1, out=j1)
+    own = _rasterise(i0, i1, j0, j1, level, grid_x, grid_y)
+    return own, has.reshape(grid_x, grid_y)
+
+
+def _edge_samples(planes, mask, reach, step: float) -> np.ndarray:
+    """Return the (3, S) float32 points of edge_samples_numpy (compiled; in another order)."""
+    if _NUMPY_ONLY:
+        return edge_samples_numpy(planes, mask, reach, step)
+    x, y, z = (np.ascontiguousarray(planes[i], np.float32) for i in range(3))
+    return _edge_samples_kernel(x, y, z, np.ascontiguousarray(mask),
+                                np.ascontiguousarray(reach, np.float32), np.float32(step))
+
+
+@kernel
+def _edge_samples_kernel(x, y, z, mask, reach, step):
+    """Compute edge_samples_numpy's points (compiled)."""
+    height, width = mask.shape
+    moves = ((1, 0), (-1, 0), (0, 1), (0, -1))
+    count = 0
+    for r in range(height):
+        for c in range(width):
+            if not mask[r, c]:
+                continue
+            for du, dv in moves:
+                rr, cc = r + du, c + dv
+                if 0 <= rr < height and 0 <= cc < width and mask[rr, cc] and \
+                        z[r, c] - z[rr, cc] > step:
+                    count += 2
+    out = np.empty((3, count), np.float32)
+    k = 0
+    for r in range(height):
+        for c in range(width):
+            if not mask[r, c]:
+                continue
+            for du, dv in moves:
+                rr, cc = r + du, c + dv
+                if 0 <= rr < height and 0 <= cc < width and mask[rr, cc] and \
+                        z[r, c] - z[rr, cc] > step:
+                    dx, dy = x[rr, cc] - x[r, c], y[rr, cc] - y[r, c]
+                    scale = min(np.float32(1.0), reach[r, c]
+                                / max(np.float32(np.sqrt(dx * dx + dy * dy)), np.float32(1e-6)))
+                    for share in (np.float32(0.5), np.float32(1.0)):
+                        out[0, k] = x[r, c] + share * scale * dx
+                        out[1, k] = y[r, c] + share * scale * dy
+                        out[2, k] = z[r, c]
+                        k += 1
+    return out
+
+
+def edge_samples_numpy(planes, mask, reach, step: float) -> np.ndarray:
+    """
+    Return (3, S) points that carry the top of a step edge one grid spacing towards the step.
+
+    A valid pixel with a valid 4-neighbour lower by more than step is the last point of its
+    top: the top's edge lies somewhere before the next point, up to one spacing (reach, (H, W)
+    [m]) beyond it. The points lie at the top's height at a half and a whole spacing towards
+    the lower neighbour (never beyond it).
+    """
+    out = []
+    x, y, z = planes
+    for axis in (0, 1):
+        for forward in (True, False):
+            a = [slice(None), slice(None)]
+            b = [slice(None), slice(None)]
+            a[axis], b[axis] = (slice(None, -1), slice(1, None)) if forward else \
+                (slice(1, None), slice(None, -1))
+            a, b = tuple(a), tuple(b)
+            edge = mask[a] & mask[b] & (z[a] - z[b] > np.float32(step))
+            if not edge.any():
+                continue
+            top = np.stack([x[a][edge], y[a][edge], z[a][edge]])
+            dx, dy = x[b][edge] - top[0], y[b][edge] - top[1]
+            scale = np.minimum(1.0, reach[a][edge] / np.maximum(np.hypot(dx, dy), 1e-6))
+            for share in (0.5, 1.0):
+                out.append(np.stack([top[0] + share * scale * dx, top[1] + share * scale * dy,
+                                     top[2]]))
+    if not out:
+        return np.zeros((3, 0), np.float32)
+    return np.concatenate(out, axis=1).astype(np.float32)
 
 
 def _full_blocks(mask: np.ndarray, block: int) -> np.ndarray:
@@ -232,8 +395,33 @@ def quad_cuboids(planes, mask, config: ObstacleConfig | None = None
 
 
 def _rasterise(i0, i1, j0, j1, level, grid_x: int, grid_y: int) -> np.ndarray:
+    """(GX, GY) int32 grid of the highest level of the cell rectangles [i0, i1] x [j0, j1]."""
+    if _NUMPY_ONLY:
+        return rasterise_numpy(i0, i1, j0, j1, level, grid_x, grid_y)
+    i0, i1, j0, j1 = (np.ascontiguousarray(a, np.int64) for a in (i0, i1, j0, j1))
+    return _rasterise_kernel(i0, i1, j0, j1, np.ascontiguousarray(level, np.int32), int(grid_x),
+                             int(grid_y))
+
+
+_NUMPY_ONLY = False  # the kernels' tests switch to the numpy versions
+
+
+@kernel
+def _rasterise_kernel(i0, i1, j0, j1, level, grid_x, grid_y):
+    """Compute _rasterise, compiled (rectangles clipped to the grid)."""
+    out = np.zeros((grid_x, grid_y), np.int32)
+    for q in range(len(level)):
+        value = level[q]
+        for i in range(max(i0[q], 0), min(i1[q], grid_x - 1) + 1):
+            for j in range(max(j0[q], 0), min(j1[q], grid_y - 1) + 1):
+                if out[i, j] < value:
+                    out[i, j] = value
+    return out
+
+
+def rasterise_numpy(i0, i1, j0, j1, level, grid_x: int, grid_y: int) -> np.ndarray:
     """
-    (GX, GY) int32 grid of the highest level of the cell rectangles [i0, i1] x [j0, j1].
+    Compute _rasterise_kernel with numpy (its reference in the tests).
 
     Most quads touch at most 2 x 2 cells: those go in four scatter passes; larger ones
     (at occlusion edges) are expanded cell by cell.
@@ -295,8 +483,22 @@ def _runs_to_boxes(levels: np.ndarray) -> tuple[np.ndarray, ...]:
 
 def region_caps(planes, mask, regions, point_index=None, depth=None, noise=None,
                 config: ObstacleConfig | None = None, smoothing: int = 5) -> np.ndarray:
+    """Return the (H, W) float32 caps of region_caps_and_noise (its first value)."""
+    return region_caps_and_noise(planes, mask, regions, depth, noise, config, smoothing)[0]
+
+
+def region_caps_and_noise(planes, mask, regions, depth=None, noise=None,
+                          config: ObstacleConfig | None = None, smoothing: int = 5
+                          ) -> tuple[np.ndarray, float, np.ndarray]:
     """
     Return the (H, W) float32 highest obstacle height each pixel may raise [m] (inf: any).
+
+    Also returned: the (H, W) float32 plane height under each capped pixel [m] (-inf
+    elsewhere; estimate_obstacles raises a capped point measured below its plane to it), and
+    the frame's noise ratio [1], the median over regions of at least
+    _RATIO_POINTS points of their robust residual spread over the noise the neighbour
+    differences predict at their depth (at least 1; 1 without depth and noise): spatially
+    correlated noise makes neighbours differ less than the surface scatters.
 
     planes: (3, H, W) world points [m]; mask: (H, W) bool; regions: placing_common Regions
     whose point_indices index the masked points in row-major order. A region's pixel gets
@@ -305,25 +507,24 @@ def region_caps(planes, mask, regions, point_index=None, depth=None, noise=None,
     when it is positive: the noise of one point averages out, a bump or a dome of a soft top
     wider than the window stays covered; with depth ((H, W) optical z [m]) and the frame's
     NoiseEstimate, pixels whose window mean rises above the plane by more than two standard
-    errors of the noise get no cap (the region is not level there). point_index: unused.
+    errors of the noise get no cap (the region is not level there).
     """
     config = config if config is not None else ObstacleConfig()
     mask = np.asarray(mask, bool)
     cap = np.full(mask.shape, np.inf, np.float32)
     pixels = np.flatnonzero(mask.ravel())
     x, y, z = (planes[i].ravel().astype(np.float64) for i in range(3))
-    plane = np.zeros(mask.size)
-    residual = np.zeros(mask.size)
-    member = np.zeros(mask.size)
-    for region in regions:
-        chosen = pixels[np.asarray(region.point_indices, np.int64)]
-        design = np.column_stack([np.ones(len(chosen)), x[chosen], y[chosen]])
-        coef, *_ = np.linalg.lstsq(design, z[chosen], rcond=None)
-        plane[chosen] = design @ coef
-        residual[chosen] = z[chosen] - plane[chosen]
-        member[chosen] = 1.0
-    if not member.any():
-        return cap
+    owner = np.zeros(mask.size, np.int64)
+    for number, region in enumerate(regions, start=1):
+        owner[pixels[np.asarray(region.point_indices, np.int64)]] = number
+    if not owner.any():
+        return cap, 1.0, np.full(mask.shape, -np.inf, np.float32)
+    coefs = _plane_fits(owner, x, y, z, len(regions))
+    residual_spread = _absorb(owner, mask, x, y, z, coefs, config)
+    ratio = _noise_ratio(owner, residual_spread, depth, noise)
+    member = (owner > 0).astype(np.float64)
+    plane = coefs[owner, 0] + coefs[owner, 1] * x + coefs[owner, 2] * y
+    residual = np.where(owner > 0, z - plane, 0.0)
     shape = mask.shape
     total = uniform_filter(residual.reshape(shape), smoothing, mode='constant')
     count = uniform_filter(member.reshape(shape), smoothing, mode='constant')
@@ -337,27 +538,201 @@ def region_caps(planes, mask, regions, point_index=None, depth=None, noise=None,
         # standard errors), it is not level there (a ramp's foot, a bump): no cap
         sigma = noise.diff_rms(depth).astype(np.float64) / np.sqrt(2.0)
         error = sigma * np.sqrt(4.0 / np.maximum(count * smoothing * smoothing, 1.0))
-        rising = inside & (local > 2.0 * error)
+        # spatially correlated noise moves window means more than independent samples would:
+        # the region's own spread of its window means (robust: 1.4826 x their median
+        # absolute deviation) bounds what its noise explains
+        spread = _robust_spread(local[inside], owner.reshape(shape)[inside], len(regions))
+        bound = np.maximum(2.0 * error[inside], 3.0 * spread[owner.reshape(shape)[inside]])
+        rising = np.zeros(shape, bool)
+        rising[inside] = local[inside] > bound
         cap[rising] = np.inf
-    return cap
+    level = np.full(mask.shape, -np.inf, np.float32)
+    level[np.isfinite(cap)] = plane.reshape(shape)[np.isfinite(cap)]
+    return cap, ratio, level
+
+
+_RATIO_POINTS = 200
+
+
+def _plane_fits(owner: np.ndarray, x, y, z, count: int) -> np.ndarray:
+    """
+    Return (count + 1, 3) least-squares planes z = c0 + c1 x + c2 y per owner 1..count.
+
+    owner: (N,) int (0: none); x, y, z: (N,) float64 [m]. From the owners' moments, about
+    the first owned point (row 0 stays zero).
+    """
+    chosen = np.flatnonzero(owner)
+    who = owner[chosen]
+    origin = np.array([x[chosen[0]], y[chosen[0]], z[chosen[0]]])
+    u, v, w = x[chosen] - origin[0], y[chosen] - origin[1], z[chosen] - origin[2]
+
+    def total(weights=None):
+        return np.bincount(who, weights=weights, minlength=count + 1)
+
+    n = total().astype(np.float64)
+    su, sv, sw = total(u), total(v), total(w)
+    normal = np.empty((count + 1, 3, 3))
+    normal[:, 0] = np.stack([n, su, sv], axis=1)
+    normal[:, 1] = np.stack([su, total(u * u), total(u * v)], axis=1)
+    normal[:, 2] = np.stack([sv, total(u * v), total(v * v)], axis=1)
+    rhs = np.stack([sw, total(u * w), total(v * w)], axis=1)
+    normal += np.eye(3) * 1e-12
+    normal[n < 3] = np.eye(3)
+    rhs[n < 3] = 0.0
+    local = np.linalg.solve(normal, rhs[:, :, None])[:, :, 0]
+    coefs = np.stack([local[:, 0] + origin[2] - local[:, 1] * origin[0]
+                      - local[:, 2] * origin[1], local[:, 1], local[:, 2]], axis=1)
+    coefs[0] = 0.0
+    return coefs
+
+
+def _noise_ratio(owner: np.ndarray, spread: np.ndarray, depth, noise) -> float:
+    """Return the frame's noise ratio (see region_caps_and_noise)."""
+    if noise is None or depth is None or not noise.diff_per_z2 > 0:
+        return 1.0
+    count = len(spread) - 1
+    sizes = np.bincount(owner, minlength=count + 1)
+    depth_sum = np.bincount(owner, weights=np.asarray(depth, np.float64).ravel(),
+                            minlength=count + 1)
+    big = np.flatnonzero(sizes >= _RATIO_POINTS)
+    big = big[big > 0]
+    if len(big) == 0:
+        return 1.0
+    expected = noise.diff_rms(depth_sum[big] / sizes[big]).astype(np.float64) / np.sqrt(2.0)
+    return float(max(np.median(spread[big] / np.maximum(expected, 1e-9)), 1.0))
+
+
+def _absorb(owner: np.ndarray, mask: np.ndarray, x, y, z, coefs: np.ndarray,
+            config: ObstacleConfig) -> np.ndarray:
+    """
+    Give the valid pixels near a region that its noise explains to that region (in place).
+
+    Return per region number the robust residual spread of its plane [m] (0 for none).
+
+    owner: (H * W,) region number per pixel (0: none); x, y, z: (H * W,) world points [m];
+    coefs: (K + 1, 3) plane z = c0 + c1 x + c2 y per region number. A pixel outside every
+    region joins the region of its nearest region pixel when that is at most absorb_pixels
+    away and the pixel lies within absorb_sigmas robust residual spreads (1.4826 x the
+    median |residual|, all of the noise, spatially correlated or not) of the region's plane:
+    HoPE's normal gate leaves a level surface's noisiest points out, and on their own they
+    would raise their cells by the noise.
+    """
+    shape = mask.shape
+    inside = owner.reshape(shape) > 0
+    residual = np.abs(z - coefs[owner, 0] - coefs[owner, 1] * x - coefs[owner, 2] * y)
+    spread = 1.4826 * _robust_spread_median(residual[inside.ravel()], owner[inside.ravel()],
+                                            len(coefs) - 1)
+    if config.absorb_pixels < 1:
+        return spread
+    offsets = _window_offsets(int(config.absorb_pixels))
+    if _NUMPY_ONLY:
+        near = nearest_owner_numpy(owner.reshape(shape), mask, offsets)
+    else:
+        near = _nearest_owner(np.ascontiguousarray(owner.reshape(shape)), mask, offsets)
+    chosen = np.flatnonzero((near > 0).ravel())
+    nearest = near.ravel()[chosen]
+    off = np.abs(z[chosen] - coefs[nearest, 0] - coefs[nearest, 1] * x[chosen]
+                 - coefs[nearest, 2] * y[chosen])
+    join = off <= config.absorb_sigmas * spread[nearest]
+    owner[chosen[join]] = nearest[join]
+    return spread
+
+
+def _window_offsets(radius: int) -> np.ndarray:
+    """Return (M, 2) int64 offsets (du, dv) within radius, nearest first (then du, dv)."""
+    span = np.arange(-radius, radius + 1)
+    du, dv = (a.ravel() for a in np.meshgrid(span, span, indexing='ij'))
+    keep = (du * du + dv * dv <= radius * radius) & ((du != 0) | (dv != 0))
+    du, dv = du[keep], dv[keep]
+    order = np.lexsort((dv, du, du * du + dv * dv))
+    return np.ascontiguousarray(np.stack([du[order], dv[order]], axis=1), np.int64)
+
+
+def nearest_owner_numpy(owner: np.ndarray, mask: np.ndarray, offsets: np.ndarray) -> np.ndarray:
+    """
+    Return (H, W) the owner of the nearest owned pixel of every valid unowned pixel (0: none).
+
+    owner: (H, W) int region numbers (0: none); offsets: _window_offsets, searched in order.
+    The numpy version of _nearest_owner.
+    """
+    height, width = owner.shape
+    out = np.zeros(owner.shape, np.int64)
+    open_ = mask & (owner == 0)
+    for du, dv in offsets.tolist():
+        shifted = np.zeros(owner.shape, np.int64)
+        rows = slice(max(-du, 0), height - max(du, 0))
+        cols = slice(max(-dv, 0), width - max(dv, 0))
+        shifted[rows, cols] = owner[max(du, 0):height + min(du, 0),
+                                    max(dv, 0):width + min(dv, 0)]
+        take = open_ & (out == 0) & (shifted > 0)
+        out[take] = shifted[take]
+    return out
+
+
+@kernel
+def _nearest_owner(owner, mask, offsets):
+    """Compute nearest_owner_numpy, compiled."""
+    height, width = owner.shape
+    out = np.zeros((height, width), np.int64)
+    for r in range(height):
+        for c in range(width):
+            if not mask[r, c] or owner[r, c] != 0:
+                continue
+            for m in range(offsets.shape[0]):
+                rr, cc = r + offsets[m, 0], c + offsets[m, 1]
+                if 0 <= rr < height and 0 <= cc < width and owner[rr, cc] > 0:
+                    out[r, c] = owner[rr, cc]
+                    break
+    return out
+
+
+def _robust_spread_median(values: np.ndarray, owner: np.ndarray, count: int) -> np.ndarray:
+    """Return per owner 0..count the median of values (0 when none; owners >= 1 used)."""
+    out = np.zeros(count + 1)
+    used = owner > 0
+    out[1:] = _median_by_owner(values[used], owner[used] - 1, count)
+    return out
+
+
+def _robust_spread(values: np.ndarray, owner: np.ndarray, count: int) -> np.ndarray:
+    """Return per owner 0..count 1.4826 x the median absolute deviation of its values."""
+    center = _robust_spread_median(values, owner, count)
+    return 1.4826 * _robust_spread_median(np.abs(values - center[owner]), owner, count)
 
 
 def estimate_obstacles(planes, mask, container: Container | None = None,
                        config: ObstacleConfig | None = None, cap=None, depth=None,
-                       noise=None) -> ObstacleMap:
+                       noise=None, noise_ratio: float = 1.0, plane=None) -> ObstacleMap:
     """
     Return the merged obstacle boxes of an organized world cloud.
 
     planes: (3, H, W) float32 world x, y, z [m]; mask: (H, W) bool, points to use;
     container: appended as known boxes when config.include_container (None: no container);
     cap: optional (H, W) highest height a pixel raises its cuboids to [m] (region_caps);
-    depth, noise: optional (H, W) optical z [m] and the frame's NoiseEstimate (own_slack_sigmas).
+    depth, noise: optional (H, W) optical z [m] and the frame's NoiseEstimate (own_slack_sigmas);
+    noise_ratio: the noise RMS over the neighbour differences' prediction [1]; plane: optional
+    (H, W) region plane height per capped pixel [m] (both from region_caps_and_noise).
     """
     config = config if config is not None else ObstacleConfig()
     planes = organized_planes(planes)
     mask = organized_mask(mask, planes.shape[1:], 'mask')
     if cap is not None:
-        planes = np.stack([planes[0], planes[1], np.minimum(planes[2], cap)])
+        # a region's point stands for its level surface: its cap, the region's plane plus
+        # the margin (a point measured low by the noise would otherwise leave the surface
+        # above it free)
+        raised = np.minimum(planes[2], cap)
+        if plane is not None:
+            # the region's plane plus the margin, whatever the point's own noise
+            raised = np.where(np.isfinite(plane), cap, raised)
+        planes = np.stack([planes[0], planes[1], raised])
+    if config.own_points and config.include_container and container is not None:
+        # points beyond the container's inner faces lie on its walls, which are known boxes:
+        # they raise nothing (kept as points: a hole would be bridged or filled)
+        half_x, half_y = (np.float32(v / 2) for v in container.inner_size)
+        beyond = (np.abs(planes[0]) > half_x) | (np.abs(planes[1]) > half_y)
+        floor = np.float32(config.floor_height)
+        planes = np.stack([planes[0], planes[1],
+                           np.where(beyond, np.minimum(planes[2], floor), planes[2])])
     centers, sizes = [], []
     merged = blocks = 0
     if mask.any():
@@ -393,19 +768,22 @@ def estimate_obstacles(planes, mask, container: Container | None = None,
             raised = planes
             slack = np.float32(config.own_slack)
             if noise is not None and depth is not None and config.own_slack_sigmas > 0:
-                slack = np.maximum(slack, np.float32(config.own_slack_sigmas / np.sqrt(2.0))
-                                   * noise.diff_rms(depth))
+                slack = np.maximum(slack, np.float32(config.own_slack_sigmas * noise_ratio
+                                                     / np.sqrt(2.0)) * noise.diff_rms(depth))
             if np.any(slack > 0):
                 free = np.isinf(cap) if cap is not None else np.ones(mask.shape, bool)
                 raised = np.stack([planes[0], planes[1],
                                    planes[2] + np.where(free, slack, np.float32(0.0))])
+            bridged = _run_samples(planes, mask, cell, config.shadow_run, config.edge_step)
+            reach = None
+            if noise is not None and depth is not None and noise.pitch > 0:
+                reach = np.float32(noise.pitch) * np.asarray(depth, np.float32) + guard
+                bridged = np.concatenate(
+                    [bridged, _edge_samples(planes, mask, reach, config.edge_step)], axis=1)
             own, has_own = _own_levels(raised, mask, origin_x, origin_y, cell, grid_x, grid_y,
-                                       config)
+                                       config, bridged, reach)
             smooth_levels = _rasterise(i0[smooth], i1[smooth], j0[smooth], j1[smooth],
                                        level[smooth], grid_x, grid_y)
-            # a point stands for the surface up to about one spacing around it: its level
-            # reaches the 8 neighbouring cells too
-            own = maximum_filter(own, size=3, mode='constant')
             levels = np.where(has_own, np.maximum(own, smooth_levels), levels)
         grow = int(np.ceil(config.shadow_margin / cell - 1e-9))
         if grow:

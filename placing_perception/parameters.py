@@ -83,8 +83,14 @@ SCHEMA = ParameterSchema('perception_node', [
                   'raise cells that have points of their own', 'm', 0.0, 1.0),
     ParameterSpec('obstacles.own_slack', 0.005, 'a point outside every region raises its cell '
                   'this much above itself', 'm', 0.0, 0.5),
-    ParameterSpec('obstacles.own_slack_sigmas', 1.0, '... or this many noise RMS, whichever is '
+    ParameterSpec('obstacles.own_slack_sigmas', 2.0, '... or this many noise RMS, whichever is '
                   'larger', '', 0.0, 100.0),
+    ParameterSpec('obstacles.shadow_run', 16, 'runs of at most this many pixels without depth '
+                  'along a row are bridged by the segment between their ends', 'pixels', 0, 256),
+    ParameterSpec('obstacles.absorb_pixels', 2, 'points outside every region this close to one '
+                  'may join it', 'pixels', 0, 16),
+    ParameterSpec('obstacles.absorb_sigmas', 3.5, "... when within this many of the region's "
+                  'robust residual spreads of its plane', '', 0.0, 100.0),
     ParameterSpec('normals.window_radius', 2.5, 'integral-image window radius at 1 m',
                   'pixels', 0.5, 64.0),
     ParameterSpec('normals.depth_change_factor', 0.02, 'depth edge where a neighbour step '
@@ -137,6 +143,15 @@ SCHEMA = ParameterSchema('perception_node', [
                   'errors)', '', 0.0, 100.0),
     ParameterSpec('regions.noise_pixels', 4.0, 'grid pixels per independent noise sample', '',
                   1.0, 1000.0),
+    ParameterSpec('regions.grow_steps', 2, 'regions grow on their own planes this many pixels',
+                  'pixels', 0, 64),
+    ParameterSpec('regions.grow_sigmas', 3.0, '... taking points within this many robust '
+                  'residual spreads of the plane', '', 0.0, 100.0),
+    ParameterSpec('regions.merge_share', 0.9, 'a fragment merges into a neighbour whose plane '
+                  'holds this share of its points', '', 0.0, 1.0),
+    ParameterSpec('regions.held_gap', 1, '... when they come this close', 'pixels', 0, 16),
+    ParameterSpec('regions.fragment_share', 0.25, '... and it has at most this share of its '
+                  "neighbour's points", '', 0.0, 1.0),
 ])
 
 

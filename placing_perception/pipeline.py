@@ -25,7 +25,8 @@ from placing_perception.decimation import decimate_to_planes, DecimationConfig
 from placing_perception.errors import ConfigError
 from placing_perception.hope import grow_regions, HopeConfig
 from placing_perception.normals import estimate_noise, estimate_normals, NormalConfig
-from placing_perception.obstacles import estimate_obstacles, ObstacleConfig, region_caps
+from placing_perception.obstacles import (estimate_obstacles, ObstacleConfig,
+                                          region_caps_and_noise)
 from placing_perception.regions import describe_regions, refine_labels, RegionFilterConfig
 from placing_perception.temporal_filter import TemporalFilter, TemporalFilterConfig
 from placing_perception.transform import to_world_window, WorkingVolumeConfig
@@ -197,22 +198,23 @@ class PerceptionPipeline:
         labels = hope.labels
         if noise is not None:
             labels = refine_labels(cloud.planes, labels, cloud.depth, noise, config.regions,
-                                   config.hope.min_points)
+                                   config.hope.min_points, cloud.mask)
         tick = self._lap(timings, 'hope', tick)
 
         mask_flat = cloud.mask.ravel()
         point_index = (np.cumsum(mask_flat) - 1).reshape(cloud.mask.shape)
         support = np.stack([cloud.planes[i].ravel()[mask_flat] for i in range(3)], axis=1)
+        inner = np.asarray(self.cell.container.inner_size, np.float64) / 2
         regions, candidates = describe_regions(cloud.planes, labels, point_index,
-                                               config.regions, noise, cloud.depth)
+                                               config.regions, noise, cloud.depth, inner)
         tick = self._lap(timings, 'regions', tick)
 
-        cap = None
+        cap, ratio, plane = None, 1.0, None
         if noise is not None and regions:
-            cap = region_caps(cloud.planes, cloud.mask, regions, point_index, cloud.depth,
-                              noise, config.obstacles)
+            cap, ratio, plane = region_caps_and_noise(cloud.planes, cloud.mask, regions,
+                                                      cloud.depth, noise, config.obstacles)
         obstacles = estimate_obstacles(cloud.planes, cloud.mask, self.cell.container,
-                                       config.obstacles, cap, cloud.depth, noise)
+                                       config.obstacles, cap, cloud.depth, noise, ratio, plane)
         self._lap(timings, 'obstacles', tick)
 
         timings['total'] = (time.perf_counter_ns() - start) / 1e6

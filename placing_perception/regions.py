@@ -24,6 +24,13 @@ rim), pieces with fewer than min_points are dropped; then fragments of one plane
 regions whose pixels come within merge_gap grid pixels of each other and whose planes agree
 at the midpoint of their centroids within merge_sigmas standard errors of the two heights (or
 merge_min, or one neighbour-difference RMS at their depth, for a sensor's systematic errors).
+After the merge the regions grow on their own planes (grow_steps times, a 4-neighbour outside
+every region joins when it lies within grow_sigmas robust residual spreads of the plane, the
+spread at most the frame's typical one at the region's depth), and a fragment (at most
+fragment_share of a neighbour's points, within held_gap pixels) joins the neighbour whose plane
+holds merge_share of its points. Regions with most points beyond the container's inner
+footprint (its wall tops) are rejected as 'outside'; the tilt test also takes the slope of the
+regression z = a + g . (x, y), which a narrow region's least-squares normal understates.
 The tests then allow for the noise: the tilt bound grows by tilt_sigmas standard errors of the
 fitted normal (up to max_tilt_noisy), the surface
 variation is taken after removing the expected noise variance, and a quadratic fit
@@ -41,6 +48,7 @@ import numpy as np
 from placing_common.scene import Region
 from placing_perception.errors import ConfigError, InputShapeError
 from placing_perception.hope import _components_4
+from placing_perception.jit import kernel
 from placing_perception.normals import NoiseEstimate
 from placing_perception.validation import check_number, organized_planes
 from scipy.spatial import ConvexHull
@@ -80,6 +88,11 @@ class RegionFilterConfig:
     max_bend: float = 2.0
     bend_sigmas: float = 2.5
     noise_pixels: float = 4.0
+    grow_steps: int = 2
+    grow_sigmas: float = 3.0
+    merge_share: float = 0.9
+    held_gap: int = 1
+    fragment_share: float = 0.25
 
     def __post_init__(self) -> None:
         object.__setattr__(self, 'max_tilt',
@@ -98,6 +111,16 @@ class RegionFilterConfig:
                            check_number('max_tilt_noisy', self.max_tilt_noisy, 0.0, np.pi / 2))
         object.__setattr__(self, 'noise_pixels',
                            check_number('noise_pixels', self.noise_pixels, 1.0, 1e3))
+        if int(self.held_gap) != self.held_gap or not 0 <= self.held_gap <= 16:
+            raise ConfigError(f'held_gap must be an integer in 0..16, got {self.held_gap!r}')
+        if int(self.grow_steps) != self.grow_steps or not 0 <= self.grow_steps <= 64:
+            raise ConfigError(f'grow_steps must be an integer in 0..64, got {self.grow_steps!r}')
+        object.__setattr__(self, 'fragment_share',
+                           check_number('fragment_share', self.fragment_share, 0.0, 1.0))
+        object.__setattr__(self, 'merge_share',
+                           check_number('merge_share', self.merge_share, 0.0, 1.0))
+        object.__setattr__(self, 'grow_sigmas',
+                           check_number('grow_sigmas', self.grow_sigmas, 0.0, 100.0))
         if int(self.merge_gap) != self.merge_gap or not 0 <= self.merge_gap <= 8:
             raise ConfigError(f'merge_gap must be an integer in 0..8, got {self.merge_gap!r}')
 
@@ -109,9 +132,10 @@ class RegionCandidate:
 
     label, points, tilt [rad], curvature [1], area [m^2] (nan when not computed), accepted,
     reason ('' when accepted; else 'degenerate' (points on a line), 'height' (below
-    min_height), 'tilt', 'curvature', 'bent' (the quadratic fit's bending), 'outline' (no
-    hull) or 'area'); bend, bend_error: the quadratic fit's largest principal curvature and
-    its standard error [1/m] (0 and inf without a noise estimate).
+    min_height), 'tilt', 'curvature', 'bent' (the quadratic fit's bending), 'outside' (on
+    the container's wall tops), 'outline' (no hull) or 'area'); bend, bend_error: the
+    quadratic fit's largest principal curvature and its standard error [1/m] (0 and inf
+    without a noise estimate).
     """
 
     label: int
@@ -203,13 +227,165 @@ def _label_planes(planes, labels, count):
 
 
 def refine_labels(planes, labels, depth, noise: NoiseEstimate,
-                  config: RegionFilterConfig | None = None, min_points: int = 1) -> np.ndarray:
+                  config: RegionFilterConfig | None = None, min_points: int = 1,
+                  mask=None) -> np.ndarray:
     """
-    Trim and merge HoPE's regions (see the module docstring); return new (H, W) int32 labels.
+    Trim, merge and grow HoPE's regions (see the module docstring); return (H, W) int32 labels.
 
     planes: (3, H, W) world x, y, z [m]; labels: (H, W) int, 0 = none; depth: (H, W) optical
-    z [m]; min_points: pieces smaller than this are dropped.
+    z [m]; min_points: pieces smaller than this are dropped; mask: (H, W) bool valid points
+    (None: no growth).
     """
+    labels = _trim_and_merge(planes, labels, depth, noise, config, min_points)
+    if mask is not None:
+        config = config if config is not None else RegionFilterConfig()
+        labels = _grow_on_planes(planes, labels, np.asarray(mask, bool), config, depth, noise)
+    return labels
+
+
+def _grow_on_planes(planes, labels: np.ndarray, mask: np.ndarray, config: RegionFilterConfig,
+                    depth, noise: NoiseEstimate) -> np.ndarray:
+    """
+    Let valid points outside every region join a 4-neighbour's region when its plane holds them.
+
+    A point joins when it lies within grow_sigmas robust residual spreads (1.4826 x the
+    median |residual|: all of the noise, spatially correlated or not) of the region's
+    least-squares plane, or trim_min; repeated grow_steps times (one grid pixel each). HoPE's
+    normal gate drops a level surface's noisiest points (a normal needs a window of them);
+    the plane of the region around them does not.
+    """
+    count = int(labels.max()) if labels.size else 0
+    if count == 0 or config.grow_steps < 1:
+        return labels
+    n, mean, normal = _label_planes(planes, labels, count)
+    flat = labels.ravel()
+    members = np.flatnonzero(flat)
+    owner = flat[members] - 1
+    coords = planes.reshape(3, -1).astype(np.float64)
+    x, y, z = coords
+    nz = np.maximum(normal[:, 2], 1e-6)
+    slope_x, slope_y = -normal[:, 0] / nz, -normal[:, 1] / nz
+
+    def offset(pixels, k):
+        return np.abs(z[pixels] - mean[k, 2] - slope_x[k] * (x[pixels] - mean[k, 0])
+                      - slope_y[k] * (y[pixels] - mean[k, 1]))
+
+    spread = 1.4826 * _median_by_owner(offset(members, owner), owner, count)
+    # a region that scatters more than the frame's level surfaces (a film, a bumpy top) grows
+    # with the frame's typical spread at its depth, not with its own
+    mean_depth = np.bincount(flat, weights=np.asarray(depth, np.float64).ravel(),
+                             minlength=count + 1)[1:] / np.maximum(n, 1)
+    expected = np.maximum(noise.diff_rms(mean_depth).astype(np.float64) / np.sqrt(2.0), 1e-9)
+    big = n >= _TYPICAL_POINTS
+    typical = np.median(spread[big] / expected[big]) if big.any() else np.inf
+    gate = np.maximum(config.trim_min,
+                      config.grow_sigmas * np.minimum(spread, typical * expected))
+    labels = grow_numpy(labels, mask, coords, mean, slope_x, slope_y, gate,
+                        int(config.grow_steps)) if _NUMPY_ONLY else _grow(
+        labels.astype(np.int32), mask, coords, mean, slope_x, slope_y, gate,
+        int(config.grow_steps))
+    return _merge_on_planes(labels, count, offset, gate, config)
+
+
+def _merge_on_planes(labels: np.ndarray, count: int, offset, gate: np.ndarray,
+                     config: RegionFilterConfig) -> np.ndarray:
+    """
+    Join regions within merge_gap pixels when the larger one's plane holds the smaller one.
+
+    Held: at least merge_share of the smaller region's points lie within the larger one's
+    growth gate (gate: (K,) [m]; offset(pixels, k): distance of pixels to plane k [m]). A
+    fragment of a level surface cut off by an occluder's shadow or by noise is held; a lid, a
+    step or a ramp next to it is not.
+    """
+    pairs = _near_pairs(labels, int(config.held_gap))
+    if len(pairs) == 0:
+        return labels
+    flat = labels.ravel()
+    members = np.flatnonzero(flat)
+    members, bounds = _sort_by_label(members, flat[members], count)
+    sizes = np.diff(bounds)
+    small = np.where(sizes[pairs[:, 0]] <= sizes[pairs[:, 1]], pairs[:, 0], pairs[:, 1])
+    large = np.where(small == pairs[:, 0], pairs[:, 1], pairs[:, 0])
+    join = np.zeros(len(pairs), bool)
+    for row, (a, b) in enumerate(zip(small.tolist(), large.tolist())):
+        if sizes[a]:
+            held = offset(members[bounds[a]:bounds[a + 1]], b) <= gate[b]
+            # a fragment: much smaller than the surface it joins (two boxes of one height
+            # side by side are two surfaces)
+            join[row] = (held.mean() >= config.merge_share
+                         and sizes[a] <= config.fragment_share * sizes[b])
+    if not join.any():
+        return labels
+    return _join(labels, count, small[join], large[join])
+
+
+_NUMPY_ONLY = False  # the kernels' tests switch to the numpy versions
+_TYPICAL_POINTS = 200  # regions this large set the frame's typical residual spread
+
+
+def grow_numpy(labels, mask, coords, mean, slope_x, slope_y, gate, steps: int) -> np.ndarray:
+    """Compute the kernel _grow with numpy (its reference in the tests)."""
+    labels = labels.astype(np.int32, copy=True)
+    x, y, z = coords
+    free = mask & (labels == 0)
+    for _ in range(steps):
+        best = np.zeros(labels.shape, np.int32)
+        best[1:] = np.maximum(best[1:], labels[:-1])
+        best[:-1] = np.maximum(best[:-1], labels[1:])
+        best[:, 1:] = np.maximum(best[:, 1:], labels[:, :-1])
+        best[:, :-1] = np.maximum(best[:, :-1], labels[:, 1:])
+        chosen = np.flatnonzero((free & (best > 0)).ravel())
+        if len(chosen) == 0:
+            break
+        k = best.ravel()[chosen] - 1
+        off = np.abs(z[chosen] - mean[k, 2] - slope_x[k] * (x[chosen] - mean[k, 0])
+                     - slope_y[k] * (y[chosen] - mean[k, 1]))
+        join = off <= gate[k]
+        if not join.any():
+            break
+        labels.ravel()[chosen[join]] = k[join] + 1
+        free.ravel()[chosen[join]] = False
+    return labels
+
+
+@kernel
+def _grow(labels, mask, coords, mean, slope_x, slope_y, gate, steps):
+    """Grow (H, W) int32 labels on their planes steps times (see _grow_on_planes)."""
+    height, width = labels.shape
+    for _ in range(steps):
+        before = labels.copy()
+        joined = 0
+        for r in range(height):
+            for c in range(width):
+                if before[r, c] != 0 or not mask[r, c]:
+                    continue
+                best = 0
+                if r > 0 and before[r - 1, c] > best:
+                    best = before[r - 1, c]
+                if r + 1 < height and before[r + 1, c] > best:
+                    best = before[r + 1, c]
+                if c > 0 and before[r, c - 1] > best:
+                    best = before[r, c - 1]
+                if c + 1 < width and before[r, c + 1] > best:
+                    best = before[r, c + 1]
+                if best == 0:
+                    continue
+                k = best - 1
+                flat = r * width + c
+                off = abs(coords[2, flat] - mean[k, 2]
+                          - slope_x[k] * (coords[0, flat] - mean[k, 0])
+                          - slope_y[k] * (coords[1, flat] - mean[k, 1]))
+                if off <= gate[k]:
+                    labels[r, c] = best
+                    joined += 1
+        if joined == 0:
+            break
+    return labels
+
+
+def _trim_and_merge(planes, labels, depth, noise: NoiseEstimate,
+                    config: RegionFilterConfig | None, min_points: int) -> np.ndarray:
+    """Trim and merge HoPE's regions (see refine_labels)."""
     config = config if config is not None else RegionFilterConfig()
     labels = np.asarray(labels)
     count = int(labels.max()) if labels.size else 0
@@ -222,7 +398,12 @@ def refine_labels(planes, labels, depth, noise: NoiseEstimate,
     owner = labels.ravel()[members] - 1
     coords = planes.reshape(3, -1)[:, members].astype(np.float64)
     residual = np.abs(np.einsum('ij,ji->i', normal[owner], coords - mean[owner].T))
-    cut = np.maximum(config.trim_min, config.trim_sigmas * sigma[members])
+    # the neighbour differences see only the uncorrelated part of a spatially correlated
+    # noise: each region's own robust residual spread (1.4826 x the median |residual|)
+    # measures all of it
+    spread = 1.4826 * _median_by_owner(residual, owner, count)
+    cut = np.maximum(config.trim_min,
+                     config.trim_sigmas * np.maximum(sigma[members], spread[owner]))
     keep = np.zeros(labels.size, bool)
     keep[members[residual <= cut]] = True
     labels = _relabel(keep.reshape(labels.shape), labels)
@@ -239,20 +420,9 @@ def refine_labels(planes, labels, depth, noise: NoiseEstimate,
     # standard error of a region's height: noise / sqrt(independent samples)
     error = noise.diff_rms(mean_depth) / np.sqrt(2.0) * np.sqrt(
         config.noise_pixels / np.maximum(n, 1))
-    pairs = []
-    gap = int(config.merge_gap)
-    for du in range(0, gap + 1):
-        for dv in range(-gap, gap + 1):
-            if (du, dv) <= (0, 0):
-                continue
-            a = labels[du:, max(dv, 0):labels.shape[1] + min(dv, 0)]
-            b = labels[:labels.shape[0] - du, max(-dv, 0):labels.shape[1] + min(-dv, 0)]
-            both = (a > 0) & (b > 0) & (a != b)
-            if both.any():
-                pairs.append(np.stack([a[both], b[both]], axis=1))
-    if not pairs:
+    pairs = _touching_pairs(labels, int(config.merge_gap))
+    if len(pairs) == 0:
         return labels
-    pairs = np.unique(np.sort(np.concatenate(pairs), axis=1), axis=0) - 1
     i, j = pairs[:, 0], pairs[:, 1]
     middle = (mean[i] + mean[j]) / 2
 
@@ -270,6 +440,97 @@ def refine_labels(planes, labels, depth, noise: NoiseEstimate,
     join = step <= allowed
     if not join.any():
         return labels
+    return _join(labels, count, i[join], j[join])
+
+
+def _touching_pairs(labels: np.ndarray, gap: int) -> np.ndarray:
+    """Return (P, 2) sorted unique pairs of labels - 1 whose pixels come within gap pixels."""
+    pairs = []
+    for du in range(0, gap + 1):
+        for dv in range(-gap, gap + 1):
+            if (du, dv) <= (0, 0):
+                continue
+            a = labels[du:, max(dv, 0):labels.shape[1] + min(dv, 0)]
+            b = labels[:labels.shape[0] - du, max(-dv, 0):labels.shape[1] + min(-dv, 0)]
+            both = (a > 0) & (b > 0) & (a != b)
+            if both.any():
+                pairs.append(np.stack([a[both], b[both]], axis=1))
+    if not pairs:
+        return np.zeros((0, 2), np.int64)
+    return np.unique(np.sort(np.concatenate(pairs), axis=1), axis=0).astype(np.int64) - 1
+
+
+def _near_pairs(labels: np.ndarray, gap: int) -> np.ndarray:
+    """Return near_pairs_numpy's pairs, compiled (every pair of labels within gap pixels)."""
+    if _NUMPY_ONLY:
+        return near_pairs_numpy(labels, gap)
+    if gap < 1:
+        return np.zeros((0, 2), np.int64)
+    found = _near_pairs_kernel(np.ascontiguousarray(labels, np.int32), int(gap))
+    if len(found) == 0:
+        return np.zeros((0, 2), np.int64)
+    base = int(labels.max()) + 1
+    keys = np.unique(found[:, 0] * base + found[:, 1])
+    return np.stack([keys // base, keys % base], axis=1) - 1
+
+
+@kernel
+def _near_pairs_kernel(labels, gap):
+    """Return (P, 2) int64 label pairs (a < b) within gap pixels (Chebyshev), repeated."""
+    height, width = labels.shape
+    out = np.empty((0, 2), np.int64)
+    found = []
+    for r in range(height):
+        for c in range(width):
+            a = labels[r, c]
+            if a <= 0:
+                continue
+            # only pixels next to another label or none look around them
+            edge = False
+            for rr in range(max(r - 1, 0), min(r + 2, height)):
+                for cc in range(max(c - 1, 0), min(c + 2, width)):
+                    if labels[rr, cc] != a:
+                        edge = True
+            if not edge:
+                continue
+            for rr in range(max(r - gap, 0), min(r + gap + 1, height)):
+                for cc in range(max(c - gap, 0), min(c + gap + 1, width)):
+                    b = labels[rr, cc]
+                    if b > a:
+                        found.append((a, b))
+    if len(found) == 0:
+        return out
+    out = np.empty((len(found), 2), np.int64)
+    for k in range(len(found)):
+        out[k, 0] = found[k][0]
+        out[k, 1] = found[k][1]
+    return out
+
+
+def near_pairs_numpy(labels: np.ndarray, gap: int) -> np.ndarray:
+    """
+    Return (P, 2) unique pairs of labels - 1 within gap pixels (Chebyshev) of each other.
+
+    The numpy version of _near_pairs_kernel.
+    """
+    if gap < 1:
+        return np.zeros((0, 2), np.int64)
+    height, width = labels.shape
+    pairs = []
+    for du in range(-gap, gap + 1):
+        for dv in range(-gap, gap + 1):
+            a = labels[max(du, 0):height + min(du, 0), max(dv, 0):width + min(dv, 0)]
+            b = labels[max(-du, 0):height + min(-du, 0), max(-dv, 0):width + min(-dv, 0)]
+            both = (a > 0) & (b > a)
+            if both.any():
+                pairs.append(np.stack([a[both], b[both]], axis=1))
+    if not pairs:
+        return np.zeros((0, 2), np.int64)
+    return np.unique(np.concatenate(pairs), axis=0).astype(np.int64) - 1
+
+
+def _join(labels: np.ndarray, count: int, i: np.ndarray, j: np.ndarray) -> np.ndarray:
+    """Return labels with the pairs (i, j) of labels - 1 joined (union-find), renumbered."""
     parent = np.arange(count)
 
     def root(k: int) -> int:
@@ -278,13 +539,54 @@ def refine_labels(planes, labels, depth, noise: NoiseEstimate,
             k = parent[k]
         return k
 
-    for a, b in zip(i[join].tolist(), j[join].tolist()):
+    for a, b in zip(np.asarray(i).tolist(), np.asarray(j).tolist()):
         ra, rb = root(a), root(b)
         if ra != rb:
             parent[max(ra, rb)] = min(ra, rb)
     component = np.array([root(k) for k in range(count)])
     renumber = np.concatenate([[0], component + 1]).astype(np.int32)
     return renumber[labels]
+
+
+def _median_by_owner(values: np.ndarray, owner: np.ndarray, count: int) -> np.ndarray:
+    """Return (count,) the median of values (N,) per owner 0..count - 1 (0 when none)."""
+    return _group_median(np.ascontiguousarray(values, np.float64),
+                         np.ascontiguousarray(owner, np.int64), int(count))
+
+
+def group_median_numpy(values: np.ndarray, owner: np.ndarray, count: int) -> np.ndarray:
+    """Compute the kernel _group_median with numpy (its reference in the tests)."""
+    order = np.lexsort((values, owner))
+    bounds = np.searchsorted(owner[order], np.arange(count + 1))
+    sizes = np.diff(bounds)
+    middle = bounds[:-1] + np.maximum(sizes - 1, 0) // 2
+    upper = bounds[:-1] + sizes // 2
+    ranked = values[order]
+    if len(ranked) == 0:
+        return np.zeros(count)
+    low = ranked[np.minimum(middle, len(ranked) - 1)]
+    high = ranked[np.minimum(upper, len(ranked) - 1)]
+    return np.where(sizes > 0, (low + high) / 2, 0.0)
+
+
+@kernel
+def _group_median(values, owner, count):
+    """Return (count,) the median of float64 values (N,) per int64 owner 0..count - 1."""
+    starts = np.zeros(count + 1, np.int64)
+    for n in range(len(owner)):
+        starts[owner[n] + 1] += 1
+    for k in range(count):
+        starts[k + 1] += starts[k]
+    fill = starts[:-1].copy()
+    grouped = np.empty(len(values), np.float64)
+    for n in range(len(values)):
+        grouped[fill[owner[n]]] = values[n]
+        fill[owner[n]] += 1
+    out = np.zeros(count, np.float64)
+    for k in range(count):
+        if starts[k + 1] > starts[k]:
+            out[k] = np.median(grouped[starts[k]:starts[k + 1]])
+    return out
 
 
 def _relabel(keep: np.ndarray, labels: np.ndarray) -> np.ndarray:
@@ -338,7 +640,7 @@ def _bending(coords, mean, bounds, n, config: RegionFilterConfig, sigma_sq):
 
 
 def describe_regions(planes, labels, point_index, config: RegionFilterConfig | None = None,
-                     noise: NoiseEstimate | None = None, depth=None
+                     noise: NoiseEstimate | None = None, depth=None, inside=None
                      ) -> tuple[tuple[Region, ...], tuple[RegionCandidate, ...]]:
     """
     Filter HoPE's regions and describe the accepted ones.
@@ -346,8 +648,10 @@ def describe_regions(planes, labels, point_index, config: RegionFilterConfig | N
     planes: (3, H, W) float32 world x, y, z [m]; labels: (H, W) int, 0 = none, 1..K;
     point_index: (H, W) int, row of each pixel in the support cloud (used where labels > 0);
     noise, depth: the frame's NoiseEstimate and (H, W) optical z [m] for the noise-aware tests
-    (None: the plain tests of the thesis). Return the accepted Regions (ids 0..) and a
-    RegionCandidate per region tested.
+    (None: the plain tests of the thesis); inside: optional (x, y) half extents of the
+    container's inner footprint [m] about the world origin: a region with most of its points
+    beyond it lies on the container's wall tops (known boxes, no support) and is rejected as
+    'outside'. Return the accepted Regions (ids 0..) and a RegionCandidate per region tested.
     """
     config = config if config is not None else RegionFilterConfig()
     planes = organized_planes(planes)
@@ -362,6 +666,7 @@ def describe_regions(planes, labels, point_index, config: RegionFilterConfig | N
     stats = _RegionStats(planes, labels, count)
     limits = _Limits(stats, config, noise, depth)
     outlines = _Outlines(planes, labels, count)
+    outside = _outside_share(stats, inside)
     flat_index = point_index.ravel()
     candidates, regions = [], []
     for k in range(count):
@@ -371,6 +676,8 @@ def describe_regions(planes, labels, point_index, config: RegionFilterConfig | N
                   'curvature': float(stats.curvature[k]), 'bend': float(limits.bend[k]),
                   'bend_error': float(limits.bend_error[k])}
         reason = _shape_verdict(k, stats, limits, config)
+        if not reason and outside[k] > 0.5:
+            reason = 'outside'
         hull = outline_xy = None
         if not reason:
             hull, outline_xy = outlines.hull(k)
@@ -387,6 +694,19 @@ def describe_regions(planes, labels, point_index, config: RegionFilterConfig | N
             regions.append(stats.region(k, len(regions), area, outline_xy[hull.vertices],
                                         flat_index[members].astype(np.uint32)))
     return tuple(regions), tuple(candidates)
+
+
+def _outside_share(stats, inside) -> np.ndarray:
+    """Return per label the share of its points beyond the (x, y) half extents inside."""
+    count = len(stats.n)
+    if inside is None or count == 0:
+        return np.zeros(count)
+    half_x, half_y = (float(v) for v in inside)
+    beyond = (np.abs(stats.coords[0]) > half_x) | (np.abs(stats.coords[1]) > half_y)
+    totals = np.add.reduceat(beyond.astype(np.float64),
+                             np.minimum(stats.bounds[:-1], max(len(beyond) - 1, 0)))
+    totals[np.diff(stats.bounds) == 0] = 0.0
+    return totals / np.maximum(stats.n, 1.0)
 
 
 class _RegionStats:
@@ -432,6 +752,7 @@ class _Limits:
         self.curvature = stats.curvature
         self.bend = np.zeros(count)
         self.bend_error = np.full(count, np.inf)
+        self.slope = stats.tilt
         if noise is None or depth is None or not noise.diff_per_z2 > 0:
             return
         depth = np.asarray(depth, np.float32)
@@ -447,6 +768,19 @@ class _Limits:
                                    out=np.zeros(count), where=stats.total > 0)
         self.bend, self.bend_error = _bending(stats.coords, stats.mean, stats.bounds, stats.n,
                                               config, sigma_sq)
+        # the least-squares plane's normal of a narrow region turns towards its long axis when
+        # the noise variance nears its width's variance; the regression of z on x, y does not
+        self.slope = _regression_tilt(stats.cov)
+
+
+def _regression_tilt(cov: np.ndarray) -> np.ndarray:
+    """Return per (K, 3, 3) covariance the tilt [rad] of the regression z = a + g . (x, y)."""
+    xy = cov[:, :2, :2]
+    det = xy[:, 0, 0] * xy[:, 1, 1] - xy[:, 0, 1] ** 2
+    safe = np.where(np.abs(det) > 1e-18, det, np.inf)
+    gx = (xy[:, 1, 1] * cov[:, 0, 2] - xy[:, 0, 1] * cov[:, 1, 2]) / safe
+    gy = (xy[:, 0, 0] * cov[:, 1, 2] - xy[:, 0, 1] * cov[:, 0, 2]) / safe
+    return np.arctan(np.hypot(gx, gy))
 
 
 def _shape_verdict(k: int, stats: _RegionStats, limits: _Limits,
@@ -456,7 +790,7 @@ def _shape_verdict(k: int, stats: _RegionStats, limits: _Limits,
         return 'degenerate'
     if stats.mean[k, 2] < config.min_height:
         return 'height'
-    if stats.tilt[k] > limits.tilt[k]:
+    if max(stats.tilt[k], limits.slope[k]) > limits.tilt[k]:
         return 'tilt'
     if limits.curvature[k] > config.max_curvature:
         return 'curvature'
