@@ -8,8 +8,9 @@ Benchmark the planner on the thesis's chapter-4 scenes as perceived from their b
 Per experiment (placing_eval.planner.experiments) on the PERCEIVED scene of its bag:
 
 - the fine reference: every cell of the tree search's own lattice (1 cm x 2 pi / 32 yaw), with
-  the same checks, once; cached per scene, object and planner settings under out/bench_cache
-  (--no-cache recomputes it); a pair is solvable when the reference finds a placement;
+  the same checks, once; cached per scene, object and planner settings under
+  placing_eval/out/bench_cache (--no-cache recomputes it); a pair is solvable when the
+  reference finds a placement;
 - the configured planner (MCTS) through plan(), budget --budget, --seeds seeds: its status
   (a NO_PLACEMENT on a solvable pair is a false one), time to the first feasible placement, to
   the best, arm motion time, the whole call; every returned trajectory resampled at 1 kHz
@@ -249,7 +250,8 @@ def main(argv=None) -> int:
     parser.add_argument('--seeds', type=int, default=5, help='runs per pair')
     parser.add_argument('--budget', type=float, default=1.0, help='time budget per call [s]')
     parser.add_argument('--no-cache', action='store_true',
-                        help='recompute the fine references (cached under out/bench_cache)')
+                        help='recompute the fine references (cached under '
+                             'placing_eval/out/bench_cache)')
     ex.add_experiment_arguments(parser)
     args = parser.parse_args(argv)
     warnings.filterwarnings('ignore', category=DeprecationWarning)
