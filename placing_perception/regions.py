@@ -200,9 +200,67 @@ def _label_planes(planes, labels, count):
     """
     Return per label 1..count: point count (K,), mean (K, 3) and unit normal (K, 3), +z up.
 
-    Moments from bincount (no sort); coordinates are taken relative to the first labelled
-    point, so the float64 sums of squares stay exact enough.
+    Moments in one compiled pass over the labelled pixels (label_planes_numpy without
+    _NUMPY_ONLY: the same sums in the same order); coordinates are taken relative to the first
+    labelled point, so the float64 sums of squares stay exact enough.
     """
+    if _NUMPY_ONLY:
+        return label_planes_numpy(planes, labels, count)
+    sums, origin = _label_sums(np.asarray(planes).reshape(3, -1), np.asarray(labels).ravel(), int(count))
+    return _planes_from_sums(sums, origin)
+
+
+def _planes_from_sums(sums: np.ndarray, origin: np.ndarray):
+    """Return _label_planes' (n, mean, normal) from the (K, 10) sums about origin (3,)."""
+    n = sums[:, 0]
+    safe = np.maximum(n, 1.0)
+    mean = sums[:, 1:4] / safe[:, None]
+    cov = np.empty((len(n), 3, 3))
+    for row, (i, j) in enumerate(((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2))):
+        cov[:, i, j] = cov[:, j, i] = sums[:, 4 + row] / safe - mean[:, i] * mean[:, j]
+    normal = np.linalg.eigh(cov)[1][:, :, 0]
+    normal *= np.where(normal[:, 2:3] < 0, -1.0, 1.0)
+    return n, mean + origin, normal
+
+
+@kernel
+def _label_sums(coords, flat, count):
+    """
+    Return (count, 10) per-label sums (n, x, y, z, xx, xy, xz, yy, yz, zz) and the origin (3,).
+
+    coords: (3, N) float [m]; flat: (N,) labels 0..count (0: none); coordinates in float64
+    about the first labelled point (origin; zero when none).
+    """
+    sums = np.zeros((count, 10), np.float64)
+    origin = np.zeros(3, np.float64)
+    first = True
+    for p in range(len(flat)):
+        label = flat[p]
+        if label <= 0:
+            continue
+        if first:
+            for axis in range(3):
+                origin[axis] = np.float64(coords[axis, p])
+            first = False
+        x = np.float64(coords[0, p]) - origin[0]
+        y = np.float64(coords[1, p]) - origin[1]
+        z = np.float64(coords[2, p]) - origin[2]
+        row = sums[label - 1]
+        row[0] += 1.0
+        row[1] += x
+        row[2] += y
+        row[3] += z
+        row[4] += x * x
+        row[5] += x * y
+        row[6] += x * z
+        row[7] += y * y
+        row[8] += y * z
+        row[9] += z * z
+    return sums, origin
+
+
+def label_planes_numpy(planes, labels, count):
+    """Compute _label_planes with numpy bincounts (its reference in the tests)."""
     flat = labels.ravel()
     chosen = np.flatnonzero(flat)
     owner = flat[chosen]

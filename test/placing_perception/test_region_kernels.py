@@ -88,3 +88,20 @@ def test_edge_samples_kernel_holds_the_numpy_points():
     assert compiled.shape == reference.shape and compiled.shape[1] > 0
     np.testing.assert_allclose(compiled[:, np.lexsort(compiled)],
                                reference[:, np.lexsort(reference)], atol=1e-6)
+
+
+def _random_planes_and_labels(seed: int, count: int):
+    rng = np.random.default_rng(seed)
+    planes = (rng.normal(size=(3, 60, 80)) * 0.05 + np.array([0.3, -0.2, 0.8])[:, None, None])
+    labels = rng.integers(0, count + 1, size=(60, 80)).astype(np.int32)
+    labels[labels == count] = 0  # the last label has no pixel
+    return planes.astype(np.float32), labels
+
+
+def test_label_planes_kernel_equals_numpy():
+    planes, labels = _random_planes_and_labels(9, 12)
+    compiled = regions._label_planes(planes, labels, 12)
+    reference = regions.label_planes_numpy(planes, labels, 12)
+    np.testing.assert_array_equal(compiled[0], reference[0])
+    for a, b in zip(compiled[1:], reference[1:]):
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e-12)
