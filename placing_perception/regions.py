@@ -206,7 +206,8 @@ def _label_planes(planes, labels, count):
     """
     if _NUMPY_ONLY:
         return label_planes_numpy(planes, labels, count)
-    sums, origin = _label_sums(np.asarray(planes).reshape(3, -1), np.asarray(labels).ravel(), int(count))
+    sums, origin = _label_sums(np.asarray(planes).reshape(3, -1), np.asarray(labels).ravel(),
+                               int(count))
     return _planes_from_sums(sums, origin)
 
 
