@@ -559,8 +559,67 @@ def _plane_fits(owner: np.ndarray, x, y, z, count: int) -> np.ndarray:
     Return (count + 1, 3) least-squares planes z = c0 + c1 x + c2 y per owner 1..count.
 
     owner: (N,) int (0: none); x, y, z: (N,) float64 [m]. From the owners' moments, about
-    the first owned point (row 0 stays zero).
+    the first owned point (row 0 stays zero), summed in one compiled pass (plane_fits_numpy's
+    sums in its order).
     """
+    if _NUMPY_ONLY:
+        return plane_fits_numpy(owner, x, y, z, count)
+    sums, origin = _owner_sums(np.ascontiguousarray(owner, np.int64), x, y, z, int(count))
+    n, su, sv, sw, suu, suv, svv, suw, svw = sums.T
+    return _solve_planes(n, su, sv, sw, suu, suv, svv, suw, svw, origin)
+
+
+def _solve_planes(n, su, sv, sw, suu, suv, svv, suw, svw, origin) -> np.ndarray:
+    """Return _plane_fits' (K + 1, 3) planes from the per-owner sums about origin (3,)."""
+    normal = np.empty((len(n), 3, 3))
+    normal[:, 0] = np.stack([n, su, sv], axis=1)
+    normal[:, 1] = np.stack([su, suu, suv], axis=1)
+    normal[:, 2] = np.stack([sv, suv, svv], axis=1)
+    rhs = np.stack([sw, suw, svw], axis=1)
+    normal += np.eye(3) * 1e-12
+    normal[n < 3] = np.eye(3)
+    rhs[n < 3] = 0.0
+    local = np.linalg.solve(normal, rhs[:, :, None])[:, :, 0]
+    coefs = np.stack([local[:, 0] + origin[2] - local[:, 1] * origin[0]
+                      - local[:, 2] * origin[1], local[:, 1], local[:, 2]], axis=1)
+    coefs[0] = 0.0
+    return coefs
+
+
+@kernel
+def _owner_sums(owner, x, y, z, count):
+    """
+    Return (count + 1, 9) per-owner sums (n, u, v, w, uu, uv, vv, uw, vw) and the origin (3,).
+
+    owner: (N,) int64 (0: none, its row stays zero); x, y, z: (N,) float64 [m]; u, v, w:
+    the point about the first owned one (origin).
+    """
+    sums = np.zeros((count + 1, 9), np.float64)
+    origin = np.zeros(3, np.float64)
+    first = True
+    for p in range(len(owner)):
+        who = owner[p]
+        if who <= 0:
+            continue
+        if first:
+            origin[0], origin[1], origin[2] = x[p], y[p], z[p]
+            first = False
+        u, v, w = x[p] - origin[0], y[p] - origin[1], z[p] - origin[2]
+        row = sums[who]
+        row[0] += 1.0
+        row[1] += u
+        row[2] += v
+        row[3] += w
+        row[4] += u * u
+        row[5] += u * v
+        row[6] += v * v
+        row[7] += u * w
+        row[8] += v * w
+    return sums, origin
+
+
+def plane_fits_numpy(owner: np.ndarray, x, y, z, count: int) -> np.ndarray:
+    """Compute _plane_fits with numpy bincounts (its reference in the tests)."""
     chosen = np.flatnonzero(owner)
     who = owner[chosen]
     origin = np.array([x[chosen[0]], y[chosen[0]], z[chosen[0]]])
@@ -570,20 +629,8 @@ def _plane_fits(owner: np.ndarray, x, y, z, count: int) -> np.ndarray:
         return np.bincount(who, weights=weights, minlength=count + 1)
 
     n = total().astype(np.float64)
-    su, sv, sw = total(u), total(v), total(w)
-    normal = np.empty((count + 1, 3, 3))
-    normal[:, 0] = np.stack([n, su, sv], axis=1)
-    normal[:, 1] = np.stack([su, total(u * u), total(u * v)], axis=1)
-    normal[:, 2] = np.stack([sv, total(u * v), total(v * v)], axis=1)
-    rhs = np.stack([sw, total(u * w), total(v * w)], axis=1)
-    normal += np.eye(3) * 1e-12
-    normal[n < 3] = np.eye(3)
-    rhs[n < 3] = 0.0
-    local = np.linalg.solve(normal, rhs[:, :, None])[:, :, 0]
-    coefs = np.stack([local[:, 0] + origin[2] - local[:, 1] * origin[0]
-                      - local[:, 2] * origin[1], local[:, 1], local[:, 2]], axis=1)
-    coefs[0] = 0.0
-    return coefs
+    return _solve_planes(n, total(u), total(v), total(w), total(u * u), total(u * v),
+                         total(v * v), total(u * w), total(v * w), origin)
 
 
 def _noise_ratio(owner: np.ndarray, spread: np.ndarray, depth, noise) -> float:

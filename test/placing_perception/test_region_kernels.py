@@ -105,3 +105,13 @@ def test_label_planes_kernel_equals_numpy():
     np.testing.assert_array_equal(compiled[0], reference[0])
     for a, b in zip(compiled[1:], reference[1:]):
         np.testing.assert_allclose(a, b, rtol=0, atol=1e-12)
+
+
+def test_plane_fits_kernel_equals_numpy():
+    planes, labels = _random_planes_and_labels(10, 9)
+    labels[:2] = 0  # the first owned point is not the first pixel
+    x, y, z = (planes[i].ravel().astype(np.float64) for i in range(3))
+    owner = labels.ravel().astype(np.int64)
+    owner[owner == 3] = np.where(np.arange(np.sum(owner == 3)) < 2, 3, 0)  # a 2-point owner
+    np.testing.assert_allclose(obstacles._plane_fits(owner, x, y, z, 9),
+                               obstacles.plane_fits_numpy(owner, x, y, z, 9), rtol=0, atol=1e-12)
