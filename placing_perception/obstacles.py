@@ -254,6 +254,9 @@ def _own_levels(planes, mask, origin_x: float, origin_y: float, cell: float, gri
     [m] (one grid spacing at its depth: the surface between it and its neighbours), the extra
     points taking the median reach.
     """
+    if reach is not None and not _NUMPY_ONLY:
+        return _own_levels_compiled(planes, mask, origin_x, origin_y, cell, grid_x, grid_y,
+                                    config, extra, reach)
     x, y, z = (planes[i][mask] for i in range(3))
     half = None if reach is None else reach[mask]
     if extra is not None and extra.shape[1]:
@@ -287,6 +290,64 @@ def _own_levels(planes, mask, origin_x: float, origin_y: float, cell: float, gri
     np.clip(j1, 0, grid_y - 1, out=j1)
     own = _rasterise(i0, i1, j0, j1, level, grid_x, grid_y)
     return own, has.reshape(grid_x, grid_y)
+
+
+def _own_levels_compiled(planes, mask, origin_x: float, origin_y: float, cell: float,
+                         grid_x: int, grid_y: int, config, extra, reach
+                         ) -> tuple[np.ndarray, np.ndarray]:
+    """Compute _own_levels with a reach in one compiled pass (the same float32 arithmetic)."""
+    x, y, z = (np.ascontiguousarray(planes[i], np.float32) for i in range(3))
+    reach = np.ascontiguousarray(reach, np.float32)
+    mask = np.ascontiguousarray(mask, np.bool_)
+    if extra is None or not extra.shape[1]:
+        extra = np.zeros((3, 0), np.float32)
+        fill = np.float32(cell)
+    else:
+        half = reach[mask]
+        fill = np.median(half) if len(half) else np.float32(cell)
+    extra = np.ascontiguousarray(extra, np.float32)
+    # origin x, y, 1 / cell, guard, floor, 1 / height step, the extra points' half edge
+    constants = np.array([np.float32(origin_x), np.float32(origin_y), np.float32(1.0 / cell),
+                          np.float32(_GUARD), np.float32(config.floor_height),
+                          np.float32(1.0 / config.height_step), fill], np.float32)
+    own = np.zeros((grid_x, grid_y), np.int32)
+    has = np.zeros((grid_x, grid_y), np.bool_)
+    _own_levels_kernel(x, y, z, mask, reach, extra, constants, own, has)
+    return own, has
+
+
+@kernel
+def _own_level_point(x, y, z, half, constants, own, has):
+    """Raise own (GX, GY) over the square of half edge half about one float32 point."""
+    grid_x, grid_y = own.shape
+    origin_x, origin_y, scale = constants[0], constants[1], constants[2]
+    i = int(np.floor((x - origin_x) * scale))
+    j = int(np.floor((y - origin_y) * scale))
+    if i < 0 or i >= grid_x or j < 0 or j >= grid_y:
+        return
+    has[i, j] = True
+    level = max(int(np.ceil((z + constants[3] - constants[4]) * constants[5])), 0)
+    i0 = min(max(int(np.floor((x - half - origin_x) * scale)), 0), grid_x - 1)
+    i1 = min(max(int(np.floor((x + half - origin_x) * scale)), 0), grid_x - 1)
+    j0 = min(max(int(np.floor((y - half - origin_y) * scale)), 0), grid_y - 1)
+    j1 = min(max(int(np.floor((y + half - origin_y) * scale)), 0), grid_y - 1)
+    for a in range(i0, i1 + 1):
+        for b in range(j0, j1 + 1):
+            if own[a, b] < level:
+                own[a, b] = level
+
+
+@kernel
+def _own_levels_kernel(x, y, z, mask, reach, extra, constants, own, has):
+    """Fill own and has from the masked (H, W) points and the (3, S) extra points."""
+    height, width = mask.shape
+    for r in range(height):
+        for c in range(width):
+            if mask[r, c]:
+                _own_level_point(x[r, c], y[r, c], z[r, c], reach[r, c], constants, own, has)
+    for s in range(extra.shape[1]):
+        _own_level_point(extra[0, s], extra[1, s], extra[2, s], constants[6], constants,
+                         own, has)
 
 
 def _edge_samples(planes, mask, reach, step: float) -> np.ndarray:

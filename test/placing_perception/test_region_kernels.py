@@ -115,3 +115,22 @@ def test_plane_fits_kernel_equals_numpy():
     owner[owner == 3] = np.where(np.arange(np.sum(owner == 3)) < 2, 3, 0)  # a 2-point owner
     np.testing.assert_allclose(obstacles._plane_fits(owner, x, y, z, 9),
                                obstacles.plane_fits_numpy(owner, x, y, z, 9), rtol=0, atol=1e-12)
+
+
+def test_own_levels_kernel_equals_numpy(monkeypatch):
+    rng = np.random.default_rng(11)
+    planes = (rng.random((3, 40, 50)) * np.array([0.5, 0.4, 0.3])[:, None, None]
+              - np.array([0.25, 0.2, 0.0])[:, None, None]).astype(np.float32)
+    mask = rng.random((40, 50)) < 0.7
+    reach = (rng.random((40, 50)) * 0.02 + 0.001).astype(np.float32)
+    extra = (rng.random((3, 60)) * 0.3 - 0.1).astype(np.float32)
+    config = obstacles.ObstacleConfig()
+    arguments = (planes, mask, -0.2, -0.15, 0.01, 35, 30, config)
+    for bridged in (extra, np.zeros((3, 0), np.float32)):
+        compiled = obstacles._own_levels(*arguments, bridged, reach)
+        monkeypatch.setattr(obstacles, '_NUMPY_ONLY', True)
+        reference = obstacles._own_levels(*arguments, bridged, reach)
+        monkeypatch.setattr(obstacles, '_NUMPY_ONLY', False)
+        assert reference[1].any() and not reference[1].all()
+        for a, b in zip(compiled, reference):
+            np.testing.assert_array_equal(a, b)
