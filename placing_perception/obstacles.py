@@ -296,7 +296,7 @@ def _own_levels_compiled(planes, mask, origin_x: float, origin_y: float, cell: f
                          grid_x: int, grid_y: int, config, extra, reach
                          ) -> tuple[np.ndarray, np.ndarray]:
     """Compute _own_levels with a reach in one compiled pass (the same float32 arithmetic)."""
-    x, y, z = (np.ascontiguousarray(planes[i], np.float32) for i in range(3))
+    x, y, z = (np.ascontiguousarray(planes[i], np.float32).ravel() for i in range(3))
     reach = np.ascontiguousarray(reach, np.float32)
     mask = np.ascontiguousarray(mask, np.bool_)
     if extra is None or not extra.shape[1]:
@@ -312,42 +312,43 @@ def _own_levels_compiled(planes, mask, origin_x: float, origin_y: float, cell: f
                           np.float32(1.0 / config.height_step), fill], np.float32)
     own = np.zeros((grid_x, grid_y), np.int32)
     has = np.zeros((grid_x, grid_y), np.bool_)
-    _own_levels_kernel(x, y, z, mask, reach, extra, constants, own, has)
+    _own_levels_kernel(x, y, z, mask.ravel(), reach.ravel(), extra, constants, own, has)
     return own, has
 
 
 @kernel
-def _own_level_point(x, y, z, half, constants, own, has):
-    """Raise own (GX, GY) over the square of half edge half about one float32 point."""
+def _own_levels_kernel(x, y, z, mask, reach, extra, constants, own, has):
+    """
+    Fill own and has from the masked (N,) points and the (3, S) extra points (float32).
+
+    Each point raises the cells of the square of half edge its reach (the extra points:
+    constants[6]) about it, when its own cell lies in the (GX, GY) grid.
+    """
     grid_x, grid_y = own.shape
     origin_x, origin_y, scale = constants[0], constants[1], constants[2]
-    i = int(np.floor((x - origin_x) * scale))
-    j = int(np.floor((y - origin_y) * scale))
-    if i < 0 or i >= grid_x or j < 0 or j >= grid_y:
-        return
-    has[i, j] = True
-    level = max(int(np.ceil((z + constants[3] - constants[4]) * constants[5])), 0)
-    i0 = min(max(int(np.floor((x - half - origin_x) * scale)), 0), grid_x - 1)
-    i1 = min(max(int(np.floor((x + half - origin_x) * scale)), 0), grid_x - 1)
-    j0 = min(max(int(np.floor((y - half - origin_y) * scale)), 0), grid_y - 1)
-    j1 = min(max(int(np.floor((y + half - origin_y) * scale)), 0), grid_y - 1)
-    for a in range(i0, i1 + 1):
-        for b in range(j0, j1 + 1):
-            if own[a, b] < level:
-                own[a, b] = level
-
-
-@kernel
-def _own_levels_kernel(x, y, z, mask, reach, extra, constants, own, has):
-    """Fill own and has from the masked (H, W) points and the (3, S) extra points."""
-    height, width = mask.shape
-    for r in range(height):
-        for c in range(width):
-            if mask[r, c]:
-                _own_level_point(x[r, c], y[r, c], z[r, c], reach[r, c], constants, own, has)
-    for s in range(extra.shape[1]):
-        _own_level_point(extra[0, s], extra[1, s], extra[2, s], constants[6], constants,
-                         own, has)
+    pixels = len(mask)
+    for p in range(pixels + extra.shape[1]):
+        if p < pixels:
+            if not mask[p]:
+                continue
+            px, py, pz, half = x[p], y[p], z[p], reach[p]
+        else:
+            s = p - pixels
+            px, py, pz, half = extra[0, s], extra[1, s], extra[2, s], constants[6]
+        i = int(np.floor((px - origin_x) * scale))
+        j = int(np.floor((py - origin_y) * scale))
+        if i < 0 or i >= grid_x or j < 0 or j >= grid_y:
+            continue
+        has[i, j] = True
+        level = max(int(np.ceil((pz + constants[3] - constants[4]) * constants[5])), 0)
+        i0 = min(max(int(np.floor((px - half - origin_x) * scale)), 0), grid_x - 1)
+        i1 = min(max(int(np.floor((px + half - origin_x) * scale)), 0), grid_x - 1)
+        j0 = min(max(int(np.floor((py - half - origin_y) * scale)), 0), grid_y - 1)
+        j1 = min(max(int(np.floor((py + half - origin_y) * scale)), 0), grid_y - 1)
+        for a in range(i0, i1 + 1):
+            for b in range(j0, j1 + 1):
+                if own[a, b] < level:
+                    own[a, b] = level
 
 
 def _edge_samples(planes, mask, reach, step: float) -> np.ndarray:
