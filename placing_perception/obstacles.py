@@ -575,7 +575,8 @@ def region_caps_and_noise(planes, mask, regions, depth=None, noise=None,
     mask = np.asarray(mask, bool)
     cap = np.full(mask.shape, np.inf, np.float32)
     pixels = np.flatnonzero(mask.ravel())
-    x, y, z = (planes[i].ravel().astype(np.float64) for i in range(3))
+    # float32 views: every use takes them into float64 arithmetic, converted exactly
+    x, y, z = (planes[i].ravel() for i in range(3))
     owner = np.zeros(mask.size, np.int64)
     for number, region in enumerate(regions, start=1):
         owner[pixels[np.asarray(region.point_indices, np.int64)]] = number
@@ -620,7 +621,7 @@ def _plane_fits(owner: np.ndarray, x, y, z, count: int) -> np.ndarray:
     """
     Return (count + 1, 3) least-squares planes z = c0 + c1 x + c2 y per owner 1..count.
 
-    owner: (N,) int (0: none); x, y, z: (N,) float64 [m]. From the owners' moments, about
+    owner: (N,) int (0: none); x, y, z: (N,) float [m]. From the owners' moments, about
     the first owned point (row 0 stays zero), summed in one compiled pass (plane_fits_numpy's
     sums in its order).
     """
@@ -653,7 +654,7 @@ def _owner_sums(owner, x, y, z, count):
     """
     Return (count + 1, 9) per-owner sums (n, u, v, w, uu, uv, vv, uw, vw) and the origin (3,).
 
-    owner: (N,) int64 (0: none, its row stays zero); x, y, z: (N,) float64 [m]; u, v, w:
+    owner: (N,) int64 (0: none, its row stays zero); x, y, z: (N,) float [m]; u, v, w:
     the point about the first owned one (origin).
     """
     sums = np.zeros((count + 1, 9), np.float64)
@@ -684,8 +685,8 @@ def plane_fits_numpy(owner: np.ndarray, x, y, z, count: int) -> np.ndarray:
     """Compute _plane_fits with numpy bincounts (its reference in the tests)."""
     chosen = np.flatnonzero(owner)
     who = owner[chosen]
-    origin = np.array([x[chosen[0]], y[chosen[0]], z[chosen[0]]])
-    u, v, w = x[chosen] - origin[0], y[chosen] - origin[1], z[chosen] - origin[2]
+    origin = np.array([x[chosen[0]], y[chosen[0]], z[chosen[0]]], np.float64)
+    u, v, w = (np.asarray(a[chosen], np.float64) - o for a, o in zip((x, y, z), origin))
 
     def total(weights=None):
         return np.bincount(who, weights=weights, minlength=count + 1)

@@ -320,7 +320,8 @@ def _grow_on_planes(planes, labels: np.ndarray, mask: np.ndarray, config: Region
     flat = labels.ravel()
     members = np.flatnonzero(flat)
     owner = flat[members] - 1
-    coords = planes.reshape(3, -1).astype(np.float64)
+    # float32: every use takes the coordinates into float64 arithmetic, converted exactly
+    coords = np.asarray(planes).reshape(3, -1)
     x, y, z = coords
     nz = np.maximum(normal[:, 2], 1e-6)
     slope_x, slope_y = -normal[:, 0] / nz, -normal[:, 1] / nz
@@ -455,7 +456,7 @@ def _trim_and_merge(planes, labels, depth, noise: NoiseEstimate,
     n, mean, normal = _label_planes(planes, labels, count)
     members = np.flatnonzero(labels.ravel())
     owner = labels.ravel()[members] - 1
-    coords = planes.reshape(3, -1)[:, members].astype(np.float64)
+    coords = planes.reshape(3, -1)[:, members]
     residual = np.abs(np.einsum('ij,ji->i', normal[owner], coords - mean[owner].T))
     # the neighbour differences see only the uncorrelated part of a spatially correlated
     # noise: each region's own robust residual spread (1.4826 x the median |residual|)

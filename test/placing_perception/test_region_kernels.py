@@ -113,8 +113,15 @@ def test_plane_fits_kernel_equals_numpy():
     x, y, z = (planes[i].ravel().astype(np.float64) for i in range(3))
     owner = labels.ravel().astype(np.int64)
     owner[owner == 3] = np.where(np.arange(np.sum(owner == 3)) < 2, 3, 0)  # a 2-point owner
-    np.testing.assert_allclose(obstacles._plane_fits(owner, x, y, z, 9),
-                               obstacles.plane_fits_numpy(owner, x, y, z, 9), rtol=0, atol=1e-12)
+    reference = obstacles.plane_fits_numpy(owner, x, y, z, 9)
+    np.testing.assert_allclose(obstacles._plane_fits(owner, x, y, z, 9), reference,
+                               rtol=0, atol=1e-12)
+    # float32 coordinates (the pipeline's) give the float64 ones' planes
+    x, y, z = (planes[i].ravel() for i in range(3))
+    np.testing.assert_allclose(obstacles._plane_fits(owner, x, y, z, 9), reference,
+                               rtol=0, atol=1e-12)
+    np.testing.assert_allclose(obstacles.plane_fits_numpy(owner, x, y, z, 9), reference,
+                               rtol=0, atol=1e-12)
 
 
 def test_own_levels_kernel_equals_numpy(monkeypatch):
