@@ -586,8 +586,8 @@ def region_caps_and_noise(planes, mask, regions, depth=None, noise=None,
     residual_spread = _absorb(owner, mask, x, y, z, coefs, config)
     ratio = _noise_ratio(owner, residual_spread, depth, noise)
     member = (owner > 0).astype(np.float64)
-    plane = coefs[owner, 0] + coefs[owner, 1] * x + coefs[owner, 2] * y
-    residual = np.where(owner > 0, z - plane, 0.0)
+    plane, residual = (plane_heights_numpy if _NUMPY_ONLY else _plane_heights)(
+        owner, x, y, z, coefs)
     shape = mask.shape
     total = uniform_filter(residual.reshape(shape), smoothing, mode='constant')
     count = uniform_filter(member.reshape(shape), smoothing, mode='constant')
@@ -728,10 +728,9 @@ def _absorb(owner: np.ndarray, mask: np.ndarray, x, y, z, coefs: np.ndarray,
     would raise their cells by the noise.
     """
     shape = mask.shape
-    inside = owner.reshape(shape) > 0
-    residual = np.abs(z - coefs[owner, 0] - coefs[owner, 1] * x - coefs[owner, 2] * y)
-    spread = 1.4826 * _robust_spread_median(residual[inside.ravel()], owner[inside.ravel()],
-                                            len(coefs) - 1)
+    residual, owned = (owned_residuals_numpy if _NUMPY_ONLY else _owned_residuals)(
+        owner, x, y, z, coefs)
+    spread = 1.4826 * _robust_spread_median(residual, owned, len(coefs) - 1)
     if config.absorb_pixels < 1:
         return spread
     offsets = _window_offsets(int(config.absorb_pixels))
@@ -746,6 +745,62 @@ def _absorb(owner: np.ndarray, mask: np.ndarray, x, y, z, coefs: np.ndarray,
     join = off <= config.absorb_sigmas * spread[nearest]
     owner[chosen[join]] = nearest[join]
     return spread
+
+
+def plane_heights_numpy(owner: np.ndarray, x, y, z, coefs: np.ndarray) -> tuple:
+    """
+    Return (N,) the plane height c0 + c1 x + c2 y of every point's owner, and (N,) z - it.
+
+    The residual is 0 where owner is 0; owner (N,) int, x, y, z (N,) [m], coefs (K + 1, 3).
+    The numpy version of _plane_heights.
+    """
+    plane = coefs[owner, 0] + coefs[owner, 1] * x + coefs[owner, 2] * y
+    return plane, np.where(owner > 0, z - plane, 0.0)
+
+
+@kernel
+def _plane_heights(owner, x, y, z, coefs):
+    """Compute plane_heights_numpy, compiled (float64)."""
+    plane = np.empty(len(owner), np.float64)
+    residual = np.zeros(len(owner), np.float64)
+    for p in range(len(owner)):
+        k = owner[p]
+        height = coefs[k, 0] + coefs[k, 1] * x[p] + coefs[k, 2] * y[p]
+        plane[p] = height
+        if k > 0:
+            residual[p] = z[p] - height
+    return plane, residual
+
+
+def owned_residuals_numpy(owner: np.ndarray, x, y, z, coefs: np.ndarray) -> tuple:
+    """
+    Return (M,) |z - c0 - c1 x - c2 y| of the M owned points and (M,) their owners.
+
+    In row-major order; owner (N,) int (0: none), x, y, z (N,) [m], coefs (K + 1, 3). The
+    numpy version of _owned_residuals.
+    """
+    residual = np.abs(z - coefs[owner, 0] - coefs[owner, 1] * x - coefs[owner, 2] * y)
+    inside = owner > 0
+    return residual[inside], owner[inside]
+
+
+@kernel
+def _owned_residuals(owner, x, y, z, coefs):
+    """Compute owned_residuals_numpy, compiled (float64 residuals, int64 owners)."""
+    owned = 0
+    for p in range(len(owner)):
+        if owner[p] > 0:
+            owned += 1
+    residual = np.empty(owned, np.float64)
+    who = np.empty(owned, np.int64)
+    m = 0
+    for p in range(len(owner)):
+        k = owner[p]
+        if k > 0:
+            residual[m] = abs(z[p] - coefs[k, 0] - coefs[k, 1] * x[p] - coefs[k, 2] * y[p])
+            who[m] = k
+            m += 1
+    return residual, who
 
 
 def _window_offsets(radius: int) -> np.ndarray:

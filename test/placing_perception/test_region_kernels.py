@@ -141,3 +141,17 @@ def test_own_levels_kernel_equals_numpy(monkeypatch):
         assert reference[1].any() and not reference[1].all()
         for a, b in zip(compiled, reference):
             np.testing.assert_array_equal(a, b)
+
+
+def test_plane_residual_kernels_equal_numpy():
+    planes, labels = _random_planes_and_labels(12, 7)
+    planes[2, 5, 5] = np.nan  # an invalid point outside every region
+    labels[5, 5] = 0
+    x, y, z = (planes[i].ravel() for i in range(3))
+    owner = labels.ravel().astype(np.int64)
+    coefs = obstacles.plane_fits_numpy(owner, x, y, z, 7)
+    for compiled, reference in ((obstacles._plane_heights, obstacles.plane_heights_numpy),
+                                (obstacles._owned_residuals, obstacles.owned_residuals_numpy)):
+        for a, b in zip(compiled(owner, x, y, z, coefs), reference(owner, x, y, z, coefs)):
+            assert a.shape == b.shape
+            np.testing.assert_allclose(a, b, rtol=0, atol=1e-12)
