@@ -260,6 +260,29 @@ def _label_sums(coords, flat, count):
     return sums, origin
 
 
+def _sum_by_label(flat: np.ndarray, weights: np.ndarray, count: int) -> np.ndarray:
+    """
+    Return (count,) the float64 sums of weights (N,) per label 1..count of flat (N,).
+
+    Compiled: np.bincount's sums in its order, without its float64 copy of the weights.
+    """
+    weights = np.asarray(weights).ravel()
+    if _NUMPY_ONLY:
+        return np.bincount(flat, weights=weights, minlength=count + 1)[1:count + 1]
+    return _label_totals(np.asarray(flat).ravel(), weights, int(count))
+
+
+@kernel
+def _label_totals(flat, weights, count):
+    """Compute _sum_by_label, compiled (labels beyond count are ignored)."""
+    out = np.zeros(count, np.float64)
+    for p in range(len(flat)):
+        label = flat[p]
+        if 0 < label <= count:
+            out[label - 1] += np.float64(weights[p])
+    return out
+
+
 def label_planes_numpy(planes, labels, count):
     """Compute _label_planes with numpy bincounts (its reference in the tests)."""
     flat = labels.ravel()
@@ -333,8 +356,7 @@ def _grow_on_planes(planes, labels: np.ndarray, mask: np.ndarray, config: Region
     spread = 1.4826 * _median_by_owner(offset(members, owner), owner, count)
     # a region that scatters more than the frame's level surfaces (a film, a bumpy top) grows
     # with the frame's typical spread at its depth, not with its own
-    mean_depth = np.bincount(flat, weights=np.asarray(depth, np.float64).ravel(),
-                             minlength=count + 1)[1:] / np.maximum(n, 1)
+    mean_depth = _sum_by_label(flat, np.asarray(depth), count) / np.maximum(n, 1)
     expected = np.maximum(noise.diff_rms(mean_depth).astype(np.float64) / np.sqrt(2.0), 1e-9)
     big = n >= _TYPICAL_POINTS
     typical = np.median(spread[big] / expected[big]) if big.any() else np.inf
@@ -452,9 +474,9 @@ def _trim_and_merge(planes, labels, depth, noise: NoiseEstimate,
     if count == 0 or noise.diff_per_z2 <= 0:
         return labels.astype(np.int32)
     depth = np.asarray(depth, np.float32)
-    sigma = noise.diff_rms(depth).ravel() / np.float32(np.sqrt(2.0))
     n, mean, normal = _label_planes(planes, labels, count)
     members = np.flatnonzero(labels.ravel())
+    sigma = noise.diff_rms(depth.ravel()[members]) / np.float32(np.sqrt(2.0))
     owner = labels.ravel()[members] - 1
     coords = planes.reshape(3, -1)[:, members]
     residual = np.abs(np.einsum('ij,ji->i', normal[owner], coords - mean[owner].T))
@@ -463,7 +485,7 @@ def _trim_and_merge(planes, labels, depth, noise: NoiseEstimate,
     # measures all of it
     spread = 1.4826 * _median_by_owner(residual, owner, count)
     cut = np.maximum(config.trim_min,
-                     config.trim_sigmas * np.maximum(sigma[members], spread[owner]))
+                     config.trim_sigmas * np.maximum(sigma, spread[owner]))
     keep = np.zeros(labels.size, bool)
     keep[members[residual <= cut]] = True
     labels = _relabel(keep.reshape(labels.shape), labels)
@@ -475,7 +497,7 @@ def _trim_and_merge(planes, labels, depth, noise: NoiseEstimate,
     if count == 0:
         return labels
     n, mean, normal = _label_planes(planes, labels, count)
-    mean_depth = np.bincount(labels.ravel(), weights=depth.ravel(), minlength=count + 1)[1:]
+    mean_depth = _sum_by_label(labels.ravel(), depth, count)
     mean_depth /= np.maximum(n, 1)
     # standard error of a region's height: noise / sqrt(independent samples)
     error = noise.diff_rms(mean_depth) / np.sqrt(2.0) * np.sqrt(
@@ -816,8 +838,7 @@ class _Limits:
         if noise is None or depth is None or not noise.diff_per_z2 > 0:
             return
         depth = np.asarray(depth, np.float32)
-        mean_depth = np.bincount(stats.flat_labels, weights=depth.ravel(),
-                                 minlength=count + 1)[1:] / np.maximum(stats.n, 1)
+        mean_depth = _sum_by_label(stats.flat_labels, depth, count) / np.maximum(stats.n, 1)
         sigma_sq = (noise.diff_rms(mean_depth).astype(np.float64) ** 2) / 2.0
         samples = np.maximum(stats.n / config.noise_pixels, 1.0)
         spread = np.sqrt(np.maximum(stats.values[:, 1], 1e-12))

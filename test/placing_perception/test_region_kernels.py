@@ -155,3 +155,12 @@ def test_plane_residual_kernels_equal_numpy():
         for a, b in zip(compiled(owner, x, y, z, coefs), reference(owner, x, y, z, coefs)):
             assert a.shape == b.shape
             np.testing.assert_allclose(a, b, rtol=0, atol=1e-12)
+
+
+def test_sum_by_label_kernel_equals_bincount():
+    planes, labels = _random_planes_and_labels(13, 8)
+    weights = planes[2]
+    np.testing.assert_array_equal(
+        regions._sum_by_label(labels.ravel(), weights, 8),
+        np.bincount(labels.ravel(), weights=weights.ravel().astype(np.float64),
+                    minlength=9)[1:])
