@@ -686,15 +686,12 @@ def _bending(coords, mean, bounds, n, config: RegionFilterConfig, sigma_sq):
     variance [m^2].
     """
     count = len(n)
-    owner = np.repeat(np.arange(count), np.diff(bounds))
-    x, y, z = coords - mean[owner].T
-    xx, xy, yy = x * x, x * y, y * y
-    monomials = [np.ones_like(x), x, y, xx, xy, yy, xx * x, xx * y, x * yy, yy * y, xx * xx,
-                 xx * xy, xx * yy, xy * yy, yy * yy]
-    starts = np.minimum(bounds[:-1], len(x) - 1)
-    sums = np.add.reduceat(np.stack(monomials + [z, x * z, y * z, xx * z, xy * z, yy * z]),
-                           starts, axis=1)
-    sums[:, n == 0] = 0.0
+    if _NUMPY_ONLY:
+        sums = bending_sums_numpy(coords, mean, bounds, n)
+    else:
+        sums = _bending_sums(np.ascontiguousarray(coords, np.float64),
+                             np.ascontiguousarray(mean, np.float64),
+                             np.ascontiguousarray(bounds, np.int64))
     m = sums[:15]
     index = {(0, 0): 0, (1, 0): 1, (0, 1): 2, (2, 0): 3, (1, 1): 4, (0, 2): 5, (3, 0): 6,
              (2, 1): 7, (1, 2): 8, (0, 3): 9, (4, 0): 10, (3, 1): 11, (2, 2): 12, (1, 3): 13,
@@ -719,6 +716,62 @@ def _bending(coords, mean, bounds, n, config: RegionFilterConfig, sigma_sq):
     error = 2.0 * np.sqrt(variance * np.maximum(inverse[:, 3, 3], inverse[:, 5, 5]))
     error[n < 12] = np.inf
     return bend, error
+
+
+def bending_sums_numpy(coords, mean, bounds, n) -> np.ndarray:
+    """
+    Return (21, K) per region the sums of the quadratic fit's monomials about its mean.
+
+    The 15 monomials 1, x, y, x^2, xy, y^2, x^3, x^2 y, x y^2, y^3, x^4, x^3 y, x^2 y^2,
+    x y^3, y^4, then z, xz, yz, x^2 z, xy z, y^2 z; coords (3, N) float64 [m] sorted by
+    region, mean (K, 3), bounds (K + 1,), n (K,) point counts. The numpy version of
+    _bending_sums.
+    """
+    owner = np.repeat(np.arange(len(n)), np.diff(bounds))
+    x, y, z = coords - mean[owner].T
+    xx, xy, yy = x * x, x * y, y * y
+    monomials = [np.ones_like(x), x, y, xx, xy, yy, xx * x, xx * y, x * yy, yy * y, xx * xx,
+                 xx * xy, xx * yy, xy * yy, yy * yy]
+    starts = np.minimum(bounds[:-1], len(x) - 1)
+    sums = np.add.reduceat(np.stack(monomials + [z, x * z, y * z, xx * z, xy * z, yy * z]),
+                           starts, axis=1)
+    sums[:, n == 0] = 0.0
+    return sums
+
+
+@kernel
+def _bending_sums(coords, mean, bounds):
+    """Compute bending_sums_numpy in one compiled pass (summed in point order)."""
+    count = len(bounds) - 1
+    sums = np.zeros((21, count), np.float64)
+    for k in range(count):
+        for p in range(bounds[k], bounds[k + 1]):
+            x = coords[0, p] - mean[k, 0]
+            y = coords[1, p] - mean[k, 1]
+            z = coords[2, p] - mean[k, 2]
+            xx, xy, yy = x * x, x * y, y * y
+            sums[0, k] += 1.0
+            sums[1, k] += x
+            sums[2, k] += y
+            sums[3, k] += xx
+            sums[4, k] += xy
+            sums[5, k] += yy
+            sums[6, k] += xx * x
+            sums[7, k] += xx * y
+            sums[8, k] += x * yy
+            sums[9, k] += yy * y
+            sums[10, k] += xx * xx
+            sums[11, k] += xx * xy
+            sums[12, k] += xx * yy
+            sums[13, k] += xy * yy
+            sums[14, k] += yy * yy
+            sums[15, k] += z
+            sums[16, k] += x * z
+            sums[17, k] += y * z
+            sums[18, k] += xx * z
+            sums[19, k] += xy * z
+            sums[20, k] += yy * z
+    return sums
 
 
 def describe_regions(planes, labels, point_index, config: RegionFilterConfig | None = None,

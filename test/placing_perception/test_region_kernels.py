@@ -164,3 +164,16 @@ def test_sum_by_label_kernel_equals_bincount():
         regions._sum_by_label(labels.ravel(), weights, 8),
         np.bincount(labels.ravel(), weights=weights.ravel().astype(np.float64),
                     minlength=9)[1:])
+
+
+def test_bending_sums_kernel_equals_numpy():
+    rng = np.random.default_rng(14)
+    sizes = np.array([40, 0, 7, 300])
+    bounds = np.concatenate([[0], np.cumsum(sizes)])
+    coords = rng.normal(size=(3, bounds[-1])) * 0.05 + 0.5
+    mean = np.array([coords[:, a:b].mean(axis=1) if b > a else np.zeros(3)
+                     for a, b in zip(bounds[:-1], bounds[1:])])
+    reference = regions.bending_sums_numpy(coords, mean, bounds, sizes.astype(np.float64))
+    # the numpy sums are pairwise, the kernel's sequential: equal to rounding
+    np.testing.assert_allclose(regions._bending_sums(coords, mean, bounds), reference,
+                               rtol=1e-9, atol=1e-15)
