@@ -592,25 +592,24 @@ def region_caps_and_noise(planes, mask, regions, depth=None, noise=None,
     total = uniform_filter(residual.reshape(shape), smoothing, mode='constant')
     count = uniform_filter(member.reshape(shape), smoothing, mode='constant')
     inside = member.reshape(shape) > 0
-    local = np.zeros(shape)
-    local[inside] = total[inside] / np.maximum(count[inside], 1e-12)
-    cap[inside] = (plane.reshape(shape)[inside] + config.region_margin
-                   + np.maximum(local[inside], 0.0))
+    count_inside = count[inside]
+    local_inside = total[inside] / np.maximum(count_inside, 1e-12)
+    plane_inside = plane.reshape(shape)[inside]
+    cap[inside] = plane_inside + config.region_margin + np.maximum(local_inside, 0.0)
     if noise is not None and depth is not None:
         # where the region rises above its plane by more than the window mean's noise (two
         # standard errors), it is not level there (a ramp's foot, a bump): no cap
-        sigma = noise.diff_rms(depth).astype(np.float64) / np.sqrt(2.0)
-        error = sigma * np.sqrt(4.0 / np.maximum(count * smoothing * smoothing, 1.0))
+        sigma = noise.diff_rms(np.asarray(depth)[inside]).astype(np.float64) / np.sqrt(2.0)
+        error = sigma * np.sqrt(4.0 / np.maximum(count_inside * smoothing * smoothing, 1.0))
         # spatially correlated noise moves window means more than independent samples would:
         # the region's own spread of its window means (robust: 1.4826 x their median
         # absolute deviation) bounds what its noise explains
-        spread = _robust_spread(local[inside], owner.reshape(shape)[inside], len(regions))
-        bound = np.maximum(2.0 * error[inside], 3.0 * spread[owner.reshape(shape)[inside]])
-        rising = np.zeros(shape, bool)
-        rising[inside] = local[inside] > bound
-        cap[rising] = np.inf
+        owner_inside = owner.reshape(shape)[inside]
+        spread = _robust_spread(local_inside, owner_inside, len(regions))
+        bound = np.maximum(2.0 * error, 3.0 * spread[owner_inside])
+        cap[inside] = np.where(local_inside > bound, np.float32(np.inf), cap[inside])
     level = np.full(mask.shape, -np.inf, np.float32)
-    level[np.isfinite(cap)] = plane.reshape(shape)[np.isfinite(cap)]
+    level[inside] = np.where(np.isfinite(cap[inside]), plane_inside, np.float32(-np.inf))
     return cap, ratio, level
 
 
