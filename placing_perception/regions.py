@@ -489,10 +489,10 @@ def _trim_and_merge(planes, labels, depth, noise: NoiseEstimate,
     keep = np.zeros(labels.size, bool)
     keep[members[residual <= cut]] = True
     labels = _relabel(keep.reshape(labels.shape), labels)
-    sizes = np.bincount(labels.ravel())
-    sizes[0] = 0
-    small = sizes < max(int(min_points), 1)
-    labels[small[labels]] = 0
+    if _NUMPY_ONLY:
+        drop_small_numpy(labels, max(int(min_points), 1))
+    else:
+        _drop_small(labels, max(int(min_points), 1))
     count = int(labels.max())
     if count == 0:
         return labels
@@ -523,6 +523,27 @@ def _trim_and_merge(planes, labels, depth, noise: NoiseEstimate,
     if not join.any():
         return labels
     return _join(labels, count, i[join], j[join])
+
+
+def drop_small_numpy(labels: np.ndarray, min_points: int) -> None:
+    """Set to 0 in place the (H, W) labels with fewer than min_points pixels (_drop_small)."""
+    sizes = np.bincount(labels.ravel())
+    sizes[0] = 0
+    labels[(sizes < min_points)[labels]] = 0
+
+
+@kernel
+def _drop_small(labels, min_points):
+    """Compute drop_small_numpy, compiled."""
+    height, width = labels.shape
+    sizes = np.zeros(labels.max() + 1, np.int64)
+    for r in range(height):
+        for c in range(width):
+            sizes[labels[r, c]] += 1
+    for r in range(height):
+        for c in range(width):
+            if labels[r, c] > 0 and sizes[labels[r, c]] < min_points:
+                labels[r, c] = 0
 
 
 def _touching_pairs(labels: np.ndarray, gap: int) -> np.ndarray:

@@ -177,3 +177,14 @@ def test_bending_sums_kernel_equals_numpy():
     # the numpy sums are pairwise, the kernel's sequential: equal to rounding
     np.testing.assert_allclose(regions._bending_sums(coords, mean, bounds), reference,
                                rtol=1e-9, atol=1e-15)
+
+
+def test_drop_small_kernel_equals_numpy():
+    rng = np.random.default_rng(15)
+    labels = rng.integers(0, 30, size=(40, 50)).astype(np.int32)
+    labels[labels > 20] = rng.integers(21, 400, size=int(np.sum(labels > 20)))
+    compiled, reference = labels.copy(), labels.copy()
+    regions._drop_small(compiled, 60)
+    regions.drop_small_numpy(reference, 60)
+    assert 0 < np.count_nonzero(reference) < np.count_nonzero(labels)
+    np.testing.assert_array_equal(compiled, reference)
