@@ -254,6 +254,9 @@ def _own_levels(planes, mask, origin_x: float, origin_y: float, cell: float, gri
     [m] (one grid spacing at its depth: the surface between it and its neighbours), the extra
     points taking the median reach.
     """
+    if reach is not None and not _NUMPY_ONLY:
+        return _own_levels_compiled(planes, mask, origin_x, origin_y, cell, grid_x, grid_y,
+                                    config, extra, reach)
     x, y, z = (planes[i][mask] for i in range(3))
     half = None if reach is None else reach[mask]
     if extra is not None and extra.shape[1]:
@@ -287,6 +290,65 @@ def _own_levels(planes, mask, origin_x: float, origin_y: float, cell: float, gri
     np.clip(j1, 0, grid_y - 1, out=j1)
     own = _rasterise(i0, i1, j0, j1, level, grid_x, grid_y)
     return own, has.reshape(grid_x, grid_y)
+
+
+def _own_levels_compiled(planes, mask, origin_x: float, origin_y: float, cell: float,
+                         grid_x: int, grid_y: int, config, extra, reach
+                         ) -> tuple[np.ndarray, np.ndarray]:
+    """Compute _own_levels with a reach in one compiled pass (the same float32 arithmetic)."""
+    x, y, z = (np.ascontiguousarray(planes[i], np.float32).ravel() for i in range(3))
+    reach = np.ascontiguousarray(reach, np.float32)
+    mask = np.ascontiguousarray(mask, np.bool_)
+    if extra is None or not extra.shape[1]:
+        extra = np.zeros((3, 0), np.float32)
+        fill = np.float32(cell)
+    else:
+        half = reach[mask]
+        fill = np.median(half) if len(half) else np.float32(cell)
+    extra = np.ascontiguousarray(extra, np.float32)
+    # origin x, y, 1 / cell, guard, floor, 1 / height step, the extra points' half edge
+    constants = np.array([np.float32(origin_x), np.float32(origin_y), np.float32(1.0 / cell),
+                          np.float32(_GUARD), np.float32(config.floor_height),
+                          np.float32(1.0 / config.height_step), fill], np.float32)
+    own = np.zeros((grid_x, grid_y), np.int32)
+    has = np.zeros((grid_x, grid_y), np.bool_)
+    _own_levels_kernel(x, y, z, mask.ravel(), reach.ravel(), extra, constants, own, has)
+    return own, has
+
+
+@kernel
+def _own_levels_kernel(x, y, z, mask, reach, extra, constants, own, has):
+    """
+    Fill own and has from the masked (N,) points and the (3, S) extra points (float32).
+
+    Each point raises the cells of the square of half edge its reach (the extra points:
+    constants[6]) about it, when its own cell lies in the (GX, GY) grid.
+    """
+    grid_x, grid_y = own.shape
+    origin_x, origin_y, scale = constants[0], constants[1], constants[2]
+    pixels = len(mask)
+    for p in range(pixels + extra.shape[1]):
+        if p < pixels:
+            if not mask[p]:
+                continue
+            px, py, pz, half = x[p], y[p], z[p], reach[p]
+        else:
+            s = p - pixels
+            px, py, pz, half = extra[0, s], extra[1, s], extra[2, s], constants[6]
+        i = int(np.floor((px - origin_x) * scale))
+        j = int(np.floor((py - origin_y) * scale))
+        if i < 0 or i >= grid_x or j < 0 or j >= grid_y:
+            continue
+        has[i, j] = True
+        level = max(int(np.ceil((pz + constants[3] - constants[4]) * constants[5])), 0)
+        i0 = min(max(int(np.floor((px - half - origin_x) * scale)), 0), grid_x - 1)
+        i1 = min(max(int(np.floor((px + half - origin_x) * scale)), 0), grid_x - 1)
+        j0 = min(max(int(np.floor((py - half - origin_y) * scale)), 0), grid_y - 1)
+        j1 = min(max(int(np.floor((py + half - origin_y) * scale)), 0), grid_y - 1)
+        for a in range(i0, i1 + 1):
+            for b in range(j0, j1 + 1):
+                if own[a, b] < level:
+                    own[a, b] = level
 
 
 def _edge_samples(planes, mask, reach, step: float) -> np.ndarray:
@@ -513,7 +575,8 @@ def region_caps_and_noise(planes, mask, regions, depth=None, noise=None,
     mask = np.asarray(mask, bool)
     cap = np.full(mask.shape, np.inf, np.float32)
     pixels = np.flatnonzero(mask.ravel())
-    x, y, z = (planes[i].ravel().astype(np.float64) for i in range(3))
+    # float32 views: every use takes them into float64 arithmetic, converted exactly
+    x, y, z = (planes[i].ravel() for i in range(3))
     owner = np.zeros(mask.size, np.int64)
     for number, region in enumerate(regions, start=1):
         owner[pixels[np.asarray(region.point_indices, np.int64)]] = number
@@ -523,31 +586,30 @@ def region_caps_and_noise(planes, mask, regions, depth=None, noise=None,
     residual_spread = _absorb(owner, mask, x, y, z, coefs, config)
     ratio = _noise_ratio(owner, residual_spread, depth, noise)
     member = (owner > 0).astype(np.float64)
-    plane = coefs[owner, 0] + coefs[owner, 1] * x + coefs[owner, 2] * y
-    residual = np.where(owner > 0, z - plane, 0.0)
+    plane, residual = (plane_heights_numpy if _NUMPY_ONLY else _plane_heights)(
+        owner, x, y, z, coefs)
     shape = mask.shape
     total = uniform_filter(residual.reshape(shape), smoothing, mode='constant')
     count = uniform_filter(member.reshape(shape), smoothing, mode='constant')
     inside = member.reshape(shape) > 0
-    local = np.zeros(shape)
-    local[inside] = total[inside] / np.maximum(count[inside], 1e-12)
-    cap[inside] = (plane.reshape(shape)[inside] + config.region_margin
-                   + np.maximum(local[inside], 0.0))
+    count_inside = count[inside]
+    local_inside = total[inside] / np.maximum(count_inside, 1e-12)
+    plane_inside = plane.reshape(shape)[inside]
+    cap[inside] = plane_inside + config.region_margin + np.maximum(local_inside, 0.0)
     if noise is not None and depth is not None:
         # where the region rises above its plane by more than the window mean's noise (two
         # standard errors), it is not level there (a ramp's foot, a bump): no cap
-        sigma = noise.diff_rms(depth).astype(np.float64) / np.sqrt(2.0)
-        error = sigma * np.sqrt(4.0 / np.maximum(count * smoothing * smoothing, 1.0))
+        sigma = noise.diff_rms(np.asarray(depth)[inside]).astype(np.float64) / np.sqrt(2.0)
+        error = sigma * np.sqrt(4.0 / np.maximum(count_inside * smoothing * smoothing, 1.0))
         # spatially correlated noise moves window means more than independent samples would:
         # the region's own spread of its window means (robust: 1.4826 x their median
         # absolute deviation) bounds what its noise explains
-        spread = _robust_spread(local[inside], owner.reshape(shape)[inside], len(regions))
-        bound = np.maximum(2.0 * error[inside], 3.0 * spread[owner.reshape(shape)[inside]])
-        rising = np.zeros(shape, bool)
-        rising[inside] = local[inside] > bound
-        cap[rising] = np.inf
+        owner_inside = owner.reshape(shape)[inside]
+        spread = _robust_spread(local_inside, owner_inside, len(regions))
+        bound = np.maximum(2.0 * error, 3.0 * spread[owner_inside])
+        cap[inside] = np.where(local_inside > bound, np.float32(np.inf), cap[inside])
     level = np.full(mask.shape, -np.inf, np.float32)
-    level[np.isfinite(cap)] = plane.reshape(shape)[np.isfinite(cap)]
+    level[inside] = np.where(np.isfinite(cap[inside]), plane_inside, np.float32(-np.inf))
     return cap, ratio, level
 
 
@@ -558,24 +620,24 @@ def _plane_fits(owner: np.ndarray, x, y, z, count: int) -> np.ndarray:
     """
     Return (count + 1, 3) least-squares planes z = c0 + c1 x + c2 y per owner 1..count.
 
-    owner: (N,) int (0: none); x, y, z: (N,) float64 [m]. From the owners' moments, about
-    the first owned point (row 0 stays zero).
+    owner: (N,) int (0: none); x, y, z: (N,) float [m]. From the owners' moments, about
+    the first owned point (row 0 stays zero), summed in one compiled pass (plane_fits_numpy's
+    sums in its order).
     """
-    chosen = np.flatnonzero(owner)
-    who = owner[chosen]
-    origin = np.array([x[chosen[0]], y[chosen[0]], z[chosen[0]]])
-    u, v, w = x[chosen] - origin[0], y[chosen] - origin[1], z[chosen] - origin[2]
+    if _NUMPY_ONLY:
+        return plane_fits_numpy(owner, x, y, z, count)
+    sums, origin = _owner_sums(np.ascontiguousarray(owner, np.int64), x, y, z, int(count))
+    n, su, sv, sw, suu, suv, svv, suw, svw = sums.T
+    return _solve_planes(n, su, sv, sw, suu, suv, svv, suw, svw, origin)
 
-    def total(weights=None):
-        return np.bincount(who, weights=weights, minlength=count + 1)
 
-    n = total().astype(np.float64)
-    su, sv, sw = total(u), total(v), total(w)
-    normal = np.empty((count + 1, 3, 3))
+def _solve_planes(n, su, sv, sw, suu, suv, svv, suw, svw, origin) -> np.ndarray:
+    """Return _plane_fits' (K + 1, 3) planes from the per-owner sums about origin (3,)."""
+    normal = np.empty((len(n), 3, 3))
     normal[:, 0] = np.stack([n, su, sv], axis=1)
-    normal[:, 1] = np.stack([su, total(u * u), total(u * v)], axis=1)
-    normal[:, 2] = np.stack([sv, total(u * v), total(v * v)], axis=1)
-    rhs = np.stack([sw, total(u * w), total(v * w)], axis=1)
+    normal[:, 1] = np.stack([su, suu, suv], axis=1)
+    normal[:, 2] = np.stack([sv, suv, svv], axis=1)
+    rhs = np.stack([sw, suw, svw], axis=1)
     normal += np.eye(3) * 1e-12
     normal[n < 3] = np.eye(3)
     rhs[n < 3] = 0.0
@@ -584,6 +646,53 @@ def _plane_fits(owner: np.ndarray, x, y, z, count: int) -> np.ndarray:
                       - local[:, 2] * origin[1], local[:, 1], local[:, 2]], axis=1)
     coefs[0] = 0.0
     return coefs
+
+
+@kernel
+def _owner_sums(owner, x, y, z, count):
+    """
+    Return (count + 1, 9) per-owner sums (n, u, v, w, uu, uv, vv, uw, vw) and the origin (3,).
+
+    owner: (N,) int64 (0: none, its row stays zero); x, y, z: (N,) float [m]; u, v, w:
+    the point about the first owned one (origin).
+    """
+    sums = np.zeros((count + 1, 9), np.float64)
+    origin = np.zeros(3, np.float64)
+    first = True
+    for p in range(len(owner)):
+        who = owner[p]
+        if who <= 0:
+            continue
+        if first:
+            origin[0], origin[1], origin[2] = x[p], y[p], z[p]
+            first = False
+        u, v, w = x[p] - origin[0], y[p] - origin[1], z[p] - origin[2]
+        row = sums[who]
+        row[0] += 1.0
+        row[1] += u
+        row[2] += v
+        row[3] += w
+        row[4] += u * u
+        row[5] += u * v
+        row[6] += v * v
+        row[7] += u * w
+        row[8] += v * w
+    return sums, origin
+
+
+def plane_fits_numpy(owner: np.ndarray, x, y, z, count: int) -> np.ndarray:
+    """Compute _plane_fits with numpy bincounts (its reference in the tests)."""
+    chosen = np.flatnonzero(owner)
+    who = owner[chosen]
+    origin = np.array([x[chosen[0]], y[chosen[0]], z[chosen[0]]], np.float64)
+    u, v, w = (np.asarray(a[chosen], np.float64) - o for a, o in zip((x, y, z), origin))
+
+    def total(weights=None):
+        return np.bincount(who, weights=weights, minlength=count + 1)
+
+    n = total().astype(np.float64)
+    return _solve_planes(n, total(u), total(v), total(w), total(u * u), total(u * v),
+                         total(v * v), total(u * w), total(v * w), origin)
 
 
 def _noise_ratio(owner: np.ndarray, spread: np.ndarray, depth, noise) -> float:
@@ -618,10 +727,9 @@ def _absorb(owner: np.ndarray, mask: np.ndarray, x, y, z, coefs: np.ndarray,
     would raise their cells by the noise.
     """
     shape = mask.shape
-    inside = owner.reshape(shape) > 0
-    residual = np.abs(z - coefs[owner, 0] - coefs[owner, 1] * x - coefs[owner, 2] * y)
-    spread = 1.4826 * _robust_spread_median(residual[inside.ravel()], owner[inside.ravel()],
-                                            len(coefs) - 1)
+    residual, owned = (owned_residuals_numpy if _NUMPY_ONLY else _owned_residuals)(
+        owner, x, y, z, coefs)
+    spread = 1.4826 * _robust_spread_median(residual, owned, len(coefs) - 1)
     if config.absorb_pixels < 1:
         return spread
     offsets = _window_offsets(int(config.absorb_pixels))
@@ -636,6 +744,62 @@ def _absorb(owner: np.ndarray, mask: np.ndarray, x, y, z, coefs: np.ndarray,
     join = off <= config.absorb_sigmas * spread[nearest]
     owner[chosen[join]] = nearest[join]
     return spread
+
+
+def plane_heights_numpy(owner: np.ndarray, x, y, z, coefs: np.ndarray) -> tuple:
+    """
+    Return (N,) the plane height c0 + c1 x + c2 y of every point's owner, and (N,) z - it.
+
+    The residual is 0 where owner is 0; owner (N,) int, x, y, z (N,) [m], coefs (K + 1, 3).
+    The numpy version of _plane_heights.
+    """
+    plane = coefs[owner, 0] + coefs[owner, 1] * x + coefs[owner, 2] * y
+    return plane, np.where(owner > 0, z - plane, 0.0)
+
+
+@kernel
+def _plane_heights(owner, x, y, z, coefs):
+    """Compute plane_heights_numpy, compiled (float64)."""
+    plane = np.empty(len(owner), np.float64)
+    residual = np.zeros(len(owner), np.float64)
+    for p in range(len(owner)):
+        k = owner[p]
+        height = coefs[k, 0] + coefs[k, 1] * x[p] + coefs[k, 2] * y[p]
+        plane[p] = height
+        if k > 0:
+            residual[p] = z[p] - height
+    return plane, residual
+
+
+def owned_residuals_numpy(owner: np.ndarray, x, y, z, coefs: np.ndarray) -> tuple:
+    """
+    Return (M,) |z - c0 - c1 x - c2 y| of the M owned points and (M,) their owners.
+
+    In row-major order; owner (N,) int (0: none), x, y, z (N,) [m], coefs (K + 1, 3). The
+    numpy version of _owned_residuals.
+    """
+    residual = np.abs(z - coefs[owner, 0] - coefs[owner, 1] * x - coefs[owner, 2] * y)
+    inside = owner > 0
+    return residual[inside], owner[inside]
+
+
+@kernel
+def _owned_residuals(owner, x, y, z, coefs):
+    """Compute owned_residuals_numpy, compiled (float64 residuals, int64 owners)."""
+    owned = 0
+    for p in range(len(owner)):
+        if owner[p] > 0:
+            owned += 1
+    residual = np.empty(owned, np.float64)
+    who = np.empty(owned, np.int64)
+    m = 0
+    for p in range(len(owner)):
+        k = owner[p]
+        if k > 0:
+            residual[m] = abs(z[p] - coefs[k, 0] - coefs[k, 1] * x[p] - coefs[k, 2] * y[p])
+            who[m] = k
+            m += 1
+    return residual, who
 
 
 def _window_offsets(radius: int) -> np.ndarray:

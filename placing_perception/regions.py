@@ -200,9 +200,91 @@ def _label_planes(planes, labels, count):
     """
     Return per label 1..count: point count (K,), mean (K, 3) and unit normal (K, 3), +z up.
 
-    Moments from bincount (no sort); coordinates are taken relative to the first labelled
-    point, so the float64 sums of squares stay exact enough.
+    Moments in one compiled pass over the labelled pixels (label_planes_numpy without
+    _NUMPY_ONLY: the same sums in the same order); coordinates are taken relative to the first
+    labelled point, so the float64 sums of squares stay exact enough.
     """
+    if _NUMPY_ONLY:
+        return label_planes_numpy(planes, labels, count)
+    sums, origin = _label_sums(np.asarray(planes).reshape(3, -1), np.asarray(labels).ravel(),
+                               int(count))
+    return _planes_from_sums(sums, origin)
+
+
+def _planes_from_sums(sums: np.ndarray, origin: np.ndarray):
+    """Return _label_planes' (n, mean, normal) from the (K, 10) sums about origin (3,)."""
+    n = sums[:, 0]
+    safe = np.maximum(n, 1.0)
+    mean = sums[:, 1:4] / safe[:, None]
+    cov = np.empty((len(n), 3, 3))
+    for row, (i, j) in enumerate(((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2))):
+        cov[:, i, j] = cov[:, j, i] = sums[:, 4 + row] / safe - mean[:, i] * mean[:, j]
+    normal = np.linalg.eigh(cov)[1][:, :, 0]
+    normal *= np.where(normal[:, 2:3] < 0, -1.0, 1.0)
+    return n, mean + origin, normal
+
+
+@kernel
+def _label_sums(coords, flat, count):
+    """
+    Return (count, 10) per-label sums (n, x, y, z, xx, xy, xz, yy, yz, zz) and the origin (3,).
+
+    coords: (3, N) float [m]; flat: (N,) labels 0..count (0: none); coordinates in float64
+    about the first labelled point (origin; zero when none).
+    """
+    sums = np.zeros((count, 10), np.float64)
+    origin = np.zeros(3, np.float64)
+    first = True
+    for p in range(len(flat)):
+        label = flat[p]
+        if label <= 0:
+            continue
+        if first:
+            for axis in range(3):
+                origin[axis] = np.float64(coords[axis, p])
+            first = False
+        x = np.float64(coords[0, p]) - origin[0]
+        y = np.float64(coords[1, p]) - origin[1]
+        z = np.float64(coords[2, p]) - origin[2]
+        row = sums[label - 1]
+        row[0] += 1.0
+        row[1] += x
+        row[2] += y
+        row[3] += z
+        row[4] += x * x
+        row[5] += x * y
+        row[6] += x * z
+        row[7] += y * y
+        row[8] += y * z
+        row[9] += z * z
+    return sums, origin
+
+
+def _sum_by_label(flat: np.ndarray, weights: np.ndarray, count: int) -> np.ndarray:
+    """
+    Return (count,) the float64 sums of weights (N,) per label 1..count of flat (N,).
+
+    Compiled: np.bincount's sums in its order, without its float64 copy of the weights.
+    """
+    weights = np.asarray(weights).ravel()
+    if _NUMPY_ONLY:
+        return np.bincount(flat, weights=weights, minlength=count + 1)[1:count + 1]
+    return _label_totals(np.asarray(flat).ravel(), weights, int(count))
+
+
+@kernel
+def _label_totals(flat, weights, count):
+    """Compute _sum_by_label, compiled (labels beyond count are ignored)."""
+    out = np.zeros(count, np.float64)
+    for p in range(len(flat)):
+        label = flat[p]
+        if 0 < label <= count:
+            out[label - 1] += np.float64(weights[p])
+    return out
+
+
+def label_planes_numpy(planes, labels, count):
+    """Compute _label_planes with numpy bincounts (its reference in the tests)."""
     flat = labels.ravel()
     chosen = np.flatnonzero(flat)
     owner = flat[chosen]
@@ -261,7 +343,8 @@ def _grow_on_planes(planes, labels: np.ndarray, mask: np.ndarray, config: Region
     flat = labels.ravel()
     members = np.flatnonzero(flat)
     owner = flat[members] - 1
-    coords = planes.reshape(3, -1).astype(np.float64)
+    # float32: every use takes the coordinates into float64 arithmetic, converted exactly
+    coords = np.asarray(planes).reshape(3, -1)
     x, y, z = coords
     nz = np.maximum(normal[:, 2], 1e-6)
     slope_x, slope_y = -normal[:, 0] / nz, -normal[:, 1] / nz
@@ -273,8 +356,7 @@ def _grow_on_planes(planes, labels: np.ndarray, mask: np.ndarray, config: Region
     spread = 1.4826 * _median_by_owner(offset(members, owner), owner, count)
     # a region that scatters more than the frame's level surfaces (a film, a bumpy top) grows
     # with the frame's typical spread at its depth, not with its own
-    mean_depth = np.bincount(flat, weights=np.asarray(depth, np.float64).ravel(),
-                             minlength=count + 1)[1:] / np.maximum(n, 1)
+    mean_depth = _sum_by_label(flat, np.asarray(depth), count) / np.maximum(n, 1)
     expected = np.maximum(noise.diff_rms(mean_depth).astype(np.float64) / np.sqrt(2.0), 1e-9)
     big = n >= _TYPICAL_POINTS
     typical = np.median(spread[big] / expected[big]) if big.any() else np.inf
@@ -392,30 +474,30 @@ def _trim_and_merge(planes, labels, depth, noise: NoiseEstimate,
     if count == 0 or noise.diff_per_z2 <= 0:
         return labels.astype(np.int32)
     depth = np.asarray(depth, np.float32)
-    sigma = noise.diff_rms(depth).ravel() / np.float32(np.sqrt(2.0))
     n, mean, normal = _label_planes(planes, labels, count)
     members = np.flatnonzero(labels.ravel())
+    sigma = noise.diff_rms(depth.ravel()[members]) / np.float32(np.sqrt(2.0))
     owner = labels.ravel()[members] - 1
-    coords = planes.reshape(3, -1)[:, members].astype(np.float64)
+    coords = planes.reshape(3, -1)[:, members]
     residual = np.abs(np.einsum('ij,ji->i', normal[owner], coords - mean[owner].T))
     # the neighbour differences see only the uncorrelated part of a spatially correlated
     # noise: each region's own robust residual spread (1.4826 x the median |residual|)
     # measures all of it
     spread = 1.4826 * _median_by_owner(residual, owner, count)
     cut = np.maximum(config.trim_min,
-                     config.trim_sigmas * np.maximum(sigma[members], spread[owner]))
+                     config.trim_sigmas * np.maximum(sigma, spread[owner]))
     keep = np.zeros(labels.size, bool)
     keep[members[residual <= cut]] = True
     labels = _relabel(keep.reshape(labels.shape), labels)
-    sizes = np.bincount(labels.ravel())
-    sizes[0] = 0
-    small = sizes < max(int(min_points), 1)
-    labels[small[labels]] = 0
+    if _NUMPY_ONLY:
+        drop_small_numpy(labels, max(int(min_points), 1))
+    else:
+        _drop_small(labels, max(int(min_points), 1))
     count = int(labels.max())
     if count == 0:
         return labels
     n, mean, normal = _label_planes(planes, labels, count)
-    mean_depth = np.bincount(labels.ravel(), weights=depth.ravel(), minlength=count + 1)[1:]
+    mean_depth = _sum_by_label(labels.ravel(), depth, count)
     mean_depth /= np.maximum(n, 1)
     # standard error of a region's height: noise / sqrt(independent samples)
     error = noise.diff_rms(mean_depth) / np.sqrt(2.0) * np.sqrt(
@@ -441,6 +523,27 @@ def _trim_and_merge(planes, labels, depth, noise: NoiseEstimate,
     if not join.any():
         return labels
     return _join(labels, count, i[join], j[join])
+
+
+def drop_small_numpy(labels: np.ndarray, min_points: int) -> None:
+    """Set to 0 in place the (H, W) labels with fewer than min_points pixels (_drop_small)."""
+    sizes = np.bincount(labels.ravel())
+    sizes[0] = 0
+    labels[(sizes < min_points)[labels]] = 0
+
+
+@kernel
+def _drop_small(labels, min_points):
+    """Compute drop_small_numpy, compiled."""
+    height, width = labels.shape
+    sizes = np.zeros(labels.max() + 1, np.int64)
+    for r in range(height):
+        for c in range(width):
+            sizes[labels[r, c]] += 1
+    for r in range(height):
+        for c in range(width):
+            if labels[r, c] > 0 and sizes[labels[r, c]] < min_points:
+                labels[r, c] = 0
 
 
 def _touching_pairs(labels: np.ndarray, gap: int) -> np.ndarray:
@@ -604,15 +707,12 @@ def _bending(coords, mean, bounds, n, config: RegionFilterConfig, sigma_sq):
     variance [m^2].
     """
     count = len(n)
-    owner = np.repeat(np.arange(count), np.diff(bounds))
-    x, y, z = coords - mean[owner].T
-    xx, xy, yy = x * x, x * y, y * y
-    monomials = [np.ones_like(x), x, y, xx, xy, yy, xx * x, xx * y, x * yy, yy * y, xx * xx,
-                 xx * xy, xx * yy, xy * yy, yy * yy]
-    starts = np.minimum(bounds[:-1], len(x) - 1)
-    sums = np.add.reduceat(np.stack(monomials + [z, x * z, y * z, xx * z, xy * z, yy * z]),
-                           starts, axis=1)
-    sums[:, n == 0] = 0.0
+    if _NUMPY_ONLY:
+        sums = bending_sums_numpy(coords, mean, bounds, n)
+    else:
+        sums = _bending_sums(np.ascontiguousarray(coords, np.float64),
+                             np.ascontiguousarray(mean, np.float64),
+                             np.ascontiguousarray(bounds, np.int64))
     m = sums[:15]
     index = {(0, 0): 0, (1, 0): 1, (0, 1): 2, (2, 0): 3, (1, 1): 4, (0, 2): 5, (3, 0): 6,
              (2, 1): 7, (1, 2): 8, (0, 3): 9, (4, 0): 10, (3, 1): 11, (2, 2): 12, (1, 3): 13,
@@ -637,6 +737,62 @@ def _bending(coords, mean, bounds, n, config: RegionFilterConfig, sigma_sq):
     error = 2.0 * np.sqrt(variance * np.maximum(inverse[:, 3, 3], inverse[:, 5, 5]))
     error[n < 12] = np.inf
     return bend, error
+
+
+def bending_sums_numpy(coords, mean, bounds, n) -> np.ndarray:
+    """
+    Return (21, K) per region the sums of the quadratic fit's monomials about its mean.
+
+    The 15 monomials 1, x, y, x^2, xy, y^2, x^3, x^2 y, x y^2, y^3, x^4, x^3 y, x^2 y^2,
+    x y^3, y^4, then z, xz, yz, x^2 z, xy z, y^2 z; coords (3, N) float64 [m] sorted by
+    region, mean (K, 3), bounds (K + 1,), n (K,) point counts. The numpy version of
+    _bending_sums.
+    """
+    owner = np.repeat(np.arange(len(n)), np.diff(bounds))
+    x, y, z = coords - mean[owner].T
+    xx, xy, yy = x * x, x * y, y * y
+    monomials = [np.ones_like(x), x, y, xx, xy, yy, xx * x, xx * y, x * yy, yy * y, xx * xx,
+                 xx * xy, xx * yy, xy * yy, yy * yy]
+    starts = np.minimum(bounds[:-1], len(x) - 1)
+    sums = np.add.reduceat(np.stack(monomials + [z, x * z, y * z, xx * z, xy * z, yy * z]),
+                           starts, axis=1)
+    sums[:, n == 0] = 0.0
+    return sums
+
+
+@kernel
+def _bending_sums(coords, mean, bounds):
+    """Compute bending_sums_numpy in one compiled pass (summed in point order)."""
+    count = len(bounds) - 1
+    sums = np.zeros((21, count), np.float64)
+    for k in range(count):
+        for p in range(bounds[k], bounds[k + 1]):
+            x = coords[0, p] - mean[k, 0]
+            y = coords[1, p] - mean[k, 1]
+            z = coords[2, p] - mean[k, 2]
+            xx, xy, yy = x * x, x * y, y * y
+            sums[0, k] += 1.0
+            sums[1, k] += x
+            sums[2, k] += y
+            sums[3, k] += xx
+            sums[4, k] += xy
+            sums[5, k] += yy
+            sums[6, k] += xx * x
+            sums[7, k] += xx * y
+            sums[8, k] += x * yy
+            sums[9, k] += yy * y
+            sums[10, k] += xx * xx
+            sums[11, k] += xx * xy
+            sums[12, k] += xx * yy
+            sums[13, k] += xy * yy
+            sums[14, k] += yy * yy
+            sums[15, k] += z
+            sums[16, k] += x * z
+            sums[17, k] += y * z
+            sums[18, k] += xx * z
+            sums[19, k] += xy * z
+            sums[20, k] += yy * z
+    return sums
 
 
 def describe_regions(planes, labels, point_index, config: RegionFilterConfig | None = None,
@@ -756,8 +912,7 @@ class _Limits:
         if noise is None or depth is None or not noise.diff_per_z2 > 0:
             return
         depth = np.asarray(depth, np.float32)
-        mean_depth = np.bincount(stats.flat_labels, weights=depth.ravel(),
-                                 minlength=count + 1)[1:] / np.maximum(stats.n, 1)
+        mean_depth = _sum_by_label(stats.flat_labels, depth, count) / np.maximum(stats.n, 1)
         sigma_sq = (noise.diff_rms(mean_depth).astype(np.float64) ** 2) / 2.0
         samples = np.maximum(stats.n / config.noise_pixels, 1.0)
         spread = np.sqrt(np.maximum(stats.values[:, 1], 1e-12))

@@ -88,3 +88,103 @@ def test_edge_samples_kernel_holds_the_numpy_points():
     assert compiled.shape == reference.shape and compiled.shape[1] > 0
     np.testing.assert_allclose(compiled[:, np.lexsort(compiled)],
                                reference[:, np.lexsort(reference)], atol=1e-6)
+
+
+def _random_planes_and_labels(seed: int, count: int):
+    rng = np.random.default_rng(seed)
+    planes = (rng.normal(size=(3, 60, 80)) * 0.05 + np.array([0.3, -0.2, 0.8])[:, None, None])
+    labels = rng.integers(0, count + 1, size=(60, 80)).astype(np.int32)
+    labels[labels == count] = 0  # the last label has no pixel
+    return planes.astype(np.float32), labels
+
+
+def test_label_planes_kernel_equals_numpy():
+    planes, labels = _random_planes_and_labels(9, 12)
+    compiled = regions._label_planes(planes, labels, 12)
+    reference = regions.label_planes_numpy(planes, labels, 12)
+    np.testing.assert_array_equal(compiled[0], reference[0])
+    for a, b in zip(compiled[1:], reference[1:]):
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e-12)
+
+
+def test_plane_fits_kernel_equals_numpy():
+    planes, labels = _random_planes_and_labels(10, 9)
+    labels[:2] = 0  # the first owned point is not the first pixel
+    x, y, z = (planes[i].ravel().astype(np.float64) for i in range(3))
+    owner = labels.ravel().astype(np.int64)
+    owner[owner == 3] = np.where(np.arange(np.sum(owner == 3)) < 2, 3, 0)  # a 2-point owner
+    reference = obstacles.plane_fits_numpy(owner, x, y, z, 9)
+    np.testing.assert_allclose(obstacles._plane_fits(owner, x, y, z, 9), reference,
+                               rtol=0, atol=1e-12)
+    # float32 coordinates (the pipeline's) give the float64 ones' planes
+    x, y, z = (planes[i].ravel() for i in range(3))
+    np.testing.assert_allclose(obstacles._plane_fits(owner, x, y, z, 9), reference,
+                               rtol=0, atol=1e-12)
+    np.testing.assert_allclose(obstacles.plane_fits_numpy(owner, x, y, z, 9), reference,
+                               rtol=0, atol=1e-12)
+
+
+def test_own_levels_kernel_equals_numpy(monkeypatch):
+    rng = np.random.default_rng(11)
+    planes = (rng.random((3, 40, 50)) * np.array([0.5, 0.4, 0.3])[:, None, None]
+              - np.array([0.25, 0.2, 0.0])[:, None, None]).astype(np.float32)
+    mask = rng.random((40, 50)) < 0.7
+    reach = (rng.random((40, 50)) * 0.02 + 0.001).astype(np.float32)
+    extra = (rng.random((3, 60)) * 0.3 - 0.1).astype(np.float32)
+    config = obstacles.ObstacleConfig()
+    arguments = (planes, mask, -0.2, -0.15, 0.01, 35, 30, config)
+    for bridged in (extra, np.zeros((3, 0), np.float32)):
+        compiled = obstacles._own_levels(*arguments, bridged, reach)
+        monkeypatch.setattr(obstacles, '_NUMPY_ONLY', True)
+        reference = obstacles._own_levels(*arguments, bridged, reach)
+        monkeypatch.setattr(obstacles, '_NUMPY_ONLY', False)
+        assert reference[1].any() and not reference[1].all()
+        for a, b in zip(compiled, reference):
+            np.testing.assert_array_equal(a, b)
+
+
+def test_plane_residual_kernels_equal_numpy():
+    planes, labels = _random_planes_and_labels(12, 7)
+    planes[2, 5, 5] = np.nan  # an invalid point outside every region
+    labels[5, 5] = 0
+    x, y, z = (planes[i].ravel() for i in range(3))
+    owner = labels.ravel().astype(np.int64)
+    coefs = obstacles.plane_fits_numpy(owner, x, y, z, 7)
+    for compiled, reference in ((obstacles._plane_heights, obstacles.plane_heights_numpy),
+                                (obstacles._owned_residuals, obstacles.owned_residuals_numpy)):
+        for a, b in zip(compiled(owner, x, y, z, coefs), reference(owner, x, y, z, coefs)):
+            assert a.shape == b.shape
+            np.testing.assert_allclose(a, b, rtol=0, atol=1e-12)
+
+
+def test_sum_by_label_kernel_equals_bincount():
+    planes, labels = _random_planes_and_labels(13, 8)
+    weights = planes[2]
+    np.testing.assert_array_equal(
+        regions._sum_by_label(labels.ravel(), weights, 8),
+        np.bincount(labels.ravel(), weights=weights.ravel().astype(np.float64),
+                    minlength=9)[1:])
+
+
+def test_bending_sums_kernel_equals_numpy():
+    rng = np.random.default_rng(14)
+    sizes = np.array([40, 0, 7, 300])
+    bounds = np.concatenate([[0], np.cumsum(sizes)])
+    coords = rng.normal(size=(3, bounds[-1])) * 0.05 + 0.5
+    mean = np.array([coords[:, a:b].mean(axis=1) if b > a else np.zeros(3)
+                     for a, b in zip(bounds[:-1], bounds[1:])])
+    reference = regions.bending_sums_numpy(coords, mean, bounds, sizes.astype(np.float64))
+    # the numpy sums are pairwise, the kernel's sequential: equal to rounding
+    np.testing.assert_allclose(regions._bending_sums(coords, mean, bounds), reference,
+                               rtol=1e-9, atol=1e-15)
+
+
+def test_drop_small_kernel_equals_numpy():
+    rng = np.random.default_rng(15)
+    labels = rng.integers(0, 30, size=(40, 50)).astype(np.int32)
+    labels[labels > 20] = rng.integers(21, 400, size=int(np.sum(labels > 20)))
+    compiled, reference = labels.copy(), labels.copy()
+    regions._drop_small(compiled, 60)
+    regions.drop_small_numpy(reference, 60)
+    assert 0 < np.count_nonzero(reference) < np.count_nonzero(labels)
+    np.testing.assert_array_equal(compiled, reference)
