@@ -48,7 +48,7 @@ from dataclasses import dataclass
 import numpy as np
 from placing_common.cell import Container
 from placing_perception.jit import kernel
-from placing_perception.regions import _median_by_owner
+from placing_perception.regions import _label_sums, _median_by_owner
 from placing_perception.validation import check_int, check_number, organized_mask, organized_planes
 from scipy.ndimage import maximum_filter, uniform_filter
 
@@ -621,13 +621,15 @@ def _plane_fits(owner: np.ndarray, x, y, z, count: int) -> np.ndarray:
     Return (count + 1, 3) least-squares planes z = c0 + c1 x + c2 y per owner 1..count.
 
     owner: (N,) int (0: none); x, y, z: (N,) float [m]. From the owners' moments, about
-    the first owned point (row 0 stays zero), summed in one compiled pass (plane_fits_numpy's
-    sums in its order).
+    the first owned point (row 0 stays zero), summed in one compiled pass (regions' per-label
+    moments, plane_fits_numpy's sums in its order).
     """
     if _NUMPY_ONLY:
         return plane_fits_numpy(owner, x, y, z, count)
-    sums, origin = _owner_sums(np.ascontiguousarray(owner, np.int64), x, y, z, int(count))
-    n, su, sv, sw, suu, suv, svv, suw, svw = sums.T
+    moments, origin = _label_sums(np.stack([x, y, z]), np.ascontiguousarray(owner, np.int64),
+                                  int(count))
+    sums = np.vstack([np.zeros((1, moments.shape[1])), moments])
+    n, su, sv, sw, suu, suv, suw, svv, svw = sums.T[:9]
     return _solve_planes(n, su, sv, sw, suu, suv, svv, suw, svw, origin)
 
 
@@ -646,38 +648,6 @@ def _solve_planes(n, su, sv, sw, suu, suv, svv, suw, svw, origin) -> np.ndarray:
                       - local[:, 2] * origin[1], local[:, 1], local[:, 2]], axis=1)
     coefs[0] = 0.0
     return coefs
-
-
-@kernel
-def _owner_sums(owner, x, y, z, count):
-    """
-    Return (count + 1, 9) per-owner sums (n, u, v, w, uu, uv, vv, uw, vw) and the origin (3,).
-
-    owner: (N,) int64 (0: none, its row stays zero); x, y, z: (N,) float [m]; u, v, w:
-    the point about the first owned one (origin).
-    """
-    sums = np.zeros((count + 1, 9), np.float64)
-    origin = np.zeros(3, np.float64)
-    first = True
-    for p in range(len(owner)):
-        who = owner[p]
-        if who <= 0:
-            continue
-        if first:
-            origin[0], origin[1], origin[2] = x[p], y[p], z[p]
-            first = False
-        u, v, w = x[p] - origin[0], y[p] - origin[1], z[p] - origin[2]
-        row = sums[who]
-        row[0] += 1.0
-        row[1] += u
-        row[2] += v
-        row[3] += w
-        row[4] += u * u
-        row[5] += u * v
-        row[6] += v * v
-        row[7] += u * w
-        row[8] += v * w
-    return sums, origin
 
 
 def plane_fits_numpy(owner: np.ndarray, x, y, z, count: int) -> np.ndarray:
