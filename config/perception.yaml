@@ -9,7 +9,7 @@
     input_reliability: 'reliable'
     # cell description (world frame, container, camera extrinsic); empty: the package config/cell.yaml (read-only)
     cell_file: ''
-    # drop queued frames and process only the newest (true), or every frame in order (false)
+    # process only the newest frame, the others are skipped while a frame is processed (true), or every frame in order (false)
     process_latest_only: true
     # frames kept waiting when processing every frame (1 .. 1000)
     queue_depth: 10
@@ -19,8 +19,10 @@
     max_points: 4000000
     # drop clouds whose stamp is older than this against the node clock; 0 disables (recorded bags carry old stamps) [s] (0.0 .. 3600.0)
     max_age: 0.0
-    # publish ~/markers for RViz
+    # publish ~/markers for RViz (built only while something subscribes to them)
     publish_markers: true
+    # shortest time between two ~/markers arrays; 0: one per scene [s] (0.0 .. 3600.0)
+    marker_period: 0.5
     # shortest time between two reports of the same kind of bad input (the others are counted) [s] (0.0 .. 3600.0)
     error_log_period: 2.0
     decimation:

@@ -5,9 +5,11 @@ Serialized (CDR) messages read and restamped without deserializing their big arr
 
 A message whose first field is a std_msgs/Header starts, after the 4-byte CDR encapsulation
 header, with its stamp: int32 sec, uint32 nanosec. A bag player can so restamp a 30 MB cloud
-without deserializing it. pointcloud2_from_cdr reads a PointCloud2's small fields and returns
-its data as a view of the bytes: rclpy's own deserialization of a 1280 x 720 cloud converts the
-whole data array (about 190 ms for 18 MB here), rosbags' copies it (about 10 ms).
+without deserializing it, and a live stand-in can keep its messages serialized and patch the 8
+stamp bytes in place (set_header_stamp). pointcloud2_from_cdr reads a PointCloud2's small
+fields and returns its data as a view of the bytes: rclpy's own deserialization of a 1280 x 720
+cloud converts the whole data array (about 190 ms for 18 MB here), rosbags' copies it (about
+10 ms).
 """
 
 from __future__ import annotations
@@ -19,7 +21,8 @@ from msg_adapters.errors import MessageContentError
 from msg_adapters.factories import ns_to_stamp
 import numpy as np
 
-__all__ = ['header_stamp_ns', 'with_header_stamp', 'pointcloud2_from_cdr', 'CdrPointCloud2']
+__all__ = ['header_stamp_ns', 'with_header_stamp', 'set_header_stamp', 'pointcloud2_from_cdr',
+           'CdrPointCloud2']
 
 _LITTLE, _BIG = b'\x00\x01', b'\x00\x00'
 
@@ -48,6 +51,11 @@ def with_header_stamp(raw, stamp_ns: int) -> bytes:
     out = bytearray(raw)
     struct.pack_into(layout, out, 4, *ns_to_stamp(stamp_ns))
     return bytes(out)
+
+
+def set_header_stamp(buffer: bytearray, stamp_ns: int) -> None:
+    """Set the header stamp of a serialized message held in a bytearray to stamp_ns [ns]."""
+    struct.pack_into(_layout(buffer), buffer, 4, *ns_to_stamp(stamp_ns))
 
 
 @dataclass(frozen=True)

@@ -4,9 +4,12 @@
 perception_node: D435 organized PointCloud2 -> placing_interfaces/Scene + RViz markers.
 
 A thin shell: parameters become a frozen PerceptionConfig, msg_adapters converts, the
-PerceptionPipeline computes, the node publishes. Frames are processed on a worker thread, so a
-slow frame never blocks the subscription; bad frames are logged (rate-limited) and dropped,
-and the last good scene stays latched on ~/scene.
+PerceptionPipeline computes, the node publishes. Each frame is processed in the subscription's
+callback (its own mutually exclusive callback group), taken raw from the DDS reader only when the
+previous frame is done: the reader keeps the newest frame only (process_latest_only) or
+queue_depth frames, so a frame that is skipped is never copied out of DDS, and the one processed
+is the newest there is. Bad frames are logged (rate-limited) and dropped, and the last good scene
+stays latched on ~/scene. Each frame's step times are logged at debug level.
 """
 
 from __future__ import annotations
@@ -15,8 +18,8 @@ import collections
 from dataclasses import dataclass
 import math
 import pathlib
+import statistics
 import sys
-import threading
 import time
 
 from msg_adapters.cdr import pointcloud2_from_cdr
@@ -33,17 +36,31 @@ from placing_perception.errors import PerceptionError
 from placing_perception.parameters import perception_config, SCHEMA
 from placing_perception.pipeline import PerceptionPipeline, PerceptionStatus
 import rclpy
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
+from rclpy.logging import LoggingSeverity
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import PointCloud2
 from visualization_msgs.msg import MarkerArray
 
-__all__ = ['PerceptionNode', 'main']
+__all__ = ['PerceptionNode', 'main', 'STEPS']
+
+# The steps of one frame whose wall times [ms] are logged: 'wait' from the DDS reception to the
+# callback (time in the reader's history and the raw take), 'read' the CDR header and the
+# stride read, 'pipeline' PerceptionPipeline.process, 'scene' building the Scene message,
+# 'publish' publishing it, 'markers' building and publishing ~/markers, 'total' the callback.
+STEPS = ('wait', 'read', 'pipeline', 'scene', 'publish', 'markers', 'total')
 
 
 @dataclass
 class Counters:
-    """What happened to the frames since start."""
+    """
+    What happened to the frames since start.
+
+    received: frames taken from DDS; dropped_queue: frames never taken, counted from the gaps in
+    the publisher's sequence numbers (replaced in the reader's history by a newer frame while one
+    was processed, or lost on the way).
+    """
 
     received: int = 0
     processed: int = 0
@@ -58,30 +75,27 @@ class PerceptionNode(Node):
 
     def __init__(self, **kwargs) -> None:
         super().__init__('perception_node', **kwargs)
+        self._pipeline = None
+        self._subscription = None
         self.values = declare_parameters(self, SCHEMA, self._check_parameters)
         cell_file = self.values['cell_file'] or DEFAULT_CELL_FILE
         self.cell = load_cell(pathlib.Path(cell_file))
         self.counters = Counters()
-        self._lock = threading.Condition()
-        self._queue: collections.deque = collections.deque()
-        self._pipeline = PerceptionPipeline(perception_config(self.values, True), self.cell)
+        self._pipeline = self._build_pipeline(self.values)
         self._last_stamp_ns = -1
         self._last_shape: tuple = ()
-        self._stop = False
+        self._last_sequence = None
+        self._markers_sent = -math.inf
         self._busy = False
         self._log_state: dict = {}
+        self._step_ms = {step: collections.deque(maxlen=300) for step in STEPS}
 
         latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                              durability=DurabilityPolicy.TRANSIENT_LOCAL)
         self.scene_publisher = self.create_publisher(SceneMsg, '~/scene', latched)
         self.marker_publisher = self.create_publisher(MarkerArray, '~/markers', latched)
-        reliability = (ReliabilityPolicy.RELIABLE if self.values['input_reliability']
-                       == 'reliable' else ReliabilityPolicy.BEST_EFFORT)
-        # Raw: the serialized bytes, read by msg_adapters.cdr without converting the data array.
-        self.create_subscription(PointCloud2, self.values['input_topic'], self._on_cloud,
-                                 QoSProfile(depth=10, reliability=reliability), raw=True)
-        self._worker = threading.Thread(target=self._work, name='perception', daemon=True)
-        self._worker.start()
+        self._frames = MutuallyExclusiveCallbackGroup()
+        self._subscribe(self.values)
         self.get_logger().info(
             f'listening on {self.values["input_topic"]}; world frame {self.cell.world_frame}, '
             f'camera frame {self.cell.camera_frame}, decimation '
@@ -93,33 +107,55 @@ class PerceptionNode(Node):
             config = perception_config(values, True)
         except (PerceptionError, ValueError) as err:
             return str(err)
-        if hasattr(self, '_pipeline'):
-            with self._lock:
-                self._pipeline = PerceptionPipeline(config, self.cell)
+        if self._pipeline is not None and (
+                config != self._pipeline.config or _stride(values) != _stride(self.values)):
+            self._pipeline = self._build_pipeline(values, config)
+        if self._subscription is not None and _history_depth(values) != _history_depth(
+                self.values):
+            self._subscribe(values)
         return None
 
+    def _build_pipeline(self, values: dict, config=None) -> PerceptionPipeline:
+        return PerceptionPipeline(config or perception_config(values, True), self.cell)
+
+    def _subscribe(self, values: dict) -> None:
+        """(Re)create the raw subscription; its DDS history is the only frame queue."""
+        if self._subscription is not None:
+            self.destroy_subscription(self._subscription)
+        reliability = (ReliabilityPolicy.RELIABLE if values['input_reliability'] == 'reliable'
+                       else ReliabilityPolicy.BEST_EFFORT)
+        qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=_history_depth(values),
+                         reliability=reliability)
+        # Raw: the serialized bytes, read by msg_adapters.cdr without converting the data array.
+        self._subscription = self.create_subscription(
+            PointCloud2, values['input_topic'], self._on_cloud, qos, raw=True,
+            callback_group=self._frames)
+        self._last_sequence = None
+
     # Input -----------------------------------------------------------------------------------
-    def _on_cloud(self, raw: bytes) -> None:
-        self.counters.received += 1
+    def _on_cloud(self, raw: bytes, info: dict) -> None:
+        start_ns = time.perf_counter_ns()
+        received_ns = info.get('received_timestamp') or time.time_ns()
+        steps = {'wait': max(0.0, (time.time_ns() - received_ns) / 1e6)}
+        self._busy = True
         try:
-            msg = pointcloud2_from_cdr(raw)
-        except AdapterError as err:
-            self._reject(type(err).__name__, f'not a readable PointCloud2: {err}')
+            self.counters.received += 1
+            self._count_skipped(info.get('publication_sequence_number'))
+            self._process(raw, self._pipeline, steps)
+        except Exception as err:  # noqa: B902 - a frame must never stop the node
+            self._reject('internal', f'unexpected {type(err).__name__}: {err}')
+        finally:
+            steps['total'] = (time.perf_counter_ns() - start_ns) / 1e6
+            self._record(steps)
+            self._busy = False
+
+    def _count_skipped(self, sequence) -> None:
+        """Count the frames the reader's history replaced before they were taken."""
+        if sequence is None:
             return
-        points = int(msg.height) * int(msg.width)
-        if points > self.values['max_points']:
-            self._reject('size', f'cloud of {msg.width} x {msg.height} = {points} points '
-                         f'exceeds max_points {self.values["max_points"]}')
-            return
-        with self._lock:
-            if self.values['process_latest_only']:
-                self.counters.dropped_queue += len(self._queue)
-                self._queue.clear()
-            elif len(self._queue) >= self.values['queue_depth']:
-                self._queue.popleft()
-                self.counters.dropped_queue += 1
-            self._queue.append(msg)
-            self._lock.notify()
+        if self._last_sequence is not None and sequence > self._last_sequence:
+            self.counters.dropped_queue += sequence - self._last_sequence - 1
+        self._last_sequence = sequence
 
     def _reject(self, kind: str, reason: str) -> None:
         """Count a dropped cloud; report each kind of problem at most every error_log_period."""
@@ -135,52 +171,56 @@ class PerceptionNode(Node):
                                 f'scene{more}')
 
     # Processing ------------------------------------------------------------------------------
-    def _work(self) -> None:
-        while True:
-            with self._lock:
-                while not self._queue and not self._stop:
-                    self._lock.wait(timeout=0.5)
-                if self._stop:
-                    return
-                msg = self._queue.popleft()
-                pipeline = self._pipeline
-                self._busy = True
-            try:
-                self._process(msg, pipeline)
-            except Exception as err:  # noqa: B902 - a frame must never stop the node
-                self._reject('internal', f'unexpected {type(err).__name__}: {err}')
-            finally:
-                with self._lock:
-                    self._busy = False
-        self._log_state: dict = {}
-
-    def _stride(self) -> int:
-        return (self.values['decimation.factor']
-                if self.values['decimation.method'] == 'subsample' else 1)
-
-    def _process(self, msg, pipeline: PerceptionPipeline) -> None:
+    def _process(self, raw: bytes, pipeline: PerceptionPipeline, steps: dict) -> None:
+        tick = time.perf_counter_ns()
         try:
-            cloud = pointcloud2_to_organized(msg, with_rgb=False, stride=self._stride())
+            msg = pointcloud2_from_cdr(raw)
+        except AdapterError as err:
+            self._reject(type(err).__name__, f'not a readable PointCloud2: {err}')
+            return
+        points = int(msg.height) * int(msg.width)
+        if points > self.values['max_points']:
+            self._reject('size', f'cloud of {msg.width} x {msg.height} = {points} points '
+                         f'exceeds max_points {self.values["max_points"]}')
+            return
+        try:
+            cloud = pointcloud2_to_organized(msg, with_rgb=False, stride=_stride(self.values))
         except AdapterError as err:
             self._reject(type(err).__name__, str(err))
             return
+        tick = _lap(steps, 'read', tick)
+        if not self._acceptable(cloud, msg, pipeline):
+            return
+        result = pipeline.process(np.asarray(cloud.xyz), cloud.valid, cloud.stamp_ns,
+                                  cloud.frame_id)
+        tick = _lap(steps, 'pipeline', tick)
+        self.counters.processed += 1
+        if result.status is not PerceptionStatus.OK:
+            self.counters.empty += 1
+            self.get_logger().warn(f'frame gave no scene: {result.reason}',
+                                   throttle_duration_sec=2.0)
+            return
+        self._publish(result, steps, tick)
+
+    def _acceptable(self, cloud, msg, pipeline: PerceptionPipeline) -> bool:
+        """Check frame, stamp order, age, resolution and content; reject (False) or go on."""
         expected = self.values['expected_frame_id'] or self.cell.camera_frame
         if cloud.frame_id != expected:
             self._reject('frame', f'frame_id {cloud.frame_id!r}, expected {expected!r}')
-            return
+            return False
         if cloud.stamp_ns < self._last_stamp_ns:
             self._reject('stamp', f'stamp went backwards by '
                          f'{(self._last_stamp_ns - cloud.stamp_ns) / 1e9:.3f} s; the temporal '
                          'filter starts again from the next frame')
             pipeline.reset()
             self._last_stamp_ns = cloud.stamp_ns
-            return
+            return False
         max_age = self.values['max_age']
         if max_age > 0:
             age = (self.get_clock().now().nanoseconds - cloud.stamp_ns) / 1e9
             if age > max_age:
                 self._reject('stale', f'stale cloud: {age:.2f} s old, max_age {max_age:.2f} s')
-                return
+                return False
         self._last_stamp_ns = cloud.stamp_ns
         shape = (int(msg.height), int(msg.width))
         if self._last_shape and shape != self._last_shape:
@@ -191,43 +231,72 @@ class PerceptionNode(Node):
         self._last_shape = shape
         if not cloud.valid.any():
             self._reject('invalid', 'every point of the cloud is invalid (no depth)')
-            return
-        result = pipeline.process(np.asarray(cloud.xyz), cloud.valid, cloud.stamp_ns,
-                                  cloud.frame_id)
-        self.counters.processed += 1
-        if result.status is not PerceptionStatus.OK:
-            self.counters.empty += 1
-            self.get_logger().warn(f'frame gave no scene: {result.reason}',
-                                   throttle_duration_sec=2.0)
-            return
-        self.scene_publisher.publish(scene_to_msg(result.scene))
-        if self.values['publish_markers']:
-            self.marker_publisher.publish(scene_markers(result.scene))
-        self.counters.published += 1
+            return False
+        return True
+
+    def _publish(self, result, steps: dict, tick: int) -> None:
         scene = result.scene
+        msg = scene_to_msg(scene)
+        tick = _lap(steps, 'scene', tick)
+        self.scene_publisher.publish(msg)
+        tick = _lap(steps, 'publish', tick)
+        self._publish_markers(scene)
+        _lap(steps, 'markers', tick)
+        self.counters.published += 1
         self.get_logger().info(
             f'scene {self.counters.published}: {len(scene.regions)} regions, '
             f'{len(scene.obstacle_centers)} boxes, {result.timings_ms["total"]:.1f} ms '
             f'(received {self.counters.received}, dropped {self.counters.dropped_queue}, '
-            f'rejected {self.counters.rejected})', throttle_duration_sec=5.0)
+            f'rejected {self.counters.rejected}); median ms per frame: {self._medians()}',
+            throttle_duration_sec=5.0)
+
+    def _publish_markers(self, scene) -> None:
+        """Build ~/markers only while subscribed, at most once per marker_period."""
+        if (not self.values['publish_markers']
+                or self.marker_publisher.get_subscription_count() == 0):
+            return
+        now = time.monotonic()
+        if now - self._markers_sent < self.values['marker_period']:
+            return
+        self._markers_sent = now
+        self.marker_publisher.publish(scene_markers(scene))
+
+    def _record(self, steps: dict) -> None:
+        for step, value in steps.items():
+            self._step_ms[step].append(value)
+        logger = self.get_logger()
+        if logger.get_effective_level() <= LoggingSeverity.DEBUG:
+            logger.debug('frame steps [ms]: ' + ' '.join(
+                f'{step}={steps[step]:.2f}' for step in STEPS if step in steps))
+
+    def _medians(self) -> str:
+        return ', '.join(f'{step} {statistics.median(values):.1f}'
+                         for step, values in self._step_ms.items() if values)
 
     def wait_idle(self, timeout: float = 10.0) -> bool:
-        """Wait until every queued frame is processed (for tests and tools)."""
+        """Wait until the frame being processed is done (for tests and tools)."""
         deadline = time.monotonic() + timeout
         while time.monotonic() < deadline:
-            with self._lock:
-                if not self._queue and not self._busy:
-                    return True
+            if not self._busy:
+                return True
             time.sleep(0.01)
         return False
 
-    def destroy_node(self) -> None:
-        """Stop the worker thread, then the node."""
-        with self._lock:
-            self._stop = True
-            self._lock.notify()
-        self._worker.join(timeout=5.0)
-        super().destroy_node()
+
+def _stride(values: dict) -> int:
+    """Return the read stride: the decimation factor for plain subsampling, else 1."""
+    return values['decimation.factor'] if values['decimation.method'] == 'subsample' else 1
+
+
+def _history_depth(values: dict) -> int:
+    """Return the frames the DDS reader keeps untaken: 1 (the newest) or queue_depth."""
+    return 1 if values['process_latest_only'] else values['queue_depth']
+
+
+def _lap(steps: dict, step: str, tick: int) -> int:
+    now = time.perf_counter_ns()
+    steps[step] = (now - tick) / 1e6
+    return now
 
 
 def main(args=None) -> int:

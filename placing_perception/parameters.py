@@ -34,8 +34,8 @@ SCHEMA = ParameterSchema('perception_node', [
                   choices=('reliable', 'best_effort'), read_only=True),
     ParameterSpec('cell_file', '', 'cell description (world frame, container, camera '
                   'extrinsic); empty: the package config/cell.yaml', read_only=True),
-    ParameterSpec('process_latest_only', True, 'drop queued frames and process only the '
-                  'newest (true), or every frame in order (false)'),
+    ParameterSpec('process_latest_only', True, 'process only the newest frame, the others are '
+                  'skipped while a frame is processed (true), or every frame in order (false)'),
     ParameterSpec('queue_depth', 10, 'frames kept waiting when processing every frame', '',
                   1, 1000),
     ParameterSpec('expected_frame_id', '', 'frame the clouds must be in; empty: the cell '
@@ -44,7 +44,10 @@ SCHEMA = ParameterSchema('perception_node', [
                   'points', 1, 100_000_000),
     ParameterSpec('max_age', 0.0, 'drop clouds whose stamp is older than this against the '
                   'node clock; 0 disables (recorded bags carry old stamps)', 's', 0.0, 3600.0),
-    ParameterSpec('publish_markers', True, 'publish ~/markers for RViz'),
+    ParameterSpec('publish_markers', True, 'publish ~/markers for RViz (built only while '
+                  'something subscribes to them)'),
+    ParameterSpec('marker_period', 0.5, 'shortest time between two ~/markers arrays; 0: one '
+                  'per scene', 's', 0.0, 3600.0),
     ParameterSpec('error_log_period', 2.0, 'shortest time between two reports of the same '
                   'kind of bad input (the others are counted)', 's', 0.0, 3600.0),
     ParameterSpec('decimation.factor', 4, 'keep one pixel in factor x factor (thesis: 4)', '',

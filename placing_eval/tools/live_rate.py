@@ -4,13 +4,22 @@
 Live rate check: a recording streamed into perception_node like a live D435, for a minute.
 
     python -m placing_eval.tools.live_rate [--seconds 60] [--resolution 1280x720] [--rate 30]
+        [--steps] [--rviz]
 
 Streams the frames of a recording (bags/generated/<scene> at the resolution, made on the fly
 when missing) at the rate in a loop, each restamped with the current time as a live camera
 would, into perception_node started as a process with its defaults (the newest frame only);
-the planner is not running. Prints, last, one JSON line: rate_hz (scenes per second),
-drop_rate (share of the frames sent that gave no scene), latency_ms_median (cloud stamp to
-scene received), cpu_share (the node's CPU time over the wall time, 1.0 = one core).
+the planner is not running. The stand-in camera is kept light: its frames stay serialized in
+bytearrays whose 8 stamp bytes are patched before each send (msg_adapters.cdr.set_header_stamp)
+and the scenes are taken raw, only their stamps read; a frame that is late is sent at once and
+the next one a period after it (no bursts). Prints, last, one JSON line: rate_hz (scenes per
+second), drop_rate (share of the frames sent that gave no scene), latency_ms_median (cloud
+stamp to scene received), cpu_share (the node's CPU time over the wall time, 1.0 = one core),
+and beside them send_rate_hz, publisher_cpu_share (this process: the stand-in camera and the
+scene listener), publish_ms_median (one send of a frame), node_cpu_ms_per_scene and the load.
+--steps runs the node at debug log level and adds steps_ms_median: the node's median wall time
+per step of a frame (placing_perception.node.STEPS); --rviz subscribes to ~/markers as RViz
+would.
 """
 
 from __future__ import annotations
@@ -20,6 +29,7 @@ import json
 import os
 import pathlib
 import random
+import re
 import signal
 import statistics
 import subprocess
@@ -27,18 +37,21 @@ import sys
 import time
 
 from msg_adapters.bags import raw_clouds
-from msg_adapters.cdr import with_header_stamp
-from msg_adapters.factories import stamp_to_ns
+from msg_adapters.cdr import header_stamp_ns, set_header_stamp
+from msg_adapters.serialized import publish_serialized
 from placing_common.resources import bags_dir
 from placing_eval.perception.bench import ensure_bags
 from placing_interfaces.msg import Scene
+from placing_perception.node import STEPS
 import rclpy
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import PointCloud2
+from visualization_msgs.msg import MarkerArray
 
-__all__ = ['run_live', 'cpu_seconds', 'main']
+__all__ = ['run_live', 'cpu_seconds', 'step_medians', 'main']
 
 TOPIC = '/camera/camera/depth/color/points'
+_STEP_LINE = re.compile(r'frame steps \[ms\]: (.*)$')
 
 
 def cpu_seconds(pid: int) -> float:
@@ -48,55 +61,100 @@ def cpu_seconds(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
 
 
-def run_live(bag: pathlib.Path, seconds: float, rate: float, log: pathlib.Path) -> dict:
+def step_medians(log_text: str, skip: int = 0) -> dict:
+    """Return {step: median wall time [ms]} over the node's debug 'frame steps' lines."""
+    samples: dict = {}
+    for line in log_text.splitlines()[skip:]:
+        found = _STEP_LINE.search(line)
+        if not found:
+            continue
+        for pair in found.group(1).split():
+            step, _, value = pair.partition('=')
+            samples.setdefault(step, []).append(float(value))
+    return {step: round(statistics.median(samples[step]), 2) for step in STEPS
+            if step in samples}
+
+
+class _Listener:
+    """The scenes' arrival times and stamp-to-arrival latencies, read from their raw bytes."""
+
+    def __init__(self) -> None:
+        self.latencies: list = []
+        self.arrivals: list = []
+
+    def __call__(self, raw: bytes) -> None:
+        now = time.time_ns()
+        self.arrivals.append(now)
+        self.latencies.append((now - header_stamp_ns(raw)) / 1e6)
+
+    def clear(self) -> None:
+        self.latencies.clear()
+        self.arrivals.clear()
+
+
+def _start_node(env: dict, log: pathlib.Path, steps: bool) -> subprocess.Popen:
+    command = [sys.executable, '-m', 'placing_perception.node', '--ros-args']
+    if steps:
+        command += ['--log-level', 'perception_node:=debug']
+    with open(log, 'w', encoding='utf-8') as stream:
+        return subprocess.Popen(command, stdout=stream, stderr=subprocess.STDOUT, env=env)
+
+
+def run_live(bag: pathlib.Path, seconds: float, rate: float, log: pathlib.Path,
+             steps: bool = False, rviz: bool = False) -> dict:
     """Stream bag's frames at rate [Hz] for seconds into perception_node; return the figures."""
-    frames = [raw for raw, _ in raw_clouds(bag, topic=TOPIC)]
+    frames = [bytearray(raw) for raw, _ in raw_clouds(bag, topic=TOPIC)]
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
     env.setdefault('ROS_DOMAIN_ID', str(random.randint(1, 101)))
     log.parent.mkdir(parents=True, exist_ok=True)
     context = rclpy.Context()
     rclpy.init(context=context, domain_id=int(env['ROS_DOMAIN_ID']))
     node = rclpy.create_node('live_camera', context=context)
-    latencies, arrivals = [], []
-
-    def on_scene(msg) -> None:
-        now = time.time_ns()
-        arrivals.append(now)
-        latencies.append((now - stamp_to_ns(msg.header.stamp)) / 1e6)
-
-    node.create_subscription(Scene, '/perception_node/scene', on_scene, QoSProfile(
-        depth=10, reliability=ReliabilityPolicy.RELIABLE,
-        durability=DurabilityPolicy.TRANSIENT_LOCAL))
+    listener = _Listener()
+    latched = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    node.create_subscription(Scene, '/perception_node/scene', listener, latched, raw=True)
+    if rviz:
+        node.create_subscription(MarkerArray, '/perception_node/markers', lambda raw: None,
+                                 latched, raw=True)
     camera = node.create_publisher(PointCloud2, TOPIC,
                                    QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
     executor = rclpy.executors.SingleThreadedExecutor(context=context)
     executor.add_node(node)
-    with open(log, 'w', encoding='utf-8') as stream:
-        process = subprocess.Popen([sys.executable, '-m', 'placing_perception.node',
-                                    '--ros-args', '-p', 'publish_markers:=false'],
-                                   stdout=stream, stderr=subprocess.STDOUT, env=env)
-    sent = 0
+    process = _start_node(env, log, steps)
+    period, sent, publish_ms = 1.0 / rate, 0, []
+
+    def send(frame: bytearray) -> None:
+        begin = time.perf_counter_ns()
+        set_header_stamp(frame, time.time_ns())
+        publish_serialized(camera, frame)
+        publish_ms.append((time.perf_counter_ns() - begin) / 1e6)
+
     try:
         deadline = time.monotonic() + 60.0
-        while camera.get_subscription_count() == 0 or not arrivals:
+        while camera.get_subscription_count() == 0 or not listener.arrivals:
             if time.monotonic() > deadline or process.poll() is not None:
                 raise RuntimeError(f'perception_node did not come up; see {log}')
             if camera.get_subscription_count():
-                camera.publish(with_header_stamp(frames[0], time.time_ns()))
+                send(frames[0])
             executor.spin_once(timeout_sec=0.2)
-        latencies.clear()
-        arrivals.clear()
+        executor.spin_once(timeout_sec=0.5)
+        listener.clear()
+        publish_ms.clear()
+        log_lines = len(log.read_text(encoding='utf-8').splitlines())
         start = time.monotonic()
-        cpu_start = cpu_seconds(process.pid)
+        cpu_start, own_start = cpu_seconds(process.pid), time.process_time()
         next_frame = start
         while time.monotonic() - start < seconds:
-            if time.monotonic() >= next_frame:
-                camera.publish(with_header_stamp(frames[sent % len(frames)], time.time_ns()))
+            now = time.monotonic()
+            if now >= next_frame:
+                send(frames[sent % len(frames)])
                 sent += 1
-                next_frame += 1.0 / rate
+                next_frame = max(next_frame + period, now)
             executor.spin_once(timeout_sec=max(0.0, next_frame - time.monotonic()))
         elapsed = time.monotonic() - start
         cpu = cpu_seconds(process.pid) - cpu_start
+        own = time.process_time() - own_start
         end = time.monotonic() + 0.5
         while time.monotonic() < end:  # the frames still in flight
             executor.spin_once(timeout_sec=0.05)
@@ -106,10 +164,18 @@ def run_live(bag: pathlib.Path, seconds: float, rate: float, log: pathlib.Path) 
         executor.shutdown()
         node.destroy_node()
         context.try_shutdown()
-    return {'seconds': round(elapsed, 2), 'frames_sent': sent, 'scenes': len(arrivals),
-            'rate_hz': len(arrivals) / elapsed, 'drop_rate': max(0.0, 1 - len(arrivals) / sent),
-            'latency_ms_median': statistics.median(latencies) if latencies else None,
-            'cpu_share': cpu / elapsed, 'exit_code': process.returncode}
+    scenes, latencies = len(listener.arrivals), listener.latencies
+    figures = {
+        'seconds': round(elapsed, 2), 'frames_sent': sent, 'scenes': scenes,
+        'rate_hz': scenes / elapsed, 'drop_rate': max(0.0, 1 - scenes / sent),
+        'latency_ms_median': statistics.median(latencies) if latencies else None,
+        'cpu_share': cpu / elapsed, 'exit_code': process.returncode,
+        'send_rate_hz': sent / elapsed, 'publisher_cpu_share': own / elapsed,
+        'publish_ms_median': statistics.median(publish_ms) if publish_ms else None,
+        'node_cpu_ms_per_scene': 1e3 * cpu / scenes if scenes else None}
+    if steps:
+        figures['steps_ms_median'] = step_medians(log.read_text(encoding='utf-8'), log_lines)
+    return figures
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -124,15 +190,21 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--dds-profile', type=pathlib.Path, default=None,
                         help='a Fast DDS profile for both sides, e.g. '
                         'config/fastdds_large_clouds.xml')
+    parser.add_argument('--steps', action='store_true',
+                        help="log the node's step times (debug level) and report their medians")
+    parser.add_argument('--rviz', action='store_true',
+                        help='subscribe to ~/markers as RViz would')
     args = parser.parse_args(argv)
     if args.dds_profile is not None:  # before rclpy starts its participant
         os.environ['FASTRTPS_DEFAULT_PROFILES_FILE'] = str(args.dds_profile.resolve())
     ensure_bags(args.generated, [args.scene], args.resolution, 10)
+    load_start = os.getloadavg()
     figures = run_live(args.generated / args.scene, args.seconds, args.rate,
-                       args.out / 'perception_node.log')
+                       args.out / 'perception_node.log', args.steps, args.rviz)
     figures['resolution'] = args.resolution
     load = os.getloadavg()
     figures['load_average'] = [round(v, 2) for v in load]
+    figures['load_average_start'] = [round(v, 2) for v in load_start]
     print(json.dumps(figures))
     return 0
 

@@ -2,7 +2,8 @@
 # Licensed under the Apache License, Version 2.0.
 """Serialized messages: header stamps rewritten in place, PointCloud2 read without a copy."""
 
-from msg_adapters.cdr import header_stamp_ns, pointcloud2_from_cdr, with_header_stamp
+from msg_adapters.cdr import (header_stamp_ns, pointcloud2_from_cdr, set_header_stamp,
+                              with_header_stamp)
 from msg_adapters.errors import MessageContentError
 from msg_adapters.factories import RosbagsFactory
 from msg_adapters.pointcloud import organized_to_pointcloud2, pointcloud2_to_organized
@@ -60,3 +61,14 @@ def test_header_stamp_is_rewritten_in_place():
     big, _, _ = serialized(little=False, stamp=9)
     assert header_stamp_ns(with_header_stamp(big, 10)) == 10
     assert STORE.deserialize_cdr(with_header_stamp(big, 10), CLOUD).header.stamp.nanosec == 10
+
+
+def test_header_stamp_is_patched_in_a_bytearray():
+    for little in (True, False):
+        raw, _, _ = serialized(little=little, stamp=5)
+        buffer = bytearray(raw)
+        set_header_stamp(buffer, 4_000_000_003)
+        assert header_stamp_ns(buffer) == 4_000_000_003 and buffer[12:] == raw[12:]
+        assert STORE.deserialize_cdr(bytes(buffer), CLOUD).header.stamp.sec == 4
+    with pytest.raises(MessageContentError):
+        set_header_stamp(bytearray(raw), -1)

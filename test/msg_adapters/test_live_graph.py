@@ -4,9 +4,11 @@
 
 import time
 
+from msg_adapters.cdr import header_stamp_ns, set_header_stamp
 from msg_adapters.place import msg_to_request, msg_to_result, request_to_msg, result_to_msg
 from msg_adapters.pointcloud import organized_to_pointcloud2, pointcloud2_to_organized
 from msg_adapters.scene import msg_to_scene, scene_to_msg
+from msg_adapters.serialized import publish_serialized
 import numpy as np
 from placing_common.geometry import Pose
 from placing_common.place import PlacementCandidate, PlaceRequest, PlaceResult, PlaceStatus
@@ -59,6 +61,44 @@ def test_organized_cloud_through_the_graph(ros_context):
         executor.shutdown()
         sender.destroy_node()
         receiver.destroy_node()
+
+
+def test_a_serialized_cloud_restamped_in_place_is_published_as_it_is(ros_context):
+    from rclpy.serialization import serialize_message
+    from sensor_msgs.msg import PointCloud2
+    rng = np.random.default_rng(12)
+    xyz = rng.uniform(0.3, 1.5, size=(48, 64, 3)).astype(np.float32)
+    buffer = bytearray(serialize_message(organized_to_pointcloud2(
+        xyz, frame_id='camera_depth_optical_frame', stamp_ns=5)))
+    sender = rclpy.create_node('raw_sender', context=ros_context)
+    receiver = rclpy.create_node('raw_receiver', context=ros_context)
+    executor = SingleThreadedExecutor(context=ros_context)
+    executor.add_node(sender)
+    executor.add_node(receiver)
+    received = []
+    qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+    receiver.create_subscription(PointCloud2, 'raw_points', received.append, qos, raw=True)
+    publisher = sender.create_publisher(PointCloud2, 'raw_points', qos)
+    try:
+        assert spin_until(executor, lambda: publisher.get_subscription_count() > 0)
+        for stamp_ns in (7_000_000_001, 8_000_000_002):
+            set_header_stamp(buffer, stamp_ns)
+            publish_serialized(publisher, buffer)
+        assert spin_until(executor, lambda: len(received) == 2)
+        assert [header_stamp_ns(raw) for raw in received] == [7_000_000_001, 8_000_000_002]
+        assert received[-1] == bytes(buffer)
+        cloud = pointcloud2_to_organized(deserialize_cloud(received[0]))
+        np.testing.assert_array_equal(cloud.xyz, xyz)
+    finally:
+        executor.shutdown()
+        sender.destroy_node()
+        receiver.destroy_node()
+
+
+def deserialize_cloud(raw):
+    from rclpy.serialization import deserialize_message
+    from sensor_msgs.msg import PointCloud2
+    return deserialize_message(raw, PointCloud2)
 
 
 def test_latched_scene_reaches_a_late_subscriber(ros_context):

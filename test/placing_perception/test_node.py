@@ -133,3 +133,75 @@ def test_parameter_file_holds_the_declared_defaults():
                 yield name, value
 
     assert dict(flatten('', tree)) == SCHEMA.defaults()
+
+
+def restamped(raw: bytes, stamp_ns: int) -> bytes:
+    from msg_adapters.cdr import with_header_stamp
+    return with_header_stamp(raw, stamp_ns)
+
+
+def test_only_the_newest_waiting_frame_is_taken_and_the_others_are_counted(ros_context):
+    from msg_adapters.cdr import header_stamp_ns
+    frames = raw_frames('toolbox')
+    graph = Graph(ros_context)
+    try:
+        graph.publish(frames[0])
+        first = header_stamp_ns(frames[0])
+        burst = [restamped(frames[1 + i % (len(frames) - 1)], first + (i + 1) * 10**8)
+                 for i in range(5)]
+        for raw in burst:  # sent while the node does not spin: they wait in its DDS reader
+            graph.camera.publish(raw)
+        time.sleep(1.0)
+        assert graph.spin_until(lambda: graph.node.counters.received == 2)
+        assert graph.node.wait_idle()
+        graph.spin_until(lambda: False, timeout=0.5)
+        counters = graph.node.counters
+        assert counters.received == 2 and counters.published == 2
+        assert counters.dropped_queue == 4
+        assert msg_to_scene(graph.scenes[-1]).stamp_ns == header_stamp_ns(burst[-1])
+    finally:
+        graph.close()
+
+
+def test_switching_to_every_frame_keeps_each_waiting_frame(ros_context):
+    from msg_adapters.cdr import header_stamp_ns
+    frames = raw_frames('toolbox')
+    graph = Graph(ros_context)
+    try:
+        result = graph.node.set_parameters([Parameter('process_latest_only', value=False)])
+        assert result[0].successful
+        assert graph.spin_until(lambda: graph.camera.get_subscription_count() == 1)
+        first = header_stamp_ns(frames[0])
+        burst = [restamped(raw, first + i * 10**8) for i, raw in enumerate(frames[:3])]
+        graph.spin_until(lambda: False, timeout=0.5)
+        for raw in burst:
+            graph.camera.publish(raw)
+        time.sleep(1.0)
+        assert graph.spin_until(lambda: graph.node.counters.published == 3)
+        assert graph.node.counters.dropped_queue == 0
+    finally:
+        graph.close()
+
+
+def test_markers_are_built_only_for_a_subscriber_and_at_most_once_a_period(ros_context):
+    from visualization_msgs.msg import MarkerArray
+    frames = raw_frames('toolbox')
+    graph = Graph(ros_context, [Parameter('process_latest_only', value=False),
+                                Parameter('marker_period', value=3600.0)])
+    try:
+        graph.publish(frames[0])
+        assert graph.node._markers_sent == -float('inf')  # nobody listens: none built
+        markers = []
+        graph.helper.create_subscription(MarkerArray, '/perception_node/markers',
+                                         markers.append, QoSProfile(
+                                             depth=10, reliability=ReliabilityPolicy.RELIABLE))
+        assert graph.spin_until(lambda: graph.node.marker_publisher.get_subscription_count())
+        for raw in frames[1:3]:
+            graph.publish(raw)
+        assert graph.spin_until(lambda: markers) and len(markers) == 1
+        assert {m.ns for m in markers[0].markers} >= {'obstacles', 'regions'}
+        assert graph.node.set_parameters([Parameter('marker_period', value=0.0)])[0].successful
+        graph.publish(restamped(frames[0], 2 * 10**18))
+        assert graph.spin_until(lambda: len(markers) == 2)
+    finally:
+        graph.close()
