@@ -45,11 +45,13 @@ from visualization_msgs.msg import MarkerArray
 
 __all__ = ['PerceptionNode', 'main', 'STEPS']
 
-# The steps of one frame whose wall times [ms] are logged: 'wait' from the DDS reception to the
-# callback (time in the reader's history and the raw take), 'read' the CDR header and the
-# stride read, 'pipeline' PerceptionPipeline.process, 'scene' building the Scene message,
-# 'publish' publishing it, 'markers' building and publishing ~/markers, 'total' the callback.
+# The steps of one frame whose wall and CPU times [ms] are logged: 'wait' (wall only) from the
+# DDS reception to the callback (time in the reader's history and the raw take), 'read' the CDR
+# header and the stride read, 'pipeline' PerceptionPipeline.process, 'scene' building the Scene
+# message, 'publish' publishing it, 'markers' building and publishing ~/markers, 'total' the
+# callback.
 STEPS = ('wait', 'read', 'pipeline', 'scene', 'publish', 'markers', 'total')
+INFO_PERIOD = 5.0  # s between two info lines about the scenes
 
 
 @dataclass
@@ -86,6 +88,7 @@ class PerceptionNode(Node):
         self._last_shape: tuple = ()
         self._last_sequence = None
         self._markers_sent = -math.inf
+        self._info_sent = -math.inf
         self._busy = False
         self._log_state: dict = {}
         self._step_ms = {step: collections.deque(maxlen=300) for step in STEPS}
@@ -134,9 +137,10 @@ class PerceptionNode(Node):
 
     # Input -----------------------------------------------------------------------------------
     def _on_cloud(self, raw: bytes, info: dict) -> None:
-        start_ns = time.perf_counter_ns()
+        debug = self.get_logger().get_effective_level() <= LoggingSeverity.DEBUG
+        steps = _StepTimer(cpu=debug)
         received_ns = info.get('received_timestamp') or time.time_ns()
-        steps = {'wait': max(0.0, (time.time_ns() - received_ns) / 1e6)}
+        steps.times['wait'] = (max(0.0, (time.time_ns() - received_ns) / 1e6),)
         self._busy = True
         try:
             self.counters.received += 1
@@ -145,8 +149,8 @@ class PerceptionNode(Node):
         except Exception as err:  # noqa: B902 - a frame must never stop the node
             self._reject('internal', f'unexpected {type(err).__name__}: {err}')
         finally:
-            steps['total'] = (time.perf_counter_ns() - start_ns) / 1e6
-            self._record(steps)
+            steps.total()
+            self._record(steps.times, debug)
             self._busy = False
 
     def _count_skipped(self, sequence) -> None:
@@ -171,8 +175,7 @@ class PerceptionNode(Node):
                                 f'scene{more}')
 
     # Processing ------------------------------------------------------------------------------
-    def _process(self, raw: bytes, pipeline: PerceptionPipeline, steps: dict) -> None:
-        tick = time.perf_counter_ns()
+    def _process(self, raw: bytes, pipeline: PerceptionPipeline, steps: _StepTimer) -> None:
         try:
             msg = pointcloud2_from_cdr(raw)
         except AdapterError as err:
@@ -188,19 +191,19 @@ class PerceptionNode(Node):
         except AdapterError as err:
             self._reject(type(err).__name__, str(err))
             return
-        tick = _lap(steps, 'read', tick)
+        steps.lap('read')
         if not self._acceptable(cloud, msg, pipeline):
             return
         result = pipeline.process(np.asarray(cloud.xyz), cloud.valid, cloud.stamp_ns,
                                   cloud.frame_id)
-        tick = _lap(steps, 'pipeline', tick)
+        steps.lap('pipeline')
         self.counters.processed += 1
         if result.status is not PerceptionStatus.OK:
             self.counters.empty += 1
             self.get_logger().warn(f'frame gave no scene: {result.reason}',
                                    throttle_duration_sec=2.0)
             return
-        self._publish(result, steps, tick)
+        self._publish(result, steps)
 
     def _acceptable(self, cloud, msg, pipeline: PerceptionPipeline) -> bool:
         """Check frame, stamp order, age, resolution and content; reject (False) or go on."""
@@ -234,21 +237,24 @@ class PerceptionNode(Node):
             return False
         return True
 
-    def _publish(self, result, steps: dict, tick: int) -> None:
+    def _publish(self, result, steps: _StepTimer) -> None:
         scene = result.scene
         msg = scene_to_msg(scene)
-        tick = _lap(steps, 'scene', tick)
+        steps.lap('scene')
         self.scene_publisher.publish(msg)
-        tick = _lap(steps, 'publish', tick)
+        steps.lap('publish')
         self._publish_markers(scene)
-        _lap(steps, 'markers', tick)
+        steps.lap('markers')
         self.counters.published += 1
+        now = time.monotonic()
+        if now - self._info_sent < INFO_PERIOD:
+            return
+        self._info_sent = now
         self.get_logger().info(
             f'scene {self.counters.published}: {len(scene.regions)} regions, '
             f'{len(scene.obstacle_centers)} boxes, {result.timings_ms["total"]:.1f} ms '
             f'(received {self.counters.received}, dropped {self.counters.dropped_queue}, '
-            f'rejected {self.counters.rejected}); median ms per frame: {self._medians()}',
-            throttle_duration_sec=5.0)
+            f'rejected {self.counters.rejected}); median ms per frame: {self._medians()}')
 
     def _publish_markers(self, scene) -> None:
         """Build ~/markers only while subscribed, at most once per marker_period."""
@@ -261,13 +267,13 @@ class PerceptionNode(Node):
         self._markers_sent = now
         self.marker_publisher.publish(scene_markers(scene))
 
-    def _record(self, steps: dict) -> None:
+    def _record(self, steps: dict, debug: bool) -> None:
         for step, value in steps.items():
-            self._step_ms[step].append(value)
-        logger = self.get_logger()
-        if logger.get_effective_level() <= LoggingSeverity.DEBUG:
-            logger.debug('frame steps [ms]: ' + ' '.join(
-                f'{step}={steps[step]:.2f}' for step in STEPS if step in steps))
+            self._step_ms[step].append(value[0])
+        if debug:
+            self.get_logger().debug('frame steps [ms, wall/cpu]: ' + ' '.join(
+                f'{step}={"/".join(f"{v:.2f}" for v in steps[step])}' for step in STEPS
+                if step in steps))
 
     def _medians(self) -> str:
         return ', '.join(f'{step} {statistics.median(values):.1f}'
@@ -293,10 +299,31 @@ def _history_depth(values: dict) -> int:
     return 1 if values['process_latest_only'] else values['queue_depth']
 
 
-def _lap(steps: dict, step: str, tick: int) -> int:
-    now = time.perf_counter_ns()
-    steps[step] = (now - tick) / 1e6
-    return now
+class _StepTimer:
+    """
+    The steps of one frame: times = {step: (wall [ms],) or (wall, CPU [ms])}.
+
+    The thread's CPU time is read only with cpu (a system call each: at debug level).
+    """
+
+    def __init__(self, cpu: bool) -> None:
+        self.times: dict = {}
+        self._cpu = cpu
+        self._start = self._tick = self._now()
+
+    def _now(self) -> tuple:
+        return ((time.perf_counter_ns(), time.thread_time_ns()) if self._cpu
+                else (time.perf_counter_ns(),))
+
+    def lap(self, step: str) -> None:
+        """Store the time since the last lap as step's."""
+        now = self._now()
+        self.times[step] = tuple((b - a) / 1e6 for a, b in zip(self._tick, now))
+        self._tick = now
+
+    def total(self) -> None:
+        """Store the time since the start as 'total'."""
+        self.times['total'] = tuple((b - a) / 1e6 for a, b in zip(self._start, self._now()))
 
 
 def main(args=None) -> int:

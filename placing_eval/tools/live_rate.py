@@ -4,7 +4,7 @@
 Live rate check: a recording streamed into perception_node like a live D435, for a minute.
 
     python -m placing_eval.tools.live_rate [--seconds 60] [--resolution 1280x720] [--rate 30]
-        [--steps] [--rviz]
+        [--steps] [--rviz] [--node-param NAME:=VALUE] [--node-path OTHER_CHECKOUT]
 
 Streams the frames of a recording (bags/generated/<scene> at the resolution, made on the fly
 when missing) at the rate in a loop, each restamped with the current time as a live camera
@@ -14,12 +14,14 @@ bytearrays whose 8 stamp bytes are patched before each send (msg_adapters.cdr.se
 and the scenes are taken raw, only their stamps read; a frame that is late is sent at once and
 the next one a period after it (no bursts). Prints, last, one JSON line: rate_hz (scenes per
 second), drop_rate (share of the frames sent that gave no scene), latency_ms_median (cloud
-stamp to scene received), cpu_share (the node's CPU time over the wall time, 1.0 = one core),
-and beside them send_rate_hz, publisher_cpu_share (this process: the stand-in camera and the
-scene listener), publish_ms_median (one send of a frame), node_cpu_ms_per_scene and the load.
---steps runs the node at debug log level and adds steps_ms_median: the node's median wall time
-per step of a frame (placing_perception.node.STEPS); --rviz subscribes to ~/markers as RViz
-would.
+stamp to the scene's reception by DDS), cpu_share (the node's CPU time over the wall time,
+1.0 = one core), and beside them send_rate_hz, publisher_cpu_share (this process: the stand-in
+camera and the scene listener), publish_ms_median (one send of a frame), node_cpu_ms_per_scene,
+the load, and stop_signals (SIGINTs the node needed to stop; 3: it was killed).
+--steps runs the node at debug log level and adds steps_ms_median and steps_cpu_ms_median: the
+node's median wall and CPU time per step of a frame (placing_perception.node.STEPS); --rviz
+subscribes to ~/markers as RViz would; --node-path runs another checkout's node on the same
+stand-in (before and after).
 """
 
 from __future__ import annotations
@@ -51,7 +53,7 @@ from visualization_msgs.msg import MarkerArray
 __all__ = ['run_live', 'cpu_seconds', 'step_medians', 'main']
 
 TOPIC = '/camera/camera/depth/color/points'
-_STEP_LINE = re.compile(r'frame steps \[ms\]: (.*)$')
+_STEP_LINE = re.compile(r'frame steps \[ms, wall/cpu\]: (.*)$')
 
 
 def cpu_seconds(pid: int) -> float:
@@ -61,48 +63,87 @@ def cpu_seconds(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
 
 
-def step_medians(log_text: str, skip: int = 0) -> dict:
-    """Return {step: median wall time [ms]} over the node's debug 'frame steps' lines."""
-    samples: dict = {}
+def step_medians(log_text: str, skip: int = 0) -> tuple[dict, dict]:
+    """
+    Return the node's median step times: ({step: wall [ms]}, {step: CPU [ms]}).
+
+    Read from its debug 'frame steps' lines after the first skip lines of log_text.
+    """
+    wall: dict = {}
+    cpu: dict = {}
     for line in log_text.splitlines()[skip:]:
         found = _STEP_LINE.search(line)
         if not found:
             continue
         for pair in found.group(1).split():
-            step, _, value = pair.partition('=')
-            samples.setdefault(step, []).append(float(value))
-    return {step: round(statistics.median(samples[step]), 2) for step in STEPS
-            if step in samples}
+            step, _, values = pair.partition('=')
+            times = [float(value) for value in values.split('/')]
+            wall.setdefault(step, []).append(times[0])
+            if len(times) > 1:
+                cpu.setdefault(step, []).append(times[1])
+    return tuple({step: round(statistics.median(table[step]), 2) for step in STEPS
+                  if step in table} for table in (wall, cpu))
 
 
 class _Listener:
-    """The scenes' arrival times and stamp-to-arrival latencies, read from their raw bytes."""
+    """
+    The scenes' arrival times and stamp-to-arrival latencies, read from their raw bytes.
+
+    A scene arrives when DDS received it (its message info), not when this process's executor,
+    which also sends the frames, gets to its callback.
+    """
 
     def __init__(self) -> None:
         self.latencies: list = []
         self.arrivals: list = []
 
-    def __call__(self, raw: bytes) -> None:
-        now = time.time_ns()
-        self.arrivals.append(now)
-        self.latencies.append((now - header_stamp_ns(raw)) / 1e6)
+    def __call__(self, raw: bytes, info: dict) -> None:
+        arrival = info.get('received_timestamp') or time.time_ns()
+        self.arrivals.append(arrival)
+        self.latencies.append((arrival - header_stamp_ns(raw)) / 1e6)
 
     def clear(self) -> None:
         self.latencies.clear()
         self.arrivals.clear()
 
 
-def _start_node(env: dict, log: pathlib.Path, steps: bool) -> subprocess.Popen:
+def _start_node(env: dict, log: pathlib.Path, steps: bool, params: tuple = (),
+                node_path: pathlib.Path | None = None) -> subprocess.Popen:
     command = [sys.executable, '-m', 'placing_perception.node', '--ros-args']
+    for param in params:
+        command += ['-p', param]
     if steps:
         command += ['--log-level', 'perception_node:=debug']
+    if node_path is not None:  # another checkout's node, for a side-by-side comparison
+        env = dict(env, PYTHONPATH=os.pathsep.join(
+            [str(node_path.resolve())] + [p for p in [env.get('PYTHONPATH')] if p]))
     with open(log, 'w', encoding='utf-8') as stream:
         return subprocess.Popen(command, stdout=stream, stderr=subprocess.STDOUT, env=env)
 
 
+def _stop(process: subprocess.Popen, wait: float = 10.0) -> int:
+    """Stop the node with SIGINT (a second one, then SIGKILL, if it does not stop in wait [s])."""
+    for count in (1, 2):
+        process.send_signal(signal.SIGINT)
+        try:
+            process.wait(timeout=wait)
+            return count
+        except subprocess.TimeoutExpired:
+            continue
+    process.kill()
+    process.wait()
+    return 3
+
+
 def run_live(bag: pathlib.Path, seconds: float, rate: float, log: pathlib.Path,
-             steps: bool = False, rviz: bool = False) -> dict:
-    """Stream bag's frames at rate [Hz] for seconds into perception_node; return the figures."""
+             steps: bool = False, rviz: bool = False, params: tuple = (),
+             node_path: pathlib.Path | None = None) -> dict:
+    """
+    Stream bag's frames at rate [Hz] for seconds into perception_node; return the figures.
+
+    params: 'name:=value' parameters of the node; node_path: a source folder whose
+    placing_perception is run instead of this one's.
+    """
     frames = [bytearray(raw) for raw, _ in raw_clouds(bag, topic=TOPIC)]
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
     env.setdefault('ROS_DOMAIN_ID', str(random.randint(1, 101)))
@@ -121,7 +162,7 @@ def run_live(bag: pathlib.Path, seconds: float, rate: float, log: pathlib.Path,
                                    QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
     executor = rclpy.executors.SingleThreadedExecutor(context=context)
     executor.add_node(node)
-    process = _start_node(env, log, steps)
+    process = _start_node(env, log, steps, params, node_path)
     period, sent, publish_ms = 1.0 / rate, 0, []
 
     def send(frame: bytearray) -> None:
@@ -159,8 +200,7 @@ def run_live(bag: pathlib.Path, seconds: float, rate: float, log: pathlib.Path,
         while time.monotonic() < end:  # the frames still in flight
             executor.spin_once(timeout_sec=0.05)
     finally:
-        process.send_signal(signal.SIGINT)
-        process.wait(timeout=10.0)
+        stop_signals = _stop(process)
         executor.shutdown()
         node.destroy_node()
         context.try_shutdown()
@@ -170,11 +210,13 @@ def run_live(bag: pathlib.Path, seconds: float, rate: float, log: pathlib.Path,
         'rate_hz': scenes / elapsed, 'drop_rate': max(0.0, 1 - scenes / sent),
         'latency_ms_median': statistics.median(latencies) if latencies else None,
         'cpu_share': cpu / elapsed, 'exit_code': process.returncode,
+        'stop_signals': stop_signals,
         'send_rate_hz': sent / elapsed, 'publisher_cpu_share': own / elapsed,
         'publish_ms_median': statistics.median(publish_ms) if publish_ms else None,
         'node_cpu_ms_per_scene': 1e3 * cpu / scenes if scenes else None}
     if steps:
-        figures['steps_ms_median'] = step_medians(log.read_text(encoding='utf-8'), log_lines)
+        figures['steps_ms_median'], figures['steps_cpu_ms_median'] = step_medians(
+            log.read_text(encoding='utf-8'), log_lines)
     return figures
 
 
@@ -194,13 +236,19 @@ def main(argv: list[str] | None = None) -> int:
                         help="log the node's step times (debug level) and report their medians")
     parser.add_argument('--rviz', action='store_true',
                         help='subscribe to ~/markers as RViz would')
+    parser.add_argument('--node-param', action='append', default=[], metavar='NAME:=VALUE',
+                        help='a parameter of perception_node (repeatable)')
+    parser.add_argument('--node-path', type=pathlib.Path, default=None,
+                        help='run the perception_node of this source folder (another '
+                        'checkout, to compare two versions on the same stand-in)')
     args = parser.parse_args(argv)
     if args.dds_profile is not None:  # before rclpy starts its participant
         os.environ['FASTRTPS_DEFAULT_PROFILES_FILE'] = str(args.dds_profile.resolve())
     ensure_bags(args.generated, [args.scene], args.resolution, 10)
     load_start = os.getloadavg()
     figures = run_live(args.generated / args.scene, args.seconds, args.rate,
-                       args.out / 'perception_node.log', args.steps, args.rviz)
+                       args.out / 'perception_node.log', args.steps, args.rviz,
+                       tuple(args.node_param), args.node_path)
     figures['resolution'] = args.resolution
     load = os.getloadavg()
     figures['load_average'] = [round(v, 2) for v in load]

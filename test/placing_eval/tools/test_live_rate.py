@@ -1,0 +1,39 @@
+# Copyright 2026 The placing authors.
+# Licensed under the Apache License, Version 2.0.
+"""The live rate check: a short stream into perception_node, and its step-time summary."""
+
+import pathlib
+
+from placing_eval.tools.live_rate import run_live, step_medians
+import pytest
+
+BAG = pathlib.Path(__file__).resolve().parents[3] / 'bags' / 'toolbox'
+
+
+def test_step_medians_read_the_debug_lines_after_the_skipped_ones():
+    head = '[DEBUG] [1.0] [perception_node]: frame steps [ms, wall/cpu]: '
+    log = '\n'.join([
+        head + 'wait=90.00 read=9.00/8.00 total=99.00/9.00',
+        '[INFO] [2.0] [perception_node]: scene 1: 2 regions',
+        head + 'wait=1.00 read=2.00/1.00 total=3.00/2.00',
+        head + 'wait=3.00 read=4.00/2.00 total=9.00/5.00',
+    ])
+    wall, cpu = step_medians(log, skip=1)
+    assert wall == {'wait': 2.0, 'read': 3.0, 'total': 6.0}
+    assert cpu == {'read': 1.5, 'total': 3.5}
+
+
+@pytest.mark.ros
+def test_a_short_stream_gives_scenes_and_every_figure(tmp_path):
+    if not BAG.is_dir():
+        pytest.skip('bag toolbox not generated')
+    figures = run_live(BAG, 4.0, 10.0, tmp_path / 'perception_node.log', steps=True)
+    assert figures['exit_code'] == 0, figures
+    assert 35 <= figures['frames_sent'] <= 41, figures
+    assert figures['scenes'] >= 10 and 0.0 <= figures['drop_rate'] < 1.0, figures
+    assert 0 < figures['latency_ms_median'] < 2000, figures
+    assert figures['cpu_share'] > 0 and figures['publisher_cpu_share'] > 0, figures
+    steps, cpu = figures['steps_ms_median'], figures['steps_cpu_ms_median']
+    assert set(steps) == {'wait', 'read', 'pipeline', 'scene', 'publish', 'markers', 'total'}
+    assert set(cpu) == set(steps) - {'wait'}
+    assert steps['pipeline'] < steps['total'] and 0 < cpu['pipeline'] < cpu['total'], figures
