@@ -48,7 +48,7 @@ from dataclasses import dataclass
 import numpy as np
 from placing_common.cell import Container
 from placing_perception.jit import kernel
-from placing_perception.regions import _label_sums, _median_by_owner
+from placing_perception.regions import _label_sums, _median_by_owner, group_median_numpy
 from placing_perception.validation import check_int, check_number, organized_mask, organized_planes
 from scipy.ndimage import maximum_filter, uniform_filter
 
@@ -244,7 +244,7 @@ def _run_samples(planes, mask, cell: float, longest: int, min_step: float) -> np
     return samples.astype(np.float32)
 
 
-def _own_levels(planes, mask, origin_x: float, origin_y: float, cell: float, grid_x: int,
+def own_levels_numpy(planes, mask, origin_x: float, origin_y: float, cell: float, grid_x: int,
                 grid_y: int, config, extra=None, reach=None) -> tuple[np.ndarray, np.ndarray]:
     """
     Return the (GX, GY) highest level of the points in each cell and which cells hold one.
@@ -254,9 +254,6 @@ def _own_levels(planes, mask, origin_x: float, origin_y: float, cell: float, gri
     [m] (one grid spacing at its depth: the surface between it and its neighbours), the extra
     points taking the median reach.
     """
-    if reach is not None and not _NUMPY_ONLY:
-        return _own_levels_compiled(planes, mask, origin_x, origin_y, cell, grid_x, grid_y,
-                                    config, extra, reach)
     x, y, z = (planes[i][mask] for i in range(3))
     half = None if reach is None else reach[mask]
     if extra is not None and extra.shape[1]:
@@ -288,112 +285,8 @@ def _own_levels(planes, mask, origin_x: float, origin_y: float, cell: float, gri
     np.clip(i1, 0, grid_x - 1, out=i1)
     np.clip(j0, 0, grid_y - 1, out=j0)
     np.clip(j1, 0, grid_y - 1, out=j1)
-    own = _rasterise(i0, i1, j0, j1, level, grid_x, grid_y)
+    own = rasterise_numpy(i0, i1, j0, j1, level, grid_x, grid_y)
     return own, has.reshape(grid_x, grid_y)
-
-
-def _own_levels_compiled(planes, mask, origin_x: float, origin_y: float, cell: float,
-                         grid_x: int, grid_y: int, config, extra, reach
-                         ) -> tuple[np.ndarray, np.ndarray]:
-    """Compute _own_levels with a reach in one compiled pass (the same float32 arithmetic)."""
-    x, y, z = (np.ascontiguousarray(planes[i], np.float32).ravel() for i in range(3))
-    reach = np.ascontiguousarray(reach, np.float32)
-    mask = np.ascontiguousarray(mask, np.bool_)
-    if extra is None or not extra.shape[1]:
-        extra = np.zeros((3, 0), np.float32)
-        fill = np.float32(cell)
-    else:
-        half = reach[mask]
-        fill = np.median(half) if len(half) else np.float32(cell)
-    extra = np.ascontiguousarray(extra, np.float32)
-    # origin x, y, 1 / cell, guard, floor, 1 / height step, the extra points' half edge
-    constants = np.array([np.float32(origin_x), np.float32(origin_y), np.float32(1.0 / cell),
-                          np.float32(_GUARD), np.float32(config.floor_height),
-                          np.float32(1.0 / config.height_step), fill], np.float32)
-    own = np.zeros((grid_x, grid_y), np.int32)
-    has = np.zeros((grid_x, grid_y), np.bool_)
-    _own_levels_kernel(x, y, z, mask.ravel(), reach.ravel(), extra, constants, own, has)
-    return own, has
-
-
-@kernel
-def _own_levels_kernel(x, y, z, mask, reach, extra, constants, own, has):
-    """
-    Fill own and has from the masked (N,) points and the (3, S) extra points (float32).
-
-    Each point raises the cells of the square of half edge its reach (the extra points:
-    constants[6]) about it, when its own cell lies in the (GX, GY) grid.
-    """
-    grid_x, grid_y = own.shape
-    origin_x, origin_y, scale = constants[0], constants[1], constants[2]
-    pixels = len(mask)
-    for p in range(pixels + extra.shape[1]):
-        if p < pixels:
-            if not mask[p]:
-                continue
-            px, py, pz, half = x[p], y[p], z[p], reach[p]
-        else:
-            s = p - pixels
-            px, py, pz, half = extra[0, s], extra[1, s], extra[2, s], constants[6]
-        i = int(np.floor((px - origin_x) * scale))
-        j = int(np.floor((py - origin_y) * scale))
-        if i < 0 or i >= grid_x or j < 0 or j >= grid_y:
-            continue
-        has[i, j] = True
-        level = max(int(np.ceil((pz + constants[3] - constants[4]) * constants[5])), 0)
-        i0 = min(max(int(np.floor((px - half - origin_x) * scale)), 0), grid_x - 1)
-        i1 = min(max(int(np.floor((px + half - origin_x) * scale)), 0), grid_x - 1)
-        j0 = min(max(int(np.floor((py - half - origin_y) * scale)), 0), grid_y - 1)
-        j1 = min(max(int(np.floor((py + half - origin_y) * scale)), 0), grid_y - 1)
-        for a in range(i0, i1 + 1):
-            for b in range(j0, j1 + 1):
-                if own[a, b] < level:
-                    own[a, b] = level
-
-
-def _edge_samples(planes, mask, reach, step: float) -> np.ndarray:
-    """Return the (3, S) float32 points of edge_samples_numpy (compiled; in another order)."""
-    if _NUMPY_ONLY:
-        return edge_samples_numpy(planes, mask, reach, step)
-    x, y, z = (np.ascontiguousarray(planes[i], np.float32) for i in range(3))
-    return _edge_samples_kernel(x, y, z, np.ascontiguousarray(mask),
-                                np.ascontiguousarray(reach, np.float32), np.float32(step))
-
-
-@kernel
-def _edge_samples_kernel(x, y, z, mask, reach, step):
-    """Compute edge_samples_numpy's points (compiled)."""
-    height, width = mask.shape
-    moves = ((1, 0), (-1, 0), (0, 1), (0, -1))
-    count = 0
-    for r in range(height):
-        for c in range(width):
-            if not mask[r, c]:
-                continue
-            for du, dv in moves:
-                rr, cc = r + du, c + dv
-                if 0 <= rr < height and 0 <= cc < width and mask[rr, cc] and \
-                        z[r, c] - z[rr, cc] > step:
-                    count += 2
-    out = np.empty((3, count), np.float32)
-    k = 0
-    for r in range(height):
-        for c in range(width):
-            if not mask[r, c]:
-                continue
-            for du, dv in moves:
-                rr, cc = r + du, c + dv
-                if 0 <= rr < height and 0 <= cc < width and mask[rr, cc] and \
-                        z[r, c] - z[rr, cc] > step:
-                    dx, dy = x[rr, cc] - x[r, c], y[rr, cc] - y[r, c]
-                    scale = min(np.float32(1.0), reach[r, c]
-                                / max(np.float32(np.sqrt(dx * dx + dy * dy)), np.float32(1e-6)))
-                    for share in (np.float32(0.5), np.float32(1.0)):
-                        out[0, k] = x[r, c] + share * scale * dx
-                        out[1, k] = y[r, c] + share * scale * dy
-                        out[2, k] = z[r, c]
-                        k += 1
-    return out
 
 
 def edge_samples_numpy(planes, mask, reach, step: float) -> np.ndarray:
@@ -456,29 +349,7 @@ def quad_cuboids(planes, mask, config: ObstacleConfig | None = None
     return (low + high) / 2, high - low
 
 
-def _rasterise(i0, i1, j0, j1, level, grid_x: int, grid_y: int) -> np.ndarray:
-    """(GX, GY) int32 grid of the highest level of the cell rectangles [i0, i1] x [j0, j1]."""
-    if _NUMPY_ONLY:
-        return rasterise_numpy(i0, i1, j0, j1, level, grid_x, grid_y)
-    i0, i1, j0, j1 = (np.ascontiguousarray(a, np.int64) for a in (i0, i1, j0, j1))
-    return _rasterise_kernel(i0, i1, j0, j1, np.ascontiguousarray(level, np.int32), int(grid_x),
-                             int(grid_y))
-
-
 _NUMPY_ONLY = False  # the kernels' tests switch to the numpy versions
-
-
-@kernel
-def _rasterise_kernel(i0, i1, j0, j1, level, grid_x, grid_y):
-    """Compute _rasterise, compiled (rectangles clipped to the grid)."""
-    out = np.zeros((grid_x, grid_y), np.int32)
-    for q in range(len(level)):
-        value = level[q]
-        for i in range(max(i0[q], 0), min(i1[q], grid_x - 1) + 1):
-            for j in range(max(j0[q], 0), min(j1[q], grid_y - 1) + 1):
-                if out[i, j] < value:
-                    out[i, j] = value
-    return out
 
 
 def rasterise_numpy(i0, i1, j0, j1, level, grid_x: int, grid_y: int) -> np.ndarray:
@@ -569,6 +440,252 @@ def region_caps_and_noise(planes, mask, regions, depth=None, noise=None,
     when it is positive: the noise of one point averages out, a bump or a dome of a soft top
     wider than the window stays covered; with depth ((H, W) optical z [m]) and the frame's
     NoiseEstimate, pixels whose window mean rises above the plane by more than two standard
+    errors of the noise get no cap (the region is not level there). Compiled passes
+    (_absorb_near, _window_means, _cap_levels) compute region_caps_and_noise_numpy's values.
+    """
+    if _NUMPY_ONLY:
+        return region_caps_and_noise_numpy(planes, mask, regions, depth, noise, config,
+                                           smoothing)
+    config = config if config is not None else ObstacleConfig()
+    mask = np.ascontiguousarray(mask, bool)
+    owner = _region_owner(mask, regions)
+    if not owner.any():
+        return (np.full(mask.shape, np.inf, np.float32), 1.0,
+                np.full(mask.shape, -np.inf, np.float32))
+    coords = np.ascontiguousarray(planes, np.float32).reshape(3, -1)
+    x, y, z = coords
+    count = len(regions)
+    moments, origin = _label_sums(coords, owner, count)
+    sums = np.vstack([np.zeros((1, moments.shape[1])), moments])
+    n, su, sv, sw, suu, suv, suw, svv, svw = sums.T[:9]
+    coefs = _solve_planes(n, su, sv, sw, suu, suv, svv, suw, svw, origin)
+    residual, owned = _owned_residuals(owner, x, y, z, coefs)
+    spread = np.zeros(count + 1)
+    spread[1:] = 1.4826 * _median_by_owner(residual, owned - 1, count)
+    if config.absorb_pixels >= 1:
+        _absorb_near(owner, mask, x, y, z, coefs, spread,
+                     _window_offsets(int(config.absorb_pixels)), float(config.absorb_sigmas))
+    ratio = 1.0
+    if noise is not None and depth is not None and noise.diff_per_z2 > 0:
+        sizes, depth_sum = _owner_depths(owner, np.ascontiguousarray(depth).ravel(), count)
+        ratio = _ratio_from_sums(sizes, depth_sum, spread, noise)
+    pixel, plane, local, window = _window_means(owner.reshape(mask.shape), x, y, z, coefs,
+                                                int(smoothing))
+    who = owner[pixel]
+    noisy = noise is not None and depth is not None
+    bound = np.zeros(0)
+    if noisy:
+        center = np.zeros(count + 1)
+        center[1:] = _median_by_owner(local, who - 1, count)
+        deviation = np.zeros(count + 1)
+        deviation[1:] = 1.4826 * _median_by_owner(np.abs(local - center[who]), who - 1, count)
+        bound = deviation
+    depth_flat = (np.ascontiguousarray(depth, np.float32).ravel() if noisy
+                  else np.zeros(1, np.float32))
+    constants = np.array([config.region_margin, float(np.float32(noise.diff_per_z2))
+                          if noisy else 0.0, float(smoothing)])
+    cap, level = _cap_levels(mask.shape, pixel, who, plane, local, window, depth_flat, bound,
+                             noisy, constants)
+    return cap, ratio, level
+
+
+def _region_owner(mask: np.ndarray, regions) -> np.ndarray:
+    """Return (H * W,) int64 region number 1..K per pixel (0: none) of region_caps_and_noise."""
+    pixels = np.flatnonzero(mask.ravel())
+    owner = np.zeros(mask.size, np.int64)
+    for number, region in enumerate(regions, start=1):
+        owner[pixels[np.asarray(region.point_indices, np.int64)]] = number
+    return owner
+
+
+def _ratio_from_sums(sizes: np.ndarray, depth_sum: np.ndarray, spread: np.ndarray,
+                     noise) -> float:
+    """Return _noise_ratio's ratio from per owner 0..K point counts and depth sums."""
+    big = np.flatnonzero(sizes >= _RATIO_POINTS)
+    big = big[big > 0]
+    if len(big) == 0:
+        return 1.0
+    expected = noise.diff_rms(depth_sum[big] / sizes[big]).astype(np.float64) / np.sqrt(2.0)
+    return float(max(np.median(spread[big] / np.maximum(expected, 1e-9)), 1.0))
+
+
+@kernel
+def _absorb_near(owner, mask, x, y, z, coefs, spread, offsets, sigmas):
+    """
+    Compute _absorb_numpy's joins in place on the (H * W,) owner (compiled).
+
+    The nearest owned pixel (offsets in order) of every valid unowned pixel is found on the
+    owner as it was, then the pixels within sigmas x spread of that owner's plane join it.
+    """
+    height, width = mask.shape
+    chosen = np.empty(height * width, np.int64)
+    nearest = np.empty(height * width, np.int64)
+    found = 0
+    for r in range(height):
+        for c in range(width):
+            p = r * width + c
+            if not mask[r, c] or owner[p] != 0:
+                continue
+            for m in range(offsets.shape[0]):
+                rr, cc = r + offsets[m, 0], c + offsets[m, 1]
+                if 0 <= rr < height and 0 <= cc < width and owner[rr * width + cc] > 0:
+                    k = owner[rr * width + cc]
+                    off = abs(np.float64(z[p]) - coefs[k, 0] - coefs[k, 1] * np.float64(x[p])
+                              - coefs[k, 2] * np.float64(y[p]))
+                    if off <= sigmas * spread[k]:
+                        chosen[found] = p
+                        nearest[found] = k
+                        found += 1
+                    break
+    for m in range(found):
+        owner[chosen[m]] = nearest[m]
+
+
+@kernel
+def _owner_depths(owner, depth, count):
+    """Return per owner 0..count the point count and the float64 depth sum (np.bincount's)."""
+    sizes = np.zeros(count + 1, np.int64)
+    sums = np.zeros(count + 1, np.float64)
+    for p in range(len(owner)):
+        k = owner[p]
+        sizes[k] += 1
+        sums[k] += np.float64(depth[p])
+    return sizes, sums
+
+
+@kernel
+def _window_means(owner, x, y, z, coefs, size):
+    """
+    Return per owned pixel (row-major): its flat index, plane height, window mean residual.
+
+    Last its window's share of owned pixels: scipy's uniform_filter (mode 'constant', its
+    running sums along the rows, then along the columns) of the residual z - plane (0 where
+    unowned) and of the owned mask, row by row; float64, as region_caps_and_noise_numpy.
+    """
+    height, width = owner.shape
+    before = size // 2
+    owned = 0
+    for r in range(height):
+        for c in range(width):
+            if owner[r, c] > 0:
+                owned += 1
+    pixel = np.empty(owned, np.int64)
+    plane = np.empty(owned, np.float64)
+    local = np.empty(owned, np.float64)
+    window = np.empty(owned, np.float64)
+    residual = np.zeros((height, width), np.float64)
+    for r in range(height):
+        for c in range(width):
+            k = owner[r, c]
+            if k > 0:
+                p = r * width + c
+                height_at = coefs[k, 0] + coefs[k, 1] * np.float64(x[p]) \
+                    + coefs[k, 2] * np.float64(y[p])
+                residual[r, c] = np.float64(z[p]) - height_at
+    column_sum = np.zeros(width, np.float64)
+    column_count = np.zeros(width, np.float64)
+    row_sum = np.empty(width, np.float64)
+    row_count = np.empty(width, np.float64)
+    line_sum = np.empty(width + size - 1, np.float64)
+    line_count = np.empty(width + size - 1, np.float64)
+    m = 0
+    for r in range(height):
+        for c in range(width):
+            if r == 0:
+                total = 0.0
+                members = 0.0
+                for t in range(size):
+                    rr = t - before
+                    if 0 <= rr < height:
+                        total += residual[rr, c]
+                        members += 1.0 if owner[rr, c] > 0 else 0.0
+                    else:
+                        total += 0.0
+                        members += 0.0
+                column_sum[c], column_count[c] = total, members
+            else:
+                new, old = r + size - 1 - before, r - 1 - before
+                new_sum = residual[new, c] if new < height else 0.0
+                old_sum = residual[old, c] if old >= 0 else 0.0
+                new_count = (1.0 if owner[new, c] > 0 else 0.0) if new < height else 0.0
+                old_count = (1.0 if owner[old, c] > 0 else 0.0) if old >= 0 else 0.0
+                column_sum[c] += new_sum - old_sum
+                column_count[c] += new_count - old_count
+            row_sum[c] = column_sum[c] / size
+            row_count[c] = column_count[c] / size
+        for t in range(width + size - 1):
+            cc = t - before
+            inside = 0 <= cc < width
+            line_sum[t] = row_sum[cc] if inside else 0.0
+            line_count[t] = row_count[cc] if inside else 0.0
+        total = 0.0
+        members = 0.0
+        for t in range(size):
+            total += line_sum[t]
+            members += line_count[t]
+        for c in range(width):
+            if c > 0:
+                total += line_sum[c + size - 1] - line_sum[c - 1]
+                members += line_count[c + size - 1] - line_count[c - 1]
+            k = owner[r, c]
+            if k > 0:
+                mean_count = members / size
+                pixel[m] = r * width + c
+                plane[m] = coefs[k, 0] + coefs[k, 1] * np.float64(x[pixel[m]]) \
+                    + coefs[k, 2] * np.float64(y[pixel[m]])
+                local[m] = (total / size) / max(mean_count, 1e-12)
+                window[m] = mean_count
+                m += 1
+    return pixel, plane, local, window
+
+
+@kernel
+def _cap_levels(shape, pixel, who, plane, local, window, depth, spread, noisy, constants):
+    """
+    Return region_caps_and_noise_numpy's (H, W) float32 caps and plane levels (compiled).
+
+    constants: region_margin [m], the noise's float32 diff_per_z2 [1/m], the window size.
+    """
+    cap = np.full(shape, np.inf, np.float32).ravel()
+    level = np.full(shape, -np.inf, np.float32).ravel()
+    margin, per_z2, size = constants[0], np.float32(constants[1]), constants[2]
+    for m in range(len(pixel)):
+        p = pixel[m]
+        value = np.float32(plane[m] + margin + max(local[m], 0.0))
+        if noisy:
+            d = depth[p]
+            sigma = np.float64(per_z2 * d * d) / np.sqrt(2.0)
+            error = sigma * np.sqrt(4.0 / max(window[m] * size * size, 1.0))
+            if local[m] > max(2.0 * error, 3.0 * spread[who[m]]):
+                value = np.float32(np.inf)
+        cap[p] = value
+        if np.isfinite(value):
+            level[p] = np.float32(plane[m])
+    return cap.reshape(shape), level.reshape(shape)
+
+
+def region_caps_and_noise_numpy(planes, mask, regions, depth=None, noise=None,
+                                config: ObstacleConfig | None = None, smoothing: int = 5
+                                ) -> tuple[np.ndarray, float, np.ndarray]:
+    """
+    Compute region_caps_and_noise with numpy (its reference in the tests).
+
+    Return the (H, W) float32 highest obstacle height each pixel may raise [m] (inf: any).
+
+    Also returned: the (H, W) float32 plane height under each capped pixel [m] (-inf
+    elsewhere; estimate_obstacles raises a capped point measured below its plane to it), and
+    the frame's noise ratio [1], the median over regions of at least
+    _RATIO_POINTS points of their robust residual spread over the noise the neighbour
+    differences predict at their depth (at least 1; 1 without depth and noise): spatially
+    correlated noise makes neighbours differ less than the surface scatters.
+
+    planes: (3, H, W) world points [m]; mask: (H, W) bool; regions: placing_common Regions
+    whose point_indices index the masked points in row-major order. A region's pixel gets
+    the region's least-squares plane at the pixel, plus region_margin, plus the pixel's
+    residual to that plane averaged over a smoothing x smoothing window of the region's pixels
+    when it is positive: the noise of one point averages out, a bump or a dome of a soft top
+    wider than the window stays covered; with depth ((H, W) optical z [m]) and the frame's
+    NoiseEstimate, pixels whose window mean rises above the plane by more than two standard
     errors of the noise get no cap (the region is not level there).
     """
     config = config if config is not None else ObstacleConfig()
@@ -582,12 +699,11 @@ def region_caps_and_noise(planes, mask, regions, depth=None, noise=None,
         owner[pixels[np.asarray(region.point_indices, np.int64)]] = number
     if not owner.any():
         return cap, 1.0, np.full(mask.shape, -np.inf, np.float32)
-    coefs = _plane_fits(owner, x, y, z, len(regions))
-    residual_spread = _absorb(owner, mask, x, y, z, coefs, config)
+    coefs = plane_fits_numpy(owner, x, y, z, len(regions))
+    residual_spread = _absorb_numpy(owner, mask, x, y, z, coefs, config)
     ratio = _noise_ratio(owner, residual_spread, depth, noise)
     member = (owner > 0).astype(np.float64)
-    plane, residual = (plane_heights_numpy if _NUMPY_ONLY else _plane_heights)(
-        owner, x, y, z, coefs)
+    plane, residual = plane_heights_numpy(owner, x, y, z, coefs)
     shape = mask.shape
     total = uniform_filter(residual.reshape(shape), smoothing, mode='constant')
     count = uniform_filter(member.reshape(shape), smoothing, mode='constant')
@@ -605,7 +721,7 @@ def region_caps_and_noise(planes, mask, regions, depth=None, noise=None,
         # the region's own spread of its window means (robust: 1.4826 x their median
         # absolute deviation) bounds what its noise explains
         owner_inside = owner.reshape(shape)[inside]
-        spread = _robust_spread(local_inside, owner_inside, len(regions))
+        spread = _robust_spread(local_inside, owner_inside, len(regions), group_median_numpy)
         bound = np.maximum(2.0 * error, 3.0 * spread[owner_inside])
         cap[inside] = np.where(local_inside > bound, np.float32(np.inf), cap[inside])
     level = np.full(mask.shape, -np.inf, np.float32)
@@ -681,8 +797,8 @@ def _noise_ratio(owner: np.ndarray, spread: np.ndarray, depth, noise) -> float:
     return float(max(np.median(spread[big] / np.maximum(expected, 1e-9)), 1.0))
 
 
-def _absorb(owner: np.ndarray, mask: np.ndarray, x, y, z, coefs: np.ndarray,
-            config: ObstacleConfig) -> np.ndarray:
+def _absorb_numpy(owner: np.ndarray, mask: np.ndarray, x, y, z, coefs: np.ndarray,
+                  config: ObstacleConfig) -> np.ndarray:
     """
     Give the valid pixels near a region that its noise explains to that region (in place).
 
@@ -697,16 +813,12 @@ def _absorb(owner: np.ndarray, mask: np.ndarray, x, y, z, coefs: np.ndarray,
     would raise their cells by the noise.
     """
     shape = mask.shape
-    residual, owned = (owned_residuals_numpy if _NUMPY_ONLY else _owned_residuals)(
-        owner, x, y, z, coefs)
-    spread = 1.4826 * _robust_spread_median(residual, owned, len(coefs) - 1)
+    residual, owned = owned_residuals_numpy(owner, x, y, z, coefs)
+    spread = 1.4826 * _robust_spread_median(residual, owned, len(coefs) - 1, group_median_numpy)
     if config.absorb_pixels < 1:
         return spread
     offsets = _window_offsets(int(config.absorb_pixels))
-    if _NUMPY_ONLY:
-        near = nearest_owner_numpy(owner.reshape(shape), mask, offsets)
-    else:
-        near = _nearest_owner(np.ascontiguousarray(owner.reshape(shape)), mask, offsets)
+    near = nearest_owner_numpy(owner.reshape(shape), mask, offsets)
     chosen = np.flatnonzero((near > 0).ravel())
     nearest = near.ravel()[chosen]
     off = np.abs(z[chosen] - coefs[nearest, 0] - coefs[nearest, 1] * x[chosen]
@@ -820,23 +932,393 @@ def _nearest_owner(owner, mask, offsets):
     return out
 
 
-def _robust_spread_median(values: np.ndarray, owner: np.ndarray, count: int) -> np.ndarray:
+def _robust_spread_median(values: np.ndarray, owner: np.ndarray, count: int,
+                          median) -> np.ndarray:
     """Return per owner 0..count the median of values (0 when none; owners >= 1 used)."""
     out = np.zeros(count + 1)
     used = owner > 0
-    out[1:] = _median_by_owner(values[used], owner[used] - 1, count)
+    out[1:] = median(values[used], owner[used] - 1, count)
     return out
 
 
-def _robust_spread(values: np.ndarray, owner: np.ndarray, count: int) -> np.ndarray:
+def _robust_spread(values: np.ndarray, owner: np.ndarray, count: int, median) -> np.ndarray:
     """Return per owner 0..count 1.4826 x the median absolute deviation of its values."""
-    center = _robust_spread_median(values, owner, count)
-    return 1.4826 * _robust_spread_median(np.abs(values - center[owner]), owner, count)
+    center = _robust_spread_median(values, owner, count, median)
+    return 1.4826 * _robust_spread_median(np.abs(values - center[owner]), owner, count,
+                                          median)
 
 
 def estimate_obstacles(planes, mask, container: Container | None = None,
                        config: ObstacleConfig | None = None, cap=None, depth=None,
                        noise=None, noise_ratio: float = 1.0, plane=None) -> ObstacleMap:
+    """
+    Return the merged obstacle boxes of an organized world cloud.
+
+    planes: (3, H, W) float32 world x, y, z [m]; mask: (H, W) bool, points to use;
+    container: appended as known boxes when config.include_container (None: no container);
+    cap: optional (H, W) highest height a pixel raises its cuboids to [m] (region_caps);
+    depth, noise: optional (H, W) optical z [m] and the frame's NoiseEstimate (own_slack_sigmas);
+    noise_ratio: the noise RMS over the neighbour differences' prediction [1]; plane: optional
+    (H, W) region plane height per capped pixel [m] (both from region_caps_and_noise).
+    Two compiled passes (_block_extents over the pixels, _cell_levels over blocks, pixels and
+    cells) compute estimate_obstacles_numpy's boxes in its float32 arithmetic.
+    """
+    config = config if config is not None else ObstacleConfig()
+    planes = organized_planes(planes)
+    mask = organized_mask(mask, planes.shape[1:], 'mask')
+    float32_caps = all(a is None or np.asarray(a).dtype == np.float32 for a in (cap, plane))
+    if _NUMPY_ONLY or not float32_caps:
+        return estimate_obstacles_numpy(planes, mask, container, config, cap, depth, noise,
+                                        noise_ratio, plane)
+    centers, sizes = [], []
+    merged = blocks = 0
+    if mask.any():
+        x, y, z = (np.ascontiguousarray(planes[i]) for i in range(3))
+        mask = np.ascontiguousarray(mask)
+        no_grid = np.zeros((1, 1), np.float32)
+        cap_grid = no_grid if cap is None else np.ascontiguousarray(cap)
+        plane_grid = no_grid if cap is None or plane is None else np.ascontiguousarray(plane)
+        walls = config.own_points and config.include_container and container is not None
+        half_x, half_y = ((np.float32(v / 2) for v in container.inner_size) if walls
+                          else (np.float32(np.inf),) * 2)
+        surface = np.array([cap is not None, cap is not None and plane is not None, walls])
+        bounds = np.array([half_x, half_y, np.float32(config.floor_height),
+                           np.float32((config.inflation - 1.0) / 2.0),
+                           np.float32(config.edge_step)], np.float32)
+        extents, full_block, smooth, heights = _block_extents(
+            x, y, z, mask, cap_grid, plane_grid, surface, bounds, config.quad_block)
+        blocks = extents.shape[1]
+    if blocks:
+        cell = config.cell_size
+        # the guard keeps float32 rounding from uncovering a point
+        origin_x = np.floor((float(extents[0].min()) - _GUARD) / cell) * cell
+        origin_y = np.floor((float(extents[2].min()) - _GUARD) / cell) * cell
+        grow = int(np.ceil(config.shadow_margin / cell - 1e-9))
+        levels = _levels_compiled(x, y, heights, mask, cap_grid, surface, extents, full_block,
+                                  smooth, origin_x, origin_y, grow, config, depth, noise,
+                                  noise_ratio)
+        origin_x -= grow * cell
+        origin_y -= grow * cell
+        first_i, last_i, first_j, last_j, box_level = _runs_to_boxes(levels)
+        low = np.stack([origin_x + first_i * cell, origin_y + first_j * cell,
+                        np.full(len(first_i), config.floor_height)], axis=1)
+        high = np.stack([origin_x + (last_i + 1) * cell, origin_y + (last_j + 1) * cell,
+                         config.floor_height + box_level * config.height_step], axis=1)
+        centers.append((low + high) / 2)
+        sizes.append(high - low)
+        merged = len(low)
+    if config.include_container and container is not None:
+        known_centers, known_sizes = container.boxes()
+        centers.append(known_centers)
+        sizes.append(known_sizes)
+    if not centers:
+        return ObstacleMap(np.zeros((0, 3)), np.zeros((0, 3)), 0, 0)
+    return ObstacleMap(np.concatenate(centers), np.concatenate(sizes), blocks, merged)
+
+
+def _levels_compiled(x, y, z, mask, cap, surface, extents, full_block, smooth,
+                     origin_x: float, origin_y: float, grow: int, config: ObstacleConfig,
+                     depth, noise, noise_ratio: float) -> np.ndarray:
+    """Return the (GX + 2 grow, GY + 2 grow) int32 merge grid of estimate_obstacles_numpy."""
+    cell = config.cell_size
+    reached = noise is not None and depth is not None and noise.pitch > 0
+    sigmas = (config.own_points and noise is not None and depth is not None
+              and config.own_slack_sigmas > 0)
+    depth_grid = (np.ascontiguousarray(depth, np.float32) if reached or sigmas
+                  else np.zeros((1, 1), np.float32))
+    options = np.array([config.own_points, reached, sigmas, config.fill_unobserved_only,
+                        grow, config.shadow_run, surface[0]], np.int64)
+    constants = np.array([
+        np.float32(origin_x + _GUARD), np.float32(origin_x - _GUARD),
+        np.float32(origin_y + _GUARD), np.float32(origin_y - _GUARD),
+        np.float32(origin_x), np.float32(origin_y), np.float32(1.0 / cell), np.float32(_GUARD),
+        np.float32(config.floor_height), np.float32(1.0 / config.height_step),
+        np.float32(config.own_slack),
+        np.float32(config.own_slack_sigmas * noise_ratio / np.sqrt(2.0)) if sigmas else 0.0,
+        np.float32(noise.diff_per_z2) if noise is not None else 0.0,
+        np.float32(noise.pitch) if noise is not None else 0.0,
+        np.float32(config.edge_step), np.float32(cell)], np.float32)
+    return _cell_levels(x, y, z, mask, cap, depth_grid, extents, full_block, smooth, options,
+                        constants, float(cell))
+
+
+@kernel
+def _surface_height(height, limit, plane, px, py, surface, half_x, half_y, floor):
+    """
+    Return a pixel's height as estimate_obstacles_numpy raises and lowers it (float32).
+
+    Capped at its cap limit (surface[0]), at its cap where its plane height is finite
+    (surface[1]), at the floor beyond the container's inner half extents (surface[2]).
+    """
+    if surface[0]:
+        if limit < height:
+            height = limit
+        if surface[1] and np.isfinite(plane):
+            height = limit
+    if surface[2] and (abs(px) > half_x or abs(py) > half_y):
+        if floor < height:
+            height = floor
+    return height
+
+
+@kernel
+def _block_extents(x, y, z, mask, cap, plane, surface, bounds, block):
+    """
+    Return the kept blocks of _quad_extents: (5, B) float32 inflated x0, x1, y0, y1 and top.
+
+    Also (B,) bool: all of the block's pixels are valid (_full_blocks), and its height span is
+    at most bounds[4] (edge_step), in row-major block order; kept: valid with the top above
+    the floor bounds[2]; bounds[3]: the inflation's half growth (k - 1) / 2. Last the (H, W)
+    heights of _surface_height (valid pixels only) that the later passes use.
+    """
+    height, width = mask.shape
+    rows = (max(height - 1, 1) + block - 1) // block
+    cols = (max(width - 1, 1) + block - 1) // block
+    extents = np.empty((5, rows * cols), np.float32)
+    full = np.empty(rows * cols, np.bool_)
+    smooth = np.empty(rows * cols, np.bool_)
+    heights = np.empty((height, width), np.float32)
+    inf = np.float32(np.inf)
+    for r in range(height):
+        for c in range(width):
+            if mask[r, c]:
+                limit = cap[r, c] if surface[0] else inf
+                level = plane[r, c] if surface[1] else inf
+                heights[r, c] = _surface_height(z[r, c], limit, level, x[r, c], y[r, c],
+                                                surface, bounds[0], bounds[1], bounds[2])
+    kept = 0
+    for row in range(rows):
+        for col in range(cols):
+            x0, x1, y0, y1, top, bottom = inf, -inf, inf, -inf, -inf, inf
+            seen, whole = False, True
+            for r in range(row * block, row * block + block + 1):
+                for c in range(col * block, col * block + block + 1):
+                    if r >= height or c >= width or not mask[r, c]:
+                        whole = False
+                        continue
+                    seen = True
+                    x0, x1 = min(x0, x[r, c]), max(x1, x[r, c])
+                    y0, y1 = min(y0, y[r, c]), max(y1, y[r, c])
+                    top, bottom = max(top, heights[r, c]), min(bottom, heights[r, c])
+            if not seen or not top > bounds[2]:
+                continue
+            dx = (x1 - x0) * bounds[3]
+            dy = (y1 - y0) * bounds[3]
+            extents[0, kept], extents[1, kept] = x0 - dx, x1 + dx
+            extents[2, kept], extents[3, kept] = y0 - dy, y1 + dy
+            extents[4, kept] = top
+            full[kept] = whole
+            smooth[kept] = (top - bottom) <= bounds[4]
+            kept += 1
+    return extents[:, :kept].copy(), full[:kept].copy(), smooth[:kept].copy(), heights
+
+
+@kernel
+def _cell_levels(x, y, z, mask, cap, depth, extents, full, smooth, options, constants, cell):
+    """
+    Return estimate_obstacles_numpy's merge grid from the blocks of _block_extents.
+
+    z: the heights of _surface_height; options: own_points, reach from the noise, slack from
+    the noise, fill_unobserved_only, the shadow growth [cells], shadow_run, capped; constants:
+    see _levels_compiled.
+    """
+    own_points, fill_unobserved, grow = options[0] != 0, options[3] != 0, options[4]
+    count = extents.shape[1]
+    i0 = np.empty(count, np.int64)
+    i1 = np.empty(count, np.int64)
+    j0 = np.empty(count, np.int64)
+    j1 = np.empty(count, np.int64)
+    block_level = np.empty(count, np.int32)
+    scale = constants[6]
+    grid_x = grid_y = 0
+    for q in range(count):
+        i0[q] = max(np.int32(np.floor((extents[0, q] - constants[0]) * scale)), 0)
+        i1[q] = np.int32(np.floor((extents[1, q] - constants[1]) * scale))
+        j0[q] = max(np.int32(np.floor((extents[2, q] - constants[2]) * scale)), 0)
+        j1[q] = np.int32(np.floor((extents[3, q] - constants[3]) * scale))
+        block_level[q] = max(np.int32(np.ceil((extents[4, q] + constants[7] - constants[8])
+                                              * constants[9])), 1)
+        grid_x, grid_y = max(grid_x, i1[q] + 1), max(grid_y, j1[q] + 1)
+    levels = np.zeros((grid_x, grid_y), np.int32)
+    smooth_levels = np.zeros((grid_x, grid_y), np.int32)
+    touched = np.zeros((grid_x, grid_y), np.int32)
+    for q in range(count):
+        kind = 1 if full[q] else 2
+        for a in range(i0[q], min(i1[q], grid_x - 1) + 1):
+            for b in range(j0[q], min(j1[q], grid_y - 1) + 1):
+                levels[a, b] = max(levels[a, b], block_level[q])
+                touched[a, b] = max(touched[a, b], kind)
+                if smooth[q]:
+                    smooth_levels[a, b] = max(smooth_levels[a, b], block_level[q])
+    has = np.zeros((grid_x, grid_y), np.bool_)
+    if own_points:
+        own = _own_cells(x, y, z, mask, cap, depth, has, options, constants, cell)
+        for a in range(grid_x):
+            for b in range(grid_y):
+                if has[a, b]:
+                    levels[a, b] = max(own[a, b], smooth_levels[a, b])
+    if grow == 0:
+        return levels
+    out = np.zeros((grid_x + 2 * grow, grid_y + 2 * grow), np.int32)
+    for a in range(-grow, grid_x + grow):
+        for b in range(-grow, grid_y + grow):
+            inside = 0 <= a < grid_x and 0 <= b < grid_y
+            if fill_unobserved and inside and (touched[a, b] == 1 or has[a, b]):
+                out[a + grow, b + grow] = levels[a, b]
+                continue
+            highest = 0
+            for c in range(max(a - grow, 0), min(a + grow, grid_x - 1) + 1):
+                for d in range(max(b - grow, 0), min(b + grow, grid_y - 1) + 1):
+                    highest = max(highest, levels[c, d])
+            out[a + grow, b + grow] = highest
+    return out
+
+
+@kernel
+def _own_cells(x, y, z, mask, cap, depth, has, options, constants, cell):
+    """
+    Return own_levels_numpy's (GX, GY) own levels and fill has (the grid's shape).
+
+    From the valid points (raised by their slack when outside every region), the bridged runs
+    (_run_samples) and, with reach, the step edges (edge_samples_numpy), in one pass.
+    """
+    reached, sigmas, longest, capped = options[1] != 0, options[2] != 0, options[5], \
+        options[6] != 0
+    grid_x, grid_y = has.shape
+    own = np.zeros((grid_x, grid_y), np.int32)
+    height, width = mask.shape
+    extra = _bridged_points(x, y, z, mask, longest, constants[14], cell)
+    if reached:
+        extra = np.concatenate((extra, _edge_points(x, y, z, mask, depth, constants)), axis=1)
+    fill = _median_reach(mask, depth, constants) if reached else constants[15]
+    origin_x, origin_y, scale = constants[4], constants[5], constants[6]
+    pixels = height * width
+    for p in range(pixels + extra.shape[1]):
+        if p < pixels:
+            r, c = p // width, p % width
+            if not mask[r, c]:
+                continue
+            px, py, pz = x[r, c], y[r, c], z[r, c]
+            if not capped or np.isinf(cap[r, c]):
+                slack = constants[10]
+                if sigmas:
+                    d = depth[r, c]
+                    slack = max(slack, constants[11] * (constants[12] * d * d))
+                pz = pz + slack
+            half = constants[13] * depth[r, c] + constants[7] if reached else fill
+        else:
+            s = p - pixels
+            px, py, pz, half = extra[0, s], extra[1, s], extra[2, s], fill
+        i = int(np.floor((px - origin_x) * scale))
+        j = int(np.floor((py - origin_y) * scale))
+        if i < 0 or i >= grid_x or j < 0 or j >= grid_y:
+            continue
+        has[i, j] = True
+        level = np.int32(max(int(np.ceil((pz + constants[7] - constants[8]) * constants[9])),
+                             0))
+        if not reached:
+            own[i, j] = max(own[i, j], level)
+            continue
+        a0 = min(max(int(np.floor((px - half - origin_x) * scale)), 0), grid_x - 1)
+        a1 = min(max(int(np.floor((px + half - origin_x) * scale)), 0), grid_x - 1)
+        b0 = min(max(int(np.floor((py - half - origin_y) * scale)), 0), grid_y - 1)
+        b1 = min(max(int(np.floor((py + half - origin_y) * scale)), 0), grid_y - 1)
+        for a in range(a0, a1 + 1):
+            for b in range(b0, b1 + 1):
+                own[a, b] = max(own[a, b], level)
+    if reached:
+        return own
+    grown = np.zeros((grid_x, grid_y), np.int32)  # scipy's 3 x 3 maximum_filter, zeros outside
+    for a in range(grid_x):
+        for b in range(grid_y):
+            for c in range(max(a - 1, 0), min(a + 1, grid_x - 1) + 1):
+                for d in range(max(b - 1, 0), min(b + 1, grid_y - 1) + 1):
+                    grown[a, b] = max(grown[a, b], own[c, d])
+    return grown
+
+
+@kernel
+def _median_reach(mask, depth, constants):
+    """Return np.median of the valid pixels' reach pitch x depth + guard (float32)."""
+    height, width = mask.shape
+    values = np.empty(height * width, np.float32)
+    n = 0
+    for r in range(height):
+        for c in range(width):
+            if mask[r, c]:
+                values[n] = constants[13] * depth[r, c] + constants[7]
+                n += 1
+    if n == 0:
+        return constants[15]
+    return np.float32(np.median(values[:n]))
+
+
+@kernel
+def _bridged_points(x, y, z, mask, longest, min_step, cell):
+    """Return _run_samples' (3, S) float32 points (float64 segments), row by row."""
+    height, width = mask.shape
+    total = 0
+    for stage in range(2):  # count, then fill
+        out = np.empty((3, total), np.float32)
+        total = 0
+        for r in range(height if longest >= 1 else 0):
+            last = -1
+            for c in range(width):
+                if not mask[r, c]:
+                    continue
+                if last >= 0 and 1 < c - last <= longest + 1 and z[r, c] - z[r, last] > min_step:
+                    sx, sy, sz = np.float64(x[r, last]), np.float64(y[r, last]), \
+                        np.float64(z[r, last])
+                    ex, ey, ez = np.float64(x[r, c]), np.float64(y[r, c]), np.float64(z[r, c])
+                    steps = np.int64(np.ceil(np.hypot(ex - sx, ey - sy) / (0.25 * cell))) + 1
+                    if stage == 1:
+                        for k in range(steps):
+                            share = k / max(steps - 1, 1)
+                            out[0, total + k] = np.float32(sx + (ex - sx) * share)
+                            out[1, total + k] = np.float32(sy + (ey - sy) * share)
+                            out[2, total + k] = np.float32(sz + (ez - sz) * share)
+                    total += steps
+                last = c
+    return out
+
+
+@kernel
+def _edge_points(x, y, z, mask, depth, constants):
+    """Return edge_samples_numpy's (3, S) float32 points (in another order)."""
+    height, width = mask.shape
+    step = constants[14]
+    total = 0
+    for stage in range(2):  # count, then fill
+        out = np.empty((3, total), np.float32)
+        total = 0
+        for r in range(height):
+            for c in range(width):
+                if not mask[r, c]:
+                    continue
+                for move in range(4):
+                    rr = r + (1 if move == 0 else -1 if move == 1 else 0)
+                    cc = c + (1 if move == 2 else -1 if move == 3 else 0)
+                    if not (0 <= rr < height and 0 <= cc < width and mask[rr, cc]
+                            and z[r, c] - z[rr, cc] > step):
+                        continue
+                    if stage == 1:
+                        reach = constants[13] * depth[r, c] + constants[7]
+                        dx, dy = x[rr, cc] - x[r, c], y[rr, cc] - y[r, c]
+                        scale = min(np.float32(1.0), reach / max(
+                            np.float32(np.sqrt(dx * dx + dy * dy)), np.float32(1e-6)))
+                        for k in range(2):
+                            share = np.float32(0.5) if k == 0 else np.float32(1.0)
+                            out[0, total + k] = x[r, c] + share * scale * dx
+                            out[1, total + k] = y[r, c] + share * scale * dy
+                            out[2, total + k] = z[r, c]
+                    total += 2
+    return out
+
+
+def estimate_obstacles_numpy(planes, mask, container: Container | None = None,
+                             config: ObstacleConfig | None = None, cap=None, depth=None,
+                             noise=None, noise_ratio: float = 1.0, plane=None
+                             ) -> ObstacleMap:
     """
     Return the merged obstacle boxes of an organized world cloud.
 
@@ -896,7 +1378,7 @@ def estimate_obstacles(planes, mask, container: Container | None = None,
                         * np.float32(1.0 / config.height_step)).astype(np.int32)
         np.maximum(level, 1, out=level)
         grid_x, grid_y = int(i1.max()) + 1, int(j1.max()) + 1
-        levels = _rasterise(i0, i1, j0, j1, level, grid_x, grid_y)
+        levels = rasterise_numpy(i0, i1, j0, j1, level, grid_x, grid_y)
         has_own = None
         if config.own_points:
             raised = planes
@@ -913,10 +1395,10 @@ def estimate_obstacles(planes, mask, container: Container | None = None,
             if noise is not None and depth is not None and noise.pitch > 0:
                 reach = np.float32(noise.pitch) * np.asarray(depth, np.float32) + guard
                 bridged = np.concatenate(
-                    [bridged, _edge_samples(planes, mask, reach, config.edge_step)], axis=1)
-            own, has_own = _own_levels(raised, mask, origin_x, origin_y, cell, grid_x, grid_y,
+                    [bridged, edge_samples_numpy(planes, mask, reach, config.edge_step)], axis=1)
+            own, has_own = own_levels_numpy(raised, mask, origin_x, origin_y, cell, grid_x, grid_y,
                                        config, bridged, reach)
-            smooth_levels = _rasterise(i0[smooth], i1[smooth], j0[smooth], j1[smooth],
+            smooth_levels = rasterise_numpy(i0[smooth], i1[smooth], j0[smooth], j1[smooth],
                                        level[smooth], grid_x, grid_y)
             levels = np.where(has_own, np.maximum(own, smooth_levels), levels)
         grow = int(np.ceil(config.shadow_margin / cell - 1e-9))
@@ -927,7 +1409,7 @@ def estimate_obstacles(planes, mask, container: Container | None = None,
                 # with a pixel without depth (those border a shadow or a hole)
                 # 1: only full blocks touch the cell, 2: some block with a hole does
                 touched = np.where(full_block, 1, 2).astype(np.int32)
-                observed = _rasterise(i0, i1, j0, j1, touched, grid_x, grid_y) == 1
+                observed = rasterise_numpy(i0, i1, j0, j1, touched, grid_x, grid_y) == 1
                 if has_own is not None:
                     observed |= has_own
                 observed = np.pad(observed, grow)
