@@ -377,7 +377,7 @@ def _fitting_radius(edge, depth, depth_dependent, scale, size, max_radius, radiu
     over the rows within reach of max(row offset, horizontal distance).
     """
     height, width = edge.shape
-    wanted = np.empty((height, width), np.int64)
+    wanted = np.empty((height, width), np.int32)
     reach = 1
     for i in range(height):
         for j in range(width):
@@ -387,7 +387,7 @@ def _fitting_radius(edge, depth, depth_dependent, scale, size, max_radius, radiu
                                np.float32(max_radius)))
             wanted[i, j] = want
             reach = max(reach, want + 1)
-    across = np.empty((height, width), np.int64)
+    across = np.empty((height, width), np.int32)
     for i in range(height):
         last = -reach - 1
         for j in range(width):
@@ -442,8 +442,8 @@ def _window_normals(planes, radius, viewpoint, normals, valid):
     if top == 0:
         return
     pad = top + 1
-    grad_u = np.zeros((3, height, width), np.float32)
-    grad_v = np.zeros((3, height, width), np.float32)
+    grad_u = np.zeros((3, width), np.float32)
+    grad_v = np.zeros((3, width), np.float32)
     padded = np.zeros((3, height + 2 * pad, width + 2 * pad), np.float32)
     for c in range(3):
         for i in range(height):
@@ -471,8 +471,8 @@ def _window_normals(planes, radius, viewpoint, normals, valid):
         for k in range(1, row_top + 1):
             _row_gradients(band_u[:, k], band_v[(r + k) % slots, :, k],
                            band_v[(r - k - 1) % slots, :, k], pad + k, pad - k - 1, k, radius[i],
-                           grad_u[:, i], grad_v[:, i])
-    _oriented_cross(grad_u, grad_v, planes, radius, viewpoint, normals, valid)
+                           grad_u, grad_v)
+        _oriented_cross(grad_u, grad_v, planes, radius, viewpoint, normals, valid, i)
 
 
 @kernel
@@ -523,27 +523,29 @@ def _grow_band(bands, plane, row, first, down, right, top, pairs):
 
 
 @kernel
-def _oriented_cross(grad_u, grad_v, planes, radius, viewpoint, normals, valid):
-    """Write the unit normals v x u of the pixels with a window, turned towards viewpoint."""
-    height, width = radius.shape
-    for i in range(height):
-        for j in range(width):
-            if radius[i, j] == 0:
-                continue
-            ux, uy, uz = grad_u[0, i, j], grad_u[1, i, j], grad_u[2, i, j]
-            vx, vy, vz = grad_v[0, i, j], grad_v[1, i, j], grad_v[2, i, j]
-            nx = vy * uz - vz * uy
-            ny = vz * ux - vx * uz
-            nz = vx * uy - vy * ux
-            toward = ((viewpoint[0] - planes[0, i, j]) * nx
-                      + (viewpoint[1] - planes[1, i, j]) * ny
-                      + (viewpoint[2] - planes[2, i, j]) * nz)
-            length = np.sqrt(nx * nx + ny * ny + nz * nz)
-            if length > 0:
-                scale = np.float32(1) / length
-                if toward < 0:
-                    scale = -scale
-                normals[0, i, j] = nx * scale
-                normals[1, i, j] = ny * scale
-                normals[2, i, j] = nz * scale
-                valid[i, j] = True
+def _oriented_cross(grad_u, grad_v, planes, radius, viewpoint, normals, valid, i):
+    """
+    Write row i's unit normals v x u of the pixels with a window, turned towards viewpoint.
+
+    grad_u, grad_v: (3, W) the row's window gradients (those of radius 0 pixels unused).
+    """
+    for j in range(radius.shape[1]):
+        if radius[i, j] == 0:
+            continue
+        ux, uy, uz = grad_u[0, j], grad_u[1, j], grad_u[2, j]
+        vx, vy, vz = grad_v[0, j], grad_v[1, j], grad_v[2, j]
+        nx = vy * uz - vz * uy
+        ny = vz * ux - vx * uz
+        nz = vx * uy - vy * ux
+        toward = ((viewpoint[0] - planes[0, i, j]) * nx
+                  + (viewpoint[1] - planes[1, i, j]) * ny
+                  + (viewpoint[2] - planes[2, i, j]) * nz)
+        length = np.sqrt(nx * nx + ny * ny + nz * nz)
+        if length > 0:
+            scale = np.float32(1) / length
+            if toward < 0:
+                scale = -scale
+            normals[0, i, j] = nx * scale
+            normals[1, i, j] = ny * scale
+            normals[2, i, j] = nz * scale
+            valid[i, j] = True
