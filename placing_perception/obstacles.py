@@ -33,8 +33,10 @@ step; short runs without depth left of an occluder (the stereo shadow, along a g
 filled under the segment from the occluder's edge to the first point both imagers see; points
 beyond the container's inner faces raise nothing (its walls are known boxes); a point outside
 every region is raised by own_slack_sigmas times the noise RMS, scaled by the frame's noise
-ratio (region_caps_and_noise). The hot loops run as compiled kernels (placing_perception.jit),
-each with a numpy version that the tests compare it to.
+ratio (region_caps_and_noise). Both functions run as a few compiled passes over the grid
+(placing_perception.jit) without full-grid numpy temporaries; their numpy versions
+(region_caps_and_noise_numpy, estimate_obstacles_numpy) are kept as the reference that the
+tests compare them to on the thesis bags and randomized scenes (_NUMPY_ONLY runs them).
 
 Note for planning: the boxes reach the top of the measured surfaces plus up to one height_step,
 so a placement resting on a surface touches them; collision checks of the placed object need a
@@ -244,8 +246,9 @@ def _run_samples(planes, mask, cell: float, longest: int, min_step: float) -> np
     return samples.astype(np.float32)
 
 
-def own_levels_numpy(planes, mask, origin_x: float, origin_y: float, cell: float, grid_x: int,
-                grid_y: int, config, extra=None, reach=None) -> tuple[np.ndarray, np.ndarray]:
+def own_levels_numpy(planes, mask, origin_x: float, origin_y: float, cell: float,
+                     grid_x: int, grid_y: int, config, extra=None, reach=None
+                     ) -> tuple[np.ndarray, np.ndarray]:
     """
     Return the (GX, GY) highest level of the points in each cell and which cells hold one.
 
@@ -354,7 +357,7 @@ _NUMPY_ONLY = False  # the kernels' tests switch to the numpy versions
 
 def rasterise_numpy(i0, i1, j0, j1, level, grid_x: int, grid_y: int) -> np.ndarray:
     """
-    Compute _rasterise_kernel with numpy (its reference in the tests).
+    Compute _cell_levels' rasterisation of blocks with numpy (its reference in the tests).
 
     Most quads touch at most 2 x 2 cells: those go in four scatter passes; larger ones
     (at occlusion edges) are expanded cell by cell.
@@ -613,6 +616,9 @@ def _window_means(owner, x, y, z, coefs, size):
                 column_count[c] += new_count - old_count
             row_sum[c] = column_sum[c] / size
             row_count[c] = column_count[c] / size
+            if size == 1:  # scipy leaves an axis of size 1 as it is
+                row_sum[c] = residual[r, c]
+                row_count[c] = 1.0 if owner[r, c] > 0 else 0.0
         for t in range(width + size - 1):
             cc = t - before
             inside = 0 <= cc < width
@@ -629,11 +635,13 @@ def _window_means(owner, x, y, z, coefs, size):
                 members += line_count[c + size - 1] - line_count[c - 1]
             k = owner[r, c]
             if k > 0:
-                mean_count = members / size
+                mean_sum, mean_count = total / size, members / size
+                if size == 1:
+                    mean_sum, mean_count = row_sum[c], row_count[c]
                 pixel[m] = r * width + c
                 plane[m] = coefs[k, 0] + coefs[k, 1] * np.float64(x[pixel[m]]) \
                     + coefs[k, 2] * np.float64(y[pixel[m]])
-                local[m] = (total / size) / max(mean_count, 1e-12)
+                local[m] = mean_sum / max(mean_count, 1e-12)
                 window[m] = mean_count
                 m += 1
     return pixel, plane, local, window
@@ -833,24 +841,10 @@ def plane_heights_numpy(owner: np.ndarray, x, y, z, coefs: np.ndarray) -> tuple:
     Return (N,) the plane height c0 + c1 x + c2 y of every point's owner, and (N,) z - it.
 
     The residual is 0 where owner is 0; owner (N,) int, x, y, z (N,) [m], coefs (K + 1, 3).
-    The numpy version of _plane_heights.
+    The numpy version of _window_means' plane heights and residuals.
     """
     plane = coefs[owner, 0] + coefs[owner, 1] * x + coefs[owner, 2] * y
     return plane, np.where(owner > 0, z - plane, 0.0)
-
-
-@kernel
-def _plane_heights(owner, x, y, z, coefs):
-    """Compute plane_heights_numpy, compiled (float64)."""
-    plane = np.empty(len(owner), np.float64)
-    residual = np.zeros(len(owner), np.float64)
-    for p in range(len(owner)):
-        k = owner[p]
-        height = coefs[k, 0] + coefs[k, 1] * x[p] + coefs[k, 2] * y[p]
-        plane[p] = height
-        if k > 0:
-            residual[p] = z[p] - height
-    return plane, residual
 
 
 def owned_residuals_numpy(owner: np.ndarray, x, y, z, coefs: np.ndarray) -> tuple:
@@ -899,7 +893,7 @@ def nearest_owner_numpy(owner: np.ndarray, mask: np.ndarray, offsets: np.ndarray
     Return (H, W) the owner of the nearest owned pixel of every valid unowned pixel (0: none).
 
     owner: (H, W) int region numbers (0: none); offsets: _window_offsets, searched in order.
-    The numpy version of _nearest_owner.
+    The numpy version of _absorb_near's search.
     """
     height, width = owner.shape
     out = np.zeros(owner.shape, np.int64)
@@ -912,23 +906,6 @@ def nearest_owner_numpy(owner: np.ndarray, mask: np.ndarray, offsets: np.ndarray
                                     max(dv, 0):width + min(dv, 0)]
         take = open_ & (out == 0) & (shifted > 0)
         out[take] = shifted[take]
-    return out
-
-
-@kernel
-def _nearest_owner(owner, mask, offsets):
-    """Compute nearest_owner_numpy, compiled."""
-    height, width = owner.shape
-    out = np.zeros((height, width), np.int64)
-    for r in range(height):
-        for c in range(width):
-            if not mask[r, c] or owner[r, c] != 0:
-                continue
-            for m in range(offsets.shape[0]):
-                rr, cc = r + offsets[m, 0], c + offsets[m, 1]
-                if 0 <= rr < height and 0 <= cc < width and owner[rr, cc] > 0:
-                    out[r, c] = owner[rr, cc]
-                    break
     return out
 
 
@@ -1396,10 +1373,10 @@ def estimate_obstacles_numpy(planes, mask, container: Container | None = None,
                 reach = np.float32(noise.pitch) * np.asarray(depth, np.float32) + guard
                 bridged = np.concatenate(
                     [bridged, edge_samples_numpy(planes, mask, reach, config.edge_step)], axis=1)
-            own, has_own = own_levels_numpy(raised, mask, origin_x, origin_y, cell, grid_x, grid_y,
-                                       config, bridged, reach)
+            own, has_own = own_levels_numpy(raised, mask, origin_x, origin_y, cell, grid_x,
+                                            grid_y, config, bridged, reach)
             smooth_levels = rasterise_numpy(i0[smooth], i1[smooth], j0[smooth], j1[smooth],
-                                       level[smooth], grid_x, grid_y)
+                                            level[smooth], grid_x, grid_y)
             levels = np.where(has_own, np.maximum(own, smooth_levels), levels)
         grow = int(np.ceil(config.shadow_margin / cell - 1e-9))
         if grow:

@@ -48,7 +48,9 @@ from placing_perception.decimation import decimate_to_planes
 from placing_perception.hope import grow_regions as kernel_grow
 from placing_perception.normals import estimate_noise as kernel_noise
 from placing_perception.normals import estimate_normals as kernel_normals
+from placing_perception.obstacles import estimate_obstacles, region_caps_and_noise
 from placing_perception.pipeline import PerceptionConfig, PerceptionPipeline, STAGES
+from placing_perception.regions import describe_regions, refine_labels
 from placing_perception.temporal_filter import TemporalFilter
 from placing_perception.transform import to_world_window
 from rosbags.typesys import get_typestore, Stores
@@ -231,7 +233,9 @@ def compare_reference(folder: pathlib.Path, scenes, frames: int, repeat: int,
     run one after the other (taking turns at going first) on the reference's output of the
     stage before; return per stage
     the median ms of both and their ratio. 'noise' and 'normals' together are the pipeline's
-    normals stage; the pipeline's hope stage adds regions.refine_labels to 'grow_regions'.
+    normals stage; the pipeline's hope stage adds regions.refine_labels to 'grow_regions';
+    'obstacles' (region caps and boxes, the pipeline's obstacles stage) runs on the regions
+    the pipeline describes from the reference's HoPE labels.
     """
     config = config if config is not None else PerceptionConfig()
     times: dict = {}
@@ -275,14 +279,41 @@ def compare_reference(folder: pathlib.Path, scenes, frames: int, repeat: int,
                 field = timed('normals', lambda: kernel_normals(*args),
                               lambda: reference.estimate_normals(*args))
                 args = (cloud.planes, field, config.hope, noise, cloud.depth, cloud.mask)
-                timed('grow_regions', lambda: kernel_grow(*args),
-                      lambda: reference.grow_regions(*args))
+                labels = timed('grow_regions', lambda: kernel_grow(*args),
+                               lambda: reference.grow_regions(*args)).labels
+                found = _described_regions(cloud, labels, noise, box, config)
+                timed('obstacles', lambda: _obstacle_stage(cloud, found, noise, box, config,
+                                                           region_caps_and_noise,
+                                                           estimate_obstacles),
+                      lambda: _obstacle_stage(cloud, found, noise, box, config,
+                                              reference.region_caps_and_noise,
+                                              reference.estimate_obstacles))
     out = {}
     for stage, sides in times.items():
         kernel_ms, numpy_ms = float(np.median(sides['kernel'])), float(np.median(sides['numpy']))
         out[stage] = {'kernel_ms': kernel_ms, 'numpy_ms': numpy_ms,
                       'ratio': numpy_ms / kernel_ms if kernel_ms > 0 else None}
     return out
+
+
+def _described_regions(cloud, labels, noise, container, config: PerceptionConfig) -> list:
+    """Return the pipeline's regions (refine_labels, describe_regions) of HoPE's labels."""
+    labels = refine_labels(cloud.planes, labels, cloud.depth, noise, config.regions,
+                           config.hope.min_points, cloud.mask)
+    point_index = (np.cumsum(cloud.mask.ravel()) - 1).reshape(cloud.mask.shape)
+    inner = np.asarray(container.inner_size, np.float64) / 2
+    return describe_regions(cloud.planes, labels, point_index, config.regions, noise,
+                            cloud.depth, inner)[0]
+
+
+def _obstacle_stage(cloud, found, noise, container, config: PerceptionConfig, caps, boxes):
+    """Run the pipeline's obstacles stage with the given region caps and boxes functions."""
+    cap, ratio, plane = None, 1.0, None
+    if found:
+        cap, ratio, plane = caps(cloud.planes, cloud.mask, found, cloud.depth, noise,
+                                 config.obstacles)
+    return boxes(cloud.planes, cloud.mask, container, config.obstacles, cap, cloud.depth, noise,
+                 ratio, plane)
 
 
 def _reference_window(filtered, pose, container, config: PerceptionConfig):

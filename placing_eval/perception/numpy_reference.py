@@ -4,9 +4,11 @@
 The numpy implementation of the compiled perception stages, kept as their tested reference.
 
 These are the vectorised numpy versions of decimation (subsampling), the temporal filter,
-camera -> world with the crop, the noise estimate, the integral-image normals and HoPE region
-growing that placing_perception ran before its stages became numba kernels
-(placing_perception.jit). They are not used at run time; test/placing_eval/perception/
+camera -> world with the crop, the noise estimate, the integral-image normals, HoPE region
+growing and the obstacle map (its region caps and its boxes) that placing_perception ran before
+its stages became numba kernels (placing_perception.jit); the obstacle map's stay in
+placing_perception.obstacles (its _NUMPY_ONLY switch runs the pipeline on them) and are named
+here. They are not used at run time; test/placing_eval/perception/
 test_numpy_reference.py checks that the kernels give the same results on the thesis scenes and
 on randomized scenes. Same signatures and outputs as the placing_perception functions of the
 same names.
@@ -23,6 +25,7 @@ from placing_perception.decimation import decimate_xyz, DecimationConfig
 from placing_perception.errors import InputShapeError
 from placing_perception.hope import HopeConfig, HopeResult
 from placing_perception.normals import NoiseEstimate, NormalConfig, NormalField
+from placing_perception.obstacles import estimate_obstacles_numpy, region_caps_and_noise_numpy
 from placing_perception.temporal_filter import persistence_table, TemporalFilterConfig
 from placing_perception.transform import WorkingVolumeConfig, WorldCloud
 from placing_perception.validation import (organized_depth, organized_mask, organized_planes,
@@ -32,7 +35,8 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
 __all__ = ['decimate_to_planes', 'TemporalFilter', 'to_world', 'bounding_window',
-           'estimate_noise', 'estimate_normals', 'grow_regions', 'adaptive_gates']
+           'estimate_noise', 'estimate_normals', 'grow_regions', 'adaptive_gates',
+           'region_caps_and_noise', 'estimate_obstacles']
 
 
 # ---- placing_perception/decimation.py ----
@@ -653,3 +657,10 @@ def bounding_window(cloud: WorldCloud) -> tuple[slice, slice]:
     if len(rows) == 0:
         return slice(0, 0), slice(0, 0)
     return slice(rows[0], rows[-1] + 1), slice(cols[0], cols[-1] + 1)
+
+
+# ---- placing_perception/obstacles.py ----
+
+
+region_caps_and_noise = region_caps_and_noise_numpy
+estimate_obstacles = estimate_obstacles_numpy

@@ -3,12 +3,15 @@
 """The compiled kernels of the region refinement and the obstacle map equal their numpy code."""
 
 import numpy as np
+from placing_common.cell import Container
 from placing_eval.sim.camera import CameraModel
 from placing_eval.sim.noise import calibrated_config
 from placing_eval.sim.random_scenes import random_scene, render_sequence, scene_cell
 from placing_perception import obstacles, regions
+from placing_perception.normals import NoiseEstimate
 from placing_perception.pipeline import PerceptionPipeline
 import pytest
+from scipy.ndimage import uniform_filter
 
 
 def _scene_result(index: int, numpy_only: bool, monkeypatch):
@@ -55,39 +58,59 @@ def test_near_pairs_kernel_equals_numpy():
                                       regions.near_pairs_numpy(labels, gap))
 
 
-def test_rasterise_kernel_equals_numpy():
-    rng = np.random.default_rng(6)
-    i0 = rng.integers(0, 30, 400)
-    j0 = rng.integers(0, 20, 400)
-    i1 = i0 + rng.integers(0, 4, 400)
-    j1 = j0 + rng.integers(0, 4, 400)
-    level = rng.integers(1, 50, 400).astype(np.int32)
-    grid = (int(i1.max()) + 1, int(j1.max()) + 1)
-    np.testing.assert_array_equal(obstacles._rasterise(i0, i1, j0, j1, level, *grid),
-                                  obstacles.rasterise_numpy(i0, i1, j0, j1, level, *grid))
-
-
-def test_nearest_owner_kernel_equals_numpy():
-    rng = np.random.default_rng(7)
-    owner = np.where(rng.random((30, 40)) < 0.2, rng.integers(1, 5, (30, 40)), 0)
-    mask = rng.random((30, 40)) < 0.8
-    offsets = obstacles._window_offsets(2)
-    np.testing.assert_array_equal(obstacles._nearest_owner(owner, mask, offsets),
-                                  obstacles.nearest_owner_numpy(owner, mask, offsets))
-
-
-def test_edge_samples_kernel_holds_the_numpy_points():
+def test_edge_points_kernel_holds_the_numpy_points():
     rng = np.random.default_rng(8)
     x, y = np.meshgrid(np.arange(30) * 0.006, np.arange(20) * 0.006, indexing='ij')
     z = np.where(rng.random((30, 20)) < 0.3, 0.1, 0.0) + rng.normal(0, 0.002, (30, 20))
     planes = np.stack([x, y, z]).astype(np.float32)
     mask = rng.random((30, 20)) < 0.9
-    reach = np.full((30, 20), 0.006, np.float32)
-    compiled = obstacles._edge_samples(planes, mask, reach, 0.02)
-    reference = obstacles.edge_samples_numpy(planes, mask, reach, 0.02)
+    depth = np.ones((30, 20), np.float32)
+    constants = np.zeros(16, np.float32)
+    constants[13], constants[14] = 0.006, 0.02  # reach = pitch x depth + guard; edge step
+    compiled = obstacles._edge_points(*planes, mask, depth, constants)
+    reference = obstacles.edge_samples_numpy(planes, mask, np.full((30, 20), 0.006, np.float32),
+                                             0.02)
     assert compiled.shape == reference.shape and compiled.shape[1] > 0
     np.testing.assert_allclose(compiled[:, np.lexsort(compiled)],
                                reference[:, np.lexsort(reference)], atol=1e-6)
+
+
+def test_absorb_kernel_joins_as_numpy():
+    rng = np.random.default_rng(7)
+    planes, labels = _random_planes_and_labels(7, 5)
+    labels[rng.random(labels.shape) < 0.6] = 0
+    mask = rng.random(labels.shape) < 0.9
+    labels[~mask] = 0
+    x, y, z = (planes[i].ravel() for i in range(3))
+    owner = labels.ravel().astype(np.int64)
+    coefs = obstacles.plane_fits_numpy(owner, x, y, z, 5)
+    config = obstacles.ObstacleConfig(absorb_sigmas=0.8)
+    reference = owner.copy()
+    spread = obstacles._absorb_numpy(reference, mask, x, y, z, coefs, config)
+    compiled = owner.copy()
+    obstacles._absorb_near(compiled, mask, x, y, z, coefs, spread, obstacles._window_offsets(2),
+                           config.absorb_sigmas)
+    assert 0 < np.count_nonzero(reference != owner) < np.count_nonzero((owner == 0) & mask.ravel())
+    np.testing.assert_array_equal(compiled, reference)
+
+
+@pytest.mark.parametrize('size', [1, 3, 5, 6])
+def test_window_means_kernel_equals_uniform_filter(size):
+    planes, labels = _random_planes_and_labels(16, 4)
+    labels[:, 30:] = 0
+    x, y, z = (planes[i].ravel() for i in range(3))
+    owner = labels.ravel().astype(np.int64)
+    coefs = obstacles.plane_fits_numpy(owner, x, y, z, 4)
+    plane, residual = obstacles.plane_heights_numpy(owner, x, y, z, coefs)
+    total = uniform_filter(residual.reshape(labels.shape), size, mode='constant').ravel()
+    count = uniform_filter((owner > 0).astype(np.float64).reshape(labels.shape), size,
+                           mode='constant').ravel()
+    pixel, heights, local, window = obstacles._window_means(owner.reshape(labels.shape), x, y, z,
+                                                            coefs, size)
+    np.testing.assert_array_equal(pixel, np.flatnonzero(owner))
+    np.testing.assert_array_equal(heights, plane[pixel])
+    np.testing.assert_array_equal(window, count[pixel])
+    np.testing.assert_array_equal(local, total[pixel] / np.maximum(count[pixel], 1e-12))
 
 
 def _random_planes_and_labels(seed: int, count: int):
@@ -124,37 +147,17 @@ def test_plane_fits_kernel_equals_numpy():
                                rtol=0, atol=1e-12)
 
 
-def test_own_levels_kernel_equals_numpy(monkeypatch):
-    rng = np.random.default_rng(11)
-    planes = (rng.random((3, 40, 50)) * np.array([0.5, 0.4, 0.3])[:, None, None]
-              - np.array([0.25, 0.2, 0.0])[:, None, None]).astype(np.float32)
-    mask = rng.random((40, 50)) < 0.7
-    reach = (rng.random((40, 50)) * 0.02 + 0.001).astype(np.float32)
-    extra = (rng.random((3, 60)) * 0.3 - 0.1).astype(np.float32)
-    config = obstacles.ObstacleConfig()
-    arguments = (planes, mask, -0.2, -0.15, 0.01, 35, 30, config)
-    for bridged in (extra, np.zeros((3, 0), np.float32)):
-        compiled = obstacles._own_levels(*arguments, bridged, reach)
-        monkeypatch.setattr(obstacles, '_NUMPY_ONLY', True)
-        reference = obstacles._own_levels(*arguments, bridged, reach)
-        monkeypatch.setattr(obstacles, '_NUMPY_ONLY', False)
-        assert reference[1].any() and not reference[1].all()
-        for a, b in zip(compiled, reference):
-            np.testing.assert_array_equal(a, b)
-
-
-def test_plane_residual_kernels_equal_numpy():
+def test_residual_kernel_equals_numpy():
     planes, labels = _random_planes_and_labels(12, 7)
     planes[2, 5, 5] = np.nan  # an invalid point outside every region
     labels[5, 5] = 0
     x, y, z = (planes[i].ravel() for i in range(3))
     owner = labels.ravel().astype(np.int64)
     coefs = obstacles.plane_fits_numpy(owner, x, y, z, 7)
-    for compiled, reference in ((obstacles._plane_heights, obstacles.plane_heights_numpy),
-                                (obstacles._owned_residuals, obstacles.owned_residuals_numpy)):
-        for a, b in zip(compiled(owner, x, y, z, coefs), reference(owner, x, y, z, coefs)):
-            assert a.shape == b.shape
-            np.testing.assert_allclose(a, b, rtol=0, atol=1e-12)
+    compiled = obstacles._owned_residuals(owner, x, y, z, coefs)
+    for a, b in zip(compiled, obstacles.owned_residuals_numpy(owner, x, y, z, coefs)):
+        assert a.shape == b.shape
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e-12)
 
 
 def test_sum_by_label_kernel_equals_bincount():
@@ -188,3 +191,39 @@ def test_drop_small_kernel_equals_numpy():
     regions.drop_small_numpy(reference, 60)
     assert 0 < np.count_nonzero(reference) < np.count_nonzero(labels)
     np.testing.assert_array_equal(compiled, reference)
+
+
+def _obstacle_scene(seed: int):
+    """Return a (3, 48, 64) world grid: a floor, two boxes, holes, a shadow run by a box."""
+    rng = np.random.default_rng(seed)
+    u, v = np.meshgrid(np.linspace(-0.32, 0.32, 64), np.linspace(-0.24, 0.24, 48))
+    z = rng.normal(0.0, 0.002, u.shape) + np.where(np.abs(u - 0.1) < 0.06, 0.12, 0.0)
+    z += np.where((np.abs(u + 0.15) < 0.05) & (np.abs(v) < 0.1), 0.05, 0.0)
+    mask = rng.random(u.shape) < 0.93
+    mask[20:26, 30:37] = False  # no depth left of the tall box
+    planes = np.stack([u, v, z]).astype(np.float32)
+    cap = np.where(z < 0.01, np.float32(0.006), np.float32(np.inf)).astype(np.float32)
+    plane = np.where(np.isfinite(cap), np.float32(0.0), np.float32(-np.inf)).astype(np.float32)
+    depth = (0.9 - z).astype(np.float32)
+    return planes, mask, cap, plane, depth
+
+
+@pytest.mark.parametrize('options', [
+    {}, {'quad_block': 1}, {'quad_block': 3, 'shadow_margin': 0.0}, {'own_points': False},
+    {'fill_unobserved_only': False, 'shadow_run': 0}, {'own_slack': 0.0, 'edge_step': 0.01}])
+def test_compiled_obstacles_equal_numpy(options):
+    config = obstacles.ObstacleConfig(**options)
+    noise = NoiseEstimate(0.002, 1000, 0.006)
+    container = Container(inner_size=(0.56, 0.44))
+    for seed in range(3):
+        planes, mask, cap, plane, depth = _obstacle_scene(seed)
+        for arguments in ((container, config, cap, depth, noise, 1.3, plane),
+                          (container, config, None, depth, noise),
+                          (None, config, cap, None, None, 1.0, plane), (container, config)):
+            compiled = obstacles.estimate_obstacles(planes, mask, *arguments)
+            reference = obstacles.estimate_obstacles_numpy(planes, mask, *arguments)
+            assert reference.merged_count > 0
+            assert compiled.block_count == reference.block_count
+            assert compiled.merged_count == reference.merged_count
+            np.testing.assert_array_equal(compiled.centers, reference.centers)
+            np.testing.assert_array_equal(compiled.sizes, reference.sizes)

@@ -10,7 +10,9 @@ masks, radii and the noise estimate are compared for equality. Floats are equal 
 camera -> world: numpy multiplies the 3 x 3 rotation with the planes through BLAS (its own
 summation order, fused multiply-adds on some machines), the kernel sums the three products in
 order, so world coordinates may differ by a few float32 ulps (1e-6 m) and a point within that
-of a crop limit may fall on the other side.
+of a crop limit may fall on the other side. The obstacle stage (region caps and boxes, with the
+frame's noise and without) runs on the regions the pipeline describes from the reference's
+HoPE labels.
 """
 
 from __future__ import annotations
@@ -26,9 +28,10 @@ from placing_eval.sim.camera import CameraModel
 from placing_eval.sim.ground_truth import load
 from placing_eval.sim.noise import CALIBRATED
 from placing_eval.sim.random_scenes import random_scene, render_sequence, scene_cell
-from placing_perception import hope, normals, transform
+from placing_perception import hope, normals, obstacles, transform
 from placing_perception.decimation import decimate_to_planes
 from placing_perception.pipeline import PerceptionConfig
+from placing_perception.regions import describe_regions, refine_labels
 from placing_perception.temporal_filter import TemporalFilter
 import pytest
 
@@ -116,7 +119,37 @@ def _check_frame(xyz, valid, cell, config, filters):
         np.testing.assert_array_equal(grown.horizontal, regions.horizontal)
         np.testing.assert_array_equal(grown.labels, regions.labels)
         np.testing.assert_array_equal(grown.sizes, regions.sizes)
-    return regions.count
+    described = _check_obstacles(cloud, want, noise, cell, config)
+    return regions.count if described else 0
+
+
+def _check_obstacles(cloud, field, noise, cell, config) -> int:
+    """Check the obstacle stage on the regions described from the reference's HoPE labels."""
+    labels = reference.grow_regions(cloud.planes, field, config.hope, noise, cloud.depth,
+                                    cloud.mask).labels
+    labels = refine_labels(cloud.planes, labels, cloud.depth, noise, config.regions,
+                           config.hope.min_points, cloud.mask)
+    point_index = (np.cumsum(cloud.mask.ravel()) - 1).reshape(cloud.mask.shape)
+    inner = np.asarray(cell.container.inner_size, np.float64) / 2
+    found, _ = describe_regions(cloud.planes, labels, point_index, config.regions, noise,
+                                cloud.depth, inner)
+    capped = (None, 1.0, None)
+    if found:
+        arguments = (cloud.planes, cloud.mask, found, cloud.depth, noise, config.obstacles)
+        capped = reference.region_caps_and_noise(*arguments)
+        got = obstacles.region_caps_and_noise(*arguments)
+        np.testing.assert_array_equal(got[0], capped[0])
+        assert got[1] == capped[1]
+        np.testing.assert_array_equal(got[2], capped[2])
+    for arguments in ((cell.container, config.obstacles, capped[0], cloud.depth, noise,
+                       capped[1], capped[2]), (cell.container, config.obstacles)):
+        want = reference.estimate_obstacles(cloud.planes, cloud.mask, *arguments)
+        got = obstacles.estimate_obstacles(cloud.planes, cloud.mask, *arguments)
+        assert want.merged_count > 0
+        assert (got.block_count, got.merged_count) == (want.block_count, want.merged_count)
+        np.testing.assert_array_equal(got.centers, want.centers)
+        np.testing.assert_array_equal(got.sizes, want.sizes)
+    return len(found)
 
 
 def _check_sequence(frames, cell, config=None):
@@ -164,7 +197,7 @@ def test_components_4():
 def test_bench_times_every_kernel_beside_its_reference():
     rows = compare_reference(pathlib.Path(REPO_ROOT) / 'bags', ['boxes'], 2, 1)
     assert set(rows) == {'decimate', 'temporal', 'transform', 'noise', 'normals',
-                         'grow_regions'}
+                         'grow_regions', 'obstacles'}
     for row in rows.values():
         assert row['kernel_ms'] > 0 and row['numpy_ms'] > 0
         assert row['ratio'] == pytest.approx(row['numpy_ms'] / row['kernel_ms'])
