@@ -446,7 +446,7 @@ def region_caps_and_noise(planes, mask, regions, depth=None, noise=None,
     errors of the noise get no cap (the region is not level there). Compiled passes
     (_absorb_near, _window_means, _cap_levels) compute region_caps_and_noise_numpy's values.
     """
-    if _NUMPY_ONLY:
+    if _NUMPY_ONLY or np.asarray(planes).dtype != np.float32:
         return region_caps_and_noise_numpy(planes, mask, regions, depth, noise, config,
                                            smoothing)
     config = config if config is not None else ObstacleConfig()
@@ -1157,52 +1157,87 @@ def _own_cells(x, y, z, mask, cap, depth, has, options, constants, cell):
     Return own_levels_numpy's (GX, GY) own levels and fill has (the grid's shape).
 
     From the valid points (raised by their slack when outside every region), the bridged runs
-    (_run_samples) and, with reach, the step edges (edge_samples_numpy), in one pass.
+    (_run_samples, float64 segments, float32 points) and, with reach, the step edges
+    (edge_samples_numpy's float32 points) in one pass over the pixels: each pixel's points
+    (itself, the run that ends at it, its edges' samples) go to a scratch list and are raised
+    together.
     """
     reached, sigmas, longest, capped = options[1] != 0, options[2] != 0, options[5], \
         options[6] != 0
     grid_x, grid_y = has.shape
     own = np.zeros((grid_x, grid_y), np.int32)
     height, width = mask.shape
-    extra = _bridged_points(x, y, z, mask, longest, constants[14], cell)
-    if reached:
-        extra = np.concatenate((extra, _edge_points(x, y, z, mask, depth, constants)), axis=1)
     fill = _median_reach(mask, depth, constants) if reached else constants[15]
-    origin_x, origin_y, scale = constants[4], constants[5], constants[6]
-    pixels = height * width
-    for p in range(pixels + extra.shape[1]):
-        if p < pixels:
-            r, c = p // width, p % width
+    origin_x, origin_y, scale, step = constants[4], constants[5], constants[6], constants[14]
+    points = np.empty((4, 64), np.float32)  # x, y, z, half edge of one pixel's points
+    for r in range(height):
+        last = -1
+        for c in range(width):
             if not mask[r, c]:
                 continue
-            px, py, pz = x[r, c], y[r, c], z[r, c]
+            pz = z[r, c]
             if not capped or np.isinf(cap[r, c]):
                 slack = constants[10]
                 if sigmas:
                     d = depth[r, c]
                     slack = max(slack, constants[11] * (constants[12] * d * d))
                 pz = pz + slack
-            half = constants[13] * depth[r, c] + constants[7] if reached else fill
-        else:
-            s = p - pixels
-            px, py, pz, half = extra[0, s], extra[1, s], extra[2, s], fill
-        i = int(np.floor((px - origin_x) * scale))
-        j = int(np.floor((py - origin_y) * scale))
-        if i < 0 or i >= grid_x or j < 0 or j >= grid_y:
-            continue
-        has[i, j] = True
-        level = np.int32(max(int(np.ceil((pz + constants[7] - constants[8]) * constants[9])),
-                             0))
-        if not reached:
-            own[i, j] = max(own[i, j], level)
-            continue
-        a0 = min(max(int(np.floor((px - half - origin_x) * scale)), 0), grid_x - 1)
-        a1 = min(max(int(np.floor((px + half - origin_x) * scale)), 0), grid_x - 1)
-        b0 = min(max(int(np.floor((py - half - origin_y) * scale)), 0), grid_y - 1)
-        b1 = min(max(int(np.floor((py + half - origin_y) * scale)), 0), grid_y - 1)
-        for a in range(a0, a1 + 1):
-            for b in range(b0, b1 + 1):
-                own[a, b] = max(own[a, b], level)
+            reach = constants[13] * depth[r, c] + constants[7] if reached else fill
+            points[0, 0], points[1, 0], points[2, 0], points[3, 0] = x[r, c], y[r, c], pz, reach
+            count = 1
+            if longest >= 1 and last >= 0 and 1 < c - last <= longest + 1 \
+                    and z[r, c] - z[r, last] > step:
+                sx, sy, sz = np.float64(x[r, last]), np.float64(y[r, last]), \
+                    np.float64(z[r, last])
+                ex, ey, ez = np.float64(x[r, c]), np.float64(y[r, c]), np.float64(z[r, c])
+                steps = np.int64(np.ceil(np.hypot(ex - sx, ey - sy) / (0.25 * cell))) + 1
+                if count + steps + 8 > points.shape[1]:
+                    points = np.empty((4, count + steps + 8), np.float32)
+                    points[0, 0], points[1, 0], points[2, 0], points[3, 0] = x[r, c], y[r, c], \
+                        pz, reach
+                for k in range(steps):
+                    share = k / max(steps - 1, 1)
+                    points[0, count] = np.float32(sx + (ex - sx) * share)
+                    points[1, count] = np.float32(sy + (ey - sy) * share)
+                    points[2, count] = np.float32(sz + (ez - sz) * share)
+                    points[3, count] = fill
+                    count += 1
+            last = c
+            for move in range(4 if reached else 0):
+                rr = r + (1 if move == 0 else -1 if move == 1 else 0)
+                cc = c + (1 if move == 2 else -1 if move == 3 else 0)
+                if not (0 <= rr < height and 0 <= cc < width and mask[rr, cc]
+                        and z[r, c] - z[rr, cc] > step):
+                    continue
+                dx, dy = x[rr, cc] - x[r, c], y[rr, cc] - y[r, c]
+                toward = min(np.float32(1.0), reach / max(
+                    np.float32(np.sqrt(dx * dx + dy * dy)), np.float32(1e-6)))
+                for k in range(2):
+                    share = np.float32(0.5) if k == 0 else np.float32(1.0)
+                    points[0, count] = x[r, c] + share * toward * dx
+                    points[1, count] = y[r, c] + share * toward * dy
+                    points[2, count] = z[r, c]
+                    points[3, count] = fill
+                    count += 1
+            for s in range(count):
+                px, py, half = points[0, s], points[1, s], points[3, s]
+                i = int(np.floor((px - origin_x) * scale))
+                j = int(np.floor((py - origin_y) * scale))
+                if i < 0 or i >= grid_x or j < 0 or j >= grid_y:
+                    continue
+                has[i, j] = True
+                level = np.int32(max(int(np.ceil((points[2, s] + constants[7] - constants[8])
+                                                 * constants[9])), 0))
+                if not reached:
+                    own[i, j] = max(own[i, j], level)
+                    continue
+                a0 = min(max(int(np.floor((px - half - origin_x) * scale)), 0), grid_x - 1)
+                a1 = min(max(int(np.floor((px + half - origin_x) * scale)), 0), grid_x - 1)
+                b0 = min(max(int(np.floor((py - half - origin_y) * scale)), 0), grid_y - 1)
+                b1 = min(max(int(np.floor((py + half - origin_y) * scale)), 0), grid_y - 1)
+                for a in range(a0, a1 + 1):
+                    for b in range(b0, b1 + 1):
+                        own[a, b] = max(own[a, b], level)
     if reached:
         return own
     grown = np.zeros((grid_x, grid_y), np.int32)  # scipy's 3 x 3 maximum_filter, zeros outside
@@ -1228,68 +1263,6 @@ def _median_reach(mask, depth, constants):
     if n == 0:
         return constants[15]
     return np.float32(np.median(values[:n]))
-
-
-@kernel
-def _bridged_points(x, y, z, mask, longest, min_step, cell):
-    """Return _run_samples' (3, S) float32 points (float64 segments), row by row."""
-    height, width = mask.shape
-    total = 0
-    for stage in range(2):  # count, then fill
-        out = np.empty((3, total), np.float32)
-        total = 0
-        for r in range(height if longest >= 1 else 0):
-            last = -1
-            for c in range(width):
-                if not mask[r, c]:
-                    continue
-                if last >= 0 and 1 < c - last <= longest + 1 and z[r, c] - z[r, last] > min_step:
-                    sx, sy, sz = np.float64(x[r, last]), np.float64(y[r, last]), \
-                        np.float64(z[r, last])
-                    ex, ey, ez = np.float64(x[r, c]), np.float64(y[r, c]), np.float64(z[r, c])
-                    steps = np.int64(np.ceil(np.hypot(ex - sx, ey - sy) / (0.25 * cell))) + 1
-                    if stage == 1:
-                        for k in range(steps):
-                            share = k / max(steps - 1, 1)
-                            out[0, total + k] = np.float32(sx + (ex - sx) * share)
-                            out[1, total + k] = np.float32(sy + (ey - sy) * share)
-                            out[2, total + k] = np.float32(sz + (ez - sz) * share)
-                    total += steps
-                last = c
-    return out
-
-
-@kernel
-def _edge_points(x, y, z, mask, depth, constants):
-    """Return edge_samples_numpy's (3, S) float32 points (in another order)."""
-    height, width = mask.shape
-    step = constants[14]
-    total = 0
-    for stage in range(2):  # count, then fill
-        out = np.empty((3, total), np.float32)
-        total = 0
-        for r in range(height):
-            for c in range(width):
-                if not mask[r, c]:
-                    continue
-                for move in range(4):
-                    rr = r + (1 if move == 0 else -1 if move == 1 else 0)
-                    cc = c + (1 if move == 2 else -1 if move == 3 else 0)
-                    if not (0 <= rr < height and 0 <= cc < width and mask[rr, cc]
-                            and z[r, c] - z[rr, cc] > step):
-                        continue
-                    if stage == 1:
-                        reach = constants[13] * depth[r, c] + constants[7]
-                        dx, dy = x[rr, cc] - x[r, c], y[rr, cc] - y[r, c]
-                        scale = min(np.float32(1.0), reach / max(
-                            np.float32(np.sqrt(dx * dx + dy * dy)), np.float32(1e-6)))
-                        for k in range(2):
-                            share = np.float32(0.5) if k == 0 else np.float32(1.0)
-                            out[0, total + k] = x[r, c] + share * scale * dx
-                            out[1, total + k] = y[r, c] + share * scale * dy
-                            out[2, total + k] = z[r, c]
-                    total += 2
-    return out
 
 
 def estimate_obstacles_numpy(planes, mask, container: Container | None = None,

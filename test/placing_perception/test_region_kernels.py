@@ -58,23 +58,6 @@ def test_near_pairs_kernel_equals_numpy():
                                       regions.near_pairs_numpy(labels, gap))
 
 
-def test_edge_points_kernel_holds_the_numpy_points():
-    rng = np.random.default_rng(8)
-    x, y = np.meshgrid(np.arange(30) * 0.006, np.arange(20) * 0.006, indexing='ij')
-    z = np.where(rng.random((30, 20)) < 0.3, 0.1, 0.0) + rng.normal(0, 0.002, (30, 20))
-    planes = np.stack([x, y, z]).astype(np.float32)
-    mask = rng.random((30, 20)) < 0.9
-    depth = np.ones((30, 20), np.float32)
-    constants = np.zeros(16, np.float32)
-    constants[13], constants[14] = 0.006, 0.02  # reach = pitch x depth + guard; edge step
-    compiled = obstacles._edge_points(*planes, mask, depth, constants)
-    reference = obstacles.edge_samples_numpy(planes, mask, np.full((30, 20), 0.006, np.float32),
-                                             0.02)
-    assert compiled.shape == reference.shape and compiled.shape[1] > 0
-    np.testing.assert_allclose(compiled[:, np.lexsort(compiled)],
-                               reference[:, np.lexsort(reference)], atol=1e-6)
-
-
 def test_absorb_kernel_joins_as_numpy():
     rng = np.random.default_rng(7)
     planes, labels = _random_planes_and_labels(7, 5)
@@ -197,6 +180,7 @@ def _obstacle_scene(seed: int):
     """Return a (3, 48, 64) world grid: a floor, two boxes, holes, a shadow run by a box."""
     rng = np.random.default_rng(seed)
     u, v = np.meshgrid(np.linspace(-0.32, 0.32, 64), np.linspace(-0.24, 0.24, 48))
+    u, v = u + rng.normal(0.0, 0.002, u.shape), v + rng.normal(0.0, 0.002, u.shape)
     z = rng.normal(0.0, 0.002, u.shape) + np.where(np.abs(u - 0.1) < 0.06, 0.12, 0.0)
     z += np.where((np.abs(u + 0.15) < 0.05) & (np.abs(v) < 0.1), 0.05, 0.0)
     mask = rng.random(u.shape) < 0.93
@@ -204,7 +188,7 @@ def _obstacle_scene(seed: int):
     planes = np.stack([u, v, z]).astype(np.float32)
     cap = np.where(z < 0.01, np.float32(0.006), np.float32(np.inf)).astype(np.float32)
     plane = np.where(np.isfinite(cap), np.float32(0.0), np.float32(-np.inf)).astype(np.float32)
-    depth = (0.9 - z).astype(np.float32)
+    depth = (rng.uniform(0.6, 1.4, u.shape) - z).astype(np.float32)
     return planes, mask, cap, plane, depth
 
 
