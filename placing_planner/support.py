@@ -171,11 +171,12 @@ class SupportChecker:
 
     def release_height(self, face_xy: np.ndarray, surface_z: float, reach: float) -> float:
         """
-        Return the height of the highest support point under a footprint [m].
+        Return the height of the highest level the support points carry under a footprint [m].
 
         face_xy: (K, 2) convex polygon (world xy); only points between surface_z - reach and
-        surface_z + reach count (higher ones are obstacles for the collision check); at least
-        surface_z.
+        surface_z + reach count (higher ones are obstacles for the collision check); the
+        level is the highest that min_points points within radius reach (_carried_level);
+        at least surface_z.
         """
         if self.tree is None:
             return float(surface_z)
@@ -190,8 +191,31 @@ class SupportChecker:
         near = near[np.abs(near[:, 2] - surface_z) <= reach]
         if not len(near):
             return float(surface_z)
-        under = near[_inside_convex(flat, near[:, :2]), 2]
-        return float(max(surface_z, under.max())) if len(under) else float(surface_z)
+        under = near[_inside_convex(flat, near[:, :2])]
+        return float(max(surface_z, self._carried_level(under)))
+
+    def _carried_level(self, points: np.ndarray) -> float:
+        """
+        Return the highest level that min_points of points (M, 3) within radius reach [m].
+
+        That is the largest z of a point with at least min_points - 1 others within radius
+        of it horizontally that lie as high or higher: the support test's own notion of a
+        surface under a vertex. A face resting on the points rests there; a lone noisy
+        pixel above it (fewer than min_points in any disk) cannot hold it up. -inf when no
+        level is carried (fewer points, or all of them isolated).
+        """
+        need = self.config.min_points
+        if len(points) < need:
+            return -np.inf
+        order = np.argsort(-points[:, 2], kind='stable')
+        tree = cKDTree(points[:, :2])
+        for start in range(0, len(order), 32):
+            chunk = order[start:start + 32]
+            for index, ids in zip(chunk, tree.query_ball_point(points[chunk, :2],
+                                                               self.config.radius)):
+                if np.count_nonzero(points[ids, 2] >= points[index, 2]) >= need:
+                    return float(points[index, 2])
+        return -np.inf
 
     def _com_distance(self, face: np.ndarray, com: np.ndarray, surface_z: float) -> float:
         """Distance of com's xy to the boundary of the hull of the points under the face."""

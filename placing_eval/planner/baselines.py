@@ -8,6 +8,10 @@ search's own lattice (search_tree.Lattice: 1 cm x 2 pi / 32 by default), checked
 (the reference optimum for benchmarks). They are not options of the runtime planner: hand one to
 it as a Searcher, `planner.with_searcher(random_searcher())` or
 `planner.search(..., searcher=fine_searcher(planner.config.tree))`.
+
+For the motion, the retiming the planner had when issue 13 was filed (`stop_at_every_waypoint`:
+the arm stops at every transit waypoint, each piece on a cubic time scaling), so that a
+benchmark can time it on the same paths as today's.
 """
 
 from __future__ import annotations
@@ -18,6 +22,7 @@ import time
 
 import numpy as np
 
+from placing_planner.motion import MotionConfig
 from placing_planner.outcome import Recorder, SearchOutcome
 from placing_planner.placement import PlacementEvaluator
 from placing_planner.planner import Searcher
@@ -25,7 +30,7 @@ from placing_planner.search_tree import Lattice, SearchTreeConfig
 from placing_planner.validation import check_int, check_number
 
 __all__ = ['GridConfig', 'run_random', 'run_grid', 'run_fine', 'random_searcher',
-           'grid_searcher', 'fine_searcher']
+           'grid_searcher', 'fine_searcher', 'stop_at_every_waypoint']
 
 
 @dataclass(frozen=True)
@@ -147,3 +152,51 @@ def fine_searcher(tree: SearchTreeConfig = SearchTreeConfig(),
                           rng, evaluator.region_bounds())
         return run_fine(lattice, evaluator, rng, deadline, improvement_tolerance)
     return search
+
+
+def _cubic_scaling_duration(waypoints: np.ndarray, velocity: np.ndarray,
+                            acceleration: np.ndarray, minimum: float) -> float:
+    """
+    Return the duration [s] of one piece on s(t) = 3 (t/T)^2 - 2 (t/T)^3 of its arc length.
+
+    waypoints: (W, n) [rad]; the scaling's peak rate is 1.5 / T and peak acceleration 6 / T^2,
+    so T is the shortest that keeps every joint's largest |dq/ds| within velocity (n,)
+    [rad/s] and acceleration (n,) [rad/s^2], and at least minimum [s].
+    """
+    steps = np.diff(waypoints, axis=0)
+    lengths = np.linalg.norm(steps, axis=1)
+    total = float(lengths.sum())
+    if total <= 1e-12:
+        return 0.0
+    keep = lengths > 1e-12
+    rate = np.max(np.abs(steps[keep]) / lengths[keep, None], axis=0) * total
+    duration = max(float(np.max(1.5 * rate / velocity)),
+                   float(np.max(np.sqrt(6.0 * rate / acceleration))))
+    return max(duration, minimum)
+
+
+def stop_at_every_waypoint(path: np.ndarray, descent_index: int, tool_positions: np.ndarray,
+                           velocity_limits: np.ndarray, config: MotionConfig) -> float:
+    """
+    Return the duration [s] of the retiming of the filing of issue 13 along a planned path.
+
+    path: (W, n) transit then descent [rad] (MotionResult.path), the descent from
+    descent_index on; tool_positions: (W, 3) the tool's along it [m]. As placing_planner.timing
+    did then: every transit edge is one piece and the descent another, the arm stopping
+    between them; the descent lasts at least 1.5 x its height / descent_speed (its tool speed
+    limit at the cubic scaling's peak). The scaled limits are config.timing's, as today's
+    retiming uses (no acceleration limits there: 4 x the velocity limits [1/s]).
+    """
+    path = np.asarray(path, dtype=np.float64)
+    timing = config.timing
+    limits = np.asarray(velocity_limits, dtype=np.float64)
+    velocity = limits * timing.velocity_scale
+    acceleration = (np.asarray(timing.acceleration_limits, dtype=np.float64)
+                    if timing.acceleration_limits else 4.0 * limits) * timing.acceleration_scale
+    over, down = path[:descent_index + 1], path[descent_index:]
+    pieces = [np.array([a, b]) for a, b in zip(over[:-1], over[1:])]
+    height = float(np.linalg.norm(tool_positions[descent_index] - tool_positions[-1]))
+    minimums = [0.0] * len(pieces) + [1.5 * height / config.descent_speed]
+    pieces.append(down)
+    return float(sum(_cubic_scaling_duration(piece, velocity, acceleration, minimum)
+                     for piece, minimum in zip(pieces, minimums)))

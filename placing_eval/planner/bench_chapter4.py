@@ -22,7 +22,11 @@ Per experiment (placing_eval.planner.experiments) on the PERCEIVED scene of its 
   get there count as the search budget (censored, marked '>'). speedup_vs_random is the median
   over pairs of random's median time / MCTS's median time;
 - checks per second of one MCTS search with every check exact (the cheap tests off, as
-  before this change) and with the staged checks, side by side on the same input.
+  before this change) and with the staged checks, side by side on the same input;
+- the place motion's duration with the retiming the planner had when issue 13 was filed
+  (baselines.stop_at_every_waypoint: a stop at every transit waypoint) on the very path each
+  call returned, beside today's trajectory: motion_speedup_vs_filing is the median over the
+  calls of that duration / today's.
 
 Timing figures are medians over the runs that found a placement; the last line printed is one
 JSON object with the headline figures and the per-pair ones.
@@ -44,7 +48,8 @@ import numpy as np
 from placing_common.cell import DEFAULT_CELL_FILE, load_cell
 from placing_common.place import PlaceRequest, PlaceStatus
 from placing_eval.planner import experiments as ex
-from placing_eval.planner.baselines import fine_searcher, random_searcher
+from placing_eval.planner.baselines import fine_searcher, random_searcher, \
+    stop_at_every_waypoint
 from placing_planner.object_model import top_grasp
 from placing_planner.placement import PlacementProblem
 from placing_planner.planner import DEFAULT_PLANNER_FILE, load_planner_config, PlacementPlanner
@@ -54,13 +59,15 @@ __all__ = ['main', 'run_pair', 'TARGETS', 'WITHIN']
 
 # Targets [s] and the speed-up over uniform sampling [1] (issue 13).
 TARGETS = {'first_feasible': 0.020, 'best_within_5mm_median': 0.100,
-           'best_within_5mm_p100': 0.300, 'speedup_vs_random': 3.0, 'checks_ratio': 10.0}
+           'best_within_5mm_p100': 0.300, 'speedup_vs_random': 3.0, 'checks_ratio': 10.0,
+           'motion_speedup_vs_filing': 2.0}
 CACHE_DIR = pathlib.Path(__file__).resolve().parents[1] / 'out' / 'bench_cache'
 # "Near the optimum": within this much of the reference objective [m of height].
 WITHIN = 0.005
 # Part of a reference's cache key: raised when the checks change what is feasible (2: the
-# support test at the release height), so that no stale reference is reused.
-REFERENCE_VERSION = 2
+# support test at the release height; 3: the release at the level min_points carry), so that
+# no stale reference is reused.
+REFERENCE_VERSION = 3
 
 
 def _median(values) -> float:
@@ -127,6 +134,46 @@ def checks_per_second(planner: PlacementPlanner, scene, problem, grasp, budget: 
     return tuple(rates)
 
 
+class _MotionRecorder:
+    """Passes every call on to a MotionPlanner and keeps the last successful MotionResult."""
+
+    def __init__(self, motion) -> None:
+        """Initialise; see the class docstring."""
+        self._motion = motion
+        self.last = None
+
+    def __getattr__(self, name: str):
+        """Everything else is the wrapped planner's."""
+        return getattr(self._motion, name)
+
+    def plan(self, *args, **kwargs):
+        """Plan as the wrapped planner does; keep the result when it succeeded."""
+        result = self._motion.plan(*args, **kwargs)
+        if result.success:
+            self.last = result
+        return result
+
+
+def _filing_duration(planner: PlacementPlanner, motion) -> float:
+    """Return the duration [s] of the filing-time retiming along a MotionResult's path."""
+    tools = np.array([planner.robot.tool_pose(q)[:3, 3] for q in motion.path])
+    return stop_at_every_waypoint(motion.path, motion.descent_index, tools,
+                                  planner.robot.velocity_limits, planner.config.motion)
+
+
+def _plan_recorded(planner: PlacementPlanner, scene, request, rng) -> tuple:
+    """Return (PlaceResult, duration of the filing-time retiming on its path or None)."""
+    recorder = _MotionRecorder(planner.motion)
+    planner.motion = recorder
+    try:
+        result = planner.plan(scene, request, rng)
+    finally:
+        planner.motion = recorder._motion
+    if result.status is not PlaceStatus.SUCCESS or recorder.last is None:
+        return result, None
+    return result, _filing_duration(planner, recorder.last)
+
+
 def run_pair(planner: PlacementPlanner, scene, entry, seeds: int, budget: float,
              cache: bool = True) -> dict:
     """Benchmark one experiment on its perceived scene; return its figures (seconds, m)."""
@@ -139,12 +186,14 @@ def run_pair(planner: PlacementPlanner, scene, entry, seeds: int, budget: float,
     fine_best = fine['objective']
     search_budget = budget - min(planner.config.motion_fraction * budget,
                                  planner.config.max_motion_time)
-    calls, traces = [], {'mcts': [], 'random': []}
+    calls, filing, traces = [], [], {'mcts': [], 'random': []}
     searchers = {'mcts': None,
                  'random': random_searcher(planner.config.mcts.max_rollouts, tolerance)}
     for seed in range(seeds):
-        result = planner.plan(scene, request, np.random.default_rng(seed))
+        result, old = _plan_recorded(planner, scene, request, np.random.default_rng(seed))
         calls.append(result)
+        if old is not None:
+            filing.append(old)
         for method in traces:
             outcome, _ = planner.search(scene, problem, np.random.default_rng(1000 + seed),
                                         time.perf_counter() + search_budget,
@@ -178,6 +227,7 @@ def run_pair(planner: PlacementPlanner, scene, entry, seeds: int, budget: float,
         'call': [r.statistics.total_time for r in calls],
         'rollouts': [s.rollouts for s in stats],
         'motion_duration': [r.trajectory.duration for r in found],
+        'motion_duration_filing': filing,
         'limit_violations': sum(limit_violations(r.trajectory, planner.robot.velocity_limits,
                                                  timing) for r in found),
         'checks_per_s_exact': exact_rate, 'checks_per_s': staged_rate,
@@ -210,6 +260,8 @@ def _pair_row(name: str, p: dict, search_budget: float) -> tuple[str, dict]:
         'statuses': p['statuses'],
         'motion_duration_s': round(_median(p['motion_duration']), 3)
         if p['motion_duration'] else None,
+        'motion_duration_filing_s': round(_median(p['motion_duration_filing']), 3)
+        if p['motion_duration_filing'] else None,
         'limit_violations': p['limit_violations'],
         'checks_per_s_exact': round(p['checks_per_s_exact']),
         'checks_per_s': round(p['checks_per_s']),
@@ -240,6 +292,7 @@ def _pair_row(name: str, p: dict, search_budget: float) -> tuple[str, dict]:
             f'  call {cell(figures["call_ms"]):>6s}  ref z {cell(figures["reference_z"]):>6s} in '
             f'{p["reference_s"]:.1f} s  checks/s {figures["checks_per_s_exact"]} -> '
             f'{figures["checks_per_s"]}  traj {cell(figures["motion_duration_s"])} s '
+            f'(at filing {cell(figures["motion_duration_filing_s"])} s) '
             f'{",".join(p["statuses"])}')
     return line, figures
 
@@ -317,6 +370,11 @@ def main(argv=None) -> int:
         'trajectories': sum(len(p['motion_duration']) for p in raw.values()),
         'motion_duration_s_median': (round(_median(pooled('motion_duration')), 3)
                                      if pooled('motion_duration') else None),
+        'motion_duration_filing_s_median': (round(_median(pooled('motion_duration_filing')), 3)
+                                            if pooled('motion_duration_filing') else None),
+        'motion_speedup_vs_filing': (round(_median(
+            [a / b for a, b in zip(pooled('motion_duration_filing'), pooled('motion_duration'))
+             if b > 0]), 2) if pooled('motion_duration_filing') else None),
         'motion_ms_median': _ms(_median(pooled('motion'))),
         'call_ms_median': _ms(_median([t for p in raw.values() for t in p['call']])),
         'call_ms_max': _ms(max((t for p in raw.values() for t in p['call']), default=0.0)),
@@ -341,7 +399,9 @@ def main(argv=None) -> int:
         and headline['speedup_vs_random'] >= TARGETS['speedup_vs_random'],
         'checks_ratio': headline['checks_ratio'] >= TARGETS['checks_ratio'],
         'false_no_placement': headline['false_no_placement'] == 0,
-        'trajectory_limit_violations': headline['trajectory_limit_violations'] == 0}
+        'trajectory_limit_violations': headline['trajectory_limit_violations'] == 0,
+        'motion_speedup_vs_filing': headline['motion_speedup_vs_filing'] is not None
+        and headline['motion_speedup_vs_filing'] >= TARGETS['motion_speedup_vs_filing']}
     print('; '.join(f'{k} {v}' for k, v in headline.items() if k != 'targets_met'))
     headline['per_pair'] = rows
     print(json.dumps(headline, sort_keys=True))

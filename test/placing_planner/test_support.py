@@ -110,3 +110,21 @@ def test_the_screening_mask_never_refuses_what_the_exact_test_passes():
     cheap = mask.may_pass(tests[:, None, :])
     assert not np.any(exact & ~cheap)
     assert np.count_nonzero(~cheap) > 500      # it does refuse the clearly unsupported ones
+
+
+def test_the_release_rests_on_a_level_min_points_carry_not_on_a_lone_pixel():
+    # A flat plate at 0.1 m with two flying pixels 8 mm above it under the footprint: too few
+    # within r to carry a face (n = 3), so the face is released on the plate.
+    points = grid(0.0, 0.4, 0.0, 0.3, 0.1)
+    pixels = np.array([[0.15, 0.12, 0.108], [0.25, 0.18, 0.107]])
+    face = footprint(0.2, 0.15, 0.2, 0.1, 0.1)[:, :2]
+    lone = SupportChecker(np.vstack([points, pixels]))
+    assert lone.release_height(face, 0.1, 0.02) == pytest.approx(0.1)
+    # Three points within r at 6 mm: a bump the face rests on, however small.
+    bump = np.array([[0.20, 0.15, 0.106], [0.205, 0.15, 0.107], [0.20, 0.156, 0.108]])
+    raised = SupportChecker(np.vstack([points, bump]))
+    assert raised.release_height(face, 0.1, 0.02) == pytest.approx(0.106)
+    # A bump outside the footprint does not count; one above the reach is an obstacle.
+    assert raised.release_height(footprint(0.1, 0.1, 0.05, 0.05, 0.1)[:, :2], 0.1,
+                                 0.02) == pytest.approx(0.1)
+    assert raised.release_height(face, 0.1, 0.005) == pytest.approx(0.1)
