@@ -30,10 +30,17 @@ from placing_planner.errors import InputError
 from placing_planner.object_model import ObjectModel
 from placing_planner.objective import Objective
 from placing_planner.robot import IkConfig, RobotModel, tool_down_matrix
-from placing_planner.support import edge_points, SupportChecker
+from placing_planner.support import edge_points, LevelRaster, SupportChecker, SupportMask
 from placing_planner.validation import check_number
+from scipy.spatial import cKDTree
 
-__all__ = ['PlacementConfig', 'PlacementProblem', 'Evaluation', 'PlacementEvaluator']
+__all__ = ['PlacementConfig', 'PlacementProblem', 'Evaluation', 'PlacementEvaluator',
+           'LEVEL_STEP']
+
+# Step of the release levels the screening masks are built for [m], and of those the
+# survivors' support bound is computed at (one tree each).
+LEVEL_STEP = 0.005
+FINE_STEP = 0.001
 
 
 @dataclass(frozen=True)
@@ -76,6 +83,17 @@ class PlacementConfig:
             'max_face_tilt', self.max_face_tilt, 0.0, 0.5))
         object.__setattr__(self, 'screen', bool(self.screen))
         object.__setattr__(self, 'check_approach', bool(self.check_approach))
+
+
+def _boundary_distance(polygon: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """Return (M,) the distance of points (M, 2) to the boundary of polygon (K, 2) [m]."""
+    a = polygon[None, :, :]
+    edge = np.roll(polygon, -1, axis=0)[None, :, :] - a
+    t = np.clip(np.einsum('mkd,mkd->mk', points[:, None, :] - a, np.broadcast_to(
+        edge, (len(points),) + edge.shape[1:])) / np.maximum(
+        np.einsum('kd,kd->k', edge[0], edge[0]), 1e-24), 0.0, 1.0)
+    nearest = a + t[..., None] * edge
+    return np.min(np.linalg.norm(points[:, None, :] - nearest, axis=2), axis=1)
 
 
 def _rot_z(yaw: float) -> np.ndarray:
@@ -278,6 +296,13 @@ class PlacementEvaluator:
         self._tests0 = (edge_points(problem.face.vertices, support.config.edge_spacing)
                         @ problem.rotation0.T)[:, :2] - centroid0
         self._inner0 = (self._inner @ problem.rotation0.T)[:, :2] - centroid0
+        # The inner points at least a raster cell's diagonal (the support radius) inside the
+        # face: every LevelRaster cell holding one of them lies under the footprint.
+        face0 = (problem.face.vertices @ problem.rotation0.T)[:, :2] - centroid0
+        self._deep0 = self._inner0[_boundary_distance(face0, self._inner0)
+                                   >= support.config.radius]
+        self._levels = {}
+        self._trees = {}
         world.attach(problem.full_shape, problem.tool_T_object)
         heights = [r.height for r in self.regions]
         lowest = (min(heights) if heights else 0.0) + problem.config.release_clearance
@@ -289,24 +314,87 @@ class PlacementEvaluator:
         return np.array([self.objective.upper_bound(r.height + clearance)
                          for r in self.regions])
 
-    def _mask(self, region_index: int):
-        mask = self._masks.get(region_index)
+    def _bounds(self, region_index: int) -> tuple[np.ndarray, np.ndarray]:
+        """Return the (2,) world xy corners of the rasters of a region [m]."""
+        ids = np.asarray(self.regions[region_index].point_indices, dtype=np.int64)
+        xy = self.support.points[ids, :2] if len(ids) and len(self.support.points) > \
+            ids.max() else np.zeros((0, 2))
+        reach = float(np.max(np.linalg.norm(self.problem.model.hull[:, :2], axis=1))) + \
+            self.support.config.radius + 0.02
+        if not len(xy):
+            return np.zeros(2), np.zeros(2)
+        return xy.min(axis=0) - reach, xy.max(axis=0) + reach
+
+    def _mask(self, region_index: int, level: int = 0) -> SupportMask:
+        """
+        Return the screening mask of a region for faces released at least level steps up.
+
+        level: the release lies at least level x LEVEL_STEP above the region (LevelRaster), so
+        the points that can support the face start that much higher.
+        """
+        mask = self._masks.get((region_index, level))
         if mask is None:
-            region = self.regions[region_index]
-            ids = np.asarray(region.point_indices, dtype=np.int64)
-            xy = self.support.points[ids, :2] if len(ids) and len(self.support.points) > \
-                ids.max() else np.zeros((0, 2))
-            reach = float(np.max(np.linalg.norm(self.problem.model.hull[:, :2], axis=1))) + \
-                self.support.config.radius + 0.02
-            if len(xy):
-                low, high = xy.min(axis=0) - reach, xy.max(axis=0) + reach
-            else:
-                low = high = np.zeros(2)
-            from placing_planner.support import SupportMask
-            mask = SupportMask(self.support, region.height, low, high,
-                               self.problem.config.contact_tolerance)
-            self._masks[region_index] = mask
+            low, high = self._bounds(region_index)
+            rise = level * LEVEL_STEP
+            mask = SupportMask(self.support, self.regions[region_index].height + rise, low,
+                               high, self.problem.config.contact_tolerance - rise)
+            self._masks[(region_index, level)] = mask
         return mask
+
+    def _band_counts(self, region_index: int, floor: int, where: np.ndarray) -> np.ndarray:
+        """
+        Return (T,) an upper bound of the support test's counts at test points where (T, 2).
+
+        floor: the release lies at least floor x FINE_STEP above the region. Points below
+        that height count within radius in 3-D of the test point at it, the others (up to
+        the band above the highest release) within radius horizontally.
+        """
+        key = (region_index, floor)
+        if key not in self._trees:
+            config = self.support.config
+            band = config.vertex_band or config.radius
+            height = self.regions[region_index].height
+            base = height + floor * FINE_STEP
+            low, high = self._bounds(region_index)
+            points = self.support.points
+            near = points[(points[:, 2] >= base - band)
+                          & (points[:, 2] <= height + self.problem.config.contact_tolerance
+                             + band)
+                          & np.all((points[:, :2] >= low) & (points[:, :2] <= high), axis=1)]
+            below, above = near[near[:, 2] < base], near[near[:, 2] >= base]
+            # With vertex_band the test is within radius horizontally: no 3-D part.
+            lower = (cKDTree(below if not config.vertex_band else below[:, :2])
+                     if len(below) else None)
+            self._trees[key] = (base, lower, cKDTree(above[:, :2]) if len(above) else None)
+        base, lower, upper = self._trees[key]
+        radius = self.support.config.radius
+        counts = np.zeros(len(where), dtype=np.int64)
+        if lower is not None:
+            at = (np.column_stack([where, np.full(len(where), base)])
+                  if lower.m == 3 else where)
+            counts += lower.query_ball_point(at, radius, return_length=True)
+        if upper is not None:
+            counts += upper.query_ball_point(where, radius, return_length=True)
+        return counts
+
+    def _release_levels(self, region_index: int, where: np.ndarray,
+                        step: float = 0.0) -> np.ndarray:
+        """
+        Return (N,) how many steps (default LEVEL_STEP) above the region N faces are released.
+
+        At least; where: (N, M, 2) world xy of their deep inner points (self._deep0) [m].
+        """
+        step = step or LEVEL_STEP
+        raster = self._levels.get(region_index)
+        height = self.regions[region_index].height
+        if raster is None:
+            low, high = self._bounds(region_index)
+            raster = LevelRaster(self.support, height, self.problem.config.contact_tolerance,
+                                 low, high)
+            self._levels[region_index] = raster
+        steps = np.floor((raster.lower_bound(where) - height) / step)
+        top = int(math.floor(self.problem.config.contact_tolerance / step))
+        return np.clip(steps, 0, top).astype(np.int64)
 
     def screen(self, region_index: int, x: np.ndarray, y: np.ndarray, yaw: np.ndarray
                ) -> np.ndarray:
@@ -331,25 +419,54 @@ class PlacementEvaluator:
         codes[far] = 1
         c, s = np.cos(yaw)[:, None], np.sin(yaw)[:, None]
         centres = faces[:, :, :2].mean(axis=1)
-        mask = self._mask(region_index)
+
+        def place(points: np.ndarray, which: np.ndarray) -> np.ndarray:
+            # (len(which), M, 2): the face-frame points (M, 2) of the candidates which.
+            ca, sa = c[which], s[which]
+            return np.stack([ca * points[:, 0] - sa * points[:, 1] + centres[which, 0:1],
+                             sa * points[:, 0] + ca * points[:, 1] + centres[which, 1:2]],
+                            axis=-1)
+
         vertices = len(self.problem.face.vertices)
-        # Stages on shrinking subsets: the vertices, the edge points, the obstacle heightmap.
-        for points, code in ((self._tests0[:vertices], 2), (self._tests0[vertices:], 2),
-                             (self._inner0, 3)):
+        # Stages on shrinking subsets: the vertices at the region's height, then the vertices
+        # and the edge points against the mask of the lowest possible release of each
+        # survivor, then the obstacle heightmap.
+        levels = np.zeros(len(x), dtype=np.int64)
+        for stage, points in enumerate((self._tests0[:vertices], self._tests0[:vertices],
+                                        self._tests0[vertices:])):
             alive = np.flatnonzero(codes == 0)
-            if not len(alive) or not len(points):
+            if not len(points) or not len(alive):
                 continue
-            ca, sa = c[alive], s[alive]
-            where = np.stack([ca * points[:, 0] - sa * points[:, 1] + centres[alive, 0:1],
-                              sa * points[:, 0] + ca * points[:, 1] + centres[alive, 1:2]],
-                             axis=-1)
-            if code == 2:
-                bad = ~mask.may_pass(where)
-            elif self._heightmap is not None:
-                bad = self._heightmap.highest(where) > height + self._screen_cut
-            else:
-                continue
-            codes[alive[bad]] = code
+            if stage == 1:
+                if not len(self._deep0):
+                    continue
+                levels[alive] = self._release_levels(region_index, place(self._deep0, alive))
+            for level in np.unique(levels[alive]):
+                group = alive[levels[alive] == level]
+                if stage == 1 and level == 0:
+                    continue
+                bad = ~self._mask(region_index, int(level)).may_pass(place(points, group))
+                codes[group[bad]] = 2
+        # The survivors' test points against the points themselves, with the release at
+        # least `floor` high (LevelRaster, in FINE_STEPs): a point below it within radius in
+        # 3-D of the test point at the release is within radius of it at the floor, one above
+        # within radius horizontally.
+        alive = np.flatnonzero(codes == 0)
+        if len(alive) and len(self._deep0):
+            floors = self._release_levels(region_index, place(self._deep0, alive),
+                                          FINE_STEP)
+            for floor in np.unique(floors):
+                group = alive[floors == floor]
+                where = place(self._tests0, group)
+                counts = self._band_counts(region_index, int(floor), where.reshape(-1, 2))
+                bad = np.any(np.reshape(counts, where.shape[:2])
+                             < self.support.config.min_points, axis=1)
+                codes[group[bad]] = 2
+        alive = np.flatnonzero(codes == 0)
+        if len(alive) and self._heightmap is not None:
+            bad = self._heightmap.highest(place(self._inner0, alive)) > height + \
+                self._screen_cut
+            codes[alive[bad]] = 3
         return codes
 
     def screened_evaluation(self, region_index: int, x: float, y: float, yaw: float,

@@ -29,12 +29,16 @@ has no support within r, however many points the slope has lower down.
 Screening (SupportMask): a conservative raster of the vertex test for many candidates at once:
 the points within r in height of the face are binned on a 5 mm grid and counted over a disk of
 r + 1.5 grid diagonals around each node, so a test point whose nearest node counts fewer than n
-certainly fails the exact test.
+certainly fails the exact test. LevelRaster bounds the release height from below for many
+candidates at once (the min_points-th highest point of each raster cell narrower than r, under
+the face's inner points), so that the mask's height band can start that much higher: a face
+on the crest of a bag is refused there, not by the exact test.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+import math
 
 import numpy as np
 from placing_planner.errors import InputError
@@ -42,7 +46,8 @@ from placing_planner.validation import check_int, check_number
 from scipy.signal import fftconvolve
 from scipy.spatial import cKDTree, ConvexHull, QhullError
 
-__all__ = ['SupportConfig', 'SupportResult', 'SupportChecker', 'SupportMask', 'edge_points']
+__all__ = ['SupportConfig', 'SupportResult', 'SupportChecker', 'SupportMask', 'LevelRaster',
+           'edge_points']
 
 
 @dataclass(frozen=True)
@@ -306,6 +311,56 @@ class SupportMask:
         ix = np.clip(index[..., 0], 0, self.shape[0] - 1)
         iy = np.clip(index[..., 1], 0, self.shape[1] - 1)
         return np.all(self.mask[ix, iy] | ~inside, axis=-1)
+
+
+class LevelRaster:
+    """
+    Lower bounds of the release height (SupportChecker.release_height) from a raster.
+
+    checker: the scene's SupportChecker; height: the surface height [m]; reach: the release's
+    band (points within reach of height count) [m]; low, high: (2,) world xy corners [m]. A
+    cell is radius / sqrt(2) wide, so its points lie within radius of each other: its
+    min_points-th highest point is a level they carry. A footprint that covers a whole cell
+    is released at least that high.
+    """
+
+    def __init__(self, checker: SupportChecker, height: float, reach: float,
+                 low: np.ndarray, high: np.ndarray) -> None:
+        """Initialise; see the class docstring."""
+        config = checker.config
+        self.cell = config.radius / math.sqrt(2.0) * (1.0 - 1e-6)
+        self.low = np.asarray(low, dtype=np.float64)
+        shape = np.maximum(1, np.ceil((np.asarray(high) - self.low) / self.cell).astype(int))
+        self.shape = tuple(int(v) for v in shape)
+        points = checker.points
+        band = points[np.abs(points[:, 2] - height) <= reach] if len(points) else points
+        index = np.floor((band[:, :2] - self.low) / self.cell).astype(np.int64)
+        keep = np.all((index >= 0) & (index < np.array(self.shape)), axis=1)
+        flat = index[keep, 0] * self.shape[1] + index[keep, 1]
+        z = band[keep, 2]
+        order = np.lexsort((-z, flat))
+        flat, z = flat[order], z[order]
+        first = np.concatenate([[0], np.flatnonzero(np.diff(flat)) + 1]) if len(flat) else \
+            np.zeros(0, dtype=np.int64)
+        rank = np.arange(len(flat)) - np.repeat(first, np.diff(np.append(first, len(flat))))
+        picked = rank == config.min_points - 1
+        self.level = np.full(self.shape[0] * self.shape[1], -np.inf)
+        self.level[flat[picked]] = z[picked]
+        self.level = self.level.reshape(self.shape)
+
+    def lower_bound(self, points_xy: np.ndarray) -> np.ndarray:
+        """
+        Return (...) the highest level of the cells holding points_xy (..., M, 2) [m].
+
+        Every cell holding one of the M points must lie under the footprint (the points at
+        least a cell's diagonal, radius, inside it); -inf where no cell carries a level.
+        """
+        index = np.floor((np.asarray(points_xy) - self.low) / self.cell).astype(np.int64)
+        inside = np.all((index >= 0) & (index < np.array(self.shape)), axis=-1)
+        ix = np.clip(index[..., 0], 0, self.shape[0] - 1)
+        iy = np.clip(index[..., 1], 0, self.shape[1] - 1)
+        return np.max(np.where(inside, self.level[ix, iy], -np.inf), axis=-1,
+                      initial=-np.inf)
 
 
 def _inside_convex(polygon: np.ndarray, points: np.ndarray) -> np.ndarray:

@@ -32,10 +32,18 @@ def _crest(x: np.ndarray) -> np.ndarray:
     return 0.13 - 9 * np.maximum(np.abs(x) - 0.05, 0) ** 2
 
 
+def _rippled_crest(x: np.ndarray) -> np.ndarray:
+    """Return the crest with 3 mm ripples 6.5 cm long (the release rises on them) [m]."""
+    return _crest(x) + 0.003 * np.sin(97.0 * x)
+
+
 @pytest.mark.parametrize('scene_maker, name', [(two_box_scene, 'box_26x20'),
                                                (four_box_scene, 'can_package'),
                                                (four_box_scene, 'small_box'),
-                                               (lambda: _surface_scene(_crest), 'small_box')])
+                                               (lambda: _surface_scene(_crest), 'small_box'),
+                                               (lambda: _surface_scene(_crest), 'box_26x16'),
+                                               (lambda: _surface_scene(_rippled_crest),
+                                                'box_26x20')])
 def test_the_cheap_tests_never_refuse_a_feasible_placement(planner, scene_maker, name):
     scene = scene_maker()
     data = planner.scene_data(scene)

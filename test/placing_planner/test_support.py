@@ -3,7 +3,8 @@
 """Support check on hand-built clouds: full support, overhangs, the centre of mass."""
 
 import numpy as np
-from placing_planner.support import edge_points, SupportChecker, SupportConfig, SupportMask
+from placing_planner.support import edge_points, LevelRaster, SupportChecker, SupportConfig, \
+    SupportMask
 import pytest
 
 
@@ -128,3 +129,25 @@ def test_the_release_rests_on_a_level_min_points_carry_not_on_a_lone_pixel():
     assert raised.release_height(footprint(0.1, 0.1, 0.05, 0.05, 0.1)[:, :2], 0.1,
                                  0.02) == pytest.approx(0.1)
     assert raised.release_height(face, 0.1, 0.005) == pytest.approx(0.1)
+
+
+def test_the_level_raster_never_bounds_the_release_above_it():
+    # A bumpy noisy plate: under every footprint the cells wholly inside it bound the release
+    # from below, and on a bump the bound rises above the plate.
+    rng = np.random.default_rng(5)
+    points = grid(0.0, 0.4, 0.0, 0.3, 0.1, step=0.005)
+    points[:, 2] += 0.012 * np.exp(-((points[:, 0] - 0.2) ** 2 + (points[:, 1] - 0.15) ** 2)
+                                   / 0.03 ** 2) + rng.normal(0.0, 0.0015, len(points))
+    checker = SupportChecker(points)
+    raster = LevelRaster(checker, 0.1, 0.02, np.array([-0.05, -0.05]), np.array([0.45, 0.35]))
+    rose = 0
+    for cx, cy in rng.uniform([0.1, 0.08], [0.3, 0.22], (40, 2)):
+        face = footprint(cx, cy, 0.12, 0.08, 0.1)[:, :2]
+        xs, ys = np.meshgrid(np.linspace(cx - 0.06 + 0.015, cx + 0.06 - 0.015, 9),
+                             np.linspace(cy - 0.04 + 0.015, cy + 0.04 - 0.015, 5))
+        inner = np.column_stack([xs.ravel(), ys.ravel()])
+        bound = float(raster.lower_bound(inner[None])[0])
+        release = checker.release_height(face, 0.1, 0.02)
+        assert bound <= release + 1e-12
+        rose += bound > 0.106
+    assert rose > 0
