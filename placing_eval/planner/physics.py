@@ -23,9 +23,12 @@ convex prisms of tile_cells x tile_cells grid cells (MuJoCo's own hfield keeps a
 contacts per geom pair, which leaves a box covering thousands of cells resting on one edge);
 any other mesh (lathe-turned cans and bottles) as a mesh geom, which MuJoCo collides as its
 convex hull (noted with the share of the hull the mesh fills: the cans' hull closes the 4 mm
-recess of the lid at the rim's height, which is where a flat face rests anyway). Parts
-without volume (the wrapping films) are left out. The soft pet-food bag is
-modelled as its static ground-truth mesh: rigid, it does not give under the object.
+recess of the lid at the rim's height, which is where a flat face rests anyway). A wrapping
+film (a part without volume, rendered as a box over its pack) lies on what it wraps: it is the
+film's top face where the pack holds it up, a 1 mm slab under that face over the convex hull of
+the pack's parts that reach within film_gap of it (the can rims under the cans' film, 1 mm
+below it); its sides and its corners beyond those parts carry nothing. The soft pet-food bag
+is modelled as its static ground-truth mesh: rigid, it does not give under the object.
 
 The placed object is a free body: a box of the catalog object's size and mass, friction
 `friction`, with MuJoCo's multi-point convex collision (multiccd) so that a face resting on one
@@ -54,7 +57,7 @@ from scipy.spatial import ConvexHull, QhullError
 from scipy.spatial.transform import Rotation
 
 __all__ = ['PhysicsConfig', 'StaticShape', 'DropResult', 'DropTester', 'SupportMeasure',
-           'truth_shapes', 'part_shapes', 'build_mjcf', 'main', 'evaluate']
+           'truth_shapes', 'part_shapes', 'film_shape', 'build_mjcf', 'main', 'evaluate']
 
 _KINDS = ('box', 'cylinder', 'ellipsoid', 'mesh')
 # Grid spacing may deviate this much from uniform in a height field [m].
@@ -76,7 +79,9 @@ class PhysicsConfig:
     below it (a deeper gap under an edge lets the edge hang free) [m]; overhang_step: raster
     step of that measurement [m];
     tile_cells: a height field is split into convex prisms of this many grid cells a side [1]
-    (2: 1 x 1 cm on the pet-food bag's 5 mm grid; the hulls then rise at most 0.14 mm above it).
+    (2: 1 x 1 cm on the pet-food bag's 5 mm grid; the hulls then rise at most 0.14 mm above it);
+    film_gap: a film lies on the parts of its object whose top reaches within this of the
+    film's top [m] (0: films are left out).
     """
 
     lift: float = 0.002
@@ -90,13 +95,14 @@ class PhysicsConfig:
     support_gap: float = 0.01
     overhang_step: float = 0.003
     tile_cells: int = 2
+    film_gap: float = 0.002
 
     def __post_init__(self) -> None:
         """Validate and normalise the fields."""
         for name, low, high in (('lift', 0.0, 0.1), ('duration', 0.0, 60.0),
                                 ('max_displacement', 0.0, 1.0), ('max_tilt', 0.0, math.pi),
                                 ('penetration_tolerance', 0.0, 0.1), ('friction', 0.0, 10.0),
-                                ('convex_share', 0.0, 1.0)):
+                                ('convex_share', 0.0, 1.0), ('film_gap', 0.0, 0.05)):
             object.__setattr__(self, name, check_number(name, getattr(self, name), low, high))
         object.__setattr__(self, 'timestep', check_number('timestep', self.timestep, 0.0, 0.05,
                                                           low_open=True))
@@ -315,14 +321,47 @@ def _tiles(name: str, grid, rotation: np.ndarray, origin: np.ndarray,
 
 
 def truth_shapes(objects, config: PhysicsConfig = PhysicsConfig()) -> tuple:
-    """Return the StaticShapes of every solid part of objects (placing_eval.sim SceneObjects)."""
+    """
+    Return the StaticShapes of objects (placing_eval.sim SceneObjects).
+
+    Every solid part, and each film where its pack holds it up (film_shape).
+    """
     shapes = []
     for obj in objects:
         matrix = obj.pose.matrix()
         for part in obj.parts:
             if part.solid:
                 shapes.extend(part_shapes(f'{obj.name}/{part.name}', part, matrix, config))
+            elif config.film_gap > 0:
+                film = film_shape(f'{obj.name}/{part.name}', part, obj.parts, matrix, config)
+                if film is not None:
+                    shapes.append(film)
     return tuple(shapes)
+
+
+def film_shape(name: str, film, parts, world_T_object: np.ndarray,
+               config: PhysicsConfig = PhysicsConfig()) -> StaticShape | None:
+    """
+    Return the part of a film (a Part without volume) that carries a load, or None.
+
+    The film's top face z_top (its highest vertices, object frame) carries where the solid
+    parts of its object reach within film_gap below it: a 1 mm slab from z_top down over the
+    convex hull (xy) of their vertices that high. None when no part reaches it.
+    """
+    top = float(np.asarray(film.vertices, dtype=np.float64)[:, 2].max())
+    high = [np.asarray(p.vertices, dtype=np.float64) for p in parts if p.solid]
+    high = np.vstack([v[v[:, 2] >= top - config.film_gap] for v in high]) if high else \
+        np.zeros((0, 3))
+    if len(high) < 3:
+        return None
+    try:
+        outline = high[ConvexHull(high[:, :2]).vertices, :2]
+    except QhullError:
+        return None
+    slab = np.vstack([np.column_stack([outline, np.full(len(outline), z)])
+                      for z in (top, top - 0.001)])
+    return StaticShape(name, 'mesh', world_T_object[:3, 3], world_T_object[:3, :3],
+                       vertices=slab, note='film on its pack (1 mm slab over the parts under it)')
 
 
 def _numbers(values) -> str:

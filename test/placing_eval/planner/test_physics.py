@@ -121,3 +121,34 @@ def test_toolbox_placement_passes_the_physics_check():
         drop = tester.drop(candidate.pose.matrix())
         assert drop.ok, drop.reason
         assert drop.supports == ('toolbox/shell',)
+
+
+def test_a_box_on_the_cans_film_rests_on_it_where_the_rims_hold_it():
+    # Thesis 4.1.2: the film lies 1 mm above the can rims; a box let go just above the film
+    # stays there, resting on the film, and the film's sides carry nothing.
+    truth = ex.load_truth('cans')
+    shapes = truth_shapes(truth.objects)
+    films = [s for s in shapes if s.name.endswith('/film')]
+    assert len(films) == 1
+    cans = next(obj for obj in truth.objects if obj.name == 'cans')
+    film_top = cans.pose.matrix()[2, 3] + max(
+        float(np.asarray(p.vertices)[:, 2].max()) for p in cans.parts if p.name == 'film')
+    rims = max(float(np.asarray(p.vertices)[:, 2].max()) for p in cans.parts if p.solid)
+    assert film_top - cans.pose.matrix()[2, 3] == pytest.approx(rims + 0.001)
+    assert films[0].vertices[:, 2].max() + cans.pose.matrix()[2, 3] == pytest.approx(film_top)
+    size, centre = np.array([0.26, 0.205, 0.15]), cans.pose.matrix()[:3, 3]
+    tester = DropTester(shapes, size, 1.0)
+    pose = Pose.from_xyz_yaw([centre[0], centre[1], film_top + 0.0005 + size[2] / 2],
+                             0.0).matrix()
+    result = tester.drop(pose)
+    assert result.ok, result.reason
+    assert result.displacement < 0.004
+    assert 'cans/film' in result.supports
+    # Without the film (film_gap 0) the same box falls onto the rims, 1 mm lower.
+    bare = DropTester(truth_shapes(truth.objects, PhysicsConfig(film_gap=0.0)), size, 1.0)
+    assert 'cans/film' not in bare.drop(pose).supports
+    # Beyond the rims the film carries nothing: a box centred 3 cm past the pack's edge tips.
+    hull_x = float(films[0].vertices[:, 0].max()) + centre[0]
+    over = Pose.from_xyz_yaw([hull_x + 0.03, centre[1], film_top + 0.0005 + size[2] / 2],
+                             0.0).matrix()
+    assert not tester.drop(over).stable
