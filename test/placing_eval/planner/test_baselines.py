@@ -4,9 +4,12 @@
 
 import numpy as np
 from placing_common.place import PlaceRequest, PlaceStatus
-from placing_eval.planner.baselines import grid_searcher, GridConfig, random_searcher
+from placing_eval.planner.baselines import grid_searcher, GridConfig, random_searcher, \
+    stop_at_every_waypoint
 from placing_eval.planner.synthetic import platform_scene
+from placing_planner.motion import MotionConfig
 from placing_planner.object_model import top_grasp
+from placing_planner.timing import TimingConfig
 import pytest
 
 
@@ -28,3 +31,21 @@ def test_the_runtime_planner_keeps_the_tree_search(planner):
     assert planner.searcher is None
     assert planner.with_searcher(random_searcher()).searcher is not None
     assert planner.searcher is None
+
+
+def test_the_filing_time_retiming_stops_at_every_waypoint():
+    # Two joints at 1 rad/s and 2 rad/s^2, both scaled by 0.5: a 1 rad move of joint 0 on the
+    # cubic scaling lasts max(1.5 x 1 / 0.5, sqrt(6 x 1 / 1)) = 3 s; a stop half way makes it
+    # two 0.5 rad pieces of max(1.5, sqrt(3)) s each. The descent of 0.05 m of tool travel at
+    # 0.1 m/s lasts at least 0.75 s.
+    config = MotionConfig(descent_speed=0.1, timing=TimingConfig(
+        velocity_scale=0.5, acceleration_scale=0.5, acceleration_limits=(2.0, 2.0)))
+    limits = np.array([1.0, 1.0])
+    straight = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 0.01]])
+    halted = np.array([[0.0, 0.0], [0.5, 0.0], [1.0, 0.0], [1.0, 0.01]])
+    tools = np.array([[0.0, 0.0, 0.3], [0.0, 0.0, 0.3], [0.0, 0.0, 0.25]])
+    descent = 0.75
+    assert stop_at_every_waypoint(straight, 1, tools, limits, config) == pytest.approx(
+        3.0 + descent)
+    assert stop_at_every_waypoint(halted, 2, np.vstack([tools[:1], tools]), limits,
+                                  config) == pytest.approx(2 * np.sqrt(3.0) + descent)
