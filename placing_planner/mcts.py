@@ -51,6 +51,9 @@ from placing_planner.validation import check_int, check_number
 
 __all__ = ['MctsConfig', 'relaxation_reward', 'run_mcts']
 
+# Survivors of a rollout's cheap tests refined at a time (PlacementEvaluator.refine) [1].
+_REFINE_CHUNK = 8
+
 
 @dataclass(frozen=True)
 class MctsConfig:
@@ -214,19 +217,28 @@ def _batch_rollout(space: SearchSpace, node: SearchNode, evaluator: PlacementEva
     count = batch[0]
     region = node.region
     xs, ys, yaws = sample_many(space, node, count, rng)
-    codes = evaluator.screen(region, xs, ys, yaws)
+    codes = evaluator.screen(region, xs, ys, yaws, refine=False)
     survivors = np.flatnonzero(codes == 0)
     batch[0] = batch[1] if len(survivors) else min(batch[2], 2 * batch[0])
-    if not len(survivors):
+    if lattice is not None and len(survivors) > 1:
+        states = lattice.states(region, xs[survivors], ys[survivors], yaws[survivors])
+        fresh = states != Lattice.REFUTED
+        survivors = np.concatenate([survivors[fresh], survivors[~fresh]])
+    # The refined support tests on the survivors in that order, a few at a time, until one
+    # passes: only it is checked exactly.
+    i = -1
+    for start in range(0, len(survivors), _REFINE_CHUNK):
+        chunk = survivors[start:start + _REFINE_CHUNK]
+        codes[chunk] = evaluator.refine(region, xs[chunk], ys[chunk], yaws[chunk])
+        passed = chunk[codes[chunk] == 0]
+        if len(passed):
+            i = int(passed[0])
+            break
+    if i < 0:
         recorder.record_screened(codes)
         last = count - 1
         return evaluator.screened_evaluation(region, float(xs[last]), float(ys[last]),
                                              float(yaws[last]), int(codes[last]))
-    i = int(survivors[0])
-    if lattice is not None and len(survivors) > 1:
-        states = lattice.states(region, xs[survivors], ys[survivors], yaws[survivors])
-        fresh = np.flatnonzero(states != Lattice.REFUTED)
-        i = int(survivors[fresh[0]]) if len(fresh) else i
     recorder.record_screened(codes[:i + 1])
     evaluation = evaluator.evaluate(region, float(xs[i]), float(ys[i]), float(yaws[i]), rng,
                                     screen=False)

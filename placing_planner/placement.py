@@ -37,10 +37,8 @@ from scipy.spatial import cKDTree
 __all__ = ['PlacementConfig', 'PlacementProblem', 'Evaluation', 'PlacementEvaluator',
            'LEVEL_STEP']
 
-# Step of the release levels the screening masks are built for [m], and of those the
-# survivors' support bound is computed at (one tree each).
+# Step of the release levels the screening masks and the refined tests are built for [m].
 LEVEL_STEP = 0.005
-FINE_STEP = 0.001
 
 
 @dataclass(frozen=True)
@@ -83,6 +81,24 @@ class PlacementConfig:
             'max_face_tilt', self.max_face_tilt, 0.0, 0.5))
         object.__setattr__(self, 'screen', bool(self.screen))
         object.__setattr__(self, 'check_approach', bool(self.check_approach))
+
+
+def _placer(yaw: np.ndarray, faces: np.ndarray):
+    """
+    Return place(points (M, 2), which (W,)) -> (W, M, 2): face-frame points in the world.
+
+    yaw: (N,) [rad]; faces: (N, K, 3) the placements' faces (batch_geometry): the points
+    are turned by each yaw about the face's centroid and moved there.
+    """
+    c, s = np.cos(yaw)[:, None], np.sin(yaw)[:, None]
+    centres = faces[:, :, :2].mean(axis=1)
+
+    def place(points: np.ndarray, which: np.ndarray) -> np.ndarray:
+        ca, sa = c[which], s[which]
+        return np.stack([ca * points[:, 0] - sa * points[:, 1] + centres[which, 0:1],
+                         sa * points[:, 0] + ca * points[:, 1] + centres[which, 1:2]], axis=-1)
+
+    return place
 
 
 def _boundary_distance(polygon: np.ndarray, points: np.ndarray) -> np.ndarray:
@@ -302,7 +318,6 @@ class PlacementEvaluator:
         self._deep0 = self._inner0[_boundary_distance(face0, self._inner0)
                                    >= support.config.radius]
         self._levels = {}
-        self._trees = {}
         world.attach(problem.full_shape, problem.tool_T_object)
         heights = [r.height for r in self.regions]
         lowest = (min(heights) if heights else 0.0) + problem.config.release_clearance
@@ -345,28 +360,30 @@ class PlacementEvaluator:
         """
         Return (T,) an upper bound of the support test's counts at test points where (T, 2).
 
-        floor: the release lies at least floor x FINE_STEP above the region. Points below
+        floor: the release lies at least floor x LEVEL_STEP above the region. Points below
         that height count within radius in 3-D of the test point at it, the others (up to
-        the band above the highest release) within radius horizontally.
+        the band above the highest release) within radius horizontally. The trees are kept
+        with the scene's SupportChecker (the same scene is searched again with other requests).
         """
-        key = (region_index, floor)
-        if key not in self._trees:
+        low, high = self._bounds(region_index)
+        height = self.regions[region_index].height
+        reach = self.problem.config.contact_tolerance
+        key = (round(height, 9), reach, floor, *np.round(low, 6), *np.round(high, 6))
+        trees = self.support.__dict__.setdefault('_band_trees', {})
+        if key not in trees:
             config = self.support.config
             band = config.vertex_band or config.radius
-            height = self.regions[region_index].height
-            base = height + floor * FINE_STEP
-            low, high = self._bounds(region_index)
+            base = height + floor * LEVEL_STEP
             points = self.support.points
             near = points[(points[:, 2] >= base - band)
-                          & (points[:, 2] <= height + self.problem.config.contact_tolerance
-                             + band)
+                          & (points[:, 2] <= height + reach + band)
                           & np.all((points[:, :2] >= low) & (points[:, :2] <= high), axis=1)]
             below, above = near[near[:, 2] < base], near[near[:, 2] >= base]
             # With vertex_band the test is within radius horizontally: no 3-D part.
             lower = (cKDTree(below if not config.vertex_band else below[:, :2])
                      if len(below) else None)
-            self._trees[key] = (base, lower, cKDTree(above[:, :2]) if len(above) else None)
-        base, lower, upper = self._trees[key]
+            trees[key] = (base, lower, cKDTree(above[:, :2]) if len(above) else None)
+        base, lower, upper = trees[key]
         radius = self.support.config.radius
         counts = np.zeros(len(where), dtype=np.int64)
         if lower is not None:
@@ -377,14 +394,13 @@ class PlacementEvaluator:
             counts += upper.query_ball_point(where, radius, return_length=True)
         return counts
 
-    def _release_levels(self, region_index: int, where: np.ndarray,
-                        step: float = 0.0) -> np.ndarray:
+    def _release_levels(self, region_index: int, where: np.ndarray) -> np.ndarray:
         """
-        Return (N,) how many steps (default LEVEL_STEP) above the region N faces are released.
+        Return (N,) how many LEVEL_STEPs above the region N faces are released at least.
 
-        At least; where: (N, M, 2) world xy of their deep inner points (self._deep0) [m].
+        where: (N, M, 2) world xy of their deep inner points (self._deep0) [m].
         """
-        step = step or LEVEL_STEP
+        step = LEVEL_STEP
         raster = self._levels.get(region_index)
         height = self.regions[region_index].height
         if raster is None:
@@ -396,14 +412,15 @@ class PlacementEvaluator:
         top = int(math.floor(self.problem.config.contact_tolerance / step))
         return np.clip(steps, 0, top).astype(np.int64)
 
-    def screen(self, region_index: int, x: np.ndarray, y: np.ndarray, yaw: np.ndarray
-               ) -> np.ndarray:
+    def screen(self, region_index: int, x: np.ndarray, y: np.ndarray, yaw: np.ndarray,
+               refine: bool = True) -> np.ndarray:
         """
         Return (N,) int codes of the cheap tests for N placements on one region.
 
         x, y, yaw: (N,) [m, rad]. 0: passed (the exact checks decide), else 1 + the index in
         SCREEN_REASONS of the first cheap test that certainly fails (the exact check would
-        refuse it too).
+        refuse it too). refine: also run the refined support tests (refine) on the survivors;
+        without it a caller that checks only a few survivors refines just those.
         """
         x, y, yaw = (np.asarray(v, dtype=np.float64).reshape(-1) for v in (x, y, yaw))
         codes = np.zeros(len(x), dtype=np.int64)
@@ -417,56 +434,60 @@ class PlacementEvaluator:
         offset = base - robot.reach_centre
         far = np.einsum('ni,ni->n', offset, offset) > robot.reach_radius ** 2
         codes[far] = 1
-        c, s = np.cos(yaw)[:, None], np.sin(yaw)[:, None]
-        centres = faces[:, :, :2].mean(axis=1)
-
-        def place(points: np.ndarray, which: np.ndarray) -> np.ndarray:
-            # (len(which), M, 2): the face-frame points (M, 2) of the candidates which.
-            ca, sa = c[which], s[which]
-            return np.stack([ca * points[:, 0] - sa * points[:, 1] + centres[which, 0:1],
-                             sa * points[:, 0] + ca * points[:, 1] + centres[which, 1:2]],
-                            axis=-1)
-
+        place = _placer(yaw, faces)
+        mask = self._mask(region_index)
         vertices = len(self.problem.face.vertices)
-        # Stages on shrinking subsets: the vertices at the region's height, then the vertices
-        # and the edge points against the mask of the lowest possible release of each
-        # survivor, then the obstacle heightmap.
-        levels = np.zeros(len(x), dtype=np.int64)
-        for stage, points in enumerate((self._tests0[:vertices], self._tests0[:vertices],
-                                        self._tests0[vertices:])):
+        # Stages on shrinking subsets: the vertices, the edge points, the obstacle heightmap.
+        for points, code in ((self._tests0[:vertices], 2), (self._tests0[vertices:], 2),
+                             (self._inner0, 3)):
             alive = np.flatnonzero(codes == 0)
-            if not len(points) or not len(alive):
+            if not len(alive) or not len(points):
                 continue
-            if stage == 1:
-                if not len(self._deep0):
-                    continue
-                levels[alive] = self._release_levels(region_index, place(self._deep0, alive))
-            for level in np.unique(levels[alive]):
-                group = alive[levels[alive] == level]
-                if stage == 1 and level == 0:
-                    continue
-                bad = ~self._mask(region_index, int(level)).may_pass(place(points, group))
-                codes[group[bad]] = 2
-        # The survivors' test points against the points themselves, with the release at
-        # least `floor` high (LevelRaster, in FINE_STEPs): a point below it within radius in
-        # 3-D of the test point at the release is within radius of it at the floor, one above
-        # within radius horizontally.
+            if code == 2:
+                bad = ~mask.may_pass(place(points, alive))
+            elif self._heightmap is not None:
+                bad = self._heightmap.highest(place(points, alive)) > height + self._screen_cut
+            else:
+                continue
+            codes[alive[bad]] = code
         alive = np.flatnonzero(codes == 0)
-        if len(alive) and len(self._deep0):
-            floors = self._release_levels(region_index, place(self._deep0, alive),
-                                          FINE_STEP)
-            for floor in np.unique(floors):
-                group = alive[floors == floor]
-                where = place(self._tests0, group)
-                counts = self._band_counts(region_index, int(floor), where.reshape(-1, 2))
-                bad = np.any(np.reshape(counts, where.shape[:2])
-                             < self.support.config.min_points, axis=1)
-                codes[group[bad]] = 2
+        if refine and len(alive):
+            codes[alive] = self.refine(region_index, x[alive], y[alive], yaw[alive])
+        return codes
+
+    def refine(self, region_index: int, x: np.ndarray, y: np.ndarray, yaw: np.ndarray
+               ) -> np.ndarray:
+        """
+        Return (N,) codes (0 or 2, see screen) of the refined support tests of N placements.
+
+        For placements that passed the cheap tests: the release is bounded from below
+        (LevelRaster under the face's inner points); the vertices and the edge points go
+        against the raster mask of that level, then against the points themselves: a point
+        below the bound counts within radius in 3-D of the test point at the bound (it is
+        within radius of the test point at the release only then), one above it within radius
+        horizontally.
+        """
+        x, y, yaw = (np.asarray(v, dtype=np.float64).reshape(-1) for v in (x, y, yaw))
+        codes = np.zeros(len(x), dtype=np.int64)
+        if not self.problem.config.screen or not len(x) or not len(self._deep0):
+            return codes
+        faces, _ = self.problem.batch_geometry(x, y, self.regions[region_index].height, yaw)
+        place = _placer(yaw, faces)
+        everyone = np.arange(len(x))
+        deep = place(self._deep0, everyone)
+        levels = self._release_levels(region_index, deep)
+        for level in np.unique(levels[levels > 0]):
+            group = np.flatnonzero(levels == level)
+            bad = ~self._mask(region_index, int(level)).may_pass(place(self._tests0, group))
+            codes[group[bad]] = 2
         alive = np.flatnonzero(codes == 0)
-        if len(alive) and self._heightmap is not None:
-            bad = self._heightmap.highest(place(self._inner0, alive)) > height + \
-                self._screen_cut
-            codes[alive[bad]] = 3
+        for floor in np.unique(levels[alive]):
+            group = alive[levels[alive] == floor]
+            where = place(self._tests0, group)
+            counts = self._band_counts(region_index, int(floor), where.reshape(-1, 2))
+            bad = np.any(np.reshape(counts, where.shape[:2])
+                         < self.support.config.min_points, axis=1)
+            codes[group[bad]] = 2
         return codes
 
     def screened_evaluation(self, region_index: int, x: float, y: float, yaw: float,
