@@ -7,9 +7,10 @@ The hard constraints are reachability (of the placement and of the approach abov
 the straight descent starts), arm and object collision and support; plus the objective.
 
 Checks are staged: cheap vectorised tests first (the tool's reach sphere, a conservative raster
-of the support test, a conservative heightmap of the obstacle cuboids), which only refuse
-placements that the exact checks would refuse too; then the exact support test, then IK and FCL;
-then the descent's IK for the few placements that pass everything else.
+of the support test, a conservative heightmap of the obstacle cuboids; then, on their survivors,
+refined support tests from a lower bound of the release height), which only refuse placements
+that the exact checks would refuse too; then the exact support test, then IK and FCL; then the
+descent's IK for the few placements that pass everything else.
 
 A placement is sampled as (x, y) of the placement face's centroid, the height of the surface it
 rests on, and the object's yaw about world +z. The grasp (tool_T_object) fixes the rest: the
