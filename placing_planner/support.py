@@ -29,12 +29,16 @@ has no support within r, however many points the slope has lower down.
 Screening (SupportMask): a conservative raster of the vertex test for many candidates at once:
 the points within r in height of the face are binned on a 5 mm grid and counted over a disk of
 r + 1.5 grid diagonals around each node, so a test point whose nearest node counts fewer than n
-certainly fails the exact test.
+certainly fails the exact test. LevelRaster bounds the release height from below for many
+candidates at once (the min_points-th highest point of each raster cell narrower than r, under
+the face's inner points), so that the mask's height band can start that much higher: a face
+on the crest of a bag is refused there, not by the exact test.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+import math
 
 import numpy as np
 from placing_planner.errors import InputError
@@ -42,7 +46,8 @@ from placing_planner.validation import check_int, check_number
 from scipy.signal import fftconvolve
 from scipy.spatial import cKDTree, ConvexHull, QhullError
 
-__all__ = ['SupportConfig', 'SupportResult', 'SupportChecker', 'SupportMask', 'edge_points']
+__all__ = ['SupportConfig', 'SupportResult', 'SupportChecker', 'SupportMask', 'LevelRaster',
+           'edge_points']
 
 
 @dataclass(frozen=True)
@@ -171,11 +176,12 @@ class SupportChecker:
 
     def release_height(self, face_xy: np.ndarray, surface_z: float, reach: float) -> float:
         """
-        Return the height of the highest support point under a footprint [m].
+        Return the height of the highest level the support points carry under a footprint [m].
 
         face_xy: (K, 2) convex polygon (world xy); only points between surface_z - reach and
-        surface_z + reach count (higher ones are obstacles for the collision check); at least
-        surface_z.
+        surface_z + reach count (higher ones are obstacles for the collision check); the
+        level is the highest that min_points points within radius reach (_carried_level);
+        at least surface_z.
         """
         if self.tree is None:
             return float(surface_z)
@@ -190,8 +196,31 @@ class SupportChecker:
         near = near[np.abs(near[:, 2] - surface_z) <= reach]
         if not len(near):
             return float(surface_z)
-        under = near[_inside_convex(flat, near[:, :2]), 2]
-        return float(max(surface_z, under.max())) if len(under) else float(surface_z)
+        under = near[_inside_convex(flat, near[:, :2])]
+        return float(max(surface_z, self._carried_level(under)))
+
+    def _carried_level(self, points: np.ndarray) -> float:
+        """
+        Return the highest level that min_points of points (M, 3) within radius reach [m].
+
+        That is the largest z of a point with at least min_points - 1 others within radius
+        of it horizontally that lie as high or higher: the support test's own notion of a
+        surface under a vertex. A face resting on the points rests there; a lone noisy
+        pixel above it (fewer than min_points in any disk) cannot hold it up. -inf when no
+        level is carried (fewer points, or all of them isolated).
+        """
+        need = self.config.min_points
+        if len(points) < need:
+            return -np.inf
+        order = np.argsort(-points[:, 2], kind='stable')
+        tree = cKDTree(points[:, :2])
+        for start in range(0, len(order), 32):
+            chunk = order[start:start + 32]
+            for index, ids in zip(chunk, tree.query_ball_point(points[chunk, :2],
+                                                               self.config.radius)):
+                if np.count_nonzero(points[ids, 2] >= points[index, 2]) >= need:
+                    return float(points[index, 2])
+        return -np.inf
 
     def _com_distance(self, face: np.ndarray, com: np.ndarray, surface_z: float) -> float:
         """Distance of com's xy to the boundary of the hull of the points under the face."""
@@ -282,6 +311,56 @@ class SupportMask:
         ix = np.clip(index[..., 0], 0, self.shape[0] - 1)
         iy = np.clip(index[..., 1], 0, self.shape[1] - 1)
         return np.all(self.mask[ix, iy] | ~inside, axis=-1)
+
+
+class LevelRaster:
+    """
+    Lower bounds of the release height (SupportChecker.release_height) from a raster.
+
+    checker: the scene's SupportChecker; height: the surface height [m]; reach: the release's
+    band (points within reach of height count) [m]; low, high: (2,) world xy corners [m]. A
+    cell is radius / sqrt(2) wide, so its points lie within radius of each other: its
+    min_points-th highest point is a level they carry. A footprint that covers a whole cell
+    is released at least that high.
+    """
+
+    def __init__(self, checker: SupportChecker, height: float, reach: float,
+                 low: np.ndarray, high: np.ndarray) -> None:
+        """Initialise; see the class docstring."""
+        config = checker.config
+        self.cell = config.radius / math.sqrt(2.0) * (1.0 - 1e-6)
+        self.low = np.asarray(low, dtype=np.float64)
+        shape = np.maximum(1, np.ceil((np.asarray(high) - self.low) / self.cell).astype(int))
+        self.shape = tuple(int(v) for v in shape)
+        points = checker.points
+        band = points[np.abs(points[:, 2] - height) <= reach] if len(points) else points
+        index = np.floor((band[:, :2] - self.low) / self.cell).astype(np.int64)
+        keep = np.all((index >= 0) & (index < np.array(self.shape)), axis=1)
+        flat = index[keep, 0] * self.shape[1] + index[keep, 1]
+        z = band[keep, 2]
+        order = np.lexsort((-z, flat))
+        flat, z = flat[order], z[order]
+        first = np.concatenate([[0], np.flatnonzero(np.diff(flat)) + 1]) if len(flat) else \
+            np.zeros(0, dtype=np.int64)
+        rank = np.arange(len(flat)) - np.repeat(first, np.diff(np.append(first, len(flat))))
+        picked = rank == config.min_points - 1
+        self.level = np.full(self.shape[0] * self.shape[1], -np.inf)
+        self.level[flat[picked]] = z[picked]
+        self.level = self.level.reshape(self.shape)
+
+    def lower_bound(self, points_xy: np.ndarray) -> np.ndarray:
+        """
+        Return (...) the highest level of the cells holding points_xy (..., M, 2) [m].
+
+        Every cell holding one of the M points must lie under the footprint (the points at
+        least a cell's diagonal, radius, inside it); -inf where no cell carries a level.
+        """
+        index = np.floor((np.asarray(points_xy) - self.low) / self.cell).astype(np.int64)
+        inside = np.all((index >= 0) & (index < np.array(self.shape)), axis=-1)
+        ix = np.clip(index[..., 0], 0, self.shape[0] - 1)
+        iy = np.clip(index[..., 1], 0, self.shape[1] - 1)
+        return np.max(np.where(inside, self.level[ix, iy], -np.inf), axis=-1,
+                      initial=-np.inf)
 
 
 def _inside_convex(polygon: np.ndarray, points: np.ndarray) -> np.ndarray:
