@@ -91,8 +91,10 @@ class RegionFilterConfig:
     grow_steps: int = 2
     grow_sigmas: float = 3.0
     merge_share: float = 0.9
-    held_gap: int = 1
+    held_gap: int = 3
     fragment_share: float = 0.25
+    local_radius: int = 2
+    local_sigmas: float = 3.0
 
     def __post_init__(self) -> None:
         object.__setattr__(self, 'max_tilt',
@@ -121,6 +123,11 @@ class RegionFilterConfig:
                            check_number('merge_share', self.merge_share, 0.0, 1.0))
         object.__setattr__(self, 'grow_sigmas',
                            check_number('grow_sigmas', self.grow_sigmas, 0.0, 100.0))
+        if int(self.local_radius) != self.local_radius or not 0 <= self.local_radius <= 8:
+            raise ConfigError(f'local_radius must be an integer in 0..8, got '
+                              f'{self.local_radius!r}')
+        object.__setattr__(self, 'local_sigmas',
+                           check_number('local_sigmas', self.local_sigmas, 0.0, 100.0))
         if int(self.merge_gap) != self.merge_gap or not 0 <= self.merge_gap <= 8:
             raise ConfigError(f'merge_gap must be an integer in 0..8, got {self.merge_gap!r}')
 
@@ -366,18 +373,21 @@ def _grow_on_planes(planes, labels: np.ndarray, mask: np.ndarray, config: Region
                         int(config.grow_steps)) if _NUMPY_ONLY else _grow(
         labels.astype(np.int32), mask, coords, mean, slope_x, slope_y, gate,
         int(config.grow_steps))
-    return _merge_on_planes(labels, count, offset, gate, config)
+    return _merge_on_planes(labels, count, (coords, mean, slope_x, slope_y), gate, config)
 
 
-def _merge_on_planes(labels: np.ndarray, count: int, offset, gate: np.ndarray,
+def _merge_on_planes(labels: np.ndarray, count: int, plane: tuple, gate: np.ndarray,
                      config: RegionFilterConfig) -> np.ndarray:
     """
-    Join regions within merge_gap pixels when the larger one's plane holds the smaller one.
+    Join regions within held_gap pixels when their planes hold each other.
 
     Held: at least merge_share of the smaller region's points lie within the larger one's
-    growth gate (gate: (K,) [m]; offset(pixels, k): distance of pixels to plane k [m]). A
-    fragment of a level surface cut off by an occluder's shadow or by noise is held; a lid, a
-    step or a ramp next to it is not.
+    growth gate (gate: (K,) [m]; plane: (x, y, z) (N,) grid coordinates [m], the planes'
+    (K, 3) means and (K,) slopes in x and y). A fragment of a level surface cut off by an
+    occluder's shadow, by noise or by a band without depth is held; a lid, a step or a ramp
+    next to it is not. A fragment of at most fragment_share of the larger region's points
+    joins when it is held; a larger one only when the larger region is held by its plane
+    too (one plane, seen in pieces).
     """
     pairs = _near_pairs(labels, int(config.held_gap))
     if len(pairs) == 0:
@@ -388,17 +398,71 @@ def _merge_on_planes(labels: np.ndarray, count: int, offset, gate: np.ndarray,
     sizes = np.diff(bounds)
     small = np.where(sizes[pairs[:, 0]] <= sizes[pairs[:, 1]], pairs[:, 0], pairs[:, 1])
     large = np.where(small == pairs[:, 0], pairs[:, 1], pairs[:, 0])
-    join = np.zeros(len(pairs), bool)
-    for row, (a, b) in enumerate(zip(small.tolist(), large.tolist())):
-        if sizes[a]:
-            held = offset(members[bounds[a]:bounds[a + 1]], b) <= gate[b]
-            # a fragment: much smaller than the surface it joins (two boxes of one height
-            # side by side are two surfaces)
-            join[row] = (held.mean() >= config.merge_share
-                         and sizes[a] <= config.fragment_share * sizes[b])
+    coords, mean, slope_x, slope_y = plane
+    arguments = (members.astype(np.int64), bounds.astype(np.int64), coords,
+                 np.ascontiguousarray(mean, np.float64), np.ascontiguousarray(slope_x),
+                 np.ascontiguousarray(slope_y), np.ascontiguousarray(gate, np.float64),
+                 small.astype(np.int64), large.astype(np.int64))
+    held_small, held_large = (held_shares_numpy if _NUMPY_ONLY else _held_shares)(*arguments)
+    fragment = sizes[small] <= config.fragment_share * sizes[large]
+    join = (sizes[small] > 0) & (held_small >= config.merge_share) & (
+        fragment | (held_large >= config.merge_share))
     if not join.any():
         return labels
     return _join(labels, count, small[join], large[join])
+
+
+def held_shares_numpy(members, bounds, coords, mean, slope_x, slope_y, gate, small, large):
+    """
+    Return per pair the share of small's points within large's gate of its plane, and back.
+
+    members: (N,) flat pixels sorted by region, bounds: (K + 1,); coords: (3, P) grid
+    x, y, z [m]; mean (K, 3), slope_x, slope_y, gate (K,); small, large: (M,) regions 0..K - 1.
+    The numpy version of _held_shares.
+    """
+    x, y, z = coords
+
+    def share(a, b):
+        pixels = members[bounds[a]:bounds[a + 1]]
+        if len(pixels) == 0:
+            return 0.0
+        off = np.abs(z[pixels] - mean[b, 2] - slope_x[b] * (x[pixels] - mean[b, 0])
+                     - slope_y[b] * (y[pixels] - mean[b, 1]))
+        return float(np.count_nonzero(off <= gate[b])) / len(pixels)
+
+    held_small = np.array([share(a, b) for a, b in zip(small, large)])
+    held_large = np.array([share(b, a) for a, b in zip(small, large)])
+    return held_small, held_large
+
+
+@kernel
+def _held_share(members, bounds, coords, mean, slope_x, slope_y, gate, a, b):
+    """Return the share of region a's points within region b's gate of b's plane."""
+    start, stop = bounds[a], bounds[a + 1]
+    if stop <= start:
+        return 0.0
+    held = 0
+    for n in range(start, stop):
+        p = members[n]
+        off = abs(np.float64(coords[2, p]) - mean[b, 2]
+                  - slope_x[b] * (np.float64(coords[0, p]) - mean[b, 0])
+                  - slope_y[b] * (np.float64(coords[1, p]) - mean[b, 1]))
+        if off <= gate[b]:
+            held += 1
+    return held / (stop - start)
+
+
+@kernel
+def _held_shares(members, bounds, coords, mean, slope_x, slope_y, gate, small, large):
+    """Compute held_shares_numpy, compiled."""
+    held_small = np.zeros(len(small), np.float64)
+    held_large = np.zeros(len(small), np.float64)
+    for m in range(len(small)):
+        held_small[m] = _held_share(members, bounds, coords, mean, slope_x, slope_y, gate,
+                                    small[m], large[m])
+        held_large[m] = _held_share(members, bounds, coords, mean, slope_x, slope_y, gate,
+                                    large[m], small[m])
+    return held_small, held_large
 
 
 _NUMPY_ONLY = False  # the kernels' tests switch to the numpy versions
@@ -474,20 +538,26 @@ def _trim_and_merge(planes, labels, depth, noise: NoiseEstimate,
     if count == 0 or noise.diff_per_z2 <= 0:
         return labels.astype(np.int32)
     depth = np.asarray(depth, np.float32)
-    n, mean, normal = _label_planes(planes, labels, count)
     members = np.flatnonzero(labels.ravel())
     sigma = noise.diff_rms(depth.ravel()[members]) / np.float32(np.sqrt(2.0))
     owner = labels.ravel()[members] - 1
     coords = planes.reshape(3, -1)[:, members]
-    residual = np.abs(np.einsum('ij,ji->i', normal[owner], coords - mean[owner].T))
+    seed = _level_seed(coords[2], owner, count, sigma, config)
+    seed_labels = np.zeros(labels.shape, np.int32)
+    seed_labels.ravel()[members[seed]] = owner[seed] + 1
+    n, mean, normal = _label_planes(planes, seed_labels, count)
+    signed = np.einsum('ij,ji->i', normal[owner], coords - mean[owner].T)
+    residual = np.abs(signed)
     # the neighbour differences see only the uncorrelated part of a spatially correlated
-    # noise: each region's own robust residual spread (1.4826 x the median |residual|)
-    # measures all of it
-    spread = 1.4826 * _median_by_owner(residual, owner, count)
+    # noise: each region's own robust residual spread (1.4826 x the median |residual|, over
+    # the seed's points) measures all of it
+    spread = 1.4826 * _median_by_owner(residual[seed], owner[seed], count)
     cut = np.maximum(config.trim_min,
                      config.trim_sigmas * np.maximum(sigma, spread[owner]))
     keep = np.zeros(labels.size, bool)
     keep[members[residual <= cut]] = True
+    if config.local_radius > 0:
+        keep[members[~_locally_level(labels, members, owner, signed, spread, config)]] = False
     labels = _relabel(keep.reshape(labels.shape), labels)
     if _NUMPY_ONLY:
         drop_small_numpy(labels, max(int(min_points), 1))
@@ -523,6 +593,98 @@ def _trim_and_merge(planes, labels, depth, noise: NoiseEstimate,
     if not join.any():
         return labels
     return _join(labels, count, i[join], j[join])
+
+
+def _locally_level(labels: np.ndarray, members: np.ndarray, owner: np.ndarray,
+                   residual: np.ndarray, spread: np.ndarray, config: RegionFilterConfig
+                   ) -> np.ndarray:
+    """
+    Return (N,) bool: the region points whose neighbourhood lies on the region's plane.
+
+    labels: (H, W) regions 1..K; members: (N,) their flat pixels, owner: (N,) region 0..K - 1;
+    residual: (N,) signed distance to the region's plane [m]; spread: (K,) the regions'
+    robust residual spreads [m]. The |mean residual| over the region's own pixels in a (2 local_radius
+    + 1)^2 window may exceed local_sigmas standard errors of such a mean (the spread, one
+    independent sample per noise_pixels pixels) only where the noise explains it: a ramp's
+    foot (a plank leaving the floor), a blurred rim or a bump rises above the plane by a
+    fraction of the noise over many pixels, which a single point's cut cannot see.
+    """
+    flat = np.zeros(labels.size, np.float64)
+    flat[members] = residual
+    grid = flat.reshape(labels.shape)
+    if _NUMPY_ONLY:
+        total, count = window_sums_numpy(labels, grid, int(config.local_radius))
+    else:
+        total, count = _window_sums(np.ascontiguousarray(labels, np.int32), grid,
+                                    int(config.local_radius))
+    total, count = total.ravel()[members], count.ravel()[members]
+    error = spread[owner] * np.sqrt(config.noise_pixels / np.maximum(count, 1.0))
+    return np.abs(total) / np.maximum(count, 1.0) <= config.local_sigmas * error
+
+
+def window_sums_numpy(labels: np.ndarray, values: np.ndarray, radius: int
+                      ) -> tuple[np.ndarray, np.ndarray]:
+    """
+    Return (H, W) float64 sums of values and counts over each labelled pixel's window.
+
+    The window: (2 radius + 1)^2 pixels around the pixel, those of the pixel's own label
+    (0 for unlabelled pixels). The numpy version of _window_sums.
+    """
+    height, width = labels.shape
+    total = np.zeros((height, width))
+    count = np.zeros((height, width))
+    for du in range(-radius, radius + 1):
+        for dv in range(-radius, radius + 1):
+            rows = slice(max(du, 0), height + min(du, 0))
+            cols = slice(max(dv, 0), width + min(dv, 0))
+            here = (slice(max(-du, 0), height + min(-du, 0)),
+                    slice(max(-dv, 0), width + min(-dv, 0)))
+            same = (labels[rows, cols] == labels[here]) & (labels[here] > 0)
+            total[here] += np.where(same, values[rows, cols], 0.0)
+            count[here] += same
+    return total, count
+
+
+@kernel
+def _window_sums(labels, values, radius):
+    """Compute window_sums_numpy, compiled (the same sums in the same order)."""
+    height, width = labels.shape
+    total = np.zeros((height, width), np.float64)
+    count = np.zeros((height, width), np.float64)
+    for r in range(height):
+        for c in range(width):
+            own = labels[r, c]
+            if own <= 0:
+                continue
+            for du in range(-radius, radius + 1):
+                rr = r + du
+                if rr < 0 or rr >= height:
+                    continue
+                for dv in range(-radius, radius + 1):
+                    cc = c + dv
+                    if 0 <= cc < width and labels[rr, cc] == own:
+                        total[r, c] += values[rr, cc]
+                        count[r, c] += 1.0
+    return total, count
+
+
+def _level_seed(z: np.ndarray, owner: np.ndarray, count: int, sigma: np.ndarray,
+                config: RegionFilterConfig) -> np.ndarray:
+    """
+    Return (N,) bool: the points of each region near its median height (its plane's seed).
+
+    z: (N,) world heights [m] of the regions' points, owner: (N,) region 0..count - 1, sigma:
+    (N,) expected noise RMS at each point [m]. A point is kept within trim_sigmas robust
+    spreads (1.4826 x the median |z - median z|) of its region's median height, or the
+    plane-residual cut of its noise, or trim_min. A level surface that HoPE joined to a ramp
+    (a plank lying on the floor) keeps its own level and loses the ramp, which would tilt
+    the least-squares plane; a tilted or curved surface alone spreads widely and keeps
+    nearly all of its points.
+    """
+    level = np.abs(z - _median_by_owner(z, owner, count)[owner])
+    spread = 1.4826 * _median_by_owner(level, owner, count)
+    cut = np.maximum(config.trim_min, config.trim_sigmas * np.maximum(sigma, spread[owner]))
+    return level <= cut
 
 
 def drop_small_numpy(labels: np.ndarray, min_points: int) -> None:

@@ -86,3 +86,42 @@ def test_a_cap_is_rejected_as_bent_and_a_noisy_plane_is_not():
     bent, candidates = describe_regions(cap, labels, index, config, noise, depth)
     assert len(flat) == 1 and not bent
     assert candidates[0].reason == 'bent' and candidates[0].bend > 1.0 / radius * 0.5
+
+
+def test_a_level_floor_joined_to_a_ramp_keeps_its_level_and_loses_the_ramp():
+    rng = np.random.default_rng(5)
+    planes, depth = level_grid(50, 100, 0.002, rng)
+    ramp = planes[0] >= planes[0][0, 65]
+    # a plank of 0.2 rad lying with its low edge on the floor, joined to it by HoPE
+    rise = np.where(ramp, np.tan(0.2) * (planes[0] - planes[0][0, 65]), 0.0)
+    planes[2] += rise.astype(np.float32)
+    labels = np.ones(depth.shape, np.int32)
+    noise = estimate_noise(planes, depth, np.ones(depth.shape, bool))
+    refined = refine_labels(planes, labels, depth, noise, RegionFilterConfig(), 20)
+    floor = refined[:, :60]
+    assert len(np.unique(floor[floor > 0])) == 1 and np.count_nonzero(floor) > 0.95 * floor.size
+    # the ramp's points more than 1 cm above the floor are not the floor's
+    high = rise > 0.01
+    assert not np.any(refined[high] == floor[floor > 0][0])
+    index = np.arange(depth.size).reshape(depth.shape)
+    found, _ = describe_regions(planes, refined, index, RegionFilterConfig(), noise, depth)
+    assert any(region.tilt < 0.02 and region.area > 0.9 * 0.006 ** 2 * 50 * 60
+               for region in found)
+
+
+def test_pieces_of_one_plane_apart_by_a_band_without_depth_merge_and_a_step_does_not():
+    rng = np.random.default_rng(6)
+    planes, depth = level_grid(40, 120, 0.003, rng)
+    planes[2][:, 90:] += 0.03  # a 3 cm step from column 90
+    mask = np.ones(depth.shape, bool)
+    mask[:, 40:42] = False  # two columns without depth
+    labels = np.zeros(depth.shape, np.int32)
+    labels[:, :40] = 1
+    labels[:, 42:90] = 2  # one plane with 1, beyond the gap, about as large
+    labels[:, 90:] = 3  # touches 2, 3 cm higher
+    noise = estimate_noise(planes, depth, mask)
+    refined = refine_labels(planes, labels, depth, noise, RegionFilterConfig(), 20, mask)
+    left = refined[:, :90][refined[:, :90] > 0]
+    right = refined[:, 90:][refined[:, 90:] > 0]
+    assert len(np.unique(left)) == 1 and len(left) > 0.95 * 40 * 88
+    assert len(np.unique(right)) == 1 and right[0] != left[0]

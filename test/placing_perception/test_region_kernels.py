@@ -188,3 +188,34 @@ def test_drop_small_kernel_equals_numpy():
     regions.drop_small_numpy(reference, 60)
     assert 0 < np.count_nonzero(reference) < np.count_nonzero(labels)
     np.testing.assert_array_equal(compiled, reference)
+
+
+def test_window_sums_kernel_equals_numpy():
+    rng = np.random.default_rng(11)
+    labels = rng.integers(0, 4, size=(30, 45)).astype(np.int32)
+    values = rng.normal(size=labels.shape)
+    for radius in (1, 2):
+        compiled = regions._window_sums(labels, values, radius)
+        reference = regions.window_sums_numpy(labels, values, radius)
+        for a, b in zip(compiled, reference):
+            np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-12)
+    assert compiled[1].max() > 1.0
+
+
+def test_held_shares_kernel_equals_numpy():
+    rng = np.random.default_rng(12)
+    count, points = 6, 3000
+    owner = np.sort(rng.integers(0, count, points))
+    members = rng.permutation(points)
+    bounds = np.searchsorted(owner, np.arange(count + 1))
+    coords = rng.normal(0.0, 0.01, (3, points)).astype(np.float32)
+    mean = rng.normal(0.0, 0.01, (count, 3))
+    slope_x, slope_y = rng.normal(0.0, 0.05, count), rng.normal(0.0, 0.05, count)
+    gate = np.full(count, 0.01)
+    small, large = np.array([0, 1, 2, 4]), np.array([3, 5, 4, 1])
+    arguments = (members, bounds, coords, mean, slope_x, slope_y, gate, small, large)
+    compiled = regions._held_shares(*arguments)
+    reference = regions.held_shares_numpy(*arguments)
+    for a, b in zip(compiled, reference):
+        np.testing.assert_array_equal(a, b)
+    assert 0.0 < compiled[0].min() and compiled[0].max() < 1.0
