@@ -17,20 +17,28 @@ also passes a 0.02 curvature bound; a cap is only rejected when its region is cu
 (then it is tilted) or spans more than about 0.7 rad.
 
 With the frame's NoiseEstimate (placing_perception.normals.estimate_noise) the regions are first
-refined (refine_labels): every region's points farther from its least-squares plane than
-trim_sigmas times the expected noise at their depth are dropped and the rest split into
-connected pieces (a region that crept from a level face over a curved or sloped rim loses the
-rim), pieces with fewer than min_points are dropped; then fragments of one plane are merged:
+refined (refine_labels): each region's plane is fitted on its points near its median height
+(a level face that HoPE joined to a ramp, a plank on the floor, keeps its own level), every
+region's points farther from that plane than trim_sigmas times the expected noise at their
+depth or the region's own robust residual spread are dropped, and so are the points whose
+(2 local_radius + 1)^2 window of the region's pixels rises off the plane by more than
+local_sigmas standard errors of a window mean (a ramp's foot, a blurred rim); the rest is
+split into connected pieces (a region that crept from a level face over a curved or sloped rim
+loses the rim), pieces with fewer than min_points are dropped; then fragments of one plane are
+merged:
 regions whose pixels come within merge_gap grid pixels of each other and whose planes agree
 at the midpoint of their centroids within merge_sigmas standard errors of the two heights (or
 merge_min, or one neighbour-difference RMS at their depth, for a sensor's systematic errors).
 After the merge the regions grow on their own planes (grow_steps times, a 4-neighbour outside
 every region joins when it lies within grow_sigmas robust residual spreads of the plane, the
-spread at most the frame's typical one at the region's depth), and a fragment (at most
-fragment_share of a neighbour's points, within held_gap pixels) joins the neighbour whose plane
-holds merge_share of its points. Regions with most points beyond the container's inner
-footprint (its wall tops) are rejected as 'outside'; the tilt test also takes the slope of the
-regression z = a + g . (x, y), which a narrow region's least-squares normal understates.
+spread at most the frame's typical one at the region's depth), and regions within held_gap
+pixels join: a fragment (at most fragment_share of a neighbour's points) when the neighbour's
+plane holds merge_share of its points, any two when one plane fits both (the smaller one's
+centroid within merge_sigmas standard errors of the larger one's height or plane: pieces of a
+level surface split by a band without depth or by noise). Regions with most points beyond
+the container's inner footprint (its wall tops) are rejected as 'outside'; the tilt test
+also takes the slope of the regression z = a + g . (x, y), which a narrow region's
+least-squares normal understates.
 The tests then allow for the noise: the tilt bound grows by tilt_sigmas standard errors of the
 fitted normal (up to max_tilt_noisy), the surface
 variation is taken after removing the expected noise variance, and a quadratic fit
@@ -71,7 +79,9 @@ class RegionFilterConfig:
     merge_sigmas [1], merge_min [m]: fragment merge; tilt_sigmas [1]: slack of the tilt test,
     in standard errors of the fitted normal, up to max_tilt_noisy [rad]; max_bend [1/m] and
     bend_sigmas [1]: the bending test; noise_pixels: grid pixels per independent noise sample
-    [1].
+    [1]; grow_steps [grid pixels], grow_sigmas [1]: growth on the region planes; merge_share,
+    fragment_share [1], held_gap [grid pixels]: the merge after growth;
+    local_radius [grid pixels] (0: off) and local_sigmas [1]: the windowed residual test.
     """
 
     max_tilt: float = 0.08
@@ -373,11 +383,12 @@ def _grow_on_planes(planes, labels: np.ndarray, mask: np.ndarray, config: Region
                         int(config.grow_steps)) if _NUMPY_ONLY else _grow(
         labels.astype(np.int32), mask, coords, mean, slope_x, slope_y, gate,
         int(config.grow_steps))
-    return _merge_on_planes(labels, count, (coords, mean, slope_x, slope_y), gate, config)
+    return _merge_on_planes(labels, count, (coords, mean, slope_x, slope_y), gate, config,
+                            spread)
 
 
 def _merge_on_planes(labels: np.ndarray, count: int, plane: tuple, gate: np.ndarray,
-                     config: RegionFilterConfig) -> np.ndarray:
+                     config: RegionFilterConfig, spread: np.ndarray) -> np.ndarray:
     """
     Join regions within held_gap pixels when their planes hold each other.
 
@@ -386,8 +397,8 @@ def _merge_on_planes(labels: np.ndarray, count: int, plane: tuple, gate: np.ndar
     (K, 3) means and (K,) slopes in x and y). A fragment of a level surface cut off by an
     occluder's shadow, by noise or by a band without depth is held; a lid, a step or a ramp
     next to it is not. A fragment of at most fragment_share of the larger region's points
-    joins when it is held; a larger one only when the larger region is held by its plane
-    too (one plane, seen in pieces).
+    joins when it is held; any two join when one plane fits both (_one_plane; spread: (K,)
+    the regions' robust residual spreads [m]).
     """
     pairs = _near_pairs(labels, int(config.held_gap))
     if len(pairs) == 0:
@@ -403,66 +414,94 @@ def _merge_on_planes(labels: np.ndarray, count: int, plane: tuple, gate: np.ndar
                  np.ascontiguousarray(mean, np.float64), np.ascontiguousarray(slope_x),
                  np.ascontiguousarray(slope_y), np.ascontiguousarray(gate, np.float64),
                  small.astype(np.int64), large.astype(np.int64))
-    held_small, held_large = (held_shares_numpy if _NUMPY_ONLY else _held_shares)(*arguments)
+    held = (held_shares_numpy if _NUMPY_ONLY else _held_shares)(*arguments)
     fragment = sizes[small] <= config.fragment_share * sizes[large]
-    join = (sizes[small] > 0) & (held_small >= config.merge_share) & (
-        fragment | (held_large >= config.merge_share))
+    join = (sizes[small] > 0) & (
+        ((held >= config.merge_share) & fragment)
+        | _one_plane(coords, labels, count, small, large, spread, config))
     if not join.any():
         return labels
     return _join(labels, count, small[join], large[join])
 
 
+def _one_plane(coords, labels: np.ndarray, count: int, a: np.ndarray, b: np.ndarray,
+               spread: np.ndarray, config: RegionFilterConfig) -> np.ndarray:
+    """
+    Return per pair (a, b) of regions 0..count - 1 (b the larger) whether one plane fits both.
+
+    The step: the height of a's centroid above b's, or its distance from b's least-squares
+    plane, whichever is smaller (one level plane, or b's plane when a level one does not fit:
+    a camera's calibration tilts the world). It may reach merge_sigmas standard errors of
+    the two mean heights (each the region's robust residual spread over the square root of
+    its independent samples, noise_pixels pixels each), or merge_min.
+    """
+    sums, _ = (label_sums_numpy if _NUMPY_ONLY else _label_sums)(
+        np.asarray(coords), np.asarray(labels).ravel(), int(count))
+    n = np.maximum(sums[:, 0], 1.0)
+    rows = sums[b]
+    mean = rows[:, 1:4] / n[b][:, None]
+    cov = np.empty((len(rows), 3, 3))
+    for row, (i, j) in enumerate(((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2))):
+        cov[:, i, j] = cov[:, j, i] = rows[:, 4 + row] / n[b] - mean[:, i] * mean[:, j]
+    offset = sums[a, 1:4] / n[a][:, None] - mean
+    step = np.minimum(np.abs(offset[:, 2]), np.abs(np.einsum(
+        'ij,ij->i', np.linalg.eigh(cov)[1][:, :, 0], offset)))
+    error = np.hypot(spread[a] * np.sqrt(config.noise_pixels / n[a]),
+                     spread[b] * np.sqrt(config.noise_pixels / n[b]))
+    return step <= np.maximum(config.merge_min, config.merge_sigmas * error)
+
+
+def label_sums_numpy(coords, flat, count):
+    """Compute the kernel _label_sums with numpy bincounts (its reference in the tests)."""
+    chosen = np.flatnonzero(flat > 0)
+    owner = flat[chosen]
+    points = np.asarray(coords)[:, chosen].astype(np.float64)
+    origin = points[:, 0].copy() if points.shape[1] else np.zeros(3)
+    x, y, z = points - origin[:, None]
+    columns = (np.ones_like(x), x, y, z, x * x, x * y, x * z, y * y, y * z, z * z)
+    sums = np.stack([np.bincount(owner, weights=w, minlength=count + 1)[1:count + 1]
+                     for w in columns], axis=1)
+    return sums, origin
+
+
 def held_shares_numpy(members, bounds, coords, mean, slope_x, slope_y, gate, small, large):
     """
-    Return per pair the share of small's points within large's gate of its plane, and back.
+    Return (M,) per pair the share of small's points within large's gate of large's plane.
 
     members: (N,) flat pixels sorted by region, bounds: (K + 1,); coords: (3, P) grid
     x, y, z [m]; mean (K, 3), slope_x, slope_y, gate (K,); small, large: (M,) regions 0..K - 1.
     The numpy version of _held_shares.
     """
     x, y, z = coords
-
-    def share(a, b):
+    shares = np.zeros(len(small))
+    for m, (a, b) in enumerate(zip(small, large)):
         pixels = members[bounds[a]:bounds[a + 1]]
-        if len(pixels) == 0:
-            return 0.0
-        off = np.abs(z[pixels] - mean[b, 2] - slope_x[b] * (x[pixels] - mean[b, 0])
-                     - slope_y[b] * (y[pixels] - mean[b, 1]))
-        return float(np.count_nonzero(off <= gate[b])) / len(pixels)
-
-    held_small = np.array([share(a, b) for a, b in zip(small, large)])
-    held_large = np.array([share(b, a) for a, b in zip(small, large)])
-    return held_small, held_large
-
-
-@kernel
-def _held_share(members, bounds, coords, mean, slope_x, slope_y, gate, a, b):
-    """Return the share of region a's points within region b's gate of b's plane."""
-    start, stop = bounds[a], bounds[a + 1]
-    if stop <= start:
-        return 0.0
-    held = 0
-    for n in range(start, stop):
-        p = members[n]
-        off = abs(np.float64(coords[2, p]) - mean[b, 2]
-                  - slope_x[b] * (np.float64(coords[0, p]) - mean[b, 0])
-                  - slope_y[b] * (np.float64(coords[1, p]) - mean[b, 1]))
-        if off <= gate[b]:
-            held += 1
-    return held / (stop - start)
+        if len(pixels):
+            off = np.abs(z[pixels] - mean[b, 2] - slope_x[b] * (x[pixels] - mean[b, 0])
+                         - slope_y[b] * (y[pixels] - mean[b, 1]))
+            shares[m] = np.count_nonzero(off <= gate[b]) / len(pixels)
+    return shares
 
 
 @kernel
 def _held_shares(members, bounds, coords, mean, slope_x, slope_y, gate, small, large):
     """Compute held_shares_numpy, compiled."""
-    held_small = np.zeros(len(small), np.float64)
-    held_large = np.zeros(len(small), np.float64)
+    shares = np.zeros(len(small), np.float64)
     for m in range(len(small)):
-        held_small[m] = _held_share(members, bounds, coords, mean, slope_x, slope_y, gate,
-                                    small[m], large[m])
-        held_large[m] = _held_share(members, bounds, coords, mean, slope_x, slope_y, gate,
-                                    large[m], small[m])
-    return held_small, held_large
+        a, b = small[m], large[m]
+        start, stop = bounds[a], bounds[a + 1]
+        if stop <= start:
+            continue
+        held = 0
+        for n in range(start, stop):
+            p = members[n]
+            off = abs(np.float64(coords[2, p]) - mean[b, 2]
+                      - slope_x[b] * (np.float64(coords[0, p]) - mean[b, 0])
+                      - slope_y[b] * (np.float64(coords[1, p]) - mean[b, 1]))
+            if off <= gate[b]:
+                held += 1
+        shares[m] = held / (stop - start)
+    return shares
 
 
 _NUMPY_ONLY = False  # the kernels' tests switch to the numpy versions
@@ -603,9 +642,10 @@ def _locally_level(labels: np.ndarray, members: np.ndarray, owner: np.ndarray,
 
     labels: (H, W) regions 1..K; members: (N,) their flat pixels, owner: (N,) region 0..K - 1;
     residual: (N,) signed distance to the region's plane [m]; spread: (K,) the regions'
-    robust residual spreads [m]. The |mean residual| over the region's own pixels in a (2 local_radius
-    + 1)^2 window may exceed local_sigmas standard errors of such a mean (the spread, one
-    independent sample per noise_pixels pixels) only where the noise explains it: a ramp's
+    robust residual spreads [m]. The |mean residual| over the region's own pixels in a
+    (2 local_radius + 1)^2 window may exceed local_sigmas standard errors of such a mean (the
+    spread, one independent sample per noise_pixels pixels) only where the noise explains it:
+    a ramp's
     foot (a plank leaving the floor), a blurred rim or a bump rises above the plane by a
     fraction of the noise over many pixels, which a single point's cut cannot see.
     """

@@ -215,7 +215,15 @@ def test_held_shares_kernel_equals_numpy():
     small, large = np.array([0, 1, 2, 4]), np.array([3, 5, 4, 1])
     arguments = (members, bounds, coords, mean, slope_x, slope_y, gate, small, large)
     compiled = regions._held_shares(*arguments)
-    reference = regions.held_shares_numpy(*arguments)
+    np.testing.assert_array_equal(compiled, regions.held_shares_numpy(*arguments))
+    assert 0.0 < compiled.min() and compiled.max() < 1.0
+
+
+def test_label_sums_kernel_equals_numpy():
+    rng = np.random.default_rng(13)
+    coords = rng.normal(0.5, 0.2, (3, 4000)).astype(np.float32)
+    flat = rng.integers(0, 9, 4000).astype(np.int32)
+    compiled = regions._label_sums(coords, flat, 8)
+    reference = regions.label_sums_numpy(coords, flat, 8)
     for a, b in zip(compiled, reference):
         np.testing.assert_array_equal(a, b)
-    assert 0.0 < compiled[0].min() and compiled[0].max() < 1.0
