@@ -1027,13 +1027,17 @@ def describe_regions(planes, labels, point_index, config: RegionFilterConfig | N
     outside = _outside_share(stats, inside)
     flat_index = point_index.ravel()
     candidates, regions = [], []
+    verdicts = [_shape_verdict(k, stats, limits, config) if stats.n[k] else 'empty'
+                for k in range(count)]
+    on_ramp = (_on_tilted_neighbour(labels, stats, verdicts, config) if noise is not None
+               else np.zeros(count, bool))
     for k in range(count):
         if stats.n[k] == 0:
             continue
         common = {'label': k + 1, 'points': int(stats.n[k]), 'tilt': float(stats.tilt[k]),
                   'curvature': float(stats.curvature[k]), 'bend': float(limits.bend[k]),
                   'bend_error': float(limits.bend_error[k])}
-        reason = _shape_verdict(k, stats, limits, config)
+        reason = verdicts[k] or ('tilt' if on_ramp[k] else '')
         if not reason and outside[k] > 0.5:
             reason = 'outside'
         hull = outline_xy = None
@@ -1052,6 +1056,44 @@ def describe_regions(planes, labels, point_index, config: RegionFilterConfig | N
             regions.append(stats.region(k, len(regions), area, outline_xy[hull.vertices],
                                         flat_index[members].astype(np.uint32)))
     return tuple(regions), tuple(candidates)
+
+
+def _on_tilted_neighbour(labels: np.ndarray, stats, verdicts: list,
+                         config: RegionFilterConfig) -> np.ndarray:
+    """
+    Return per label whether a tilted neighbour's plane holds it (a piece of a ramp).
+
+    A label that passes the shape tests is part of a tilted surface when a label rejected as
+    'tilt' comes within held_gap pixels and merge_share of its points lie within grow_sigmas
+    residual RMS of that label's plane: a plank that noise cut into pieces, of which a small
+    one measures too level.
+    """
+    count = len(verdicts)
+    out = np.zeros(count, bool)
+    tilted = np.array([v == 'tilt' for v in verdicts])
+    level = np.array([v == '' for v in verdicts])
+    if not tilted.any() or not level.any():
+        return out
+    pairs = _near_pairs(labels, int(config.held_gap))
+    if len(pairs) == 0:
+        return out
+    a = np.concatenate([pairs[:, 0], pairs[:, 1]])
+    b = np.concatenate([pairs[:, 1], pairs[:, 0]])
+    chosen = level[a] & tilted[b]
+    if not chosen.any():
+        return out
+    a, b = a[chosen], b[chosen]
+    normal = stats.normal
+    nz = np.maximum(normal[:, 2], 1e-6)
+    gate = config.grow_sigmas * np.sqrt(stats.values[:, 0]) / nz
+    slope_x = np.ascontiguousarray(-normal[:, 0] / nz)
+    slope_y = np.ascontiguousarray(-normal[:, 1] / nz)
+    arguments = (np.arange(stats.coords.shape[1], dtype=np.int64),
+                 stats.bounds.astype(np.int64), stats.coords, stats.mean, slope_x, slope_y,
+                 np.ascontiguousarray(gate), a.astype(np.int64), b.astype(np.int64))
+    held = (held_shares_numpy if _NUMPY_ONLY else _held_shares)(*arguments)
+    out[a[held >= config.merge_share]] = True
+    return out
 
 
 def _outside_share(stats, inside) -> np.ndarray:
@@ -1078,6 +1120,7 @@ class _RegionStats:
         self.n, self.mean, self.cov = _moments(self.coords, self.bounds)
         values, vectors = np.linalg.eigh(self.cov)
         self.values = np.maximum(values, 0.0)
+        self.normal = vectors[:, :, 0] * np.where(vectors[:, 2:3, 0] < 0, -1.0, 1.0)
         self.tilt = np.arccos(np.clip(np.abs(vectors[:, :, 0][:, 2]), 0.0, 1.0))
         self.total = self.values.sum(axis=1)
         self.curvature = np.divide(self.values[:, 0], self.total, out=np.zeros(count),

@@ -5,6 +5,7 @@
 from __future__ import annotations
 
 import numpy as np
+from placing_perception import regions
 from placing_perception.hope import adaptive_gates, HopeConfig
 from placing_perception.normals import estimate_noise, NoiseEstimate
 from placing_perception.regions import describe_regions, refine_labels, RegionFilterConfig
@@ -125,3 +126,17 @@ def test_pieces_of_one_plane_apart_by_a_band_without_depth_merge_and_a_step_does
     right = refined[:, 90:][refined[:, 90:] > 0]
     assert len(np.unique(left)) == 1 and len(left) > 0.95 * 40 * 88
     assert len(np.unique(right)) == 1 and right[0] != left[0]
+
+
+@pytest.mark.parametrize('lift, on_ramp', [(0.0, True), (0.03, False)])
+def test_a_level_piece_on_a_tilted_neighbours_plane_is_part_of_the_ramp(lift, on_ramp):
+    rng = np.random.default_rng(7)
+    planes, depth = level_grid(40, 60, 0.003, rng)
+    planes[2] += (np.tan(0.2) * planes[1]).astype(np.float32)  # a plank sloping along y
+    labels = np.zeros(depth.shape, np.int32)
+    labels[:20] = 2  # its large piece, rejected as tilted
+    labels[21:27, 20:30] = 1  # a small piece beside it: on its plane, or a box 3 cm above
+    planes[2][labels == 1] += lift
+    stats = regions._RegionStats(planes, labels, 2)
+    found = regions._on_tilted_neighbour(labels, stats, ['', 'tilt'], RegionFilterConfig())
+    assert found.tolist() == [on_ramp, False]
