@@ -143,7 +143,7 @@
       # a fragment merges into a neighbour whose plane holds this share of its points (0.0 .. 1.0)
       merge_share: 0.9
       # ... when they come this close [pixels] (0 .. 16)
-      held_gap: 3
+      held_gap: 1
       # ... and it has at most this share of its neighbour's points (any share when one plane fits both) (0.0 .. 1.0)
       fragment_share: 0.25
       # a region's points whose window of this radius rises off its plane are dropped (0: never) ... [pixels] (0 .. 8)

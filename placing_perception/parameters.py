@@ -149,7 +149,7 @@ SCHEMA = ParameterSchema('perception_node', [
                   'residual spreads of the plane', '', 0.0, 100.0),
     ParameterSpec('regions.merge_share', 0.9, 'a fragment merges into a neighbour whose plane '
                   'holds this share of its points', '', 0.0, 1.0),
-    ParameterSpec('regions.held_gap', 3, '... when they come this close', 'pixels', 0, 16),
+    ParameterSpec('regions.held_gap', 1, '... when they come this close', 'pixels', 0, 16),
     ParameterSpec('regions.fragment_share', 0.25, '... and it has at most this share of its '
                   "neighbour's points (any share when one plane fits both)", '', 0.0, 1.0),
     ParameterSpec('regions.local_radius', 2, "a region's points whose window of this radius "

@@ -101,7 +101,7 @@ class RegionFilterConfig:
     grow_steps: int = 2
     grow_sigmas: float = 3.0
     merge_share: float = 0.9
-    held_gap: int = 3
+    held_gap: int = 1
     fragment_share: float = 0.25
     local_radius: int = 2
     local_sigmas: float = 3.0
@@ -1065,8 +1065,8 @@ def _on_tilted_neighbour(labels: np.ndarray, stats, verdicts: list,
 
     A label that passes the shape tests is part of a tilted surface when a label rejected as
     'tilt' comes within held_gap pixels and merge_share of its points lie within grow_sigmas
-    residual RMS of that label's plane: a plank that noise cut into pieces, of which a small
-    one measures too level.
+    of its own residual RMS of that label's plane: a plank that noise cut into pieces, of
+    which a small one measures too level.
     """
     count = len(verdicts)
     out = np.zeros(count, bool)
@@ -1085,13 +1085,17 @@ def _on_tilted_neighbour(labels: np.ndarray, stats, verdicts: list,
     a, b = a[chosen], b[chosen]
     normal = stats.normal
     nz = np.maximum(normal[:, 2], 1e-6)
-    gate = config.grow_sigmas * np.sqrt(stats.values[:, 0]) / nz
+    # the level piece's own residual RMS is its noise: a rough neighbour's does not widen it
+    gate = config.grow_sigmas * np.sqrt(stats.values[a, 0]) / nz[b]
     slope_x = np.ascontiguousarray(-normal[:, 0] / nz)
     slope_y = np.ascontiguousarray(-normal[:, 1] / nz)
-    arguments = (np.arange(stats.coords.shape[1], dtype=np.int64),
-                 stats.bounds.astype(np.int64), stats.coords, stats.mean, slope_x, slope_y,
-                 np.ascontiguousarray(gate), a.astype(np.int64), b.astype(np.int64))
-    held = (held_shares_numpy if _NUMPY_ONLY else _held_shares)(*arguments)
+    held = np.zeros(len(a))
+    for row in range(len(a)):
+        gates = np.full(count, gate[row])
+        arguments = (np.arange(stats.coords.shape[1], dtype=np.int64),
+                     stats.bounds.astype(np.int64), stats.coords, stats.mean, slope_x, slope_y,
+                     gates, a[row:row + 1].astype(np.int64), b[row:row + 1].astype(np.int64))
+        held[row] = (held_shares_numpy if _NUMPY_ONLY else _held_shares)(*arguments)[0]
     out[a[held >= config.merge_share]] = True
     return out
 

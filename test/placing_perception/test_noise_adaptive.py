@@ -110,21 +110,20 @@ def test_a_level_floor_joined_to_a_ramp_keeps_its_level_and_loses_the_ramp():
                for region in found)
 
 
-def test_pieces_of_one_plane_apart_by_a_band_without_depth_merge_and_a_step_does_not():
+def test_pieces_of_one_plane_apart_by_a_seam_of_noisy_normals_merge_and_a_step_does_not():
     rng = np.random.default_rng(6)
     planes, depth = level_grid(40, 120, 0.003, rng)
     planes[2][:, 90:] += 0.03  # a 3 cm step from column 90
     mask = np.ones(depth.shape, bool)
-    mask[:, 40:42] = False  # two columns without depth
     labels = np.zeros(depth.shape, np.int32)
-    labels[:, :40] = 1
-    labels[:, 42:90] = 2  # one plane with 1, beyond the gap, about as large
+    labels[:, :40] = 1  # column 40: level points that HoPE's normal gate dropped
+    labels[:, 41:90] = 2  # one plane with 1, beyond the seam, about as large
     labels[:, 90:] = 3  # touches 2, 3 cm higher
     noise = estimate_noise(planes, depth, mask)
     refined = refine_labels(planes, labels, depth, noise, RegionFilterConfig(), 20, mask)
     left = refined[:, :90][refined[:, :90] > 0]
     right = refined[:, 90:][refined[:, 90:] > 0]
-    assert len(np.unique(left)) == 1 and len(left) > 0.95 * 40 * 88
+    assert len(np.unique(left)) == 1 and len(left) > 0.95 * 40 * 89
     assert len(np.unique(right)) == 1 and right[0] != left[0]
 
 
@@ -135,7 +134,7 @@ def test_a_level_piece_on_a_tilted_neighbours_plane_is_part_of_the_ramp(lift, on
     planes[2] += (np.tan(0.2) * planes[1]).astype(np.float32)  # a plank sloping along y
     labels = np.zeros(depth.shape, np.int32)
     labels[:20] = 2  # its large piece, rejected as tilted
-    labels[21:27, 20:30] = 1  # a small piece beside it: on its plane, or a box 3 cm above
+    labels[20:26, 20:30] = 1  # a small piece beside it: on its plane, or a box 3 cm above
     planes[2][labels == 1] += lift
     stats = regions._RegionStats(planes, labels, 2)
     found = regions._on_tilted_neighbour(labels, stats, ['', 'tilt'], RegionFilterConfig())
