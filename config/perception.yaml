@@ -144,7 +144,7 @@
       merge_share: 0.9
       # ... when they come this close [pixels] (0 .. 16)
       held_gap: 1
-      # ... and it has at most this share of its neighbour's points (any share when one plane fits both) (0.0 .. 1.0)
+      # ... and it has at most this share of its neighbour's points (0.0 .. 1.0)
       fragment_share: 0.25
       # a region's points whose window of this radius rises off its plane are dropped (0: never) ... [pixels] (0 .. 8)
       local_radius: 2

@@ -151,7 +151,7 @@ SCHEMA = ParameterSchema('perception_node', [
                   'holds this share of its points', '', 0.0, 1.0),
     ParameterSpec('regions.held_gap', 1, '... when they come this close', 'pixels', 0, 16),
     ParameterSpec('regions.fragment_share', 0.25, '... and it has at most this share of its '
-                  "neighbour's points (any share when one plane fits both)", '', 0.0, 1.0),
+                  "neighbour's points", '', 0.0, 1.0),
     ParameterSpec('regions.local_radius', 2, "a region's points whose window of this radius "
                   'rises off its plane are dropped (0: never) ...', 'pixels', 0, 8),
     ParameterSpec('regions.local_sigmas', 3.0, '... by more than this many standard errors of '

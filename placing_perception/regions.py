@@ -31,11 +31,11 @@ at the midpoint of their centroids within merge_sigmas standard errors of the tw
 merge_min, or one neighbour-difference RMS at their depth, for a sensor's systematic errors).
 After the merge the regions grow on their own planes (grow_steps times, a 4-neighbour outside
 every region joins when it lies within grow_sigmas robust residual spreads of the plane, the
-spread at most the frame's typical one at the region's depth), and regions within held_gap
-pixels join: a fragment (at most fragment_share of a neighbour's points) when the neighbour's
-plane holds merge_share of its points, any two when one plane fits both (the smaller one's
-centroid within merge_sigmas standard errors of the larger one's height or plane: pieces of a
-level surface split by a band without depth or by noise). Regions with most points beyond
+spread at most the frame's typical one at the region's depth), and a fragment (at most
+fragment_share of a neighbour's points, within held_gap pixels) joins the neighbour whose plane
+holds merge_share of its points. A region that passes the shape tests but lies on the plane of
+a neighbour rejected as tilted (within grow_sigmas of its own residual RMS) is a piece of that
+ramp and rejected as 'tilt'. Regions with most points beyond
 the container's inner footprint (its wall tops) are rejected as 'outside'; the tilt test
 also takes the slope of the regression z = a + g . (x, y), which a narrow region's
 least-squares normal understates.
@@ -383,22 +383,20 @@ def _grow_on_planes(planes, labels: np.ndarray, mask: np.ndarray, config: Region
                         int(config.grow_steps)) if _NUMPY_ONLY else _grow(
         labels.astype(np.int32), mask, coords, mean, slope_x, slope_y, gate,
         int(config.grow_steps))
-    return _merge_on_planes(labels, count, (coords, mean, slope_x, slope_y), gate, config,
-                            spread)
+    return _merge_on_planes(labels, count, (coords, mean, slope_x, slope_y), gate, config)
 
 
 def _merge_on_planes(labels: np.ndarray, count: int, plane: tuple, gate: np.ndarray,
-                     config: RegionFilterConfig, spread: np.ndarray) -> np.ndarray:
+                     config: RegionFilterConfig) -> np.ndarray:
     """
-    Join regions within held_gap pixels when their planes hold each other.
+    Join regions within held_gap pixels when the larger one's plane holds the smaller one.
 
     Held: at least merge_share of the smaller region's points lie within the larger one's
     growth gate (gate: (K,) [m]; plane: (x, y, z) (N,) grid coordinates [m], the planes'
     (K, 3) means and (K,) slopes in x and y). A fragment of a level surface cut off by an
     occluder's shadow, by noise or by a band without depth is held; a lid, a step or a ramp
-    next to it is not. A fragment of at most fragment_share of the larger region's points
-    joins when it is held; any two join when one plane fits both (_one_plane; spread: (K,)
-    the regions' robust residual spreads [m]).
+    next to it is not; only a fragment of at most fragment_share of the larger region's
+    points joins (compiled: _held_shares).
     """
     pairs = _near_pairs(labels, int(config.held_gap))
     if len(pairs) == 0:
@@ -415,53 +413,13 @@ def _merge_on_planes(labels: np.ndarray, count: int, plane: tuple, gate: np.ndar
                  np.ascontiguousarray(slope_y), np.ascontiguousarray(gate, np.float64),
                  small.astype(np.int64), large.astype(np.int64))
     held = (held_shares_numpy if _NUMPY_ONLY else _held_shares)(*arguments)
-    fragment = sizes[small] <= config.fragment_share * sizes[large]
-    join = (sizes[small] > 0) & (
-        ((held >= config.merge_share) & fragment)
-        | _one_plane(coords, labels, count, small, large, spread, config))
+    # a fragment: much smaller than the surface it joins (two boxes of one height side by
+    # side are two surfaces)
+    join = ((sizes[small] > 0) & (held >= config.merge_share)
+            & (sizes[small] <= config.fragment_share * sizes[large]))
     if not join.any():
         return labels
     return _join(labels, count, small[join], large[join])
-
-
-def _one_plane(coords, labels: np.ndarray, count: int, a: np.ndarray, b: np.ndarray,
-               spread: np.ndarray, config: RegionFilterConfig) -> np.ndarray:
-    """
-    Return per pair (a, b) of regions 0..count - 1 (b the larger) whether one plane fits both.
-
-    The step: the height of a's centroid above b's, or its distance from b's least-squares
-    plane, whichever is smaller (one level plane, or b's plane when a level one does not fit:
-    a camera's calibration tilts the world). It may reach merge_sigmas standard errors of
-    the two mean heights (each the region's robust residual spread over the square root of
-    its independent samples, noise_pixels pixels each), or merge_min.
-    """
-    sums, _ = (label_sums_numpy if _NUMPY_ONLY else _label_sums)(
-        np.asarray(coords), np.asarray(labels).ravel(), int(count))
-    n = np.maximum(sums[:, 0], 1.0)
-    rows = sums[b]
-    mean = rows[:, 1:4] / n[b][:, None]
-    cov = np.empty((len(rows), 3, 3))
-    for row, (i, j) in enumerate(((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2))):
-        cov[:, i, j] = cov[:, j, i] = rows[:, 4 + row] / n[b] - mean[:, i] * mean[:, j]
-    offset = sums[a, 1:4] / n[a][:, None] - mean
-    step = np.minimum(np.abs(offset[:, 2]), np.abs(np.einsum(
-        'ij,ij->i', np.linalg.eigh(cov)[1][:, :, 0], offset)))
-    error = np.hypot(spread[a] * np.sqrt(config.noise_pixels / n[a]),
-                     spread[b] * np.sqrt(config.noise_pixels / n[b]))
-    return step <= np.maximum(config.merge_min, config.merge_sigmas * error)
-
-
-def label_sums_numpy(coords, flat, count):
-    """Compute the kernel _label_sums with numpy bincounts (its reference in the tests)."""
-    chosen = np.flatnonzero(flat > 0)
-    owner = flat[chosen]
-    points = np.asarray(coords)[:, chosen].astype(np.float64)
-    origin = points[:, 0].copy() if points.shape[1] else np.zeros(3)
-    x, y, z = points - origin[:, None]
-    columns = (np.ones_like(x), x, y, z, x * x, x * y, x * z, y * y, y * z, z * z)
-    sums = np.stack([np.bincount(owner, weights=w, minlength=count + 1)[1:count + 1]
-                     for w in columns], axis=1)
-    return sums, origin
 
 
 def held_shares_numpy(members, bounds, coords, mean, slope_x, slope_y, gate, small, large):
@@ -721,10 +679,48 @@ def _level_seed(z: np.ndarray, owner: np.ndarray, count: int, sigma: np.ndarray,
     the least-squares plane; a tilted or curved surface alone spreads widely and keeps
     nearly all of its points.
     """
-    level = np.abs(z - _median_by_owner(z, owner, count)[owner])
-    spread = 1.4826 * _median_by_owner(level, owner, count)
+    values = np.ascontiguousarray(z, np.float64)
+    groups = np.ascontiguousarray(owner, np.int64)
+    middle, deviation = (group_median_deviation_numpy if _NUMPY_ONLY else
+                         _group_median_deviation)(values, groups, int(count))
+    level = np.abs(values - middle[groups])
+    spread = 1.4826 * deviation
     cut = np.maximum(config.trim_min, config.trim_sigmas * np.maximum(sigma, spread[owner]))
     return level <= cut
+
+
+def group_median_deviation_numpy(values: np.ndarray, owner: np.ndarray, count: int
+                                 ) -> tuple[np.ndarray, np.ndarray]:
+    """
+    Return (count,) per owner the median of values (N,) and the median |value - median|.
+
+    The numpy version of _group_median_deviation (0 for owners without values).
+    """
+    middle = group_median_numpy(values, owner, count)
+    return middle, group_median_numpy(np.abs(values - middle[owner]), owner, count)
+
+
+@kernel
+def _group_median_deviation(values, owner, count):
+    """Compute group_median_deviation_numpy, compiled (the values grouped once)."""
+    starts = np.zeros(count + 1, np.int64)
+    for n in range(len(owner)):
+        starts[owner[n] + 1] += 1
+    for k in range(count):
+        starts[k + 1] += starts[k]
+    fill = starts[:-1].copy()
+    grouped = np.empty(len(values), np.float64)
+    for n in range(len(values)):
+        grouped[fill[owner[n]]] = values[n]
+        fill[owner[n]] += 1
+    middle = np.zeros(count, np.float64)
+    deviation = np.zeros(count, np.float64)
+    for k in range(count):
+        if starts[k + 1] > starts[k]:
+            part = grouped[starts[k]:starts[k + 1]]
+            middle[k] = np.median(part)
+            deviation[k] = np.median(np.abs(part - middle[k]))
+    return middle, deviation
 
 
 def drop_small_numpy(labels: np.ndarray, min_points: int) -> None:

@@ -110,23 +110,6 @@ def test_a_level_floor_joined_to_a_ramp_keeps_its_level_and_loses_the_ramp():
                for region in found)
 
 
-def test_pieces_of_one_plane_apart_by_a_seam_of_noisy_normals_merge_and_a_step_does_not():
-    rng = np.random.default_rng(6)
-    planes, depth = level_grid(40, 120, 0.003, rng)
-    planes[2][:, 90:] += 0.03  # a 3 cm step from column 90
-    mask = np.ones(depth.shape, bool)
-    labels = np.zeros(depth.shape, np.int32)
-    labels[:, :40] = 1  # column 40: level points that HoPE's normal gate dropped
-    labels[:, 41:90] = 2  # one plane with 1, beyond the seam, about as large
-    labels[:, 90:] = 3  # touches 2, 3 cm higher
-    noise = estimate_noise(planes, depth, mask)
-    refined = refine_labels(planes, labels, depth, noise, RegionFilterConfig(), 20, mask)
-    left = refined[:, :90][refined[:, :90] > 0]
-    right = refined[:, 90:][refined[:, 90:] > 0]
-    assert len(np.unique(left)) == 1 and len(left) > 0.95 * 40 * 89
-    assert len(np.unique(right)) == 1 and right[0] != left[0]
-
-
 @pytest.mark.parametrize('lift, on_ramp', [(0.0, True), (0.03, False)])
 def test_a_level_piece_on_a_tilted_neighbours_plane_is_part_of_the_ramp(lift, on_ramp):
     rng = np.random.default_rng(7)

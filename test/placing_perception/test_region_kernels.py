@@ -219,11 +219,12 @@ def test_held_shares_kernel_equals_numpy():
     assert 0.0 < compiled.min() and compiled.max() < 1.0
 
 
-def test_label_sums_kernel_equals_numpy():
-    rng = np.random.default_rng(13)
-    coords = rng.normal(0.5, 0.2, (3, 4000)).astype(np.float32)
-    flat = rng.integers(0, 9, 4000).astype(np.int32)
-    compiled = regions._label_sums(coords, flat, 8)
-    reference = regions.label_sums_numpy(coords, flat, 8)
+def test_group_median_deviation_kernel_equals_numpy():
+    rng = np.random.default_rng(14)
+    values = rng.normal(size=3000)
+    owner = rng.integers(0, 20, size=3000)
+    compiled = regions._group_median_deviation(values, owner, 23)
+    reference = regions.group_median_deviation_numpy(values, owner, 23)
     for a, b in zip(compiled, reference):
         np.testing.assert_array_equal(a, b)
+    assert compiled[1][:20].min() > 0.3
