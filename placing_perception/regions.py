@@ -569,7 +569,7 @@ def _trim_and_merge(planes, labels, depth, noise: NoiseEstimate,
     # standard error of a region's height: noise / sqrt(independent samples)
     error = noise.diff_rms(mean_depth) / np.sqrt(2.0) * np.sqrt(
         config.noise_pixels / np.maximum(n, 1))
-    pairs = _touching_pairs(labels, int(config.merge_gap))
+    pairs = _near_pairs(labels, int(config.merge_gap))
     if len(pairs) == 0:
         return labels
     i, j = pairs[:, 0], pairs[:, 1]
@@ -603,32 +603,31 @@ def _locally_level(labels: np.ndarray, members: np.ndarray, owner: np.ndarray,
     robust residual spreads [m]. The |mean residual| over the region's own pixels in a
     (2 local_radius + 1)^2 window may exceed local_sigmas standard errors of such a mean (the
     spread, one independent sample per noise_pixels pixels) only where the noise explains it:
-    a ramp's
-    foot (a plank leaving the floor), a blurred rim or a bump rises above the plane by a
-    fraction of the noise over many pixels, which a single point's cut cannot see.
+    a ramp's foot (a plank leaving the floor), a blurred rim or a bump rises above the plane
+    by a fraction of the noise over many pixels, which a single point's cut cannot see.
     """
-    flat = np.zeros(labels.size, np.float64)
-    flat[members] = residual
-    grid = flat.reshape(labels.shape)
-    if _NUMPY_ONLY:
-        total, count = window_sums_numpy(labels, grid, int(config.local_radius))
-    else:
-        total, count = _window_sums(np.ascontiguousarray(labels, np.int32), grid,
-                                    int(config.local_radius))
-    total, count = total.ravel()[members], count.ravel()[members]
+    labels = np.ascontiguousarray(labels, np.int32)
+    members = np.ascontiguousarray(members, np.int64)
+    residual = np.ascontiguousarray(residual, np.float64)
+    mean, count = (window_means_numpy if _NUMPY_ONLY else _window_means)(
+        labels, members, residual, int(config.local_radius))
     error = spread[owner] * np.sqrt(config.noise_pixels / np.maximum(count, 1.0))
-    return np.abs(total) / np.maximum(count, 1.0) <= config.local_sigmas * error
+    return np.abs(mean) <= config.local_sigmas * error
 
 
-def window_sums_numpy(labels: np.ndarray, values: np.ndarray, radius: int
-                      ) -> tuple[np.ndarray, np.ndarray]:
+def window_means_numpy(labels: np.ndarray, members: np.ndarray, residual: np.ndarray,
+                       radius: int) -> tuple[np.ndarray, np.ndarray]:
     """
-    Return (H, W) float64 sums of values and counts over each labelled pixel's window.
+    Return (N,) per member pixel the mean residual over its window and the window's count.
 
-    The window: (2 radius + 1)^2 pixels around the pixel, those of the pixel's own label
-    (0 for unlabelled pixels). The numpy version of _window_sums.
+    labels: (H, W) int32; members: (N,) flat labelled pixels, residual: (N,) their values.
+    The window: (2 radius + 1)^2 pixels around the pixel, those of the pixel's own label.
+    The numpy version of _window_means (the same sums in the same order).
     """
     height, width = labels.shape
+    values = np.zeros(labels.size)
+    values[members] = residual
+    values = values.reshape(labels.shape)
     total = np.zeros((height, width))
     count = np.zeros((height, width))
     for du in range(-radius, radius + 1):
@@ -640,30 +639,36 @@ def window_sums_numpy(labels: np.ndarray, values: np.ndarray, radius: int
             same = (labels[rows, cols] == labels[here]) & (labels[here] > 0)
             total[here] += np.where(same, values[rows, cols], 0.0)
             count[here] += same
-    return total, count
+    total, count = total.ravel()[members], count.ravel()[members]
+    return total / np.maximum(count, 1.0), count
 
 
 @kernel
-def _window_sums(labels, values, radius):
-    """Compute window_sums_numpy, compiled (the same sums in the same order)."""
+def _window_means(labels, members, residual, radius):
+    """Compute window_means_numpy, compiled."""
     height, width = labels.shape
-    total = np.zeros((height, width), np.float64)
-    count = np.zeros((height, width), np.float64)
-    for r in range(height):
-        for c in range(width):
-            own = labels[r, c]
-            if own <= 0:
+    values = np.zeros(height * width, np.float64)
+    for n in range(len(members)):
+        values[members[n]] = residual[n]
+    mean = np.empty(len(members), np.float64)
+    count = np.empty(len(members), np.float64)
+    for n in range(len(members)):
+        r, c = members[n] // width, members[n] % width
+        own = labels[r, c]
+        total = 0.0
+        seen = 0.0
+        for du in range(-radius, radius + 1):
+            rr = r + du
+            if rr < 0 or rr >= height:
                 continue
-            for du in range(-radius, radius + 1):
-                rr = r + du
-                if rr < 0 or rr >= height:
-                    continue
-                for dv in range(-radius, radius + 1):
-                    cc = c + dv
-                    if 0 <= cc < width and labels[rr, cc] == own:
-                        total[r, c] += values[rr, cc]
-                        count[r, c] += 1.0
-    return total, count
+            for dv in range(-radius, radius + 1):
+                cc = c + dv
+                if 0 <= cc < width and labels[rr, cc] == own:
+                    total += values[rr * width + cc]
+                    seen += 1.0
+        mean[n] = total / max(seen, 1.0)
+        count[n] = seen
+    return mean, count
 
 
 def _level_seed(z: np.ndarray, owner: np.ndarray, count: int, sigma: np.ndarray,
@@ -742,23 +747,6 @@ def _drop_small(labels, min_points):
         for c in range(width):
             if labels[r, c] > 0 and sizes[labels[r, c]] < min_points:
                 labels[r, c] = 0
-
-
-def _touching_pairs(labels: np.ndarray, gap: int) -> np.ndarray:
-    """Return (P, 2) sorted unique pairs of labels - 1 whose pixels come within gap pixels."""
-    pairs = []
-    for du in range(0, gap + 1):
-        for dv in range(-gap, gap + 1):
-            if (du, dv) <= (0, 0):
-                continue
-            a = labels[du:, max(dv, 0):labels.shape[1] + min(dv, 0)]
-            b = labels[:labels.shape[0] - du, max(-dv, 0):labels.shape[1] + min(-dv, 0)]
-            both = (a > 0) & (b > 0) & (a != b)
-            if both.any():
-                pairs.append(np.stack([a[both], b[both]], axis=1))
-    if not pairs:
-        return np.zeros((0, 2), np.int64)
-    return np.unique(np.sort(np.concatenate(pairs), axis=1), axis=0).astype(np.int64) - 1
 
 
 def _near_pairs(labels: np.ndarray, gap: int) -> np.ndarray:

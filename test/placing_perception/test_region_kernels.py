@@ -190,16 +190,17 @@ def test_drop_small_kernel_equals_numpy():
     np.testing.assert_array_equal(compiled, reference)
 
 
-def test_window_sums_kernel_equals_numpy():
+def test_window_means_kernel_equals_numpy():
     rng = np.random.default_rng(11)
     labels = rng.integers(0, 4, size=(30, 45)).astype(np.int32)
-    values = rng.normal(size=labels.shape)
+    members = np.flatnonzero(labels.ravel()).astype(np.int64)
+    residual = rng.normal(size=len(members))
     for radius in (1, 2):
-        compiled = regions._window_sums(labels, values, radius)
-        reference = regions.window_sums_numpy(labels, values, radius)
+        compiled = regions._window_means(labels, members, residual, radius)
+        reference = regions.window_means_numpy(labels, members, residual, radius)
         for a, b in zip(compiled, reference):
-            np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-12)
-    assert compiled[1].max() > 1.0
+            np.testing.assert_array_equal(a, b)
+    assert compiled[1].max() > 1.0 and compiled[1].min() >= 1.0
 
 
 def test_held_shares_kernel_equals_numpy():
