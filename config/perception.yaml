@@ -148,3 +148,7 @@
       held_gap: 1
       # ... and it has at most this share of its neighbour's points (0.0 .. 1.0)
       fragment_share: 0.25
+      # a region's points whose window of this radius rises off its plane are dropped (0: never) ... [pixels] (0 .. 8)
+      local_radius: 2
+      # ... by more than this many standard errors of the window's mean residual (0.0 .. 100.0)
+      local_sigmas: 3.0

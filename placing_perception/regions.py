@@ -17,10 +17,15 @@ also passes a 0.02 curvature bound; a cap is only rejected when its region is cu
 (then it is tilted) or spans more than about 0.7 rad.
 
 With the frame's NoiseEstimate (placing_perception.normals.estimate_noise) the regions are first
-refined (refine_labels): every region's points farther from its least-squares plane than
-trim_sigmas times the expected noise at their depth are dropped and the rest split into
-connected pieces (a region that crept from a level face over a curved or sloped rim loses the
-rim), pieces with fewer than min_points are dropped; then fragments of one plane are merged:
+refined (refine_labels): each region's plane is fitted on its points near its median height
+(a level face that HoPE joined to a ramp, a plank on the floor, keeps its own level), every
+region's points farther from that plane than trim_sigmas times the expected noise at their
+depth or the region's own robust residual spread are dropped, and so are the points whose
+(2 local_radius + 1)^2 window of the region's pixels rises off the plane by more than
+local_sigmas standard errors of a window mean (a ramp's foot, a blurred rim); the rest is
+split into connected pieces (a region that crept from a level face over a curved or sloped rim
+loses the rim), pieces with fewer than min_points are dropped; then fragments of one plane are
+merged:
 regions whose pixels come within merge_gap grid pixels of each other and whose planes agree
 at the midpoint of their centroids within merge_sigmas standard errors of the two heights (or
 merge_min, or one neighbour-difference RMS at their depth, for a sensor's systematic errors).
@@ -28,9 +33,12 @@ After the merge the regions grow on their own planes (grow_steps times, a 4-neig
 every region joins when it lies within grow_sigmas robust residual spreads of the plane, the
 spread at most the frame's typical one at the region's depth), and a fragment (at most
 fragment_share of a neighbour's points, within held_gap pixels) joins the neighbour whose plane
-holds merge_share of its points. Regions with most points beyond the container's inner
-footprint (its wall tops) are rejected as 'outside'; the tilt test also takes the slope of the
-regression z = a + g . (x, y), which a narrow region's least-squares normal understates.
+holds merge_share of its points. A region that passes the shape tests but lies on the plane of
+a neighbour rejected as tilted (within grow_sigmas of its own residual RMS) is a piece of that
+ramp and rejected as 'tilt'. Regions with most points beyond
+the container's inner footprint (its wall tops) are rejected as 'outside'; the tilt test
+also takes the slope of the regression z = a + g . (x, y), which a narrow region's
+least-squares normal understates.
 The tests then allow for the noise: the tilt bound grows by tilt_sigmas standard errors of the
 fitted normal (up to max_tilt_noisy), the surface
 variation is taken after removing the expected noise variance, and a quadratic fit
@@ -71,7 +79,9 @@ class RegionFilterConfig:
     merge_sigmas [1], merge_min [m]: fragment merge; tilt_sigmas [1]: slack of the tilt test,
     in standard errors of the fitted normal, up to max_tilt_noisy [rad]; max_bend [1/m] and
     bend_sigmas [1]: the bending test; noise_pixels: grid pixels per independent noise sample
-    [1].
+    [1]; grow_steps [grid pixels], grow_sigmas [1]: growth on the region planes; merge_share,
+    fragment_share [1], held_gap [grid pixels]: the merge after growth;
+    local_radius [grid pixels] (0: off) and local_sigmas [1]: the windowed residual test.
     """
 
     max_tilt: float = 0.08
@@ -93,6 +103,8 @@ class RegionFilterConfig:
     merge_share: float = 0.9
     held_gap: int = 1
     fragment_share: float = 0.25
+    local_radius: int = 2
+    local_sigmas: float = 3.0
 
     def __post_init__(self) -> None:
         object.__setattr__(self, 'max_tilt',
@@ -121,6 +133,11 @@ class RegionFilterConfig:
                            check_number('merge_share', self.merge_share, 0.0, 1.0))
         object.__setattr__(self, 'grow_sigmas',
                            check_number('grow_sigmas', self.grow_sigmas, 0.0, 100.0))
+        if int(self.local_radius) != self.local_radius or not 0 <= self.local_radius <= 8:
+            raise ConfigError(f'local_radius must be an integer in 0..8, got '
+                              f'{self.local_radius!r}')
+        object.__setattr__(self, 'local_sigmas',
+                           check_number('local_sigmas', self.local_sigmas, 0.0, 100.0))
         if int(self.merge_gap) != self.merge_gap or not 0 <= self.merge_gap <= 8:
             raise ConfigError(f'merge_gap must be an integer in 0..8, got {self.merge_gap!r}')
 
@@ -366,18 +383,20 @@ def _grow_on_planes(planes, labels: np.ndarray, mask: np.ndarray, config: Region
                         int(config.grow_steps)) if _NUMPY_ONLY else _grow(
         labels.astype(np.int32), mask, coords, mean, slope_x, slope_y, gate,
         int(config.grow_steps))
-    return _merge_on_planes(labels, count, offset, gate, config)
+    return _merge_on_planes(labels, count, (coords, mean, slope_x, slope_y), gate, config)
 
 
-def _merge_on_planes(labels: np.ndarray, count: int, offset, gate: np.ndarray,
+def _merge_on_planes(labels: np.ndarray, count: int, plane: tuple, gate: np.ndarray,
                      config: RegionFilterConfig) -> np.ndarray:
     """
-    Join regions within merge_gap pixels when the larger one's plane holds the smaller one.
+    Join regions within held_gap pixels when the larger one's plane holds the smaller one.
 
     Held: at least merge_share of the smaller region's points lie within the larger one's
-    growth gate (gate: (K,) [m]; offset(pixels, k): distance of pixels to plane k [m]). A
-    fragment of a level surface cut off by an occluder's shadow or by noise is held; a lid, a
-    step or a ramp next to it is not.
+    growth gate (gate: (K,) [m]; plane: (x, y, z) (N,) grid coordinates [m], the planes'
+    (K, 3) means and (K,) slopes in x and y). A fragment of a level surface cut off by an
+    occluder's shadow, by noise or by a band without depth is held; a lid, a step or a ramp
+    next to it is not; only a fragment of at most fragment_share of the larger region's
+    points joins (compiled: _held_shares).
     """
     pairs = _near_pairs(labels, int(config.held_gap))
     if len(pairs) == 0:
@@ -388,17 +407,59 @@ def _merge_on_planes(labels: np.ndarray, count: int, offset, gate: np.ndarray,
     sizes = np.diff(bounds)
     small = np.where(sizes[pairs[:, 0]] <= sizes[pairs[:, 1]], pairs[:, 0], pairs[:, 1])
     large = np.where(small == pairs[:, 0], pairs[:, 1], pairs[:, 0])
-    join = np.zeros(len(pairs), bool)
-    for row, (a, b) in enumerate(zip(small.tolist(), large.tolist())):
-        if sizes[a]:
-            held = offset(members[bounds[a]:bounds[a + 1]], b) <= gate[b]
-            # a fragment: much smaller than the surface it joins (two boxes of one height
-            # side by side are two surfaces)
-            join[row] = (held.mean() >= config.merge_share
-                         and sizes[a] <= config.fragment_share * sizes[b])
+    coords, mean, slope_x, slope_y = plane
+    arguments = (members.astype(np.int64), bounds.astype(np.int64), coords,
+                 np.ascontiguousarray(mean, np.float64), np.ascontiguousarray(slope_x),
+                 np.ascontiguousarray(slope_y), np.ascontiguousarray(gate, np.float64),
+                 small.astype(np.int64), large.astype(np.int64))
+    held = (held_shares_numpy if _NUMPY_ONLY else _held_shares)(*arguments)
+    # a fragment: much smaller than the surface it joins (two boxes of one height side by
+    # side are two surfaces)
+    join = ((sizes[small] > 0) & (held >= config.merge_share)
+            & (sizes[small] <= config.fragment_share * sizes[large]))
     if not join.any():
         return labels
     return _join(labels, count, small[join], large[join])
+
+
+def held_shares_numpy(members, bounds, coords, mean, slope_x, slope_y, gate, small, large):
+    """
+    Return (M,) per pair the share of small's points within large's gate of large's plane.
+
+    members: (N,) flat pixels sorted by region, bounds: (K + 1,); coords: (3, P) grid
+    x, y, z [m]; mean (K, 3), slope_x, slope_y, gate (K,); small, large: (M,) regions 0..K - 1.
+    The numpy version of _held_shares.
+    """
+    x, y, z = coords
+    shares = np.zeros(len(small))
+    for m, (a, b) in enumerate(zip(small, large)):
+        pixels = members[bounds[a]:bounds[a + 1]]
+        if len(pixels):
+            off = np.abs(z[pixels] - mean[b, 2] - slope_x[b] * (x[pixels] - mean[b, 0])
+                         - slope_y[b] * (y[pixels] - mean[b, 1]))
+            shares[m] = np.count_nonzero(off <= gate[b]) / len(pixels)
+    return shares
+
+
+@kernel
+def _held_shares(members, bounds, coords, mean, slope_x, slope_y, gate, small, large):
+    """Compute held_shares_numpy, compiled."""
+    shares = np.zeros(len(small), np.float64)
+    for m in range(len(small)):
+        a, b = small[m], large[m]
+        start, stop = bounds[a], bounds[a + 1]
+        if stop <= start:
+            continue
+        held = 0
+        for n in range(start, stop):
+            p = members[n]
+            off = abs(np.float64(coords[2, p]) - mean[b, 2]
+                      - slope_x[b] * (np.float64(coords[0, p]) - mean[b, 0])
+                      - slope_y[b] * (np.float64(coords[1, p]) - mean[b, 1]))
+            if off <= gate[b]:
+                held += 1
+        shares[m] = held / (stop - start)
+    return shares
 
 
 _NUMPY_ONLY = False  # the kernels' tests switch to the numpy versions
@@ -474,20 +535,26 @@ def _trim_and_merge(planes, labels, depth, noise: NoiseEstimate,
     if count == 0 or noise.diff_per_z2 <= 0:
         return labels.astype(np.int32)
     depth = np.asarray(depth, np.float32)
-    n, mean, normal = _label_planes(planes, labels, count)
     members = np.flatnonzero(labels.ravel())
     sigma = noise.diff_rms(depth.ravel()[members]) / np.float32(np.sqrt(2.0))
     owner = labels.ravel()[members] - 1
     coords = planes.reshape(3, -1)[:, members]
-    residual = np.abs(np.einsum('ij,ji->i', normal[owner], coords - mean[owner].T))
+    seed = _level_seed(coords[2], owner, count, sigma, config)
+    seed_labels = np.zeros(labels.shape, np.int32)
+    seed_labels.ravel()[members[seed]] = owner[seed] + 1
+    n, mean, normal = _label_planes(planes, seed_labels, count)
+    signed = np.einsum('ij,ji->i', normal[owner], coords - mean[owner].T)
+    residual = np.abs(signed)
     # the neighbour differences see only the uncorrelated part of a spatially correlated
-    # noise: each region's own robust residual spread (1.4826 x the median |residual|)
-    # measures all of it
-    spread = 1.4826 * _median_by_owner(residual, owner, count)
+    # noise: each region's own robust residual spread (1.4826 x the median |residual|, over
+    # the seed's points) measures all of it
+    spread = 1.4826 * _median_by_owner(residual[seed], owner[seed], count)
     cut = np.maximum(config.trim_min,
                      config.trim_sigmas * np.maximum(sigma, spread[owner]))
     keep = np.zeros(labels.size, bool)
     keep[members[residual <= cut]] = True
+    if config.local_radius > 0:
+        keep[members[~_locally_level(labels, members, owner, signed, spread, config)]] = False
     labels = _relabel(keep.reshape(labels.shape), labels)
     if _NUMPY_ONLY:
         drop_small_numpy(labels, max(int(min_points), 1))
@@ -502,7 +569,7 @@ def _trim_and_merge(planes, labels, depth, noise: NoiseEstimate,
     # standard error of a region's height: noise / sqrt(independent samples)
     error = noise.diff_rms(mean_depth) / np.sqrt(2.0) * np.sqrt(
         config.noise_pixels / np.maximum(n, 1))
-    pairs = _touching_pairs(labels, int(config.merge_gap))
+    pairs = _near_pairs(labels, int(config.merge_gap))
     if len(pairs) == 0:
         return labels
     i, j = pairs[:, 0], pairs[:, 1]
@@ -525,6 +592,142 @@ def _trim_and_merge(planes, labels, depth, noise: NoiseEstimate,
     return _join(labels, count, i[join], j[join])
 
 
+def _locally_level(labels: np.ndarray, members: np.ndarray, owner: np.ndarray,
+                   residual: np.ndarray, spread: np.ndarray, config: RegionFilterConfig
+                   ) -> np.ndarray:
+    """
+    Return (N,) bool: the region points whose neighbourhood lies on the region's plane.
+
+    labels: (H, W) regions 1..K; members: (N,) their flat pixels, owner: (N,) region 0..K - 1;
+    residual: (N,) signed distance to the region's plane [m]; spread: (K,) the regions'
+    robust residual spreads [m]. The |mean residual| over the region's own pixels in a
+    (2 local_radius + 1)^2 window may exceed local_sigmas standard errors of such a mean (the
+    spread, one independent sample per noise_pixels pixels) only where the noise explains it:
+    a ramp's foot (a plank leaving the floor), a blurred rim or a bump rises above the plane
+    by a fraction of the noise over many pixels, which a single point's cut cannot see.
+    """
+    labels = np.ascontiguousarray(labels, np.int32)
+    members = np.ascontiguousarray(members, np.int64)
+    residual = np.ascontiguousarray(residual, np.float64)
+    mean, count = (window_means_numpy if _NUMPY_ONLY else _window_means)(
+        labels, members, residual, int(config.local_radius))
+    error = spread[owner] * np.sqrt(config.noise_pixels / np.maximum(count, 1.0))
+    return np.abs(mean) <= config.local_sigmas * error
+
+
+def window_means_numpy(labels: np.ndarray, members: np.ndarray, residual: np.ndarray,
+                       radius: int) -> tuple[np.ndarray, np.ndarray]:
+    """
+    Return (N,) per member pixel the mean residual over its window and the window's count.
+
+    labels: (H, W) int32; members: (N,) flat labelled pixels, residual: (N,) their values.
+    The window: (2 radius + 1)^2 pixels around the pixel, those of the pixel's own label.
+    The numpy version of _window_means (the same sums in the same order).
+    """
+    height, width = labels.shape
+    values = np.zeros(labels.size)
+    values[members] = residual
+    values = values.reshape(labels.shape)
+    total = np.zeros((height, width))
+    count = np.zeros((height, width))
+    for du in range(-radius, radius + 1):
+        for dv in range(-radius, radius + 1):
+            rows = slice(max(du, 0), height + min(du, 0))
+            cols = slice(max(dv, 0), width + min(dv, 0))
+            here = (slice(max(-du, 0), height + min(-du, 0)),
+                    slice(max(-dv, 0), width + min(-dv, 0)))
+            same = (labels[rows, cols] == labels[here]) & (labels[here] > 0)
+            total[here] += np.where(same, values[rows, cols], 0.0)
+            count[here] += same
+    total, count = total.ravel()[members], count.ravel()[members]
+    return total / np.maximum(count, 1.0), count
+
+
+@kernel
+def _window_means(labels, members, residual, radius):
+    """Compute window_means_numpy, compiled."""
+    height, width = labels.shape
+    values = np.zeros(height * width, np.float64)
+    for n in range(len(members)):
+        values[members[n]] = residual[n]
+    mean = np.empty(len(members), np.float64)
+    count = np.empty(len(members), np.float64)
+    for n in range(len(members)):
+        r, c = members[n] // width, members[n] % width
+        own = labels[r, c]
+        total = 0.0
+        seen = 0.0
+        for du in range(-radius, radius + 1):
+            rr = r + du
+            if rr < 0 or rr >= height:
+                continue
+            for dv in range(-radius, radius + 1):
+                cc = c + dv
+                if 0 <= cc < width and labels[rr, cc] == own:
+                    total += values[rr * width + cc]
+                    seen += 1.0
+        mean[n] = total / max(seen, 1.0)
+        count[n] = seen
+    return mean, count
+
+
+def _level_seed(z: np.ndarray, owner: np.ndarray, count: int, sigma: np.ndarray,
+                config: RegionFilterConfig) -> np.ndarray:
+    """
+    Return (N,) bool: the points of each region near its median height (its plane's seed).
+
+    z: (N,) world heights [m] of the regions' points, owner: (N,) region 0..count - 1, sigma:
+    (N,) expected noise RMS at each point [m]. A point is kept within trim_sigmas robust
+    spreads (1.4826 x the median |z - median z|) of its region's median height, or the
+    plane-residual cut of its noise, or trim_min. A level surface that HoPE joined to a ramp
+    (a plank lying on the floor) keeps its own level and loses the ramp, which would tilt
+    the least-squares plane; a tilted or curved surface alone spreads widely and keeps
+    nearly all of its points.
+    """
+    values = np.ascontiguousarray(z, np.float64)
+    groups = np.ascontiguousarray(owner, np.int64)
+    middle, deviation = (group_median_deviation_numpy if _NUMPY_ONLY else
+                         _group_median_deviation)(values, groups, int(count))
+    level = np.abs(values - middle[groups])
+    spread = 1.4826 * deviation
+    cut = np.maximum(config.trim_min, config.trim_sigmas * np.maximum(sigma, spread[owner]))
+    return level <= cut
+
+
+def group_median_deviation_numpy(values: np.ndarray, owner: np.ndarray, count: int
+                                 ) -> tuple[np.ndarray, np.ndarray]:
+    """
+    Return (count,) per owner the median of values (N,) and the median |value - median|.
+
+    The numpy version of _group_median_deviation (0 for owners without values).
+    """
+    middle = group_median_numpy(values, owner, count)
+    return middle, group_median_numpy(np.abs(values - middle[owner]), owner, count)
+
+
+@kernel
+def _group_median_deviation(values, owner, count):
+    """Compute group_median_deviation_numpy, compiled (the values grouped once)."""
+    starts = np.zeros(count + 1, np.int64)
+    for n in range(len(owner)):
+        starts[owner[n] + 1] += 1
+    for k in range(count):
+        starts[k + 1] += starts[k]
+    fill = starts[:-1].copy()
+    grouped = np.empty(len(values), np.float64)
+    for n in range(len(values)):
+        grouped[fill[owner[n]]] = values[n]
+        fill[owner[n]] += 1
+    middle = np.zeros(count, np.float64)
+    deviation = np.zeros(count, np.float64)
+    for k in range(count):
+        if starts[k + 1] > starts[k]:
+            part = grouped[starts[k]:starts[k + 1]]
+            middle[k] = np.median(part)
+            deviation[k] = np.median(np.abs(part - middle[k]))
+    return middle, deviation
+
+
 def drop_small_numpy(labels: np.ndarray, min_points: int) -> None:
     """Set to 0 in place the (H, W) labels with fewer than min_points pixels (_drop_small)."""
     sizes = np.bincount(labels.ravel())
@@ -544,23 +747,6 @@ def _drop_small(labels, min_points):
         for c in range(width):
             if labels[r, c] > 0 and sizes[labels[r, c]] < min_points:
                 labels[r, c] = 0
-
-
-def _touching_pairs(labels: np.ndarray, gap: int) -> np.ndarray:
-    """Return (P, 2) sorted unique pairs of labels - 1 whose pixels come within gap pixels."""
-    pairs = []
-    for du in range(0, gap + 1):
-        for dv in range(-gap, gap + 1):
-            if (du, dv) <= (0, 0):
-                continue
-            a = labels[du:, max(dv, 0):labels.shape[1] + min(dv, 0)]
-            b = labels[:labels.shape[0] - du, max(-dv, 0):labels.shape[1] + min(-dv, 0)]
-            both = (a > 0) & (b > 0) & (a != b)
-            if both.any():
-                pairs.append(np.stack([a[both], b[both]], axis=1))
-    if not pairs:
-        return np.zeros((0, 2), np.int64)
-    return np.unique(np.sort(np.concatenate(pairs), axis=1), axis=0).astype(np.int64) - 1
 
 
 def _near_pairs(labels: np.ndarray, gap: int) -> np.ndarray:
@@ -825,13 +1011,17 @@ def describe_regions(planes, labels, point_index, config: RegionFilterConfig | N
     outside = _outside_share(stats, inside)
     flat_index = point_index.ravel()
     candidates, regions = [], []
+    verdicts = [_shape_verdict(k, stats, limits, config) if stats.n[k] else 'empty'
+                for k in range(count)]
+    on_ramp = (_on_tilted_neighbour(labels, stats, verdicts, config) if noise is not None
+               else np.zeros(count, bool))
     for k in range(count):
         if stats.n[k] == 0:
             continue
         common = {'label': k + 1, 'points': int(stats.n[k]), 'tilt': float(stats.tilt[k]),
                   'curvature': float(stats.curvature[k]), 'bend': float(limits.bend[k]),
                   'bend_error': float(limits.bend_error[k])}
-        reason = _shape_verdict(k, stats, limits, config)
+        reason = verdicts[k] or ('tilt' if on_ramp[k] else '')
         if not reason and outside[k] > 0.5:
             reason = 'outside'
         hull = outline_xy = None
@@ -850,6 +1040,48 @@ def describe_regions(planes, labels, point_index, config: RegionFilterConfig | N
             regions.append(stats.region(k, len(regions), area, outline_xy[hull.vertices],
                                         flat_index[members].astype(np.uint32)))
     return tuple(regions), tuple(candidates)
+
+
+def _on_tilted_neighbour(labels: np.ndarray, stats, verdicts: list,
+                         config: RegionFilterConfig) -> np.ndarray:
+    """
+    Return per label whether a tilted neighbour's plane holds it (a piece of a ramp).
+
+    A label that passes the shape tests is part of a tilted surface when a label rejected as
+    'tilt' comes within held_gap pixels and merge_share of its points lie within grow_sigmas
+    of its own residual RMS of that label's plane: a plank that noise cut into pieces, of
+    which a small one measures too level.
+    """
+    count = len(verdicts)
+    out = np.zeros(count, bool)
+    tilted = np.array([v == 'tilt' for v in verdicts])
+    level = np.array([v == '' for v in verdicts])
+    if not tilted.any() or not level.any():
+        return out
+    pairs = _near_pairs(labels, int(config.held_gap))
+    if len(pairs) == 0:
+        return out
+    a = np.concatenate([pairs[:, 0], pairs[:, 1]])
+    b = np.concatenate([pairs[:, 1], pairs[:, 0]])
+    chosen = level[a] & tilted[b]
+    if not chosen.any():
+        return out
+    a, b = a[chosen], b[chosen]
+    normal = stats.normal
+    nz = np.maximum(normal[:, 2], 1e-6)
+    # the level piece's own residual RMS is its noise: a rough neighbour's does not widen it
+    gate = config.grow_sigmas * np.sqrt(stats.values[a, 0]) / nz[b]
+    slope_x = np.ascontiguousarray(-normal[:, 0] / nz)
+    slope_y = np.ascontiguousarray(-normal[:, 1] / nz)
+    held = np.zeros(len(a))
+    for row in range(len(a)):
+        gates = np.full(count, gate[row])
+        arguments = (np.arange(stats.coords.shape[1], dtype=np.int64),
+                     stats.bounds.astype(np.int64), stats.coords, stats.mean, slope_x, slope_y,
+                     gates, a[row:row + 1].astype(np.int64), b[row:row + 1].astype(np.int64))
+        held[row] = (held_shares_numpy if _NUMPY_ONLY else _held_shares)(*arguments)[0]
+    out[a[held >= config.merge_share]] = True
+    return out
 
 
 def _outside_share(stats, inside) -> np.ndarray:
@@ -876,6 +1108,7 @@ class _RegionStats:
         self.n, self.mean, self.cov = _moments(self.coords, self.bounds)
         values, vectors = np.linalg.eigh(self.cov)
         self.values = np.maximum(values, 0.0)
+        self.normal = vectors[:, :, 0] * np.where(vectors[:, 2:3, 0] < 0, -1.0, 1.0)
         self.tilt = np.arccos(np.clip(np.abs(vectors[:, :, 0][:, 2]), 0.0, 1.0))
         self.total = self.values.sum(axis=1)
         self.curvature = np.divide(self.values[:, 0], self.total, out=np.zeros(count),

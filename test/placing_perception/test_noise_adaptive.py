@@ -5,6 +5,7 @@
 from __future__ import annotations
 
 import numpy as np
+from placing_perception import regions
 from placing_perception.hope import adaptive_gates, HopeConfig
 from placing_perception.normals import estimate_noise, NoiseEstimate
 from placing_perception.regions import describe_regions, refine_labels, RegionFilterConfig
@@ -86,3 +87,38 @@ def test_a_cap_is_rejected_as_bent_and_a_noisy_plane_is_not():
     bent, candidates = describe_regions(cap, labels, index, config, noise, depth)
     assert len(flat) == 1 and not bent
     assert candidates[0].reason == 'bent' and candidates[0].bend > 1.0 / radius * 0.5
+
+
+def test_a_level_floor_joined_to_a_ramp_keeps_its_level_and_loses_the_ramp():
+    rng = np.random.default_rng(5)
+    planes, depth = level_grid(50, 100, 0.002, rng)
+    ramp = planes[0] >= planes[0][0, 65]
+    # a plank of 0.2 rad lying with its low edge on the floor, joined to it by HoPE
+    rise = np.where(ramp, np.tan(0.2) * (planes[0] - planes[0][0, 65]), 0.0)
+    planes[2] += rise.astype(np.float32)
+    labels = np.ones(depth.shape, np.int32)
+    noise = estimate_noise(planes, depth, np.ones(depth.shape, bool))
+    refined = refine_labels(planes, labels, depth, noise, RegionFilterConfig(), 20)
+    floor = refined[:, :60]
+    assert len(np.unique(floor[floor > 0])) == 1 and np.count_nonzero(floor) > 0.95 * floor.size
+    # the ramp's points more than 1 cm above the floor are not the floor's
+    high = rise > 0.01
+    assert not np.any(refined[high] == floor[floor > 0][0])
+    index = np.arange(depth.size).reshape(depth.shape)
+    found, _ = describe_regions(planes, refined, index, RegionFilterConfig(), noise, depth)
+    assert any(region.tilt < 0.02 and region.area > 0.9 * 0.006 ** 2 * 50 * 60
+               for region in found)
+
+
+@pytest.mark.parametrize('lift, on_ramp', [(0.0, True), (0.03, False)])
+def test_a_level_piece_on_a_tilted_neighbours_plane_is_part_of_the_ramp(lift, on_ramp):
+    rng = np.random.default_rng(7)
+    planes, depth = level_grid(40, 60, 0.003, rng)
+    planes[2] += (np.tan(0.2) * planes[1]).astype(np.float32)  # a plank sloping along y
+    labels = np.zeros(depth.shape, np.int32)
+    labels[:20] = 2  # its large piece, rejected as tilted
+    labels[20:26, 20:30] = 1  # a small piece beside it: on its plane, or a box 3 cm above
+    planes[2][labels == 1] += lift
+    stats = regions._RegionStats(planes, labels, 2)
+    found = regions._on_tilted_neighbour(labels, stats, ['', 'tilt'], RegionFilterConfig())
+    assert found.tolist() == [on_ramp, False]

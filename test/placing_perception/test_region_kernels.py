@@ -211,3 +211,44 @@ def test_compiled_obstacles_equal_numpy(options):
             assert compiled.merged_count == reference.merged_count
             np.testing.assert_array_equal(compiled.centers, reference.centers)
             np.testing.assert_array_equal(compiled.sizes, reference.sizes)
+
+
+def test_window_means_kernel_equals_numpy():
+    rng = np.random.default_rng(11)
+    labels = rng.integers(0, 4, size=(30, 45)).astype(np.int32)
+    members = np.flatnonzero(labels.ravel()).astype(np.int64)
+    residual = rng.normal(size=len(members))
+    for radius in (1, 2):
+        compiled = regions._window_means(labels, members, residual, radius)
+        reference = regions.window_means_numpy(labels, members, residual, radius)
+        for a, b in zip(compiled, reference):
+            np.testing.assert_array_equal(a, b)
+    assert compiled[1].max() > 1.0 and compiled[1].min() >= 1.0
+
+
+def test_held_shares_kernel_equals_numpy():
+    rng = np.random.default_rng(12)
+    count, points = 6, 3000
+    owner = np.sort(rng.integers(0, count, points))
+    members = rng.permutation(points)
+    bounds = np.searchsorted(owner, np.arange(count + 1))
+    coords = rng.normal(0.0, 0.01, (3, points)).astype(np.float32)
+    mean = rng.normal(0.0, 0.01, (count, 3))
+    slope_x, slope_y = rng.normal(0.0, 0.05, count), rng.normal(0.0, 0.05, count)
+    gate = np.full(count, 0.01)
+    small, large = np.array([0, 1, 2, 4]), np.array([3, 5, 4, 1])
+    arguments = (members, bounds, coords, mean, slope_x, slope_y, gate, small, large)
+    compiled = regions._held_shares(*arguments)
+    np.testing.assert_array_equal(compiled, regions.held_shares_numpy(*arguments))
+    assert 0.0 < compiled.min() and compiled.max() < 1.0
+
+
+def test_group_median_deviation_kernel_equals_numpy():
+    rng = np.random.default_rng(14)
+    values = rng.normal(size=3000)
+    owner = rng.integers(0, 20, size=3000)
+    compiled = regions._group_median_deviation(values, owner, 23)
+    reference = regions.group_median_deviation_numpy(values, owner, 23)
+    for a, b in zip(compiled, reference):
+        np.testing.assert_array_equal(a, b)
+    assert compiled[1][:20].min() > 0.3
