@@ -976,21 +976,11 @@ def estimate_obstacles(planes, mask, container: Container | None = None,
                                   noise_ratio)
         origin_x -= grow * cell
         origin_y -= grow * cell
-        first_i, last_i, first_j, last_j, box_level = _runs_to_boxes(levels)
-        low = np.stack([origin_x + first_i * cell, origin_y + first_j * cell,
-                        np.full(len(first_i), config.floor_height)], axis=1)
-        high = np.stack([origin_x + (last_i + 1) * cell, origin_y + (last_j + 1) * cell,
-                         config.floor_height + box_level * config.height_step], axis=1)
+        low, high = _level_boxes(levels, origin_x, origin_y, cell, config)
         centers.append((low + high) / 2)
         sizes.append(high - low)
         merged = len(low)
-    if config.include_container and container is not None:
-        known_centers, known_sizes = container.boxes()
-        centers.append(known_centers)
-        sizes.append(known_sizes)
-    if not centers:
-        return ObstacleMap(np.zeros((0, 3)), np.zeros((0, 3)), 0, 0)
-    return ObstacleMap(np.concatenate(centers), np.concatenate(sizes), blocks, merged)
+    return _with_container(centers, sizes, container, config, blocks, merged)
 
 
 def _levels_compiled(x, y, z, mask, cap, surface, extents, full_block, smooth,
@@ -1368,15 +1358,27 @@ def estimate_obstacles_numpy(planes, mask, container: Container | None = None,
                 levels = grown
             origin_x -= grow * cell
             origin_y -= grow * cell
-        first_i, last_i, first_j, last_j, box_level = _runs_to_boxes(
-            levels)
-        low = np.stack([origin_x + first_i * cell, origin_y + first_j * cell,
-                        np.full(len(first_i), config.floor_height)], axis=1)
-        high = np.stack([origin_x + (last_i + 1) * cell, origin_y + (last_j + 1) * cell,
-                         config.floor_height + box_level * config.height_step], axis=1)
+        low, high = _level_boxes(levels, origin_x, origin_y, cell, config)
         centers.append((low + high) / 2)
         sizes.append(high - low)
         merged = len(low)
+    return _with_container(centers, sizes, container, config, blocks, merged)
+
+
+def _level_boxes(levels, origin_x: float, origin_y: float, cell: float,
+                 config: ObstacleConfig) -> tuple[np.ndarray, np.ndarray]:
+    """Return the (M, 3) low and high corners [m, world] of the cuboids of a level grid."""
+    first_i, last_i, first_j, last_j, box_level = _runs_to_boxes(levels)
+    low = np.stack([origin_x + first_i * cell, origin_y + first_j * cell,
+                    np.full(len(first_i), config.floor_height)], axis=1)
+    high = np.stack([origin_x + (last_i + 1) * cell, origin_y + (last_j + 1) * cell,
+                     config.floor_height + box_level * config.height_step], axis=1)
+    return low, high
+
+
+def _with_container(centers: list, sizes: list, container: Container | None,
+                    config: ObstacleConfig, blocks: int, merged: int) -> ObstacleMap:
+    """Return the map of the cuboids found, with the container's own boxes if configured."""
     if config.include_container and container is not None:
         known_centers, known_sizes = container.boxes()
         centers.append(known_centers)

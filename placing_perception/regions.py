@@ -706,8 +706,8 @@ def group_median_deviation_numpy(values: np.ndarray, owner: np.ndarray, count: i
 
 
 @kernel
-def _group_median_deviation(values, owner, count):
-    """Compute group_median_deviation_numpy, compiled (the values grouped once)."""
+def _grouped(values, owner, count):
+    """Return (count + 1,) group starts and (N,) float64 values ordered by int64 owner."""
     starts = np.zeros(count + 1, np.int64)
     for n in range(len(owner)):
         starts[owner[n] + 1] += 1
@@ -718,6 +718,13 @@ def _group_median_deviation(values, owner, count):
     for n in range(len(values)):
         grouped[fill[owner[n]]] = values[n]
         fill[owner[n]] += 1
+    return starts, grouped
+
+
+@kernel
+def _group_median_deviation(values, owner, count):
+    """Compute group_median_deviation_numpy, compiled (the values grouped once)."""
+    starts, grouped = _grouped(values, owner, count)
     middle = np.zeros(count, np.float64)
     deviation = np.zeros(count, np.float64)
     for k in range(count):
@@ -861,16 +868,7 @@ def group_median_numpy(values: np.ndarray, owner: np.ndarray, count: int) -> np.
 @kernel
 def _group_median(values, owner, count):
     """Return (count,) the median of float64 values (N,) per int64 owner 0..count - 1."""
-    starts = np.zeros(count + 1, np.int64)
-    for n in range(len(owner)):
-        starts[owner[n] + 1] += 1
-    for k in range(count):
-        starts[k + 1] += starts[k]
-    fill = starts[:-1].copy()
-    grouped = np.empty(len(values), np.float64)
-    for n in range(len(values)):
-        grouped[fill[owner[n]]] = values[n]
-        fill[owner[n]] += 1
+    starts, grouped = _grouped(values, owner, count)
     out = np.zeros(count, np.float64)
     for k in range(count):
         if starts[k + 1] > starts[k]:
