@@ -14,14 +14,17 @@ import pytest
 
 
 @pytest.mark.parametrize('name, searcher', [
-    ('random', random_searcher()),
+    ('random', random_searcher(max_rollouts=300)),
     ('grid', grid_searcher(GridConfig(step=0.08, yaw_steps=4))),
 ])
 def test_baselines_find_placements_with_the_same_checks(planner, name, searcher):
+    # Rollout mode: the searchers end by their own bounds (300 samples; the whole grid), not
+    # by the clock, so the answer does not depend on the machine's load.
     scene = platform_scene((0.25, 0.12))
     model = planner.catalog['box_26x16']
-    request = PlaceRequest(object_name='box_26x16', grasp=top_grasp(model), time_budget=1.5)
-    result = planner.with_searcher(searcher).plan(scene, request, np.random.default_rng(5))
+    request = PlaceRequest(object_name='box_26x16', grasp=top_grasp(model), time_budget=10.0)
+    searching = planner.with_config(rollout_budget=1).with_searcher(searcher)
+    result = searching.plan(scene, request, np.random.default_rng(5))
     assert result.status is PlaceStatus.SUCCESS, (name, result.reason)
     assert name in result.reason
     assert abs(result.candidates[0].objective + 0.122) < 1e-6

@@ -110,12 +110,15 @@ def test_toolbox_placement_passes_the_physics_check():
     cell = load_cell()
     scene = ex.experiment_scene(entry, None, cell, truth)
     assert scene.regions and min(r.height for r in scene.regions) > ex.min_height(entry, truth)
-    planner = PlacementPlanner(load_planner_config(), cell)
+    # Rollout mode: the search ignores the clock, so a loaded machine gets the same placements;
+    # the budget only bounds the motion planning.
+    planner = PlacementPlanner(load_planner_config(), cell).with_config(rollout_budget=500)
     model = planner.catalog[entry.object_name]
     request = PlaceRequest(object_name=entry.object_name, grasp=top_grasp(model),
-                           time_budget=1.0, max_candidates=3)
+                           time_budget=10.0, max_candidates=3)
     result = planner.plan(scene, request, np.random.default_rng(0))
     assert result.status is PlaceStatus.SUCCESS, result.reason
+    assert len(result.candidates) == 3
     tester = DropTester(truth_shapes(truth.objects), model.size, model.mass)
     for candidate in result.candidates:
         drop = tester.drop(candidate.pose.matrix())
