@@ -678,23 +678,7 @@ def region_caps_and_noise_numpy(planes, mask, regions, depth=None, noise=None,
     """
     Compute region_caps_and_noise with numpy (its reference in the tests).
 
-    Return the (H, W) float32 highest obstacle height each pixel may raise [m] (inf: any).
-
-    Also returned: the (H, W) float32 plane height under each capped pixel [m] (-inf
-    elsewhere; estimate_obstacles raises a capped point measured below its plane to it), and
-    the frame's noise ratio [1], the median over regions of at least
-    _RATIO_POINTS points of their robust residual spread over the noise the neighbour
-    differences predict at their depth (at least 1; 1 without depth and noise): spatially
-    correlated noise makes neighbours differ less than the surface scatters.
-
-    planes: (3, H, W) world points [m]; mask: (H, W) bool; regions: placing_common Regions
-    whose point_indices index the masked points in row-major order. A region's pixel gets
-    the region's least-squares plane at the pixel, plus region_margin, plus the pixel's
-    residual to that plane averaged over a smoothing x smoothing window of the region's pixels
-    when it is positive: the noise of one point averages out, a bump or a dome of a soft top
-    wider than the window stays covered; with depth ((H, W) optical z [m]) and the frame's
-    NoiseEstimate, pixels whose window mean rises above the plane by more than two standard
-    errors of the noise get no cap (the region is not level there).
+    Arguments and results as region_caps_and_noise.
     """
     config = config if config is not None else ObstacleConfig()
     mask = np.asarray(mask, bool)
