@@ -135,6 +135,7 @@ planner:
     descent_speed: 0.10          # tool speed limit on the descent [m/s]
     blend: true                  # the transit flows into the descent (no stops) where free
     blend_tolerance: 0.001       # ... keeping the last approach_height on the vertical [m]
+    wrist_turns: true            # last joint turned by k pi where that is the same placement
     log_level: error             # OMPL console output: debug | info | warn | error | none
     timing:
       velocity_scale: 0.5        # of the URDF velocity limits [1]

@@ -89,6 +89,8 @@ class MotionConfig:
     descent, which slows to descent_speed without stopping, where that spline is free and
     keeps the tool within blend_tolerance [m] of the descent's vertical line (else the arm
     stops at the top of the descent and approach_height above the placement);
+    wrist_turns: the arm may reach a placement with its last joint turned by a multiple of pi
+    where that is the same placement (placing_planner.wrist_turns), to shorten the move there;
     log_level: OMPL's console output.
     """
 
@@ -109,6 +111,7 @@ class MotionConfig:
     descent_speed: float = 0.10
     blend: bool = True
     blend_tolerance: float = 0.001
+    wrist_turns: bool = True
     log_level: str = 'error'
     timing: TimingConfig = field(default_factory=TimingConfig)
 
@@ -124,6 +127,7 @@ class MotionConfig:
                                                         low_open=True))
         object.__setattr__(self, 'range', check_number('range', self.range, 0.0, 10.0))
         object.__setattr__(self, 'blend', bool(self.blend))
+        object.__setattr__(self, 'wrist_turns', bool(self.wrist_turns))
         object.__setattr__(self, 'blend_tolerance', check_number(
             'blend_tolerance', self.blend_tolerance, 0.0, 0.05))
         for name in ('approach_clearance', 'approach_margin', 'retry_lift', 'retime_reserve'):

@@ -42,16 +42,18 @@ from placing_planner.catalog import DEFAULT_CATALOG_FILE, load_catalog
 from placing_planner.collision import ArmShapes, CollisionConfig, CollisionWorld
 from placing_planner.errors import ConfigError, InputError
 from placing_planner.mcts import MctsConfig, run_mcts
-from placing_planner.motion import MotionConfig, MotionPlanner
+from placing_planner.motion import check_path, MotionConfig, MotionPlanner
 from placing_planner.object_model import box_object, MAX_OBJECT_EDGE, ObjectModel
 from placing_planner.objective import make_objective, ObjectiveConfig
-from placing_planner.outcome import SearchOutcome
+from placing_planner.outcome import Found, SearchOutcome
 from placing_planner.placement import PlacementConfig, PlacementEvaluator, PlacementProblem
 from placing_planner.robot import IkConfig, RobotConfig, RobotModel
 from placing_planner.search_tree import Lattice, SearchSpace, SearchTreeConfig
 from placing_planner.support import SupportChecker, SupportConfig
 from placing_planner.timing import TimingConfig
 from placing_planner.validation import check_int, check_number, config_from_mapping
+from placing_planner.wrist_turns import allowed_turns, last_joint_rolls_tool, nearest_turn, \
+    object_half_turn_symmetric, turned_pose, turned_states
 import yaml
 
 __all__ = ['PlannerConfig', 'PlacementPlanner', 'load_planner_config', 'Searcher',
@@ -173,6 +175,9 @@ class PlacementPlanner:
         self.robot = RobotModel(config.robot, cell.robot_base)
         self.shapes = ArmShapes(self.robot)
         self.motion = MotionPlanner(self.robot, config.motion, config.ik)
+        self._rolls_tool = config.motion.wrist_turns and last_joint_rolls_tool(
+            self.robot.tool_pose, np.stack([self.robot.preplace,
+                                            (self.robot.lower + self.robot.upper) / 2]))
         if catalog is None:
             catalog = load_catalog(config.catalog or DEFAULT_CATALOG_FILE,
                                    config.support.com_margin)
@@ -350,6 +355,7 @@ class PlacementPlanner:
                 timed_out = True
                 break
             tried.add(index)
+            found = ranked[index] = self._quickest_turn(data.world, problem, found)
             # Each candidate gets an equal share of what is left, so one hard transit does not
             # use up the time of the next candidates.
             share = now + (deadline - now) / (len(attempts) - index)
@@ -366,6 +372,37 @@ class PlacementPlanner:
             timed_out = timed_out or 'no time left' in result.reason or (
                 time.perf_counter() >= deadline)
         return chosen, trajectory, reasons, timed_out, tried
+
+    def _quickest_turn(self, world: CollisionWorld, problem: PlacementProblem,
+                       found: Found) -> Found:
+        """
+        Return found, or the same placement with the wrist turned by k pi if that is quicker.
+
+        The turned descent is checked against the world as the descent was (see
+        placing_planner.wrist_turns); the placement's pose and yaw follow the turn.
+        """
+        evaluation = found.evaluation
+        if not self._rolls_tool or evaluation.descent is None or len(evaluation.descent) == 0:
+            return found
+        turns = allowed_turns(True, object_half_turn_symmetric(problem.model.hull,
+                                                               problem.tool_T_object))
+        robot = self.robot
+        k = nearest_turn(robot.preplace, evaluation.descent, turns, robot.velocity_limits,
+                         robot.lower, robot.upper)
+        if k == 0:
+            return found
+        descent = turned_states(evaluation.descent, k)
+        world.attach(problem.descent_shape, problem.tool_T_object)
+        try:
+            if check_path(world, descent, self.config.motion.check_resolution):
+                return found
+        finally:
+            world.attach(problem.full_shape, problem.tool_T_object)
+        yaw = math.remainder(evaluation.yaw + k * math.pi, 2 * math.pi)
+        turned = replace(evaluation, q=turned_states(evaluation.q, k), descent=descent,
+                         world_T_object=turned_pose(evaluation.world_T_object,
+                                                    problem.tool_T_object, k), yaw=yaw)
+        return replace(found, evaluation=turned)
 
     def _answer(self, outcome: SearchOutcome, ranked: list, chosen: int | None, trajectory,
                 reasons: list, timed_out: bool, tried: set, wanted: int, stamp: int,
