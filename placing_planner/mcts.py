@@ -250,7 +250,8 @@ def _batch_rollout(space: SearchSpace, node: SearchNode, evaluator: PlacementEva
 
 def run_mcts(space: SearchSpace, evaluator: PlacementEvaluator, deadline: float,
              rng: np.random.Generator, config: MctsConfig = MctsConfig(),
-             wanted: int = 1, lattice: Lattice | None = None) -> SearchOutcome:
+             wanted: int = 1, lattice: Lattice | None = None,
+             started: float | None = None) -> SearchOutcome:
     """
     Search until time.perf_counter() reaches deadline [s] (or a stop rule); see module.
 
@@ -258,9 +259,11 @@ def run_mcts(space: SearchSpace, evaluator: PlacementEvaluator, deadline: float,
     (so that several candidates can be returned). lattice: the cells to account for (and to
     sweep, see MctsConfig.sweep_chunk), or None. max_rollouts counts the tree's iterations
     (each a batch of samples and a sweep step), so a run bounded by it does not depend on the
-    clock; SearchOutcome.rollouts counts every placement checked.
+    clock; SearchOutcome.rollouts counts every placement checked. started: perf_counter
+    value the outcome's times count from (None: now; the planner passes the start of its
+    set-up, the lattice included).
     """
-    recorder = Recorder('mcts', config.improvement_tolerance)
+    recorder = Recorder('mcts', config.improvement_tolerance, started=started)
     root = space.root
     if not space.region_indices:
         return _finish(recorder, 'exhausted', lattice)

@@ -74,16 +74,17 @@ class Recorder:
     Keeps a SearchOutcome up to date.
 
     improvement_tolerance: an objective counts as better only when it beats the best by more
-    than this [objective units].
+    than this [objective units]; started: time.perf_counter() value the search's times count
+    from (None: now), so that a caller can count its set-up too.
     """
 
     def __init__(self, method: str, improvement_tolerance: float = 1e-4,
-                 keep: int = 1000) -> None:
+                 keep: int = 1000, started: float | None = None) -> None:
         """Initialise; see the class docstring."""
         self.outcome = SearchOutcome(method)
         self.tolerance = improvement_tolerance
         self.keep = keep
-        self.start = time.perf_counter()
+        self.start = time.perf_counter() if started is None else float(started)
 
     def now(self) -> float:
         """Seconds since the search started."""

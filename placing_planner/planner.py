@@ -429,8 +429,10 @@ class PlacementPlanner:
         Search placements until deadline: the given searcher, this planner's, or the tree.
 
         deadline: time.perf_counter() value [s]; wanted: candidates asked for (the tree search
-        may stop once it has them).
+        may stop once it has them). The tree search's times (first feasible, best) count from
+        this call, its set-up included.
         """
+        began = time.perf_counter()
         data = self.scene_data(scene)
         objective = make_objective(self.config.objective, data.world.obstacle_centers,
                                    data.world.obstacle_sizes, self.cell.container)
@@ -447,7 +449,8 @@ class PlacementPlanner:
         lattice = Lattice(scene.regions, scene.support_points, tree.cell_step,
                           tree.cell_yaws, rng, _sweep_priority(evaluator, scene.regions))
         outcome = run_mcts(space, evaluator, deadline, rng,
-                           replace(self.config.mcts, max_rollouts=rollouts), wanted, lattice)
+                           replace(self.config.mcts, max_rollouts=rollouts), wanted, lattice,
+                           began)
         return outcome, evaluator
 
     def _ik_config(self) -> IkConfig:

@@ -296,6 +296,24 @@ def _axes(region, points: np.ndarray) -> np.ndarray:
     return vectors[:, ::-1].T
 
 
+# Grid cell (i, j) as one sortable key: (i + _KEY_OFFSET) * _KEY_SPAN + j + _KEY_OFFSET, so
+# that keys sort as the cells do lexicographically (|i|, |j| < 2^20 steps).
+_KEY_OFFSET = 1 << 20
+_KEY_SPAN = 1 << 21
+
+
+def _cell_keys(x: np.ndarray, y: np.ndarray, step: float) -> np.ndarray:
+    """Return (N,) int64 keys of the world grid cells [step m] holding N points x, y [m]."""
+    i = np.rint(x / step).astype(np.int64) + _KEY_OFFSET
+    j = np.rint(y / step).astype(np.int64) + _KEY_OFFSET
+    return i * _KEY_SPAN + j
+
+
+def _key_cells(keys: np.ndarray) -> np.ndarray:
+    """Return (N, 2) int64 grid cells (i, j) of keys (N,)."""
+    return np.column_stack([keys // _KEY_SPAN - _KEY_OFFSET, keys % _KEY_SPAN - _KEY_OFFSET])
+
+
 class Lattice:
     """
     The search space's cells: (region, world grid cell of step [m], yaw cell of 2 pi / yaws).
@@ -317,14 +335,13 @@ class Lattice:
         """Initialise; see the class docstring."""
         points = np.asarray(support_points, dtype=np.float64)
         self.step, self.yaws = float(step), int(yaws)
-        self._maps, self._centres, offsets = [], [], [0]
+        self._keys, self._centres, offsets = [], [], [0]
         for region in regions:
             ids = np.asarray(region.point_indices, dtype=np.int64)
-            cells = (np.unique(np.rint(points[ids, :2] / self.step).astype(np.int64), axis=0)
-                     if len(ids) else np.zeros((0, 2), np.int64))
-            self._maps.append({(int(a), int(b)): i for i, (a, b) in enumerate(cells)})
-            self._centres.append(cells * self.step)
-            offsets.append(offsets[-1] + len(cells) * self.yaws)
+            keys = np.unique(_cell_keys(points[ids, 0], points[ids, 1], self.step))
+            self._keys.append(keys)
+            self._centres.append(_key_cells(keys) * self.step)
+            offsets.append(offsets[-1] + len(keys) * self.yaws)
         self.offsets = np.asarray(offsets)
         self.state = np.zeros(int(self.offsets[-1]), dtype=np.int8)
         order = list(range(len(regions)))
@@ -342,25 +359,26 @@ class Lattice:
 
     def index(self, region: int, x: float, y: float, yaw: float) -> int:
         """Return the cell of a placement, or -1 when (x, y) lies in none of region's cells."""
-        key = (int(round(x / self.step)), int(round(y / self.step)))
-        local = self._maps[region].get(key)
-        if local is None:
-            return -1
-        part = int(round((yaw + math.pi) / (2 * math.pi) * self.yaws)) % self.yaws
-        return int(self.offsets[region] + local * self.yaws + part)
+        return int(self._cells(region, np.array([x]), np.array([y]), np.array([yaw]))[0])
 
     def states(self, region: int, x: np.ndarray, y: np.ndarray, yaw: np.ndarray) -> np.ndarray:
         """Return (N,) the states of the cells of N placements on region (-1: in no cell)."""
-        out = np.full(len(x), -1, dtype=np.int64)
-        mapping = self._maps[region]
-        parts = np.rint((np.asarray(yaw) + math.pi) / (2 * math.pi) * self.yaws).astype(
-            np.int64) % self.yaws
-        for i, (a, b) in enumerate(zip(np.rint(np.asarray(x) / self.step).astype(np.int64),
-                                       np.rint(np.asarray(y) / self.step).astype(np.int64))):
-            local = mapping.get((int(a), int(b)))
-            if local is not None:
-                out[i] = self.state[self.offsets[region] + local * self.yaws + parts[i]]
+        cells = self._cells(region, x, y, yaw)
+        out = np.full(len(cells), -1, dtype=np.int64)
+        found = cells >= 0
+        out[found] = self.state[cells[found]]
         return out
+
+    def _cells(self, region: int, x: np.ndarray, y: np.ndarray, yaw: np.ndarray) -> np.ndarray:
+        """Return (N,) the cells of N placements on region (-1: in none of its cells)."""
+        keys = self._keys[region]
+        wanted = _cell_keys(np.asarray(x, dtype=np.float64).reshape(-1),
+                            np.asarray(y, dtype=np.float64).reshape(-1), self.step)
+        local = np.minimum(np.searchsorted(keys, wanted), max(0, len(keys) - 1))
+        hit = keys[local] == wanted if len(keys) else np.zeros(len(wanted), bool)
+        parts = np.rint((np.asarray(yaw, dtype=np.float64).reshape(-1) + math.pi)
+                        / (2 * math.pi) * self.yaws).astype(np.int64) % self.yaws
+        return np.where(hit, self.offsets[region] + local * self.yaws + parts, -1)
 
     def mark(self, index: int, state: int) -> None:
         """Set an OPEN cell's state (a FEASIBLE cell stays FEASIBLE)."""

@@ -43,7 +43,6 @@ import math
 import numpy as np
 from placing_planner.errors import InputError
 from placing_planner.validation import check_int, check_number
-from scipy.signal import fftconvolve
 from scipy.spatial import cKDTree, ConvexHull, QhullError
 
 __all__ = ['SupportConfig', 'SupportResult', 'SupportChecker', 'SupportMask', 'LevelRaster',
@@ -292,12 +291,9 @@ class SupportMask:
         padded = (self.shape[0] + 2 * reach, self.shape[1] + 2 * reach)
         index = np.rint((near[:, :2] - self.low) / step).astype(np.int64) + reach
         keep = np.all((index >= 0) & (index < np.array(padded)), axis=1)
-        bins = np.zeros(padded)
-        np.add.at(bins, (index[keep, 0], index[keep, 1]), 1.0)
-        offsets = np.arange(-reach, reach + 1)
-        disk = (np.hypot(*np.meshgrid(offsets, offsets, indexing='ij')) * step
-                <= config.radius + np.sqrt(2.0) * step + 1e-12).astype(float)
-        counts = fftconvolve(bins, disk, mode='same')[reach:-reach, reach:-reach]
+        bins = np.bincount(index[keep, 0] * padded[1] + index[keep, 1],
+                           minlength=padded[0] * padded[1]).reshape(padded)
+        counts = _disk_sums(bins, reach, config.radius + np.sqrt(2.0) * step + 1e-12, step)
         self.mask = counts >= config.min_points - 0.5
 
     def may_pass(self, points_xy: np.ndarray) -> np.ndarray:
@@ -311,6 +307,30 @@ class SupportMask:
         ix = np.clip(index[..., 0], 0, self.shape[0] - 1)
         iy = np.clip(index[..., 1], 0, self.shape[1] - 1)
         return np.all(self.mask[ix, iy] | ~inside, axis=-1)
+
+
+def _disk_sums(bins: np.ndarray, reach: int, radius: float, step: float) -> np.ndarray:
+    """
+    Return the sums of bins (H + 2 reach, W + 2 reach) over a disk about each inner cell.
+
+    The disk holds the offsets (di, dj) within radius [m] (cells step [m] apart), |di|, |dj|
+    <= reach; the result is (H, W) int64, cell (i, j) summing about bins[i + reach, j +
+    reach]. Row by row with prefix sums: each row of the disk is one span of columns.
+    """
+    rows, cols = bins.shape[0] - 2 * reach, bins.shape[1] - 2 * reach
+    prefix = np.zeros((bins.shape[0], bins.shape[1] + 1), dtype=np.int64)
+    np.cumsum(bins, axis=1, out=prefix[:, 1:])
+    counts = np.zeros((rows, cols), dtype=np.int64)
+    offsets = np.arange(reach + 1)
+    for di in range(-reach, reach + 1):
+        within = np.flatnonzero(np.hypot(di, offsets) * step <= radius)
+        if not len(within):
+            continue
+        half = int(within[-1])
+        band = prefix[reach + di:reach + di + rows]
+        counts += (band[:, reach + half + 1:reach + half + 1 + cols]
+                   - band[:, reach - half:reach - half + cols])
+    return counts
 
 
 class LevelRaster:

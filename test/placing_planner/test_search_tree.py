@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 from placing_common.scene import Region
-from placing_planner.search_tree import SearchSpace, SearchTreeConfig
+from placing_planner.search_tree import Lattice, SearchSpace, SearchTreeConfig
 
 
 def tilted_region(rng, count=2000, angle=0.5):
@@ -82,3 +82,28 @@ def test_children_are_opened_in_random_order_without_repeats():
             (space.add_child(node, rng) for _ in range(16))]
     assert len(set(keys)) == 16
     assert keys != sorted(keys)
+
+
+def test_the_lattice_holds_every_cell_of_a_region_point_and_finds_it_again():
+    rng = np.random.default_rng(4)
+    points, region = tilted_region(rng, count=500)
+    step, yaws = 0.01, 32
+    lattice = Lattice((region,), points, step, yaws, rng)
+    cells = {(int(a), int(b)) for a, b in np.rint(points[:, :2] / step).astype(np.int64)}
+    assert lattice.size == len(cells) * yaws
+    centres = {(int(a), int(b)) for a, b in np.rint(lattice._centres[0] / step)}
+    assert centres == cells
+    lattice.state[:] = rng.integers(0, 4, lattice.size)
+    x = np.concatenate([points[:, 0], rng.uniform(-0.5, 0.5, 300)])
+    y = np.concatenate([points[:, 1], rng.uniform(-0.5, 0.5, 300)])
+    yaw = rng.uniform(-math.pi, math.pi, len(x))
+    states = lattice.states(0, x, y, yaw)
+    for k in range(len(x)):
+        index = lattice.index(0, x[k], y[k], yaw[k])
+        inside = (int(round(x[k] / step)), int(round(y[k] / step))) in cells
+        assert (index >= 0) == inside
+        assert states[k] == (lattice.state[index] if inside else -1)
+    # The cell of a centre is that centre's, at the yaw cell of the yaw.
+    region_cells, xs, ys, cell_yaws = lattice.next_open(50)[1:]
+    for cell, cx, cy, cyaw in zip(region_cells, xs, ys, cell_yaws):
+        assert lattice.index(0, cx, cy, cyaw) == cell

@@ -3,9 +3,10 @@
 """Support check on hand-built clouds: full support, overhangs, the centre of mass."""
 
 import numpy as np
-from placing_planner.support import edge_points, LevelRaster, SupportChecker, SupportConfig, \
-    SupportMask
+from placing_planner.support import _disk_sums, edge_points, LevelRaster, SupportChecker, \
+    SupportConfig, SupportMask
 import pytest
+from scipy.signal import convolve2d
 
 
 def grid(x0, x1, y0, y1, z, step=0.006):
@@ -151,3 +152,15 @@ def test_the_level_raster_never_bounds_the_release_above_it():
         assert bound <= release + 1e-12
         rose += bound > 0.106
     assert rose > 0
+
+
+@pytest.mark.parametrize('reach, radius, step', [(5, 0.015 + 2 ** 0.5 * 0.005, 0.005),
+                                                 (3, 0.012, 0.004), (1, 0.1, 0.01)])
+def test_the_disk_sums_equal_a_convolution_with_the_disk(reach, radius, step):
+    rng = np.random.default_rng(reach)
+    bins = rng.poisson(0.7, (40 + 2 * reach, 31 + 2 * reach))
+    offsets = np.arange(-reach, reach + 1)
+    disk = (np.hypot(*np.meshgrid(offsets, offsets, indexing='ij')) * step
+            <= radius).astype(np.int64)
+    expected = convolve2d(bins, disk, mode='same')[reach:-reach, reach:-reach]
+    np.testing.assert_array_equal(_disk_sums(bins, reach, radius, step), expected)
