@@ -319,6 +319,7 @@ class PlacementEvaluator:
         self._deep0 = self._inner0[_boundary_distance(face0, self._inner0)
                                    >= support.config.radius]
         self._levels = {}
+        self._region_bounds = {}
         world.attach(problem.full_shape, problem.tool_T_object)
         heights = [r.height for r in self.regions]
         lowest = (min(heights) if heights else 0.0) + problem.config.release_clearance
@@ -331,7 +332,13 @@ class PlacementEvaluator:
                          for r in self.regions])
 
     def _bounds(self, region_index: int) -> tuple[np.ndarray, np.ndarray]:
-        """Return the (2,) world xy corners of the rasters of a region [m]."""
+        """Return the (2,) world xy corners of the rasters of a region [m] (kept per region)."""
+        bounds = self._region_bounds.get(region_index)
+        if bounds is None:
+            bounds = self._region_bounds[region_index] = self._raster_bounds(region_index)
+        return bounds
+
+    def _raster_bounds(self, region_index: int) -> tuple[np.ndarray, np.ndarray]:
         ids = np.asarray(self.regions[region_index].point_indices, dtype=np.int64)
         xy = self.support.points[ids, :2] if len(ids) and len(self.support.points) > \
             ids.max() else np.zeros((0, 2))
