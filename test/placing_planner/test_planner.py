@@ -85,7 +85,9 @@ def test_no_region_fits_the_can_package(default_planner):
     planner = default_planner
     # Narrow platforms at different heights cover the floor: no 40 x 27 cm surface anywhere.
     scene = platform_scene((0.10, 0.22, 0.14, 0.26))
-    result = planner.plan(scene, request_for(planner, 'can_package', time_budget=0.6),
+    # Rollout mode: the proof does not depend on how loaded the machine is.
+    proving = planner.with_config(rollout_budget=1_000_000)
+    result = proving.plan(scene, request_for(planner, 'can_package', time_budget=0.6),
                           np.random.default_rng(2))
     assert result.status is PlaceStatus.NO_PLACEMENT, result.reason
     assert 'no feasible placement' in result.reason and 'every cell' in result.reason
