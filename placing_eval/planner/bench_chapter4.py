@@ -12,13 +12,16 @@ Per experiment (placing_eval.planner.experiments) on the PERCEIVED scene of its 
   placing_eval/out/bench_cache (--no-cache recomputes it); a pair is solvable when the
   reference finds a placement;
 - the configured planner (MCTS) through plan(), budget --budget, --seeds seeds: its status
-  (a NO_PLACEMENT on a solvable pair is a false one), time to the first feasible placement, to
-  the best, arm motion time, the whole call; every returned trajectory resampled at 1 kHz
+  (a NO_PLACEMENT on a solvable pair is a false one), time to the first feasible placement and
+  to the best (both from the start of the search, its set-up such as the lattice included; the
+  scene's collision world and support tree are built by the reference before, once per
+  scene), arm motion time, the whole call; every returned trajectory resampled at 1 kHz
   against the velocity and acceleration limits (timing.limit_violations) and its duration;
   gap = best bottom z of each call - the reference's [mm];
 - the search alone (the planner's search share of the budget) for MCTS and for uniform random
   sampling of regions, points and yaws with the same checks: the time each needs to come within
-  5 mm of the reference (or of the best any run found when that is better); runs that never
+  5 mm of the reference (or of the best any run found when that is better; MCTS's time counts
+  its set-up, random sampling has none); runs that never
   get there count as the search budget (censored, marked '>'). speedup_vs_random is the median
   over pairs of random's median time / MCTS's median time;
 - checks per second of one MCTS search with every check exact (the cheap tests off, as
