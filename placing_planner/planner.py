@@ -347,8 +347,11 @@ class PlacementPlanner:
         chosen, trajectory, reasons, timed_out = None, JointTrajectory(), [], False
         tried = set()
         attempts = ranked[:self.config.max_motion_attempts]
-        # Rollout mode: OMPL is seeded from the request's generator, so the motion repeats too.
+        # Rollout mode: OMPL is seeded from the request's generator, so the motion repeats too,
+        # and no candidate is skipped because a loaded machine spent the budget on the search.
         seed = int(rng.integers(1, 2 ** 31 - 1)) if self.config.rollout_budget else 0
+        if self.config.rollout_budget:
+            deadline = math.inf
         for index, found in enumerate(attempts):
             now = time.perf_counter()
             if now >= deadline:
