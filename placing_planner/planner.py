@@ -10,7 +10,8 @@ The placement planner: a Scene and a PlaceRequest -> a PlaceResult.
    Deadline mode (rollout_budget 0) is anytime: it returns the best placement found when the
    budget runs out, so the answer may change with the machine's load. Rollout mode
    (rollout_budget > 0) stops after that many checked placements and never looks at the clock
-   during the search (IK is bounded by iterations only): the same seed, scene and request give
+   during the search or when it picks the candidates to plan a motion for (IK is bounded by
+   iterations only): the same seed, scene and request give
    the same placements and status, and the same trajectory (OMPL is seeded from the seed)
    when RRTConnect finds its path within its first planning_time.
 4. Rank the distinct feasible placements; plan the arm motion to the best one, falling back to
