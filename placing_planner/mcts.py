@@ -172,24 +172,33 @@ def _sweep_step(lattice: Lattice, evaluator: PlacementEvaluator, recorder: Recor
     """
     Screen the next chunk of open cells, check one survivor exactly; return its evaluation.
 
-    chunk: [cells per screen]; doubled (up to 16 times the configured size) after a chunk
-    without survivors, back to the configured size after one with survivors. A cell whose IK
-    failed other than by being out of reach is checked a second time before it is refuted
-    (retried: the cells checked twice).
+    The cheap tests screen the whole chunk at once; the refined support tests run on its
+    survivors as they come up, a few at first, twice as many each time after that (so that a
+    survivor near the front is checked exactly without refining the whole chunk first).
+    chunk: [cells per screen, configured size, whether a survivor of the current chunk passed
+    the refined tests, survivors refined next]; the size is doubled (up to 16 times the
+    configured size) after a chunk without such a survivor, back to the configured size after
+    one with one. A cell whose IK failed other than by being out of reach is checked a second
+    time before it is refuted (retried: the cells checked twice).
     """
     if not pending:
+        chunk[0] = chunk[1] if chunk[2] else min(16 * chunk[1], 2 * chunk[0])
+        chunk[2] = False
         region, cells, xs, ys, yaws = lattice.next_open(chunk[0], skip)
         if region < 0:
             return None
-        codes = evaluator.screen(region, xs, ys, yaws)
-        chunk[0] = chunk[1] if np.any(codes == 0) else min(16 * chunk[1], 2 * chunk[0])
-        recorder.record_screened(codes)
+        codes = evaluator.screen(region, xs, ys, yaws, refine=False)
+        recorder.record_screened(codes[codes > 0])
         lattice.refute(cells[codes > 0])
         keep = np.flatnonzero(codes == 0)
-        pending.extend((region, int(cells[i]), float(xs[i]), float(ys[i]), float(yaws[i]))
-                       for i in keep[::-1])
+        pending.extend([region, int(cells[i]), float(xs[i]), float(ys[i]), float(yaws[i]),
+                        False] for i in keep[::-1])
+        chunk[3] = _REFINE_CHUNK
     while pending:
-        region, cell, x, y, yaw = pending.pop()
+        if not pending[-1][5]:
+            _refine_pending(lattice, evaluator, recorder, pending, chunk)
+            continue
+        region, cell, x, y, yaw, _ = pending.pop()
         if lattice.state[cell] != Lattice.OPEN:
             continue
         evaluation = evaluator.evaluate(region, x, y, yaw, rng, screen=False)
@@ -197,11 +206,34 @@ def _sweep_step(lattice: Lattice, evaluator: PlacementEvaluator, recorder: Recor
                 and 'out of reach' not in evaluation.reason and cell not in retried):
             # IK that timed out or did not converge proves nothing: once more, later.
             retried.add(cell)
-            pending.insert(0, (region, cell, x, y, yaw))
+            pending.insert(0, [region, cell, x, y, yaw, True])
             return evaluation
         lattice.mark(cell, Lattice.FEASIBLE if evaluation.feasible else Lattice.REFUTED)
         return evaluation
     return None
+
+
+def _refine_pending(lattice: Lattice, evaluator: PlacementEvaluator, recorder: Recorder,
+                    pending: list, chunk: list) -> None:
+    """Refine the next chunk[3] unrefined survivors at the end of pending (one region's)."""
+    count, region = 0, pending[-1][0]
+    while (count < min(chunk[3], len(pending)) and not pending[-1 - count][5]
+           and pending[-1 - count][0] == region):
+        count += 1
+    entries = [pending[-1 - k] for k in range(count)]
+    codes = evaluator.refine(region, np.array([e[2] for e in entries]),
+                             np.array([e[3] for e in entries]),
+                             np.array([e[4] for e in entries]))
+    del pending[len(pending) - count:]
+    passed = [e for e, code in zip(entries, codes) if code == 0]
+    for entry in passed:
+        entry[5] = True
+    pending.extend(passed[::-1])
+    recorder.record_screened(codes[codes > 0])
+    lattice.refute(np.array([e[1] for e, code in zip(entries, codes) if code > 0],
+                            dtype=np.int64))
+    chunk[2] = chunk[2] or bool(passed)
+    chunk[3] *= 2
 
 
 def _batch_rollout(space: SearchSpace, node: SearchNode, evaluator: PlacementEvaluator,
@@ -279,7 +311,7 @@ def run_mcts(space: SearchSpace, evaluator: PlacementEvaluator, deadline: float,
     at_bound = 0
     stopped = 'budget'
     pending = []
-    chunk = [config.sweep_chunk, config.sweep_chunk]
+    chunk = [config.sweep_chunk, config.sweep_chunk, True, _REFINE_CHUNK]
     batch = [config.batch, config.batch, max(config.batch, config.max_batch)]
     retried = set()
     skip, skip_below = frozenset(), None
