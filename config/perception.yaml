@@ -152,3 +152,9 @@
       local_radius: 2
       # ... by more than this many standard errors of the window's mean residual (0.0 .. 100.0)
       local_sigmas: 3.0
+      # regions this close that do not touch merge across a band without depth (0: never) ... [pixels] (0 .. 16)
+      band_gap: 4
+      # ... when the larger plane holds merge_share of the smaller one's points within this many robust residual spreads ... (0.0 .. 100.0)
+      band_sigmas: 6.0
+      # ... and at most this share of the band between them is valid points off both planes by as much (0.0 .. 1.0)
+      band_off_share: 0.2

@@ -159,6 +159,13 @@ SCHEMA = ParameterSchema('perception_node', [
                   'rises off its plane are dropped (0: never) ...', 'pixels', 0, 8),
     ParameterSpec('regions.local_sigmas', 3.0, '... by more than this many standard errors of '
                   "the window's mean residual", '', 0.0, 100.0),
+    ParameterSpec('regions.band_gap', 4, 'regions this close that do not touch merge across '
+                  'a band without depth (0: never) ...', 'pixels', 0, 16),
+    ParameterSpec('regions.band_sigmas', 6.0, '... when the larger plane holds merge_share of '
+                  "the smaller one's points within this many robust residual spreads ...", '',
+                  0.0, 100.0),
+    ParameterSpec('regions.band_off_share', 0.2, '... and at most this share of the band '
+                  'between them is valid points off both planes by as much', '', 0.0, 1.0),
 ])
 
 

@@ -33,10 +33,14 @@ After the merge the regions grow on their own planes (grow_steps times, a 4-neig
 every region joins when it lies within grow_sigmas robust residual spreads of the plane, the
 spread at most the frame's typical one at the region's depth), and a fragment (at most
 fragment_share of a neighbour's points, within held_gap pixels) joins the neighbour whose plane
-holds merge_share of its points. A region that passes the shape tests but lies on the plane of
-a neighbour rejected as tilted (within grow_sigmas of its own residual RMS) is a piece of that
-ramp and rejected as 'tilt'. Regions with most points beyond
-the container's inner footprint (its wall tops) are rejected as 'outside'; the tilt test
+holds merge_share of its points; regions within band_gap pixels join whatever their sizes
+when the larger plane holds merge_share of the smaller one within band_sigmas robust residual
+spreads and at most band_off_share of the band between them is valid points off both planes
+(the rest without depth or on a plane: a far floor cut by dropouts is one surface, two boxes
+of one height parted by a visible crack are two). A region that passes the shape tests but
+lies on the plane of a neighbour rejected as tilted (within grow_sigmas of its own residual
+RMS) is a piece of that ramp and rejected as 'tilt'. Regions with most points beyond the
+container's inner footprint (its wall tops) are rejected as 'outside'; the tilt test
 also takes the slope of the regression z = a + g . (x, y), which a narrow region's
 least-squares normal understates.
 The tests then allow for the noise: the tilt bound grows by tilt_sigmas standard errors of the
@@ -81,7 +85,9 @@ class RegionFilterConfig:
     bend_sigmas [1]: the bending test; noise_pixels: grid pixels per independent noise sample
     [1]; grow_steps [grid pixels], grow_sigmas [1]: growth on the region planes; merge_share,
     fragment_share [1], held_gap [grid pixels]: the merge after growth;
-    local_radius [grid pixels] (0: off) and local_sigmas [1]: the windowed residual test.
+    local_radius [grid pixels] (0: off) and local_sigmas [1]: the windowed residual test;
+    band_gap [grid pixels] (0: off), band_sigmas and band_off_share [1]: the merge across
+    bands without depth.
     """
 
     max_tilt: float = 0.08
@@ -105,6 +111,9 @@ class RegionFilterConfig:
     fragment_share: float = 0.25
     local_radius: int = 2
     local_sigmas: float = 3.0
+    band_gap: int = 4
+    band_sigmas: float = 6.0
+    band_off_share: float = 0.2
 
     def __post_init__(self) -> None:
         object.__setattr__(self, 'max_tilt',
@@ -138,6 +147,12 @@ class RegionFilterConfig:
                               f'{self.local_radius!r}')
         object.__setattr__(self, 'local_sigmas',
                            check_number('local_sigmas', self.local_sigmas, 0.0, 100.0))
+        if int(self.band_gap) != self.band_gap or not 0 <= self.band_gap <= 16:
+            raise ConfigError(f'band_gap must be an integer in 0..16, got {self.band_gap!r}')
+        object.__setattr__(self, 'band_sigmas',
+                           check_number('band_sigmas', self.band_sigmas, 0.0, 100.0))
+        object.__setattr__(self, 'band_off_share',
+                           check_number('band_off_share', self.band_off_share, 0.0, 1.0))
         if int(self.merge_gap) != self.merge_gap or not 0 <= self.merge_gap <= 8:
             raise ConfigError(f'merge_gap must be an integer in 0..8, got {self.merge_gap!r}')
 
@@ -377,17 +392,20 @@ def _grow_on_planes(planes, labels: np.ndarray, mask: np.ndarray, config: Region
     expected = np.maximum(noise.diff_rms(mean_depth).astype(np.float64) / np.sqrt(2.0), 1e-9)
     big = n >= _TYPICAL_POINTS
     typical = np.median(spread[big] / expected[big]) if big.any() else np.inf
-    gate = np.maximum(config.trim_min,
-                      config.grow_sigmas * np.minimum(spread, typical * expected))
+    scale = np.minimum(spread, typical * expected)
+    gate = np.maximum(config.trim_min, config.grow_sigmas * scale)
+    band_gate = np.maximum(config.trim_min, config.band_sigmas * scale)
     labels = grow_numpy(labels, mask, coords, mean, slope_x, slope_y, gate,
                         int(config.grow_steps)) if _NUMPY_ONLY else _grow(
         labels.astype(np.int32), mask, coords, mean, slope_x, slope_y, gate,
         int(config.grow_steps))
-    return _merge_on_planes(labels, count, (coords, mean, slope_x, slope_y), gate, config)
+    return _merge_on_planes(labels, count, (coords, mean, slope_x, slope_y), gate, config,
+                            mask, band_gate)
 
 
 def _merge_on_planes(labels: np.ndarray, count: int, plane: tuple, gate: np.ndarray,
-                     config: RegionFilterConfig) -> np.ndarray:
+                     config: RegionFilterConfig, mask: np.ndarray, band_gate: np.ndarray
+                     ) -> np.ndarray:
     """
     Join regions within held_gap pixels when the larger one's plane holds the smaller one.
 
@@ -396,9 +414,11 @@ def _merge_on_planes(labels: np.ndarray, count: int, plane: tuple, gate: np.ndar
     (K, 3) means and (K,) slopes in x and y). A fragment of a level surface cut off by an
     occluder's shadow, by noise or by a band without depth is held; a lid, a step or a ramp
     next to it is not; only a fragment of at most fragment_share of the larger region's
-    points joins (compiled: _held_shares).
+    points joins (compiled: _held_shares). Regions that do not touch but come within band_gap
+    pixels join whatever their sizes when each plane holds the other's points and what lies
+    between them is a band without depth (see _band_pairs).
     """
-    pairs = _near_pairs(labels, int(config.held_gap))
+    pairs = _near_pairs(labels, max(int(config.held_gap), int(config.band_gap)))
     if len(pairs) == 0:
         return labels
     flat = labels.ravel()
@@ -417,9 +437,145 @@ def _merge_on_planes(labels: np.ndarray, count: int, plane: tuple, gate: np.ndar
     # side are two surfaces)
     join = ((sizes[small] > 0) & (held >= config.merge_share)
             & (sizes[small] <= config.fragment_share * sizes[large]))
+    if config.held_gap < config.band_gap:
+        join &= _touching(labels, pairs, int(config.held_gap))
+    if config.band_gap > 0:
+        loose = (held_shares_numpy if _NUMPY_ONLY else _held_shares)(
+            *arguments[:6], np.ascontiguousarray(band_gate, np.float64), *arguments[7:])
+        join |= _band_pairs(labels, mask, plane, band_gate, config, pairs, loose)
     if not join.any():
         return labels
     return _join(labels, count, small[join], large[join])
+
+
+def _touching(labels: np.ndarray, pairs: np.ndarray, gap: int) -> np.ndarray:
+    """Return (M,) bool: the pairs (M, 2) of labels - 1 that come within gap pixels."""
+    near = _near_pairs(labels, gap)
+    if len(near) == 0:
+        return np.zeros(len(pairs), bool)
+    base = int(labels.max()) + 1
+    return np.isin(pairs[:, 0] * base + pairs[:, 1], near[:, 0] * base + near[:, 1])
+
+
+def _band_pairs(labels: np.ndarray, mask: np.ndarray, plane: tuple, gate: np.ndarray,
+                config: RegionFilterConfig, pairs: np.ndarray, held: np.ndarray
+                ) -> np.ndarray:
+    """
+    Return (M,) bool: the pairs of regions (M, 2) that are one surface across a band.
+
+    The band of a pair: the pixels of neither region within band_gap pixels (Chebyshev) of
+    both. The pair is one surface when the band is not empty, at most band_off_share of its
+    pixels are valid and off both planes (beyond gate: (K,) [m], band_sigmas robust residual
+    spreads; the band's valid points are those that did not grow on a plane), the rest
+    having no depth or lying on a plane, and the larger region's plane holds merge_share of
+    the smaller one's points within the same gate (held). Dropouts and pixels whose normals
+    failed split a far, noisy floor into pieces; the crack between two boxes of one height
+    shows the floor or their sides, a step its wall, an object between two pieces its top.
+    """
+    out = np.zeros(len(pairs), bool)
+    if config.band_gap < 1 or len(pairs) == 0:
+        return out
+    coords, mean, slope_x, slope_y = plane
+    base = int(labels.max()) + 1
+    keys = (pairs[:, 0] + 1) * base + pairs[:, 1] + 1
+    order = np.argsort(keys)
+    band = (band_counts_numpy if _NUMPY_ONLY else _band_counts)(
+        np.ascontiguousarray(labels, np.int32), np.ascontiguousarray(mask, bool), coords,
+        np.ascontiguousarray(mean, np.float64), np.ascontiguousarray(slope_x, np.float64),
+        np.ascontiguousarray(slope_y, np.float64), np.ascontiguousarray(gate, np.float64),
+        keys[order].astype(np.int64), int(base), int(config.band_gap))
+    counts = np.empty_like(band)
+    counts[order] = band
+    total = counts.sum(axis=1)
+    return (total > 0) & (counts[:, 1] <= config.band_off_share * total) & (
+        held >= config.merge_share)
+
+
+def band_counts_numpy(labels, mask, coords, mean, slope_x, slope_y, gate, keys, base, gap):
+    """
+    Return (P, 3) per pair of labels the band's pixels on a plane, off them, without depth.
+
+    labels: (H, W) int32 regions 1..K; mask: (H, W) valid; coords: (3, H W) grid x, y, z
+    [m]; mean (K, 3), slope_x, slope_y, gate (K,) the regions' planes and gates [m];
+    keys: (P,) sorted a base + b of label pairs a < b; gap [pixels]. Off: valid and beyond
+    both gates. The numpy version of _band_counts.
+    """
+    height, width = labels.shape
+    x, y, z = (c.reshape(labels.shape) for c in coords)
+    out = np.zeros((len(keys), 3), np.int64)
+    for row, key in enumerate(keys):
+        a, b = int(key // base), int(key % base)
+        near_a = _chebyshev_dilation(labels == a, gap)
+        near_b = _chebyshev_dilation(labels == b, gap)
+        band = near_a & near_b & (labels != a) & (labels != b)
+        off_planes = np.ones(labels.shape, bool)
+        for k in (a - 1, b - 1):
+            off = np.abs(z - mean[k, 2] - slope_x[k] * (x - mean[k, 0])
+                         - slope_y[k] * (y - mean[k, 1]))
+            off_planes &= off > gate[k]
+        out[row, 0] = np.count_nonzero(band & mask & ~off_planes)
+        out[row, 1] = np.count_nonzero(band & mask & off_planes)
+        out[row, 2] = np.count_nonzero(band & ~mask)
+    return out
+
+
+def _chebyshev_dilation(inside: np.ndarray, gap: int) -> np.ndarray:
+    """Return (H, W) bool: the pixels within gap pixels (Chebyshev) of an inside pixel."""
+    height, width = inside.shape
+    out = inside.copy()
+    for du in range(-gap, gap + 1):
+        for dv in range(-gap, gap + 1):
+            out[max(du, 0):height + min(du, 0), max(dv, 0):width + min(dv, 0)] |= inside[
+                max(-du, 0):height + min(-du, 0), max(-dv, 0):width + min(-dv, 0)]
+    return out
+
+
+@kernel
+def _band_counts(labels, mask, coords, mean, slope_x, slope_y, gate, keys, base, gap):
+    """Compute band_counts_numpy, compiled (one pass over the pixels)."""
+    height, width = labels.shape
+    out = np.zeros((len(keys), 3), np.int64)
+    seen = np.empty((2 * gap + 1) ** 2, np.int64)
+    for r in range(height):
+        for c in range(width):
+            own = labels[r, c]
+            found = 0
+            for rr in range(max(r - gap, 0), min(r + gap + 1, height)):
+                for cc in range(max(c - gap, 0), min(c + gap + 1, width)):
+                    other = labels[rr, cc]
+                    if other <= 0 or other == own:
+                        continue
+                    new = True
+                    for n in range(found):
+                        if seen[n] == other:
+                            new = False
+                            break
+                    if new:
+                        seen[found] = other
+                        found += 1
+            if found < 2:
+                continue
+            flat = r * width + c
+            for m in range(found):
+                for n in range(found):
+                    a, b = seen[m], seen[n]
+                    if a >= b:
+                        continue
+                    row = np.searchsorted(keys, a * base + b)
+                    if row >= len(keys) or keys[row] != a * base + b:
+                        continue
+                    if not mask[r, c]:
+                        out[row, 2] += 1
+                        continue
+                    kind = 1
+                    for k in (a - 1, b - 1):
+                        off = abs(np.float64(coords[2, flat]) - mean[k, 2]
+                                  - slope_x[k] * (np.float64(coords[0, flat]) - mean[k, 0])
+                                  - slope_y[k] * (np.float64(coords[1, flat]) - mean[k, 1]))
+                        if off <= gate[k]:
+                            kind = 0
+                    out[row, kind] += 1
+    return out
 
 
 def held_shares_numpy(members, bounds, coords, mean, slope_x, slope_y, gate, small, large):

@@ -122,3 +122,29 @@ def test_a_level_piece_on_a_tilted_neighbours_plane_is_part_of_the_ramp(lift, on
     stats = regions._RegionStats(planes, labels, 2)
     found = regions._on_tilted_neighbour(labels, stats, ['', 'tilt'], RegionFilterConfig())
     assert found.tolist() == [on_ramp, False]
+
+
+@pytest.mark.parametrize('crack, merged', [(None, True), (-0.2, False), (0.03, False)])
+def test_pieces_of_one_plane_merge_across_a_band_without_depth_not_a_crack(crack, merged):
+    rng = np.random.default_rng(8)
+    planes, depth = level_grid(40, 90, 0.002, rng)
+    mask = np.ones(depth.shape, bool)
+    band = np.zeros(depth.shape, bool)
+    band[:, 43:46] = True  # three columns between two equal halves
+    labels = np.where(planes[0] < planes[0][0, 45], 1, 2).astype(np.int32)
+    labels[band] = 0
+    if crack is None:
+        mask[band] = False  # no depth: dropouts, as on a far and noisy floor
+        planes[:, band] = 0.0
+    else:
+        # the floor 20 cm down between two boxes of one height, or a 3 cm rib on a top
+        planes[2][band] += crack
+    noise = estimate_noise(planes, depth, mask)
+    refined = refine_labels(planes, labels, depth, noise, RegionFilterConfig(), 20, mask)
+    left, right = refined[:, :40], refined[:, 50:]
+    assert np.count_nonzero(left) > 0.95 * left.size
+    assert np.count_nonzero(right) > 0.95 * right.size
+    left, right = np.unique(left[left > 0]), np.unique(right[right > 0])
+    assert len(left) == len(right) == 1 and (left[0] == right[0]) == merged
+    alone = refine_labels(planes, labels, depth, noise, RegionFilterConfig(band_gap=0), 20, mask)
+    assert len(np.unique(alone[alone > 0])) == 2

@@ -252,3 +252,21 @@ def test_group_median_deviation_kernel_equals_numpy():
     for a, b in zip(compiled, reference):
         np.testing.assert_array_equal(a, b)
     assert compiled[1][:20].min() > 0.3
+
+
+def test_band_counts_kernel_equals_numpy():
+    rng = np.random.default_rng(15)
+    labels = np.zeros((40, 50), np.int32)
+    labels[:, :20], labels[:, 24:40], labels[5:15, 42:] = 1, 2, 3
+    labels[rng.random(labels.shape) < 0.1] = 0
+    mask = rng.random(labels.shape) > 0.2
+    coords = rng.normal(0.0, 0.01, (3, labels.size)).astype(np.float32)
+    mean = rng.normal(0.0, 0.01, (3, 3))
+    slope_x, slope_y = rng.normal(0.0, 0.05, 3), rng.normal(0.0, 0.05, 3)
+    gate = np.array([0.01, 0.02, 0.015])
+    keys = np.array([1 * 4 + 2, 1 * 4 + 3, 2 * 4 + 3], np.int64)
+    for gap in (1, 4):
+        arguments = (labels, mask, coords, mean, slope_x, slope_y, gate, keys, 4, gap)
+        compiled = regions._band_counts(*arguments)
+        np.testing.assert_array_equal(compiled, regions.band_counts_numpy(*arguments))
+        assert (compiled[0].min() > 0) == (gap == 4)
