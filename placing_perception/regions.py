@@ -473,38 +473,33 @@ def _band_pairs(labels: np.ndarray, mask: np.ndarray, plane: tuple, gate: np.nda
     shows the floor or their sides, a step its wall, an object between two pieces its top.
     """
     out = np.zeros(len(pairs), bool)
-    if config.band_gap < 1 or len(pairs) == 0:
+    chosen = np.flatnonzero(held >= config.merge_share)
+    if config.band_gap < 1 or len(chosen) == 0:
         return out
     coords, mean, slope_x, slope_y = plane
-    base = int(labels.max()) + 1
-    keys = (pairs[:, 0] + 1) * base + pairs[:, 1] + 1
-    order = np.argsort(keys)
-    band = (band_counts_numpy if _NUMPY_ONLY else _band_counts)(
+    counts = (band_counts_numpy if _NUMPY_ONLY else _band_counts)(
         np.ascontiguousarray(labels, np.int32), np.ascontiguousarray(mask, bool), coords,
         np.ascontiguousarray(mean, np.float64), np.ascontiguousarray(slope_x, np.float64),
         np.ascontiguousarray(slope_y, np.float64), np.ascontiguousarray(gate, np.float64),
-        keys[order].astype(np.int64), int(base), int(config.band_gap))
-    counts = np.empty_like(band)
-    counts[order] = band
+        pairs[chosen, 0].astype(np.int64) + 1, pairs[chosen, 1].astype(np.int64) + 1,
+        int(config.band_gap))
     total = counts.sum(axis=1)
-    return (total > 0) & (counts[:, 1] <= config.band_off_share * total) & (
-        held >= config.merge_share)
+    out[chosen] = (total > 0) & (counts[:, 1] <= config.band_off_share * total)
+    return out
 
 
-def band_counts_numpy(labels, mask, coords, mean, slope_x, slope_y, gate, keys, base, gap):
+def band_counts_numpy(labels, mask, coords, mean, slope_x, slope_y, gate, first, second, gap):
     """
     Return (P, 3) per pair of labels the band's pixels on a plane, off them, without depth.
 
     labels: (H, W) int32 regions 1..K; mask: (H, W) valid; coords: (3, H W) grid x, y, z
     [m]; mean (K, 3), slope_x, slope_y, gate (K,) the regions' planes and gates [m];
-    keys: (P,) sorted a base + b of label pairs a < b; gap [pixels]. Off: valid and beyond
-    both gates. The numpy version of _band_counts.
+    first, second: (P,) the pairs' labels 1..K; gap [pixels]. Off: valid and beyond both
+    gates. The numpy version of _band_counts.
     """
-    height, width = labels.shape
     x, y, z = (c.reshape(labels.shape) for c in coords)
-    out = np.zeros((len(keys), 3), np.int64)
-    for row, key in enumerate(keys):
-        a, b = int(key // base), int(key % base)
+    out = np.zeros((len(first), 3), np.int64)
+    for row, (a, b) in enumerate(zip(first, second)):
         near_a = _chebyshev_dilation(labels == a, gap)
         near_b = _chebyshev_dilation(labels == b, gap)
         band = near_a & near_b & (labels != a) & (labels != b)
@@ -519,6 +514,68 @@ def band_counts_numpy(labels, mask, coords, mean, slope_x, slope_y, gate, keys, 
     return out
 
 
+@kernel
+def _label_boxes(labels, count):
+    """Return (count + 1, 4) int64 row and column bounds (low, high inclusive) per label."""
+    height, width = labels.shape
+    boxes = np.empty((count + 1, 4), np.int64)
+    boxes[:, 0] = height
+    boxes[:, 1] = -1
+    boxes[:, 2] = width
+    boxes[:, 3] = -1
+    for r in range(height):
+        for c in range(width):
+            k = labels[r, c]
+            if 0 < k <= count:
+                boxes[k, 0] = min(boxes[k, 0], r)
+                boxes[k, 1] = max(boxes[k, 1], r)
+                boxes[k, 2] = min(boxes[k, 2], c)
+                boxes[k, 3] = max(boxes[k, 3], c)
+    return boxes
+
+
+@kernel
+def _band_counts(labels, mask, coords, mean, slope_x, slope_y, gate, first, second, gap):
+    """Compute band_counts_numpy, compiled (each pair within its grown boxes' overlap)."""
+    height, width = labels.shape
+    boxes = _label_boxes(labels, max(first.max(), second.max()))
+    out = np.zeros((len(first), 3), np.int64)
+    for row in range(len(first)):
+        a, b = first[row], second[row]
+        top = max(boxes[a, 0], boxes[b, 0]) - gap
+        bottom = min(boxes[a, 1], boxes[b, 1]) + gap
+        left = max(boxes[a, 2], boxes[b, 2]) - gap
+        right = min(boxes[a, 3], boxes[b, 3]) + gap
+        for r in range(max(top, 0), min(bottom + 1, height)):
+            for c in range(max(left, 0), min(right + 1, width)):
+                own = labels[r, c]
+                if own == a or own == b:
+                    continue
+                near_a = False
+                near_b = False
+                for rr in range(max(r - gap, 0), min(r + gap + 1, height)):
+                    for cc in range(max(c - gap, 0), min(c + gap + 1, width)):
+                        near_a = near_a or labels[rr, cc] == a
+                        near_b = near_b or labels[rr, cc] == b
+                    if near_a and near_b:
+                        break
+                if not (near_a and near_b):
+                    continue
+                if not mask[r, c]:
+                    out[row, 2] += 1
+                    continue
+                flat = r * width + c
+                kind = 1
+                for k in (a - 1, b - 1):
+                    off = abs(np.float64(coords[2, flat]) - mean[k, 2]
+                              - slope_x[k] * (np.float64(coords[0, flat]) - mean[k, 0])
+                              - slope_y[k] * (np.float64(coords[1, flat]) - mean[k, 1]))
+                    if off <= gate[k]:
+                        kind = 0
+                out[row, kind] += 1
+    return out
+
+
 def _chebyshev_dilation(inside: np.ndarray, gap: int) -> np.ndarray:
     """Return (H, W) bool: the pixels within gap pixels (Chebyshev) of an inside pixel."""
     height, width = inside.shape
@@ -527,54 +584,6 @@ def _chebyshev_dilation(inside: np.ndarray, gap: int) -> np.ndarray:
         for dv in range(-gap, gap + 1):
             out[max(du, 0):height + min(du, 0), max(dv, 0):width + min(dv, 0)] |= inside[
                 max(-du, 0):height + min(-du, 0), max(-dv, 0):width + min(-dv, 0)]
-    return out
-
-
-@kernel
-def _band_counts(labels, mask, coords, mean, slope_x, slope_y, gate, keys, base, gap):
-    """Compute band_counts_numpy, compiled (one pass over the pixels)."""
-    height, width = labels.shape
-    out = np.zeros((len(keys), 3), np.int64)
-    seen = np.empty((2 * gap + 1) ** 2, np.int64)
-    for r in range(height):
-        for c in range(width):
-            own = labels[r, c]
-            found = 0
-            for rr in range(max(r - gap, 0), min(r + gap + 1, height)):
-                for cc in range(max(c - gap, 0), min(c + gap + 1, width)):
-                    other = labels[rr, cc]
-                    if other <= 0 or other == own:
-                        continue
-                    new = True
-                    for n in range(found):
-                        if seen[n] == other:
-                            new = False
-                            break
-                    if new:
-                        seen[found] = other
-                        found += 1
-            if found < 2:
-                continue
-            flat = r * width + c
-            for m in range(found):
-                for n in range(found):
-                    a, b = seen[m], seen[n]
-                    if a >= b:
-                        continue
-                    row = np.searchsorted(keys, a * base + b)
-                    if row >= len(keys) or keys[row] != a * base + b:
-                        continue
-                    if not mask[r, c]:
-                        out[row, 2] += 1
-                        continue
-                    kind = 1
-                    for k in (a - 1, b - 1):
-                        off = abs(np.float64(coords[2, flat]) - mean[k, 2]
-                                  - slope_x[k] * (np.float64(coords[0, flat]) - mean[k, 0])
-                                  - slope_y[k] * (np.float64(coords[1, flat]) - mean[k, 1]))
-                        if off <= gate[k]:
-                            kind = 0
-                    out[row, kind] += 1
     return out
 
 

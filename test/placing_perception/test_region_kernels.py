@@ -264,9 +264,9 @@ def test_band_counts_kernel_equals_numpy():
     mean = rng.normal(0.0, 0.01, (3, 3))
     slope_x, slope_y = rng.normal(0.0, 0.05, 3), rng.normal(0.0, 0.05, 3)
     gate = np.array([0.01, 0.02, 0.015])
-    keys = np.array([1 * 4 + 2, 1 * 4 + 3, 2 * 4 + 3], np.int64)
+    first, second = np.array([1, 1, 2]), np.array([2, 3, 3])
     for gap in (1, 4):
-        arguments = (labels, mask, coords, mean, slope_x, slope_y, gate, keys, 4, gap)
+        arguments = (labels, mask, coords, mean, slope_x, slope_y, gate, first, second, gap)
         compiled = regions._band_counts(*arguments)
         np.testing.assert_array_equal(compiled, regions.band_counts_numpy(*arguments))
         assert (compiled[0].min() > 0) == (gap == 4)
