@@ -418,7 +418,8 @@ def _merge_on_planes(labels: np.ndarray, count: int, plane: tuple, gate: np.ndar
     pixels join whatever their sizes when each plane holds the other's points and what lies
     between them is a band without depth (see _band_pairs).
     """
-    pairs = _near_pairs(labels, max(int(config.held_gap), int(config.band_gap)))
+    pairs, touching = _near_pairs_within(labels, max(int(config.held_gap),
+                                                     int(config.band_gap)), int(config.held_gap))
     if len(pairs) == 0:
         return labels
     flat = labels.ravel()
@@ -437,8 +438,7 @@ def _merge_on_planes(labels: np.ndarray, count: int, plane: tuple, gate: np.ndar
     # side are two surfaces)
     join = ((sizes[small] > 0) & (held >= config.merge_share)
             & (sizes[small] <= config.fragment_share * sizes[large]))
-    if config.held_gap < config.band_gap:
-        join &= _touching(labels, pairs, int(config.held_gap))
+    join &= touching
     if config.band_gap > 0:
         loose = (held_shares_numpy if _NUMPY_ONLY else _held_shares)(
             *arguments[:6], np.ascontiguousarray(band_gate, np.float64), *arguments[7:])
@@ -446,15 +446,6 @@ def _merge_on_planes(labels: np.ndarray, count: int, plane: tuple, gate: np.ndar
     if not join.any():
         return labels
     return _join(labels, count, small[join], large[join])
-
-
-def _touching(labels: np.ndarray, pairs: np.ndarray, gap: int) -> np.ndarray:
-    """Return (M,) bool: the pairs (M, 2) of labels - 1 that come within gap pixels."""
-    near = _near_pairs(labels, gap)
-    if len(near) == 0:
-        return np.zeros(len(pairs), bool)
-    base = int(labels.max()) + 1
-    return np.isin(pairs[:, 0] * base + pairs[:, 1], near[:, 0] * base + near[:, 1])
 
 
 def _band_pairs(labels: np.ndarray, mask: np.ndarray, plane: tuple, gate: np.ndarray,
@@ -535,10 +526,44 @@ def _label_boxes(labels, count):
 
 
 @kernel
+def _near_rims(labels, gap):
+    """Return (H, W) bool: the pixels within gap pixels (Chebyshev) of a region's rim pixel."""
+    height, width = labels.shape
+    rows = np.zeros((height, width), np.bool_)
+    for r in range(height):
+        last = -gap - 1  # column of the last rim pixel seen
+        for c in range(width + gap):
+            if c < width:
+                own = labels[r, c]
+                if own > 0 and ((c > 0 and labels[r, c - 1] != own)
+                                or (c + 1 < width and labels[r, c + 1] != own)
+                                or (r > 0 and labels[r - 1, c] != own)
+                                or (r + 1 < height and labels[r + 1, c] != own)):
+                    last = c
+            if c - gap >= 0 and c - last <= 2 * gap:
+                rows[r, c - gap] = True
+    out = np.zeros((height, width), np.bool_)
+    for c in range(width):
+        last = -gap - 1
+        for r in range(height + gap):
+            if r < height and rows[r, c]:
+                last = r
+            if r - gap >= 0 and r - last <= 2 * gap:
+                out[r - gap, c] = True
+    return out
+
+
+@kernel
 def _band_counts(labels, mask, coords, mean, slope_x, slope_y, gate, first, second, gap):
-    """Compute band_counts_numpy, compiled (each pair within its grown boxes' overlap)."""
+    """
+    Compute band_counts_numpy, compiled.
+
+    Each pair within its grown boxes' overlap, and only at pixels near a region's rim: a
+    pixel within gap of a region it is not in is within gap of that region's rim.
+    """
     height, width = labels.shape
     boxes = _label_boxes(labels, max(first.max(), second.max()))
+    near = _near_rims(labels, gap)
     out = np.zeros((len(first), 3), np.int64)
     for row in range(len(first)):
         a, b = first[row], second[row]
@@ -549,7 +574,7 @@ def _band_counts(labels, mask, coords, mean, slope_x, slope_y, gate, first, seco
         for r in range(max(top, 0), min(bottom + 1, height)):
             for c in range(max(left, 0), min(right + 1, width)):
                 own = labels[r, c]
-                if own == a or own == b:
+                if own == a or own == b or not near[r, c]:
                     continue
                 near_a = False
                 near_b = False
@@ -923,16 +948,90 @@ def _drop_small(labels, min_points):
 
 def _near_pairs(labels: np.ndarray, gap: int) -> np.ndarray:
     """Return near_pairs_numpy's pairs, compiled (every pair of labels within gap pixels)."""
-    if _NUMPY_ONLY:
-        return near_pairs_numpy(labels, gap)
-    if gap < 1:
-        return np.zeros((0, 2), np.int64)
-    found = _near_pairs_kernel(np.ascontiguousarray(labels, np.int32), int(gap))
+    return _near_pairs_within(labels, gap, gap)[0]
+
+
+def _near_pairs_within(labels: np.ndarray, gap: int, close: int) -> tuple:
+    """
+    Return near_pairs_numpy's pairs within gap pixels and (P,) bool: those within close.
+
+    Compiled: with few labels (_PAIR_TABLE) one pass keeps each pair's nearest distance in a
+    table, else pairs are listed with repeats and made unique.
+    """
+    if _NUMPY_ONLY or gap < 1:
+        pairs = near_pairs_numpy(labels, gap)
+        near = near_pairs_numpy(labels, min(close, gap))
+        return pairs, _rows_in(pairs, near, labels)
+    labels = np.ascontiguousarray(labels, np.int32)
+    count = int(labels.max()) if labels.size else 0
+    if count <= _PAIR_TABLE:
+        pairs, nearest = _near_pair_gaps(labels, int(gap), count)
+        return pairs, nearest <= close
+    pairs = _listed_pairs(labels, gap)
+    return pairs, _rows_in(pairs, _listed_pairs(labels, min(close, gap)), labels)
+
+
+def _listed_pairs(labels: np.ndarray, gap: int) -> np.ndarray:
+    """Return the unique pairs of _near_pairs_kernel's list."""
+    found = _near_pairs_kernel(labels, int(gap)) if gap >= 1 else np.zeros((0, 2), np.int64)
     if len(found) == 0:
         return np.zeros((0, 2), np.int64)
     base = int(labels.max()) + 1
     keys = np.unique(found[:, 0] * base + found[:, 1])
     return np.stack([keys // base, keys % base], axis=1) - 1
+
+
+def _rows_in(pairs: np.ndarray, subset: np.ndarray, labels: np.ndarray) -> np.ndarray:
+    """Return (P,) bool: the rows of pairs (P, 2) that are rows of subset."""
+    if len(subset) == 0 or len(pairs) == 0:
+        return np.zeros(len(pairs), bool)
+    base = int(labels.max()) + 1
+    return np.isin(pairs[:, 0] * base + pairs[:, 1], subset[:, 0] * base + subset[:, 1])
+
+
+_PAIR_TABLE = 600  # up to this many labels, near pairs are kept in a count^2 table
+
+
+@kernel
+def _near_pair_gaps(labels, gap, count):
+    """Return (P, 2) unique pairs of labels - 1 (a < b) within gap pixels, (P,) distances."""
+    height, width = labels.shape
+    size = count + 1
+    nearest = np.full(size * size, gap + 1, np.int64)
+    for r in range(height):
+        for c in range(width):
+            a = labels[r, c]
+            if a <= 0:
+                continue
+            edge = False
+            for rr in range(max(r - 1, 0), min(r + 2, height)):
+                for cc in range(max(c - 1, 0), min(c + 2, width)):
+                    if labels[rr, cc] != a:
+                        edge = True
+            if not edge:
+                continue
+            for rr in range(max(r - gap, 0), min(r + gap + 1, height)):
+                for cc in range(max(c - gap, 0), min(c + gap + 1, width)):
+                    b = labels[rr, cc]
+                    if b > a:
+                        key = a * size + b
+                        distance = max(abs(rr - r), abs(cc - c))
+                        if distance < nearest[key]:
+                            nearest[key] = distance
+    found = 0
+    for key in range(size * size):
+        if nearest[key] <= gap:
+            found += 1
+    pairs = np.empty((found, 2), np.int64)
+    distances = np.empty(found, np.int64)
+    row = 0
+    for key in range(size * size):
+        if nearest[key] <= gap:
+            pairs[row, 0] = key // size - 1
+            pairs[row, 1] = key % size - 1
+            distances[row] = nearest[key]
+            row += 1
+    return pairs, distances
 
 
 @kernel

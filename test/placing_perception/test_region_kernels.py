@@ -270,3 +270,16 @@ def test_band_counts_kernel_equals_numpy():
         compiled = regions._band_counts(*arguments)
         np.testing.assert_array_equal(compiled, regions.band_counts_numpy(*arguments))
         assert (compiled[0].min() > 0) == (gap == 4)
+
+
+@pytest.mark.parametrize('labels_count', [6, regions._PAIR_TABLE + 50])
+def test_near_pairs_within_kernels_equal_numpy(labels_count):
+    rng = np.random.default_rng(16)
+    labels = rng.integers(0, labels_count, size=(60, 80)).astype(np.int32)
+    labels[rng.random(labels.shape) < 0.6] = 0
+    labels[0, 0] = labels_count  # the table or the list, whichever the count takes
+    pairs, close = regions._near_pairs_within(labels, 4, 1)
+    np.testing.assert_array_equal(pairs, regions.near_pairs_numpy(labels, 4))
+    near = regions.near_pairs_numpy(labels, 1)
+    np.testing.assert_array_equal(pairs[close], near)
+    assert 0 < len(near) < len(pairs)
