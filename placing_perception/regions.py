@@ -526,65 +526,62 @@ def _label_boxes(labels, count):
 
 
 @kernel
-def _near_rims(labels, gap):
-    """Return (H, W) bool: the pixels within gap pixels (Chebyshev) of a region's rim pixel."""
+def _near_label(labels, a, top, bottom, left, right, gap):
+    """
+    Return (bottom - top + 1, right - left + 1) bool: box pixels within gap of label a.
+
+    Chebyshev distance, the box's rows top..bottom and columns left..right inside the image;
+    two passes that keep the last pixel of a seen along each row, then each column.
+    """
     height, width = labels.shape
-    rows = np.zeros((height, width), np.bool_)
-    for r in range(height):
-        last = -gap - 1  # column of the last rim pixel seen
-        for c in range(width + gap):
-            if c < width:
-                own = labels[r, c]
-                if own > 0 and ((c > 0 and labels[r, c - 1] != own)
-                                or (c + 1 < width and labels[r, c + 1] != own)
-                                or (r > 0 and labels[r - 1, c] != own)
-                                or (r + 1 < height and labels[r + 1, c] != own)):
-                    last = c
-            if c - gap >= 0 and c - last <= 2 * gap:
-                rows[r, c - gap] = True
-    out = np.zeros((height, width), np.bool_)
-    for c in range(width):
-        last = -gap - 1
-        for r in range(height + gap):
-            if r < height and rows[r, c]:
+    low, high = max(top - gap, 0), min(bottom + gap, height - 1)
+    rows = np.zeros((high - low + 1, right - left + 1), np.bool_)
+    for r in range(low, high + 1):
+        last = -2 * gap - 2
+        for c in range(max(left - gap, 0), min(right + gap, width - 1) + 1):
+            if labels[r, c] == a:
+                last = c
+            if left <= c - gap <= right and c - last <= 2 * gap:
+                rows[r - low, c - gap - left] = True
+        # the columns whose windows reach beyond the image's right edge
+        for c in range(max(width - gap, left), right + 1):
+            if c + gap > width - 1 and c - last <= gap:
+                rows[r - low, c - left] = True
+    out = np.zeros((bottom - top + 1, right - left + 1), np.bool_)
+    for c in range(right - left + 1):
+        last = -2 * gap - 2
+        for r in range(low, high + 1):
+            if rows[r - low, c]:
                 last = r
-            if r - gap >= 0 and r - last <= 2 * gap:
-                out[r - gap, c] = True
+            if top <= r - gap <= bottom and r - last <= 2 * gap:
+                out[r - gap - top, c] = True
+        for r in range(max(height - gap, top), bottom + 1):
+            if r + gap > height - 1 and r - last <= gap:
+                out[r - top, c] = True
     return out
 
 
 @kernel
 def _band_counts(labels, mask, coords, mean, slope_x, slope_y, gate, first, second, gap):
-    """
-    Compute band_counts_numpy, compiled.
-
-    Each pair within its grown boxes' overlap, and only at pixels near a region's rim: a
-    pixel within gap of a region it is not in is within gap of that region's rim.
-    """
+    """Compute band_counts_numpy, compiled (each pair within its grown boxes' overlap)."""
     height, width = labels.shape
     boxes = _label_boxes(labels, max(first.max(), second.max()))
-    near = _near_rims(labels, gap)
     out = np.zeros((len(first), 3), np.int64)
     for row in range(len(first)):
         a, b = first[row], second[row]
-        top = max(boxes[a, 0], boxes[b, 0]) - gap
-        bottom = min(boxes[a, 1], boxes[b, 1]) + gap
-        left = max(boxes[a, 2], boxes[b, 2]) - gap
-        right = min(boxes[a, 3], boxes[b, 3]) + gap
-        for r in range(max(top, 0), min(bottom + 1, height)):
-            for c in range(max(left, 0), min(right + 1, width)):
+        top = max(max(boxes[a, 0], boxes[b, 0]) - gap, 0)
+        bottom = min(min(boxes[a, 1], boxes[b, 1]) + gap, height - 1)
+        left = max(max(boxes[a, 2], boxes[b, 2]) - gap, 0)
+        right = min(min(boxes[a, 3], boxes[b, 3]) + gap, width - 1)
+        if top > bottom or left > right:
+            continue
+        near_a = _near_label(labels, a, top, bottom, left, right, gap)
+        near_b = _near_label(labels, b, top, bottom, left, right, gap)
+        for r in range(top, bottom + 1):
+            for c in range(left, right + 1):
                 own = labels[r, c]
-                if own == a or own == b or not near[r, c]:
-                    continue
-                near_a = False
-                near_b = False
-                for rr in range(max(r - gap, 0), min(r + gap + 1, height)):
-                    for cc in range(max(c - gap, 0), min(c + gap + 1, width)):
-                        near_a = near_a or labels[rr, cc] == a
-                        near_b = near_b or labels[rr, cc] == b
-                    if near_a and near_b:
-                        break
-                if not (near_a and near_b):
+                if own == a or own == b or not (near_a[r - top, c - left]
+                                                and near_b[r - top, c - left]):
                     continue
                 if not mask[r, c]:
                     out[row, 2] += 1
