@@ -33,10 +33,14 @@ After the merge the regions grow on their own planes (grow_steps times, a 4-neig
 every region joins when it lies within grow_sigmas robust residual spreads of the plane, the
 spread at most the frame's typical one at the region's depth), and a fragment (at most
 fragment_share of a neighbour's points, within held_gap pixels) joins the neighbour whose plane
-holds merge_share of its points. A region that passes the shape tests but lies on the plane of
-a neighbour rejected as tilted (within grow_sigmas of its own residual RMS) is a piece of that
-ramp and rejected as 'tilt'. Regions with most points beyond
-the container's inner footprint (its wall tops) are rejected as 'outside'; the tilt test
+holds merge_share of its points; regions within band_gap pixels join whatever their sizes
+when the larger plane holds merge_share of the smaller one within band_sigmas robust residual
+spreads and at most band_off_share of the band between them is valid points off both planes
+(the rest without depth or on a plane: a far floor cut by dropouts is one surface, two boxes
+of one height parted by a visible crack are two). A region that passes the shape tests but
+lies on the plane of a neighbour rejected as tilted (within grow_sigmas of its own residual
+RMS) is a piece of that ramp and rejected as 'tilt'. Regions with most points beyond the
+container's inner footprint (its wall tops) are rejected as 'outside'; the tilt test
 also takes the slope of the regression z = a + g . (x, y), which a narrow region's
 least-squares normal understates.
 The tests then allow for the noise: the tilt bound grows by tilt_sigmas standard errors of the
@@ -81,7 +85,9 @@ class RegionFilterConfig:
     bend_sigmas [1]: the bending test; noise_pixels: grid pixels per independent noise sample
     [1]; grow_steps [grid pixels], grow_sigmas [1]: growth on the region planes; merge_share,
     fragment_share [1], held_gap [grid pixels]: the merge after growth;
-    local_radius [grid pixels] (0: off) and local_sigmas [1]: the windowed residual test.
+    local_radius [grid pixels] (0: off) and local_sigmas [1]: the windowed residual test;
+    band_gap [grid pixels] (0: off), band_sigmas and band_off_share [1]: the merge across
+    bands without depth.
     """
 
     max_tilt: float = 0.08
@@ -105,6 +111,9 @@ class RegionFilterConfig:
     fragment_share: float = 0.25
     local_radius: int = 2
     local_sigmas: float = 3.0
+    band_gap: int = 4
+    band_sigmas: float = 6.0
+    band_off_share: float = 0.2
 
     def __post_init__(self) -> None:
         object.__setattr__(self, 'max_tilt',
@@ -138,6 +147,12 @@ class RegionFilterConfig:
                               f'{self.local_radius!r}')
         object.__setattr__(self, 'local_sigmas',
                            check_number('local_sigmas', self.local_sigmas, 0.0, 100.0))
+        if int(self.band_gap) != self.band_gap or not 0 <= self.band_gap <= 16:
+            raise ConfigError(f'band_gap must be an integer in 0..16, got {self.band_gap!r}')
+        object.__setattr__(self, 'band_sigmas',
+                           check_number('band_sigmas', self.band_sigmas, 0.0, 100.0))
+        object.__setattr__(self, 'band_off_share',
+                           check_number('band_off_share', self.band_off_share, 0.0, 1.0))
         if int(self.merge_gap) != self.merge_gap or not 0 <= self.merge_gap <= 8:
             raise ConfigError(f'merge_gap must be an integer in 0..8, got {self.merge_gap!r}')
 
@@ -377,17 +392,20 @@ def _grow_on_planes(planes, labels: np.ndarray, mask: np.ndarray, config: Region
     expected = np.maximum(noise.diff_rms(mean_depth).astype(np.float64) / np.sqrt(2.0), 1e-9)
     big = n >= _TYPICAL_POINTS
     typical = np.median(spread[big] / expected[big]) if big.any() else np.inf
-    gate = np.maximum(config.trim_min,
-                      config.grow_sigmas * np.minimum(spread, typical * expected))
+    scale = np.minimum(spread, typical * expected)
+    gate = np.maximum(config.trim_min, config.grow_sigmas * scale)
+    band_gate = np.maximum(config.trim_min, config.band_sigmas * scale)
     labels = grow_numpy(labels, mask, coords, mean, slope_x, slope_y, gate,
                         int(config.grow_steps)) if _NUMPY_ONLY else _grow(
         labels.astype(np.int32), mask, coords, mean, slope_x, slope_y, gate,
         int(config.grow_steps))
-    return _merge_on_planes(labels, count, (coords, mean, slope_x, slope_y), gate, config)
+    return _merge_on_planes(labels, count, (coords, mean, slope_x, slope_y), gate, config,
+                            mask, band_gate)
 
 
 def _merge_on_planes(labels: np.ndarray, count: int, plane: tuple, gate: np.ndarray,
-                     config: RegionFilterConfig) -> np.ndarray:
+                     config: RegionFilterConfig, mask: np.ndarray, band_gate: np.ndarray
+                     ) -> np.ndarray:
     """
     Join regions within held_gap pixels when the larger one's plane holds the smaller one.
 
@@ -396,9 +414,12 @@ def _merge_on_planes(labels: np.ndarray, count: int, plane: tuple, gate: np.ndar
     (K, 3) means and (K,) slopes in x and y). A fragment of a level surface cut off by an
     occluder's shadow, by noise or by a band without depth is held; a lid, a step or a ramp
     next to it is not; only a fragment of at most fragment_share of the larger region's
-    points joins (compiled: _held_shares).
+    points joins (compiled: _held_shares). Regions that do not touch but come within band_gap
+    pixels join whatever their sizes when each plane holds the other's points and what lies
+    between them is a band without depth (see _band_pairs).
     """
-    pairs = _near_pairs(labels, int(config.held_gap))
+    pairs, touching = _near_pairs_within(labels, max(int(config.held_gap),
+                                                     int(config.band_gap)), int(config.held_gap))
     if len(pairs) == 0:
         return labels
     flat = labels.ravel()
@@ -417,9 +438,175 @@ def _merge_on_planes(labels: np.ndarray, count: int, plane: tuple, gate: np.ndar
     # side are two surfaces)
     join = ((sizes[small] > 0) & (held >= config.merge_share)
             & (sizes[small] <= config.fragment_share * sizes[large]))
+    join &= touching
+    if config.band_gap > 0:
+        loose = (held_shares_numpy if _NUMPY_ONLY else _held_shares)(
+            *arguments[:6], np.ascontiguousarray(band_gate, np.float64), *arguments[7:])
+        join |= _band_pairs(labels, mask, plane, band_gate, config, pairs, loose)
     if not join.any():
         return labels
     return _join(labels, count, small[join], large[join])
+
+
+def _band_pairs(labels: np.ndarray, mask: np.ndarray, plane: tuple, gate: np.ndarray,
+                config: RegionFilterConfig, pairs: np.ndarray, held: np.ndarray
+                ) -> np.ndarray:
+    """
+    Return (M,) bool: the pairs of regions (M, 2) that are one surface across a band.
+
+    The band of a pair: the pixels of neither region within band_gap pixels (Chebyshev) of
+    both. The pair is one surface when the band is not empty, at most band_off_share of its
+    pixels are valid and off both planes (beyond gate: (K,) [m], band_sigmas robust residual
+    spreads; the band's valid points are those that did not grow on a plane), the rest
+    having no depth or lying on a plane, and the larger region's plane holds merge_share of
+    the smaller one's points within the same gate (held). Dropouts and pixels whose normals
+    failed split a far, noisy floor into pieces; the crack between two boxes of one height
+    shows the floor or their sides, a step its wall, an object between two pieces its top.
+    """
+    out = np.zeros(len(pairs), bool)
+    chosen = np.flatnonzero(held >= config.merge_share)
+    if config.band_gap < 1 or len(chosen) == 0:
+        return out
+    coords, mean, slope_x, slope_y = plane
+    counts = (band_counts_numpy if _NUMPY_ONLY else _band_counts)(
+        np.ascontiguousarray(labels, np.int32), np.ascontiguousarray(mask, bool), coords,
+        np.ascontiguousarray(mean, np.float64), np.ascontiguousarray(slope_x, np.float64),
+        np.ascontiguousarray(slope_y, np.float64), np.ascontiguousarray(gate, np.float64),
+        pairs[chosen, 0].astype(np.int64) + 1, pairs[chosen, 1].astype(np.int64) + 1,
+        int(config.band_gap))
+    total = counts.sum(axis=1)
+    out[chosen] = (total > 0) & (counts[:, 1] <= config.band_off_share * total)
+    return out
+
+
+def band_counts_numpy(labels, mask, coords, mean, slope_x, slope_y, gate, first, second, gap):
+    """
+    Return (P, 3) per pair of labels the band's pixels on a plane, off them, without depth.
+
+    labels: (H, W) int32 regions 1..K; mask: (H, W) valid; coords: (3, H W) grid x, y, z
+    [m]; mean (K, 3), slope_x, slope_y, gate (K,) the regions' planes and gates [m];
+    first, second: (P,) the pairs' labels 1..K; gap [pixels]. Off: valid and beyond both
+    gates. The numpy version of _band_counts.
+    """
+    x, y, z = (c.reshape(labels.shape) for c in coords)
+    out = np.zeros((len(first), 3), np.int64)
+    for row, (a, b) in enumerate(zip(first, second)):
+        near_a = _chebyshev_dilation(labels == a, gap)
+        near_b = _chebyshev_dilation(labels == b, gap)
+        band = near_a & near_b & (labels != a) & (labels != b)
+        off_planes = np.ones(labels.shape, bool)
+        for k in (a - 1, b - 1):
+            off = np.abs(z - mean[k, 2] - slope_x[k] * (x - mean[k, 0])
+                         - slope_y[k] * (y - mean[k, 1]))
+            off_planes &= off > gate[k]
+        out[row, 0] = np.count_nonzero(band & mask & ~off_planes)
+        out[row, 1] = np.count_nonzero(band & mask & off_planes)
+        out[row, 2] = np.count_nonzero(band & ~mask)
+    return out
+
+
+@kernel
+def _label_boxes(labels, count):
+    """Return (count + 1, 4) int64 row and column bounds (low, high inclusive) per label."""
+    height, width = labels.shape
+    boxes = np.empty((count + 1, 4), np.int64)
+    boxes[:, 0] = height
+    boxes[:, 1] = -1
+    boxes[:, 2] = width
+    boxes[:, 3] = -1
+    for r in range(height):
+        for c in range(width):
+            k = labels[r, c]
+            if 0 < k <= count:
+                boxes[k, 0] = min(boxes[k, 0], r)
+                boxes[k, 1] = max(boxes[k, 1], r)
+                boxes[k, 2] = min(boxes[k, 2], c)
+                boxes[k, 3] = max(boxes[k, 3], c)
+    return boxes
+
+
+@kernel
+def _near_label(labels, a, top, bottom, left, right, gap):
+    """
+    Return (bottom - top + 1, right - left + 1) bool: box pixels within gap of label a.
+
+    Chebyshev distance, the box's rows top..bottom and columns left..right inside the image;
+    two passes that keep the last pixel of a seen along each row, then each column.
+    """
+    height, width = labels.shape
+    low, high = max(top - gap, 0), min(bottom + gap, height - 1)
+    rows = np.zeros((high - low + 1, right - left + 1), np.bool_)
+    for r in range(low, high + 1):
+        last = -2 * gap - 2
+        for c in range(max(left - gap, 0), min(right + gap, width - 1) + 1):
+            if labels[r, c] == a:
+                last = c
+            if left <= c - gap <= right and c - last <= 2 * gap:
+                rows[r - low, c - gap - left] = True
+        # the columns whose windows reach beyond the image's right edge
+        for c in range(max(width - gap, left), right + 1):
+            if c + gap > width - 1 and c - last <= gap:
+                rows[r - low, c - left] = True
+    out = np.zeros((bottom - top + 1, right - left + 1), np.bool_)
+    for c in range(right - left + 1):
+        last = -2 * gap - 2
+        for r in range(low, high + 1):
+            if rows[r - low, c]:
+                last = r
+            if top <= r - gap <= bottom and r - last <= 2 * gap:
+                out[r - gap - top, c] = True
+        for r in range(max(height - gap, top), bottom + 1):
+            if r + gap > height - 1 and r - last <= gap:
+                out[r - top, c] = True
+    return out
+
+
+@kernel
+def _band_counts(labels, mask, coords, mean, slope_x, slope_y, gate, first, second, gap):
+    """Compute band_counts_numpy, compiled (each pair within its grown boxes' overlap)."""
+    height, width = labels.shape
+    boxes = _label_boxes(labels, max(first.max(), second.max()))
+    out = np.zeros((len(first), 3), np.int64)
+    for row in range(len(first)):
+        a, b = first[row], second[row]
+        top = max(max(boxes[a, 0], boxes[b, 0]) - gap, 0)
+        bottom = min(min(boxes[a, 1], boxes[b, 1]) + gap, height - 1)
+        left = max(max(boxes[a, 2], boxes[b, 2]) - gap, 0)
+        right = min(min(boxes[a, 3], boxes[b, 3]) + gap, width - 1)
+        if top > bottom or left > right:
+            continue
+        near_a = _near_label(labels, a, top, bottom, left, right, gap)
+        near_b = _near_label(labels, b, top, bottom, left, right, gap)
+        for r in range(top, bottom + 1):
+            for c in range(left, right + 1):
+                own = labels[r, c]
+                if own == a or own == b or not (near_a[r - top, c - left]
+                                                and near_b[r - top, c - left]):
+                    continue
+                if not mask[r, c]:
+                    out[row, 2] += 1
+                    continue
+                flat = r * width + c
+                kind = 1
+                for k in (a - 1, b - 1):
+                    off = abs(np.float64(coords[2, flat]) - mean[k, 2]
+                              - slope_x[k] * (np.float64(coords[0, flat]) - mean[k, 0])
+                              - slope_y[k] * (np.float64(coords[1, flat]) - mean[k, 1]))
+                    if off <= gate[k]:
+                        kind = 0
+                out[row, kind] += 1
+    return out
+
+
+def _chebyshev_dilation(inside: np.ndarray, gap: int) -> np.ndarray:
+    """Return (H, W) bool: the pixels within gap pixels (Chebyshev) of an inside pixel."""
+    height, width = inside.shape
+    out = inside.copy()
+    for du in range(-gap, gap + 1):
+        for dv in range(-gap, gap + 1):
+            out[max(du, 0):height + min(du, 0), max(dv, 0):width + min(dv, 0)] |= inside[
+                max(-du, 0):height + min(-du, 0), max(-dv, 0):width + min(-dv, 0)]
+    return out
 
 
 def held_shares_numpy(members, bounds, coords, mean, slope_x, slope_y, gate, small, large):
@@ -758,16 +945,90 @@ def _drop_small(labels, min_points):
 
 def _near_pairs(labels: np.ndarray, gap: int) -> np.ndarray:
     """Return near_pairs_numpy's pairs, compiled (every pair of labels within gap pixels)."""
-    if _NUMPY_ONLY:
-        return near_pairs_numpy(labels, gap)
-    if gap < 1:
-        return np.zeros((0, 2), np.int64)
-    found = _near_pairs_kernel(np.ascontiguousarray(labels, np.int32), int(gap))
+    return _near_pairs_within(labels, gap, gap)[0]
+
+
+def _near_pairs_within(labels: np.ndarray, gap: int, close: int) -> tuple:
+    """
+    Return near_pairs_numpy's pairs within gap pixels and (P,) bool: those within close.
+
+    Compiled: with few labels (_PAIR_TABLE) one pass keeps each pair's nearest distance in a
+    table, else pairs are listed with repeats and made unique.
+    """
+    if _NUMPY_ONLY or gap < 1:
+        pairs = near_pairs_numpy(labels, gap)
+        near = near_pairs_numpy(labels, min(close, gap))
+        return pairs, _rows_in(pairs, near, labels)
+    labels = np.ascontiguousarray(labels, np.int32)
+    count = int(labels.max()) if labels.size else 0
+    if count <= _PAIR_TABLE:
+        pairs, nearest = _near_pair_gaps(labels, int(gap), count)
+        return pairs, nearest <= close
+    pairs = _listed_pairs(labels, gap)
+    return pairs, _rows_in(pairs, _listed_pairs(labels, min(close, gap)), labels)
+
+
+def _listed_pairs(labels: np.ndarray, gap: int) -> np.ndarray:
+    """Return the unique pairs of _near_pairs_kernel's list."""
+    found = _near_pairs_kernel(labels, int(gap)) if gap >= 1 else np.zeros((0, 2), np.int64)
     if len(found) == 0:
         return np.zeros((0, 2), np.int64)
     base = int(labels.max()) + 1
     keys = np.unique(found[:, 0] * base + found[:, 1])
     return np.stack([keys // base, keys % base], axis=1) - 1
+
+
+def _rows_in(pairs: np.ndarray, subset: np.ndarray, labels: np.ndarray) -> np.ndarray:
+    """Return (P,) bool: the rows of pairs (P, 2) that are rows of subset."""
+    if len(subset) == 0 or len(pairs) == 0:
+        return np.zeros(len(pairs), bool)
+    base = int(labels.max()) + 1
+    return np.isin(pairs[:, 0] * base + pairs[:, 1], subset[:, 0] * base + subset[:, 1])
+
+
+_PAIR_TABLE = 600  # up to this many labels, near pairs are kept in a count^2 table
+
+
+@kernel
+def _near_pair_gaps(labels, gap, count):
+    """Return (P, 2) unique pairs of labels - 1 (a < b) within gap pixels, (P,) distances."""
+    height, width = labels.shape
+    size = count + 1
+    nearest = np.full(size * size, gap + 1, np.int64)
+    for r in range(height):
+        for c in range(width):
+            a = labels[r, c]
+            if a <= 0:
+                continue
+            edge = False
+            for rr in range(max(r - 1, 0), min(r + 2, height)):
+                for cc in range(max(c - 1, 0), min(c + 2, width)):
+                    if labels[rr, cc] != a:
+                        edge = True
+            if not edge:
+                continue
+            for rr in range(max(r - gap, 0), min(r + gap + 1, height)):
+                for cc in range(max(c - gap, 0), min(c + gap + 1, width)):
+                    b = labels[rr, cc]
+                    if b > a:
+                        key = a * size + b
+                        distance = max(abs(rr - r), abs(cc - c))
+                        if distance < nearest[key]:
+                            nearest[key] = distance
+    found = 0
+    for key in range(size * size):
+        if nearest[key] <= gap:
+            found += 1
+    pairs = np.empty((found, 2), np.int64)
+    distances = np.empty(found, np.int64)
+    row = 0
+    for key in range(size * size):
+        if nearest[key] <= gap:
+            pairs[row, 0] = key // size - 1
+            pairs[row, 1] = key % size - 1
+            distances[row] = nearest[key]
+            row += 1
+    return pairs, distances
 
 
 @kernel
