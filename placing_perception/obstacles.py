@@ -30,11 +30,12 @@ neighbouring cells; valid points next to a region that its plane explains (absor
 robust residual spreads, within absorb_pixels) are capped with it; a region's points stand at
 their cap; the last point of a top before a step down carries the top one spacing towards the
 step; short runs without depth left of an occluder (the stereo shadow, along a grid row) are
-filled under the segment from the occluder's edge to the first point both imagers see; points
-beyond the container's inner faces raise nothing (its walls are known boxes); a point outside
-every region is raised by own_slack_sigmas times the noise RMS, scaled by the frame's noise
-ratio (region_caps_and_noise). Both functions run as a few compiled passes over the grid
-(placing_perception.jit) without full-grid numpy temporaries; their numpy versions
+filled under the segment from the occluder's edge to the first point both imagers see (on a
+wall: at its measured height); points beyond the container's inner faces raise nothing (its
+walls are known boxes); a point outside every region is raised by own_slack_sigmas times the
+noise RMS, scaled by the frame's noise ratio (region_caps_and_noise). Both functions run as a
+few compiled passes over the grid (placing_perception.jit) without full-grid numpy
+temporaries; their numpy versions
 (region_caps_and_noise_numpy, estimate_obstacles_numpy) are kept as the reference that the
 tests compare them to on the thesis bags and randomized scenes (_NUMPY_ONLY runs them).
 
@@ -946,7 +947,7 @@ def estimate_obstacles(planes, mask, container: Container | None = None,
         bounds = np.array([half_x, half_y, np.float32(config.floor_height),
                            np.float32((config.inflation - 1.0) / 2.0),
                            np.float32(config.edge_step)], np.float32)
-        extents, full_block, smooth, heights = _block_extents(
+        extents, full_block, smooth, heights, measured = _block_extents(
             x, y, z, mask, cap_grid, plane_grid, surface, bounds, config.quad_block)
         blocks = extents.shape[1]
     if blocks:
@@ -955,9 +956,9 @@ def estimate_obstacles(planes, mask, container: Container | None = None,
         origin_x = np.floor((float(extents[0].min()) - _GUARD) / cell) * cell
         origin_y = np.floor((float(extents[2].min()) - _GUARD) / cell) * cell
         grow = int(np.ceil(config.shadow_margin / cell - 1e-9))
-        levels = _levels_compiled(x, y, heights, mask, cap_grid, surface, extents, full_block,
-                                  smooth, origin_x, origin_y, grow, config, depth, noise,
-                                  noise_ratio)
+        levels = _levels_compiled(x, y, heights, measured, mask, cap_grid, surface, extents,
+                                  full_block, smooth, origin_x, origin_y, grow, config, depth,
+                                  noise, noise_ratio)
         origin_x -= grow * cell
         origin_y -= grow * cell
         low, high = _level_boxes(levels, origin_x, origin_y, cell, config)
@@ -967,7 +968,7 @@ def estimate_obstacles(planes, mask, container: Container | None = None,
     return _with_container(centers, sizes, container, config, blocks, merged)
 
 
-def _levels_compiled(x, y, z, mask, cap, surface, extents, full_block, smooth,
+def _levels_compiled(x, y, z, measured, mask, cap, surface, extents, full_block, smooth,
                      origin_x: float, origin_y: float, grow: int, config: ObstacleConfig,
                      depth, noise, noise_ratio: float) -> np.ndarray:
     """Return the (GX + 2 grow, GY + 2 grow) int32 merge grid of estimate_obstacles_numpy."""
@@ -989,8 +990,8 @@ def _levels_compiled(x, y, z, mask, cap, surface, extents, full_block, smooth,
         np.float32(noise.diff_per_z2) if noise is not None else 0.0,
         np.float32(noise.pitch) if noise is not None else 0.0,
         np.float32(config.edge_step), np.float32(cell)], np.float32)
-    return _cell_levels(x, y, z, mask, cap, depth_grid, extents, full_block, smooth, options,
-                        constants, float(cell))
+    return _cell_levels(x, y, z, measured, mask, cap, depth_grid, extents, full_block, smooth,
+                        options, constants, float(cell))
 
 
 @kernel
@@ -1020,7 +1021,8 @@ def _block_extents(x, y, z, mask, cap, plane, surface, bounds, block):
     Also (B,) bool: all of the block's pixels are valid (_full_blocks), and its height span is
     at most bounds[4] (edge_step), in row-major block order; kept: valid with the top above
     the floor bounds[2]; bounds[3]: the inflation's half growth (k - 1) / 2. Last the (H, W)
-    heights of _surface_height (valid pixels only) that the later passes use.
+    heights of _surface_height (valid pixels only) that the later passes use, and the same
+    without the walls lowered (the bridged runs' ends: a grazing ray meets a wall where it is).
     """
     height, width = mask.shape
     rows = (max(height - 1, 1) + block - 1) // block
@@ -1029,6 +1031,7 @@ def _block_extents(x, y, z, mask, cap, plane, surface, bounds, block):
     full = np.empty(rows * cols, np.bool_)
     smooth = np.empty(rows * cols, np.bool_)
     heights = np.empty((height, width), np.float32)
+    measured = np.empty((height, width), np.float32)
     inf = np.float32(np.inf)
     for r in range(height):
         for c in range(width):
@@ -1037,6 +1040,8 @@ def _block_extents(x, y, z, mask, cap, plane, surface, bounds, block):
                 level = plane[r, c] if surface[1] else inf
                 heights[r, c] = _surface_height(z[r, c], limit, level, x[r, c], y[r, c],
                                                 surface, bounds[0], bounds[1], bounds[2])
+                measured[r, c] = _surface_height(z[r, c], limit, level, x[r, c], y[r, c],
+                                                 surface, inf, inf, bounds[2])
     kept = 0
     for row in range(rows):
         for col in range(cols):
@@ -1061,17 +1066,19 @@ def _block_extents(x, y, z, mask, cap, plane, surface, bounds, block):
             full[kept] = whole
             smooth[kept] = (top - bottom) <= bounds[4]
             kept += 1
-    return extents[:, :kept].copy(), full[:kept].copy(), smooth[:kept].copy(), heights
+    return (extents[:, :kept].copy(), full[:kept].copy(), smooth[:kept].copy(), heights,
+            measured)
 
 
 @kernel
-def _cell_levels(x, y, z, mask, cap, depth, extents, full, smooth, options, constants, cell):
+def _cell_levels(x, y, z, measured, mask, cap, depth, extents, full, smooth, options,
+                 constants, cell):
     """
     Return estimate_obstacles_numpy's merge grid from the blocks of _block_extents.
 
-    z: the heights of _surface_height; options: own_points, reach from the noise, slack from
-    the noise, fill_unobserved_only, the shadow growth [cells], shadow_run, capped; constants:
-    see _levels_compiled.
+    z, measured: the heights of _surface_height with and without the walls lowered; options:
+    own_points, reach from the noise, slack from the noise, fill_unobserved_only, the shadow
+    growth [cells], shadow_run, capped; constants: see _levels_compiled.
     """
     own_points, fill_unobserved, grow = options[0] != 0, options[3] != 0, options[4]
     count = extents.shape[1]
@@ -1103,7 +1110,7 @@ def _cell_levels(x, y, z, mask, cap, depth, extents, full, smooth, options, cons
                     smooth_levels[a, b] = max(smooth_levels[a, b], block_level[q])
     has = np.zeros((grid_x, grid_y), np.bool_)
     if own_points:
-        own = _own_cells(x, y, z, mask, cap, depth, has, options, constants, cell)
+        own = _own_cells(x, y, z, measured, mask, cap, depth, has, options, constants, cell)
         for a in range(grid_x):
             for b in range(grid_y):
                 if has[a, b]:
@@ -1126,7 +1133,7 @@ def _cell_levels(x, y, z, mask, cap, depth, extents, full, smooth, options, cons
 
 
 @kernel
-def _own_cells(x, y, z, mask, cap, depth, has, options, constants, cell):
+def _own_cells(x, y, z, measured, mask, cap, depth, has, options, constants, cell):
     """
     Return own_levels_numpy's (GX, GY) own levels and fill has (the grid's shape).
 
@@ -1160,10 +1167,11 @@ def _own_cells(x, y, z, mask, cap, depth, has, options, constants, cell):
             points[0, 0], points[1, 0], points[2, 0], points[3, 0] = x[r, c], y[r, c], pz, reach
             count = 1
             if longest >= 1 and last >= 0 and 1 < c - last <= longest + 1 \
-                    and z[r, c] - z[r, last] > step:
+                    and measured[r, c] - measured[r, last] > step:
                 sx, sy, sz = np.float64(x[r, last]), np.float64(y[r, last]), \
-                    np.float64(z[r, last])
-                ex, ey, ez = np.float64(x[r, c]), np.float64(y[r, c]), np.float64(z[r, c])
+                    np.float64(measured[r, last])
+                ex, ey, ez = np.float64(x[r, c]), np.float64(y[r, c]), \
+                    np.float64(measured[r, c])
                 steps = np.int64(np.ceil(np.hypot(ex - sx, ey - sy) / (0.25 * cell))) + 1
                 if count + steps + 8 > points.shape[1]:
                     points = np.empty((4, count + steps + 8), np.float32)
@@ -1265,6 +1273,7 @@ def estimate_obstacles_numpy(planes, mask, container: Container | None = None,
             # the region's plane plus the margin, whatever the point's own noise
             raised = np.where(np.isfinite(plane), cap, raised)
         planes = np.stack([planes[0], planes[1], raised])
+    measured = planes
     if config.own_points and config.include_container and container is not None:
         # points beyond the container's inner faces lie on its walls, which are known boxes:
         # they raise nothing (kept as points: a hole would be bridged or filled)
@@ -1314,7 +1323,7 @@ def estimate_obstacles_numpy(planes, mask, container: Container | None = None,
                 free = np.isinf(cap) if cap is not None else np.ones(mask.shape, bool)
                 raised = np.stack([planes[0], planes[1],
                                    planes[2] + np.where(free, slack, np.float32(0.0))])
-            bridged = _run_samples(planes, mask, cell, config.shadow_run, config.edge_step)
+            bridged = _run_samples(measured, mask, cell, config.shadow_run, config.edge_step)
             reach = None
             if noise is not None and depth is not None and noise.pitch > 0:
                 reach = np.float32(noise.pitch) * np.asarray(depth, np.float32) + guard

@@ -5,11 +5,12 @@
 from __future__ import annotations
 
 import numpy as np
-from placing_common.cell import Cell
+from placing_common.cell import Cell, Container
 from placing_eval.sim.synthetic import add_depth_noise, CameraModel, cluttered_scene, render
 from placing_perception.errors import ConfigError
-from placing_perception.obstacles import (estimate_obstacles, ObstacleConfig,
-                                          points_inside_boxes, quad_cuboids, region_caps)
+from placing_perception.obstacles import (estimate_obstacles, estimate_obstacles_numpy,
+                                          ObstacleConfig, points_inside_boxes, quad_cuboids,
+                                          region_caps)
 from placing_perception.transform import to_world
 import pytest
 
@@ -108,3 +109,26 @@ def test_degenerate_inputs(world_cloud):
     assert points_inside_boxes(points, row.centers, row.sizes, tolerance=0.0).all()
     with pytest.raises(ConfigError):
         ObstacleConfig(inflation=0.9)
+
+
+@pytest.mark.parametrize('compiled', [True, False])
+def test_shadow_run_from_a_wall_bridges_at_the_walls_height(compiled):
+    # along each row: a container wall seen beyond its inner face (x > 0.3, 0.17 m up), a run
+    # without depth, then a stacked box top at 0.26 m; the hidden top between them at 0.2 m
+    # lies under the segment from the wall point to the box's edge, not from the floor
+    x = np.array([0.36, 0.34, 0.32, 0.30, 0.28, 0.26, 0.24, 0.22, 0.20, 0.18], np.float32)
+    z = np.array([0.17, 0.17, 0.17, 0.0, 0.0, 0.0, 0.0, 0.26, 0.26, 0.26], np.float32)
+    rows = 12
+    planes = np.zeros((3, rows, len(x)), np.float32)
+    planes[0] = -x  # the wall on the left of the row, the run's far end
+    planes[1] = (np.arange(rows, dtype=np.float32) * 0.01)[:, None]
+    planes[2] = z
+    planes[2, :2] = 0.003  # two rows of floor before the box span the grid
+    mask = np.ones(planes.shape[1:], bool)
+    mask[2:, 3:7] = False
+    container = Container(inner_size=(0.62, 0.5))
+    config = ObstacleConfig(shadow_margin=0.0, inflation=1.0)
+    estimate = estimate_obstacles if compiled else estimate_obstacles_numpy
+    result = estimate(planes, mask, container, config)
+    hidden = np.array([[-0.255, 0.045, 0.2], [-0.275, 0.035, 0.19], [-0.265, 0.085, 0.19]])
+    assert points_inside_boxes(hidden, result.centers, result.sizes, 0.0).all()
