@@ -87,7 +87,10 @@ class ObstacleConfig:
     outside every region raises its cell this much above itself [m] (its measured height may
     be below the surface's by the noise), or own_slack_sigmas times the noise RMS at its
     depth when the pipeline passes the frame's NoiseEstimate (times its noise ratio, see
-    region_caps_and_noise), whichever is larger [1].
+    region_caps_and_noise), whichever is larger [1]; observed_share: with the frame's noise
+    and region caps, a cell within this share of a region point's grid spacing (noise.pitch x
+    depth) of it counts as observed: it takes its own points' heights, not the blocks or the
+    shadow margin of its neighbours (a far floor's points lie more than a cell apart) [1].
     """
 
     inflation: float = 1.10
@@ -106,6 +109,7 @@ class ObstacleConfig:
     shadow_run: int = 16
     absorb_pixels: int = 2
     absorb_sigmas: float = 3.5
+    observed_share: float = 0.5
 
     def __post_init__(self) -> None:
         object.__setattr__(self, 'quad_block', check_int('quad_block', self.quad_block, 1, 8))
@@ -130,6 +134,8 @@ class ObstacleConfig:
         object.__setattr__(self, 'absorb_sigmas',
                            check_number('absorb_sigmas', self.absorb_sigmas, 0.0, 100.0))
         object.__setattr__(self, 'shadow_run', check_int('shadow_run', self.shadow_run, 0, 256))
+        object.__setattr__(self, 'observed_share',
+                           check_number('observed_share', self.observed_share, 0.0, 1.0))
         object.__setattr__(self, 'own_slack_sigmas',
                            check_number('own_slack_sigmas', self.own_slack_sigmas, 0.0, 100.0))
 
@@ -291,6 +297,32 @@ def own_levels_numpy(planes, mask, origin_x: float, origin_y: float, cell: float
     np.clip(j1, 0, grid_y - 1, out=j1)
     own = rasterise_numpy(i0, i1, j0, j1, level, grid_x, grid_y)
     return own, has.reshape(grid_x, grid_y)
+
+
+def observed_cells_numpy(planes, mask, reach, share: float, origin_x: float, origin_y: float,
+                         cell: float, grid_x: int, grid_y: int) -> np.ndarray:
+    """
+    Return the (GX, GY) cells under the square of share x reach about each masked point.
+
+    planes: (3, H, W) world points [m]; mask: (H, W) the points (a region's); reach: (H, W)
+    half edge of a point's square, one grid spacing [m]. Half a spacing about a point is
+    nearer to it than to any neighbour: the surface there is the point's, observed.
+    """
+    x, y = planes[0][mask], planes[1][mask]
+    half = reach[mask] * np.float32(share)
+    scale = np.float32(1.0 / cell)
+    i = np.floor((x - np.float32(origin_x)) * scale)
+    j = np.floor((y - np.float32(origin_y)) * scale)
+    inside = (i >= 0) & (i < grid_x) & (j >= 0) & (j < grid_y)
+    x, y, half = x[inside], y[inside], half[inside]
+    bounds = []
+    for values, origin, count in ((x, origin_x, grid_x), (y, origin_y, grid_y)):
+        for sign in (-1, 1):
+            index = np.floor((values + sign * half - np.float32(origin)) * scale)
+            bounds.append(np.clip(index.astype(np.int32), 0, count - 1))
+    i0, i1, j0, j1 = bounds
+    ones = np.ones(len(x), np.int32)
+    return rasterise_numpy(i0, i1, j0, j1, ones, grid_x, grid_y) > 0
 
 
 def edge_samples_numpy(planes, mask, reach, step: float) -> np.ndarray:
@@ -989,7 +1021,8 @@ def _levels_compiled(x, y, z, measured, mask, cap, surface, extents, full_block,
         np.float32(config.own_slack_sigmas * noise_ratio / np.sqrt(2.0)) if sigmas else 0.0,
         np.float32(noise.diff_per_z2) if noise is not None else 0.0,
         np.float32(noise.pitch) if noise is not None else 0.0,
-        np.float32(config.edge_step), np.float32(cell)], np.float32)
+        np.float32(config.edge_step), np.float32(cell), np.float32(config.observed_share)],
+        np.float32)
     return _cell_levels(x, y, z, measured, mask, cap, depth_grid, extents, full_block, smooth,
                         options, constants, float(cell))
 
@@ -1145,6 +1178,7 @@ def _own_cells(x, y, z, measured, mask, cap, depth, has, options, constants, cel
     """
     reached, sigmas, longest, capped = options[1] != 0, options[2] != 0, options[5], \
         options[6] != 0
+    observing = reached and capped and constants[16] > 0
     grid_x, grid_y = has.shape
     own = np.zeros((grid_x, grid_y), np.int32)
     height, width = mask.shape
@@ -1208,6 +1242,8 @@ def _own_cells(x, y, z, measured, mask, cap, depth, has, options, constants, cel
                 if i < 0 or i >= grid_x or j < 0 or j >= grid_y:
                     continue
                 has[i, j] = True
+                if s == 0 and observing and not np.isinf(cap[r, c]):
+                    _mark_square(has, px, py, half * constants[16], origin_x, origin_y, scale)
                 level = np.int32(max(int(np.ceil((points[2, s] + constants[7] - constants[8])
                                                  * constants[9])), 0))
                 if not reached:
@@ -1229,6 +1265,19 @@ def _own_cells(x, y, z, measured, mask, cap, depth, has, options, constants, cel
                 for d in range(max(b - 1, 0), min(b + 1, grid_y - 1) + 1):
                     grown[a, b] = max(grown[a, b], own[c, d])
     return grown
+
+
+@kernel
+def _mark_square(has, px, py, half, origin_x, origin_y, scale):
+    """Set has over the cells of the square of half edge half about (px, py) (clipped)."""
+    grid_x, grid_y = has.shape
+    a0 = min(max(int(np.floor((px - half - origin_x) * scale)), 0), grid_x - 1)
+    a1 = min(max(int(np.floor((px + half - origin_x) * scale)), 0), grid_x - 1)
+    b0 = min(max(int(np.floor((py - half - origin_y) * scale)), 0), grid_y - 1)
+    b1 = min(max(int(np.floor((py + half - origin_y) * scale)), 0), grid_y - 1)
+    for a in range(a0, a1 + 1):
+        for b in range(b0, b1 + 1):
+            has[a, b] = True
 
 
 @kernel
@@ -1331,6 +1380,10 @@ def estimate_obstacles_numpy(planes, mask, container: Container | None = None,
                     [bridged, edge_samples_numpy(planes, mask, reach, config.edge_step)], axis=1)
             own, has_own = own_levels_numpy(raised, mask, origin_x, origin_y, cell, grid_x,
                                             grid_y, config, bridged, reach)
+            if reach is not None and cap is not None and config.observed_share > 0:
+                has_own |= observed_cells_numpy(planes, mask & np.isfinite(cap), reach,
+                                                config.observed_share, origin_x, origin_y,
+                                                cell, grid_x, grid_y)
             smooth_levels = rasterise_numpy(i0[smooth], i1[smooth], j0[smooth], j1[smooth],
                                             level[smooth], grid_x, grid_y)
             levels = np.where(has_own, np.maximum(own, smooth_levels), levels)

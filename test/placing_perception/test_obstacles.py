@@ -132,3 +132,33 @@ def test_shadow_run_from_a_wall_bridges_at_the_walls_height(compiled):
     result = estimate(planes, mask, container, config)
     hidden = np.array([[-0.255, 0.045, 0.2], [-0.275, 0.035, 0.19], [-0.265, 0.085, 0.19]])
     assert points_inside_boxes(hidden, result.centers, result.sizes, 0.0).all()
+
+
+def test_cells_beside_a_far_floors_points_are_observed():
+    # a level floor region seen from 1 m, its points 1.2 cm apart (more than a 1 cm cell),
+    # holes in it, and a 0.15 m box: with observed_share the cells between floor points keep
+    # the floor's height instead of the box blocks and the shadow margin of their neighbours
+    from placing_perception.normals import NoiseEstimate
+    rng = np.random.default_rng(5)
+    u, v = np.meshgrid(np.arange(40) * 0.012 - 0.24, np.arange(30) * 0.012 - 0.18)
+    z = np.where((np.abs(u) < 0.05) & (np.abs(v) < 0.05), 0.15, 0.0)
+    planes = np.stack([u, v, z + rng.normal(0.0, 0.001, u.shape)]).astype(np.float32)
+    mask = rng.random(u.shape) < 0.9
+    cap = np.where(z < 0.01, np.float32(0.006), np.float32(np.inf)).astype(np.float32)
+    plane = np.where(np.isfinite(cap), np.float32(0.0), np.float32(-np.inf)).astype(np.float32)
+    depth = np.full(u.shape, 1.0, np.float32) - z.astype(np.float32)
+    noise = NoiseEstimate(0.001, 1000, 0.012)
+    points = np.stack([planes[i][mask] for i in range(3)], axis=1)
+    floor = points[points[:, 2] < 0.01].copy()
+    floor[:, 2] = 0.021
+    blocked = {}
+    for share in (0.0, 0.5):
+        config = ObstacleConfig(observed_share=share)
+        for estimate in (estimate_obstacles, estimate_obstacles_numpy):
+            result = estimate(planes, mask, None, config, cap, depth, noise, 1.0, plane)
+            assert points_inside_boxes(points[points[:, 2] > 0.1], result.centers,
+                                       result.sizes, 0.0).all()
+            blocked[share, estimate] = points_inside_boxes(
+                floor, result.centers, result.sizes, 0.0).mean()
+    assert blocked[0.5, estimate_obstacles] == blocked[0.5, estimate_obstacles_numpy]
+    assert blocked[0.5, estimate_obstacles] < blocked[0.0, estimate_obstacles]
