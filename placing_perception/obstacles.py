@@ -88,9 +88,11 @@ class ObstacleConfig:
     be below the surface's by the noise), or own_slack_sigmas times the noise RMS at its
     depth when the pipeline passes the frame's NoiseEstimate (times its noise ratio, see
     region_caps_and_noise), whichever is larger [1]; observed_share: with the frame's noise
-    and region caps, a cell within this share of a region point's grid spacing (noise.pitch x
-    depth) of it counts as observed: it takes its own points' heights, not the blocks or the
-    shadow margin of its neighbours (a far floor's points lie more than a cell apart) [1].
+    and region caps, a cell within this share of the grid spacing (noise.pitch x depth) of a
+    region point measured at or below its cap counts as observed: it takes its own points'
+    heights, not the blocks or the shadow margin of its neighbours (a far floor's points lie
+    more than a cell apart; a point above its cap, such as a plank's foot absorbed into the
+    floor, observes nothing) [1].
     """
 
     inflation: float = 1.10
@@ -304,7 +306,8 @@ def observed_cells_numpy(planes, mask, reach, share: float, origin_x: float, ori
     """
     Return the (GX, GY) cells under the square of share x reach about each masked point.
 
-    planes: (3, H, W) world points [m]; mask: (H, W) the points (a region's); reach: (H, W)
+    planes: (3, H, W) world points [m]; mask: (H, W) the points (a region's points at or
+    below their caps); reach: (H, W)
     half edge of a point's square, one grid spacing [m]. Half a spacing about a point is
     nearer to it than to any neighbour: the surface there is the point's, observed.
     """
@@ -979,7 +982,7 @@ def estimate_obstacles(planes, mask, container: Container | None = None,
         bounds = np.array([half_x, half_y, np.float32(config.floor_height),
                            np.float32((config.inflation - 1.0) / 2.0),
                            np.float32(config.edge_step)], np.float32)
-        extents, full_block, smooth, heights, measured = _block_extents(
+        extents, full_block, smooth, heights, measured, observer = _block_extents(
             x, y, z, mask, cap_grid, plane_grid, surface, bounds, config.quad_block)
         blocks = extents.shape[1]
     if blocks:
@@ -988,9 +991,9 @@ def estimate_obstacles(planes, mask, container: Container | None = None,
         origin_x = np.floor((float(extents[0].min()) - _GUARD) / cell) * cell
         origin_y = np.floor((float(extents[2].min()) - _GUARD) / cell) * cell
         grow = int(np.ceil(config.shadow_margin / cell - 1e-9))
-        levels = _levels_compiled(x, y, heights, measured, mask, cap_grid, surface, extents,
-                                  full_block, smooth, origin_x, origin_y, grow, config, depth,
-                                  noise, noise_ratio)
+        levels = _levels_compiled(x, y, heights, measured, mask, cap_grid, observer, surface,
+                                  extents, full_block, smooth, origin_x, origin_y, grow, config,
+                                  depth, noise, noise_ratio)
         origin_x -= grow * cell
         origin_y -= grow * cell
         low, high = _level_boxes(levels, origin_x, origin_y, cell, config)
@@ -1000,9 +1003,9 @@ def estimate_obstacles(planes, mask, container: Container | None = None,
     return _with_container(centers, sizes, container, config, blocks, merged)
 
 
-def _levels_compiled(x, y, z, measured, mask, cap, surface, extents, full_block, smooth,
-                     origin_x: float, origin_y: float, grow: int, config: ObstacleConfig,
-                     depth, noise, noise_ratio: float) -> np.ndarray:
+def _levels_compiled(x, y, z, measured, mask, cap, observer, surface, extents, full_block,
+                     smooth, origin_x: float, origin_y: float, grow: int,
+                     config: ObstacleConfig, depth, noise, noise_ratio: float) -> np.ndarray:
     """Return the (GX + 2 grow, GY + 2 grow) int32 merge grid of estimate_obstacles_numpy."""
     cell = config.cell_size
     reached = noise is not None and depth is not None and noise.pitch > 0
@@ -1023,8 +1026,8 @@ def _levels_compiled(x, y, z, measured, mask, cap, surface, extents, full_block,
         np.float32(noise.pitch) if noise is not None else 0.0,
         np.float32(config.edge_step), np.float32(cell), np.float32(config.observed_share)],
         np.float32)
-    return _cell_levels(x, y, z, measured, mask, cap, depth_grid, extents, full_block, smooth,
-                        options, constants, float(cell))
+    return _cell_levels(x, y, z, measured, mask, cap, observer, depth_grid, extents,
+                        full_block, smooth, options, constants, float(cell))
 
 
 @kernel
@@ -1055,7 +1058,8 @@ def _block_extents(x, y, z, mask, cap, plane, surface, bounds, block):
     at most bounds[4] (edge_step), in row-major block order; kept: valid with the top above
     the floor bounds[2]; bounds[3]: the inflation's half growth (k - 1) / 2. Last the (H, W)
     heights of _surface_height (valid pixels only) that the later passes use, and the same
-    without the walls lowered (the bridged runs' ends: a grazing ray meets a wall where it is).
+    without the walls lowered (the bridged runs' ends: a grazing ray meets a wall where it is);
+    and (H, W) bool: the pixel has a finite cap at or above its z (observed_cells_numpy's).
     """
     height, width = mask.shape
     rows = (max(height - 1, 1) + block - 1) // block
@@ -1065,10 +1069,12 @@ def _block_extents(x, y, z, mask, cap, plane, surface, bounds, block):
     smooth = np.empty(rows * cols, np.bool_)
     heights = np.empty((height, width), np.float32)
     measured = np.empty((height, width), np.float32)
+    observer = np.zeros((height, width), np.bool_)
     inf = np.float32(np.inf)
     for r in range(height):
         for c in range(width):
             if mask[r, c]:
+                observer[r, c] = surface[0] and np.isfinite(cap[r, c]) and z[r, c] <= cap[r, c]
                 limit = cap[r, c] if surface[0] else inf
                 level = plane[r, c] if surface[1] else inf
                 heights[r, c] = _surface_height(z[r, c], limit, level, x[r, c], y[r, c],
@@ -1100,12 +1106,12 @@ def _block_extents(x, y, z, mask, cap, plane, surface, bounds, block):
             smooth[kept] = (top - bottom) <= bounds[4]
             kept += 1
     return (extents[:, :kept].copy(), full[:kept].copy(), smooth[:kept].copy(), heights,
-            measured)
+            measured, observer)
 
 
 @kernel
-def _cell_levels(x, y, z, measured, mask, cap, depth, extents, full, smooth, options,
-                 constants, cell):
+def _cell_levels(x, y, z, measured, mask, cap, observer, depth, extents, full, smooth,
+                 options, constants, cell):
     """
     Return estimate_obstacles_numpy's merge grid from the blocks of _block_extents.
 
@@ -1143,7 +1149,8 @@ def _cell_levels(x, y, z, measured, mask, cap, depth, extents, full, smooth, opt
                     smooth_levels[a, b] = max(smooth_levels[a, b], block_level[q])
     has = np.zeros((grid_x, grid_y), np.bool_)
     if own_points:
-        own = _own_cells(x, y, z, measured, mask, cap, depth, has, options, constants, cell)
+        own = _own_cells(x, y, z, measured, mask, cap, observer, depth, has, options,
+                         constants, cell)
         for a in range(grid_x):
             for b in range(grid_y):
                 if has[a, b]:
@@ -1166,7 +1173,7 @@ def _cell_levels(x, y, z, measured, mask, cap, depth, extents, full, smooth, opt
 
 
 @kernel
-def _own_cells(x, y, z, measured, mask, cap, depth, has, options, constants, cell):
+def _own_cells(x, y, z, measured, mask, cap, observer, depth, has, options, constants, cell):
     """
     Return own_levels_numpy's (GX, GY) own levels and fill has (the grid's shape).
 
@@ -1242,7 +1249,7 @@ def _own_cells(x, y, z, measured, mask, cap, depth, has, options, constants, cel
                 if i < 0 or i >= grid_x or j < 0 or j >= grid_y:
                     continue
                 has[i, j] = True
-                if s == 0 and observing and not np.isinf(cap[r, c]):
+                if s == 0 and observing and observer[r, c]:
                     _mark_square(has, px, py, half * constants[16], origin_x, origin_y, scale)
                 level = np.int32(max(int(np.ceil((points[2, s] + constants[7] - constants[8])
                                                  * constants[9])), 0))
@@ -1313,6 +1320,7 @@ def estimate_obstacles_numpy(planes, mask, container: Container | None = None,
     config = config if config is not None else ObstacleConfig()
     planes = organized_planes(planes)
     mask = organized_mask(mask, planes.shape[1:], 'mask')
+    below_cap = mask if cap is None else mask & (planes[2] <= cap)
     if cap is not None:
         # a region's point stands for its level surface: its cap, the region's plane plus
         # the margin (a point measured low by the noise would otherwise leave the surface
@@ -1381,7 +1389,7 @@ def estimate_obstacles_numpy(planes, mask, container: Container | None = None,
             own, has_own = own_levels_numpy(raised, mask, origin_x, origin_y, cell, grid_x,
                                             grid_y, config, bridged, reach)
             if reach is not None and cap is not None and config.observed_share > 0:
-                has_own |= observed_cells_numpy(planes, mask & np.isfinite(cap), reach,
+                has_own |= observed_cells_numpy(planes, below_cap & np.isfinite(cap), reach,
                                                 config.observed_share, origin_x, origin_y,
                                                 cell, grid_x, grid_y)
             smooth_levels = rasterise_numpy(i0[smooth], i1[smooth], j0[smooth], j1[smooth],
