@@ -78,7 +78,7 @@
       # ... when within this many of the region's robust residual spreads of its plane (0.0 .. 100.0)
       absorb_sigmas: 3.5
       # a cell within this share of the grid spacing of a region point at or below its cap is observed (not filled from its neighbours) (0.0 .. 1.0)
-      observed_share: 0.5
+      observed_share: 0.25
     normals:
       # integral-image window radius at 1 m [pixels] (0.5 .. 64.0)
       window_radius: 2.5

@@ -92,7 +92,8 @@ class ObstacleConfig:
     region point measured at or below its cap counts as observed: it takes its own points'
     heights, not the blocks or the shadow margin of its neighbours (a far floor's points lie
     more than a cell apart; a point above its cap, such as a plank's foot absorbed into the
-    floor, observes nothing) [1].
+    floor, observes nothing); 0.25: half the way to the next point, the other half left to its
+    lateral noise (0.5 frees more floor but uncovered object edges at twice the noise) [1].
     """
 
     inflation: float = 1.10
@@ -111,7 +112,7 @@ class ObstacleConfig:
     shadow_run: int = 16
     absorb_pixels: int = 2
     absorb_sigmas: float = 3.5
-    observed_share: float = 0.5
+    observed_share: float = 0.25
 
     def __post_init__(self) -> None:
         object.__setattr__(self, 'quad_block', check_int('quad_block', self.quad_block, 1, 8))

@@ -94,7 +94,7 @@ SCHEMA = ParameterSchema('perception_node', [
                   'may join it', 'pixels', 0, 16),
     ParameterSpec('obstacles.absorb_sigmas', 3.5, "... when within this many of the region's "
                   'robust residual spreads of its plane', '', 0.0, 100.0),
-    ParameterSpec('obstacles.observed_share', 0.5, 'a cell within this share of the grid '
+    ParameterSpec('obstacles.observed_share', 0.25, 'a cell within this share of the grid '
                   'spacing of a region point at or below its cap is observed (not filled from '
                   'its neighbours)', '', 0.0, 1.0),
     ParameterSpec('normals.window_radius', 2.5, 'integral-image window radius at 1 m',
