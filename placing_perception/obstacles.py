@@ -220,7 +220,8 @@ def _block_bottom(z: np.ndarray, mask: np.ndarray, block: int) -> np.ndarray:
     return _windows(filled, block, np.minimum)
 
 
-def _run_samples(planes, mask, cell: float, longest: int, min_step: float) -> np.ndarray:
+def _run_samples(planes, mask, cell: float, longest: int, min_step: float,
+                 lowered=None) -> np.ndarray:
     """
     Return (3, S) points on the segments that bridge the short runs of pixels without depth.
 
@@ -230,6 +231,9 @@ def _run_samples(planes, mask, cell: float, longest: int, min_step: float) -> np
     every quarter cell: in the stereo shadow beside a near object the hidden surface lies under
     the right imager's ray that grazes the occluder's edge (the run's near end) and meets the
     background at the first point both imagers see (its far end), so under that segment.
+    lowered: optional (H, W) heights with the container's walls lowered to the floor; a run
+    that rises by more than min_step on them is bridged too (from a wall higher than the
+    occluder), the segment always between the points of planes.
     """
     width = mask.shape[1]
     valid = np.flatnonzero(mask.ravel())
@@ -242,7 +246,12 @@ def _run_samples(planes, mask, cell: float, longest: int, min_step: float) -> np
     # the stereo shadow lies left of a near object (the right imager sits at +x, along the
     # row): the run's right end is the occluder, higher than its left end by a step
     step = flat[2, valid[bridge + 1]] - flat[2, valid[bridge]]
-    bridge = bridge[step > np.float32(min_step)]
+    rising = step > np.float32(min_step)
+    if lowered is not None:
+        # a run that rises to the occluder from a wall lowered to the floor is bridged too
+        low = lowered.ravel()
+        rising |= low[valid[bridge + 1]] - low[valid[bridge]] > np.float32(min_step)
+    bridge = bridge[rising]
     if len(bridge) == 0:
         return np.zeros((3, 0), np.float32)
     start = flat[:, valid[bridge]].astype(np.float64)
@@ -1209,7 +1218,8 @@ def _own_cells(x, y, z, measured, mask, cap, observer, depth, has, options, cons
             points[0, 0], points[1, 0], points[2, 0], points[3, 0] = x[r, c], y[r, c], pz, reach
             count = 1
             if longest >= 1 and last >= 0 and 1 < c - last <= longest + 1 \
-                    and measured[r, c] - measured[r, last] > step:
+                    and (measured[r, c] - measured[r, last] > step
+                         or z[r, c] - z[r, last] > step):
                 sx, sy, sz = np.float64(x[r, last]), np.float64(y[r, last]), \
                     np.float64(measured[r, last])
                 ex, ey, ez = np.float64(x[r, c]), np.float64(y[r, c]), \
@@ -1381,7 +1391,8 @@ def estimate_obstacles_numpy(planes, mask, container: Container | None = None,
                 free = np.isinf(cap) if cap is not None else np.ones(mask.shape, bool)
                 raised = np.stack([planes[0], planes[1],
                                    planes[2] + np.where(free, slack, np.float32(0.0))])
-            bridged = _run_samples(measured, mask, cell, config.shadow_run, config.edge_step)
+            bridged = _run_samples(measured, mask, cell, config.shadow_run, config.edge_step,
+                                   planes[2])
             reach = None
             if noise is not None and depth is not None and noise.pitch > 0:
                 reach = np.float32(noise.pitch) * np.asarray(depth, np.float32) + guard
