@@ -30,11 +30,12 @@ neighbouring cells; valid points next to a region that its plane explains (absor
 robust residual spreads, within absorb_pixels) are capped with it; a region's points stand at
 their cap; the last point of a top before a step down carries the top one spacing towards the
 step; short runs without depth left of an occluder (the stereo shadow, along a grid row) are
-filled under the segment from the occluder's edge to the first point both imagers see; points
-beyond the container's inner faces raise nothing (its walls are known boxes); a point outside
-every region is raised by own_slack_sigmas times the noise RMS, scaled by the frame's noise
-ratio (region_caps_and_noise). Both functions run as a few compiled passes over the grid
-(placing_perception.jit) without full-grid numpy temporaries; their numpy versions
+filled under the segment from the occluder's edge to the first point both imagers see (on a
+wall: at its measured height); points beyond the container's inner faces raise nothing (its
+walls are known boxes); a point outside every region is raised by own_slack_sigmas times the
+noise RMS, scaled by the frame's noise ratio (region_caps_and_noise). Both functions run as a
+few compiled passes over the grid (placing_perception.jit) without full-grid numpy
+temporaries; their numpy versions
 (region_caps_and_noise_numpy, estimate_obstacles_numpy) are kept as the reference that the
 tests compare them to on the thesis bags and randomized scenes (_NUMPY_ONLY runs them).
 
@@ -86,7 +87,15 @@ class ObstacleConfig:
     outside every region raises its cell this much above itself [m] (its measured height may
     be below the surface's by the noise), or own_slack_sigmas times the noise RMS at its
     depth when the pipeline passes the frame's NoiseEstimate (times its noise ratio, see
-    region_caps_and_noise), whichever is larger [1].
+    region_caps_and_noise), whichever is larger [1]; observed_share: with the frame's noise
+    and region caps, a cell within this share of the grid spacing (noise.pitch x depth) of a
+    region point measured at or below its cap counts as observed: it takes its own points'
+    heights, not the blocks or the shadow margin of its neighbours (a far floor's points lie
+    more than a cell apart; a point above its cap, such as a plank's foot absorbed into the
+    floor, observes nothing); 0 (the default): off. On dev, 0.25 (half the way to the next
+    point) freed 1.2 points of the 848x480 free floor but left 42 more truth points uncovered at
+    twice the noise (0.5: 76 more), so it stays off: a missed obstacle costs more than a lost
+    placement [1].
     """
 
     inflation: float = 1.10
@@ -105,6 +114,7 @@ class ObstacleConfig:
     shadow_run: int = 16
     absorb_pixels: int = 2
     absorb_sigmas: float = 3.5
+    observed_share: float = 0.0
 
     def __post_init__(self) -> None:
         object.__setattr__(self, 'quad_block', check_int('quad_block', self.quad_block, 1, 8))
@@ -129,6 +139,8 @@ class ObstacleConfig:
         object.__setattr__(self, 'absorb_sigmas',
                            check_number('absorb_sigmas', self.absorb_sigmas, 0.0, 100.0))
         object.__setattr__(self, 'shadow_run', check_int('shadow_run', self.shadow_run, 0, 256))
+        object.__setattr__(self, 'observed_share',
+                           check_number('observed_share', self.observed_share, 0.0, 1.0))
         object.__setattr__(self, 'own_slack_sigmas',
                            check_number('own_slack_sigmas', self.own_slack_sigmas, 0.0, 100.0))
 
@@ -210,7 +222,8 @@ def _block_bottom(z: np.ndarray, mask: np.ndarray, block: int) -> np.ndarray:
     return _windows(filled, block, np.minimum)
 
 
-def _run_samples(planes, mask, cell: float, longest: int, min_step: float) -> np.ndarray:
+def _run_samples(planes, mask, cell: float, longest: int, min_step: float,
+                 lowered=None) -> np.ndarray:
     """
     Return (3, S) points on the segments that bridge the short runs of pixels without depth.
 
@@ -220,6 +233,9 @@ def _run_samples(planes, mask, cell: float, longest: int, min_step: float) -> np
     every quarter cell: in the stereo shadow beside a near object the hidden surface lies under
     the right imager's ray that grazes the occluder's edge (the run's near end) and meets the
     background at the first point both imagers see (its far end), so under that segment.
+    lowered: optional (H, W) heights with the container's walls lowered to the floor; a run
+    that rises by more than min_step on them is bridged too (from a wall higher than the
+    occluder), the segment always between the points of planes.
     """
     width = mask.shape[1]
     valid = np.flatnonzero(mask.ravel())
@@ -232,7 +248,12 @@ def _run_samples(planes, mask, cell: float, longest: int, min_step: float) -> np
     # the stereo shadow lies left of a near object (the right imager sits at +x, along the
     # row): the run's right end is the occluder, higher than its left end by a step
     step = flat[2, valid[bridge + 1]] - flat[2, valid[bridge]]
-    bridge = bridge[step > np.float32(min_step)]
+    rising = step > np.float32(min_step)
+    if lowered is not None:
+        # a run that rises to the occluder from a wall lowered to the floor is bridged too
+        low = lowered.ravel()
+        rising |= low[valid[bridge + 1]] - low[valid[bridge]] > np.float32(min_step)
+    bridge = bridge[rising]
     if len(bridge) == 0:
         return np.zeros((3, 0), np.float32)
     start = flat[:, valid[bridge]].astype(np.float64)
@@ -290,6 +311,33 @@ def own_levels_numpy(planes, mask, origin_x: float, origin_y: float, cell: float
     np.clip(j1, 0, grid_y - 1, out=j1)
     own = rasterise_numpy(i0, i1, j0, j1, level, grid_x, grid_y)
     return own, has.reshape(grid_x, grid_y)
+
+
+def observed_cells_numpy(planes, mask, reach, share: float, origin_x: float, origin_y: float,
+                         cell: float, grid_x: int, grid_y: int) -> np.ndarray:
+    """
+    Return the (GX, GY) cells under the square of share x reach about each masked point.
+
+    planes: (3, H, W) world points [m]; mask: (H, W) the points (a region's points at or
+    below their caps); reach: (H, W)
+    half edge of a point's square, one grid spacing [m]. Half a spacing about a point is
+    nearer to it than to any neighbour: the surface there is the point's, observed.
+    """
+    x, y = planes[0][mask], planes[1][mask]
+    half = reach[mask] * np.float32(share)
+    scale = np.float32(1.0 / cell)
+    i = np.floor((x - np.float32(origin_x)) * scale)
+    j = np.floor((y - np.float32(origin_y)) * scale)
+    inside = (i >= 0) & (i < grid_x) & (j >= 0) & (j < grid_y)
+    x, y, half = x[inside], y[inside], half[inside]
+    bounds = []
+    for values, origin, count in ((x, origin_x, grid_x), (y, origin_y, grid_y)):
+        for sign in (-1, 1):
+            index = np.floor((values + sign * half - np.float32(origin)) * scale)
+            bounds.append(np.clip(index.astype(np.int32), 0, count - 1))
+    i0, i1, j0, j1 = bounds
+    ones = np.ones(len(x), np.int32)
+    return rasterise_numpy(i0, i1, j0, j1, ones, grid_x, grid_y) > 0
 
 
 def edge_samples_numpy(planes, mask, reach, step: float) -> np.ndarray:
@@ -946,7 +994,7 @@ def estimate_obstacles(planes, mask, container: Container | None = None,
         bounds = np.array([half_x, half_y, np.float32(config.floor_height),
                            np.float32((config.inflation - 1.0) / 2.0),
                            np.float32(config.edge_step)], np.float32)
-        extents, full_block, smooth, heights = _block_extents(
+        extents, full_block, smooth, heights, measured, observer = _block_extents(
             x, y, z, mask, cap_grid, plane_grid, surface, bounds, config.quad_block)
         blocks = extents.shape[1]
     if blocks:
@@ -955,9 +1003,9 @@ def estimate_obstacles(planes, mask, container: Container | None = None,
         origin_x = np.floor((float(extents[0].min()) - _GUARD) / cell) * cell
         origin_y = np.floor((float(extents[2].min()) - _GUARD) / cell) * cell
         grow = int(np.ceil(config.shadow_margin / cell - 1e-9))
-        levels = _levels_compiled(x, y, heights, mask, cap_grid, surface, extents, full_block,
-                                  smooth, origin_x, origin_y, grow, config, depth, noise,
-                                  noise_ratio)
+        levels = _levels_compiled(x, y, heights, measured, mask, cap_grid, observer, surface,
+                                  extents, full_block, smooth, origin_x, origin_y, grow, config,
+                                  depth, noise, noise_ratio)
         origin_x -= grow * cell
         origin_y -= grow * cell
         low, high = _level_boxes(levels, origin_x, origin_y, cell, config)
@@ -967,9 +1015,9 @@ def estimate_obstacles(planes, mask, container: Container | None = None,
     return _with_container(centers, sizes, container, config, blocks, merged)
 
 
-def _levels_compiled(x, y, z, mask, cap, surface, extents, full_block, smooth,
-                     origin_x: float, origin_y: float, grow: int, config: ObstacleConfig,
-                     depth, noise, noise_ratio: float) -> np.ndarray:
+def _levels_compiled(x, y, z, measured, mask, cap, observer, surface, extents, full_block,
+                     smooth, origin_x: float, origin_y: float, grow: int,
+                     config: ObstacleConfig, depth, noise, noise_ratio: float) -> np.ndarray:
     """Return the (GX + 2 grow, GY + 2 grow) int32 merge grid of estimate_obstacles_numpy."""
     cell = config.cell_size
     reached = noise is not None and depth is not None and noise.pitch > 0
@@ -988,9 +1036,10 @@ def _levels_compiled(x, y, z, mask, cap, surface, extents, full_block, smooth,
         np.float32(config.own_slack_sigmas * noise_ratio / np.sqrt(2.0)) if sigmas else 0.0,
         np.float32(noise.diff_per_z2) if noise is not None else 0.0,
         np.float32(noise.pitch) if noise is not None else 0.0,
-        np.float32(config.edge_step), np.float32(cell)], np.float32)
-    return _cell_levels(x, y, z, mask, cap, depth_grid, extents, full_block, smooth, options,
-                        constants, float(cell))
+        np.float32(config.edge_step), np.float32(cell), np.float32(config.observed_share)],
+        np.float32)
+    return _cell_levels(x, y, z, measured, mask, cap, observer, depth_grid, extents,
+                        full_block, smooth, options, constants, float(cell))
 
 
 @kernel
@@ -1020,7 +1069,9 @@ def _block_extents(x, y, z, mask, cap, plane, surface, bounds, block):
     Also (B,) bool: all of the block's pixels are valid (_full_blocks), and its height span is
     at most bounds[4] (edge_step), in row-major block order; kept: valid with the top above
     the floor bounds[2]; bounds[3]: the inflation's half growth (k - 1) / 2. Last the (H, W)
-    heights of _surface_height (valid pixels only) that the later passes use.
+    heights of _surface_height (valid pixels only) that the later passes use, and the same
+    without the walls lowered (the bridged runs' ends: a grazing ray meets a wall where it is);
+    and (H, W) bool: the pixel has a finite cap at or above its z (observed_cells_numpy's).
     """
     height, width = mask.shape
     rows = (max(height - 1, 1) + block - 1) // block
@@ -1029,14 +1080,19 @@ def _block_extents(x, y, z, mask, cap, plane, surface, bounds, block):
     full = np.empty(rows * cols, np.bool_)
     smooth = np.empty(rows * cols, np.bool_)
     heights = np.empty((height, width), np.float32)
+    measured = np.empty((height, width), np.float32)
+    observer = np.zeros((height, width), np.bool_)
     inf = np.float32(np.inf)
     for r in range(height):
         for c in range(width):
             if mask[r, c]:
+                observer[r, c] = surface[0] and np.isfinite(cap[r, c]) and z[r, c] <= cap[r, c]
                 limit = cap[r, c] if surface[0] else inf
                 level = plane[r, c] if surface[1] else inf
                 heights[r, c] = _surface_height(z[r, c], limit, level, x[r, c], y[r, c],
                                                 surface, bounds[0], bounds[1], bounds[2])
+                measured[r, c] = _surface_height(z[r, c], limit, level, x[r, c], y[r, c],
+                                                 surface, inf, inf, bounds[2])
     kept = 0
     for row in range(rows):
         for col in range(cols):
@@ -1061,17 +1117,19 @@ def _block_extents(x, y, z, mask, cap, plane, surface, bounds, block):
             full[kept] = whole
             smooth[kept] = (top - bottom) <= bounds[4]
             kept += 1
-    return extents[:, :kept].copy(), full[:kept].copy(), smooth[:kept].copy(), heights
+    return (extents[:, :kept].copy(), full[:kept].copy(), smooth[:kept].copy(), heights,
+            measured, observer)
 
 
 @kernel
-def _cell_levels(x, y, z, mask, cap, depth, extents, full, smooth, options, constants, cell):
+def _cell_levels(x, y, z, measured, mask, cap, observer, depth, extents, full, smooth,
+                 options, constants, cell):
     """
     Return estimate_obstacles_numpy's merge grid from the blocks of _block_extents.
 
-    z: the heights of _surface_height; options: own_points, reach from the noise, slack from
-    the noise, fill_unobserved_only, the shadow growth [cells], shadow_run, capped; constants:
-    see _levels_compiled.
+    z, measured: the heights of _surface_height with and without the walls lowered; options:
+    own_points, reach from the noise, slack from the noise, fill_unobserved_only, the shadow
+    growth [cells], shadow_run, capped; constants: see _levels_compiled.
     """
     own_points, fill_unobserved, grow = options[0] != 0, options[3] != 0, options[4]
     count = extents.shape[1]
@@ -1103,7 +1161,8 @@ def _cell_levels(x, y, z, mask, cap, depth, extents, full, smooth, options, cons
                     smooth_levels[a, b] = max(smooth_levels[a, b], block_level[q])
     has = np.zeros((grid_x, grid_y), np.bool_)
     if own_points:
-        own = _own_cells(x, y, z, mask, cap, depth, has, options, constants, cell)
+        own = _own_cells(x, y, z, measured, mask, cap, observer, depth, has, options,
+                         constants, cell)
         for a in range(grid_x):
             for b in range(grid_y):
                 if has[a, b]:
@@ -1126,7 +1185,7 @@ def _cell_levels(x, y, z, mask, cap, depth, extents, full, smooth, options, cons
 
 
 @kernel
-def _own_cells(x, y, z, mask, cap, depth, has, options, constants, cell):
+def _own_cells(x, y, z, measured, mask, cap, observer, depth, has, options, constants, cell):
     """
     Return own_levels_numpy's (GX, GY) own levels and fill has (the grid's shape).
 
@@ -1138,6 +1197,7 @@ def _own_cells(x, y, z, mask, cap, depth, has, options, constants, cell):
     """
     reached, sigmas, longest, capped = options[1] != 0, options[2] != 0, options[5], \
         options[6] != 0
+    observing = reached and capped and constants[16] > 0
     grid_x, grid_y = has.shape
     own = np.zeros((grid_x, grid_y), np.int32)
     height, width = mask.shape
@@ -1160,10 +1220,12 @@ def _own_cells(x, y, z, mask, cap, depth, has, options, constants, cell):
             points[0, 0], points[1, 0], points[2, 0], points[3, 0] = x[r, c], y[r, c], pz, reach
             count = 1
             if longest >= 1 and last >= 0 and 1 < c - last <= longest + 1 \
-                    and z[r, c] - z[r, last] > step:
+                    and (measured[r, c] - measured[r, last] > step
+                         or z[r, c] - z[r, last] > step):
                 sx, sy, sz = np.float64(x[r, last]), np.float64(y[r, last]), \
-                    np.float64(z[r, last])
-                ex, ey, ez = np.float64(x[r, c]), np.float64(y[r, c]), np.float64(z[r, c])
+                    np.float64(measured[r, last])
+                ex, ey, ez = np.float64(x[r, c]), np.float64(y[r, c]), \
+                    np.float64(measured[r, c])
                 steps = np.int64(np.ceil(np.hypot(ex - sx, ey - sy) / (0.25 * cell))) + 1
                 if count + steps + 8 > points.shape[1]:
                     points = np.empty((4, count + steps + 8), np.float32)
@@ -1200,6 +1262,8 @@ def _own_cells(x, y, z, mask, cap, depth, has, options, constants, cell):
                 if i < 0 or i >= grid_x or j < 0 or j >= grid_y:
                     continue
                 has[i, j] = True
+                if s == 0 and observing and observer[r, c]:
+                    _mark_square(has, px, py, half * constants[16], origin_x, origin_y, scale)
                 level = np.int32(max(int(np.ceil((points[2, s] + constants[7] - constants[8])
                                                  * constants[9])), 0))
                 if not reached:
@@ -1221,6 +1285,19 @@ def _own_cells(x, y, z, mask, cap, depth, has, options, constants, cell):
                 for d in range(max(b - 1, 0), min(b + 1, grid_y - 1) + 1):
                     grown[a, b] = max(grown[a, b], own[c, d])
     return grown
+
+
+@kernel
+def _mark_square(has, px, py, half, origin_x, origin_y, scale):
+    """Set has over the cells of the square of half edge half about (px, py) (clipped)."""
+    grid_x, grid_y = has.shape
+    a0 = min(max(int(np.floor((px - half - origin_x) * scale)), 0), grid_x - 1)
+    a1 = min(max(int(np.floor((px + half - origin_x) * scale)), 0), grid_x - 1)
+    b0 = min(max(int(np.floor((py - half - origin_y) * scale)), 0), grid_y - 1)
+    b1 = min(max(int(np.floor((py + half - origin_y) * scale)), 0), grid_y - 1)
+    for a in range(a0, a1 + 1):
+        for b in range(b0, b1 + 1):
+            has[a, b] = True
 
 
 @kernel
@@ -1256,6 +1333,7 @@ def estimate_obstacles_numpy(planes, mask, container: Container | None = None,
     config = config if config is not None else ObstacleConfig()
     planes = organized_planes(planes)
     mask = organized_mask(mask, planes.shape[1:], 'mask')
+    below_cap = mask if cap is None else mask & (planes[2] <= cap)
     if cap is not None:
         # a region's point stands for its level surface: its cap, the region's plane plus
         # the margin (a point measured low by the noise would otherwise leave the surface
@@ -1265,6 +1343,7 @@ def estimate_obstacles_numpy(planes, mask, container: Container | None = None,
             # the region's plane plus the margin, whatever the point's own noise
             raised = np.where(np.isfinite(plane), cap, raised)
         planes = np.stack([planes[0], planes[1], raised])
+    measured = planes
     if config.own_points and config.include_container and container is not None:
         # points beyond the container's inner faces lie on its walls, which are known boxes:
         # they raise nothing (kept as points: a hole would be bridged or filled)
@@ -1314,7 +1393,8 @@ def estimate_obstacles_numpy(planes, mask, container: Container | None = None,
                 free = np.isinf(cap) if cap is not None else np.ones(mask.shape, bool)
                 raised = np.stack([planes[0], planes[1],
                                    planes[2] + np.where(free, slack, np.float32(0.0))])
-            bridged = _run_samples(planes, mask, cell, config.shadow_run, config.edge_step)
+            bridged = _run_samples(measured, mask, cell, config.shadow_run, config.edge_step,
+                                   planes[2])
             reach = None
             if noise is not None and depth is not None and noise.pitch > 0:
                 reach = np.float32(noise.pitch) * np.asarray(depth, np.float32) + guard
@@ -1322,6 +1402,10 @@ def estimate_obstacles_numpy(planes, mask, container: Container | None = None,
                     [bridged, edge_samples_numpy(planes, mask, reach, config.edge_step)], axis=1)
             own, has_own = own_levels_numpy(raised, mask, origin_x, origin_y, cell, grid_x,
                                             grid_y, config, bridged, reach)
+            if reach is not None and cap is not None and config.observed_share > 0:
+                has_own |= observed_cells_numpy(planes, below_cap & np.isfinite(cap), reach,
+                                                config.observed_share, origin_x, origin_y,
+                                                cell, grid_x, grid_y)
             smooth_levels = rasterise_numpy(i0[smooth], i1[smooth], j0[smooth], j1[smooth],
                                             level[smooth], grid_x, grid_y)
             levels = np.where(has_own, np.maximum(own, smooth_levels), levels)
