@@ -1269,10 +1269,8 @@ def _own_cells(x, y, z, measured, mask, cap, observer, depth, has, options, cons
                 if not reached:
                     own[i, j] = max(own[i, j], level)
                     continue
-                a0 = min(max(int(np.floor((px - half - origin_x) * scale)), 0), grid_x - 1)
-                a1 = min(max(int(np.floor((px + half - origin_x) * scale)), 0), grid_x - 1)
-                b0 = min(max(int(np.floor((py - half - origin_y) * scale)), 0), grid_y - 1)
-                b1 = min(max(int(np.floor((py + half - origin_y) * scale)), 0), grid_y - 1)
+                a0, a1, b0, b1 = _square_cells(px, py, half, origin_x, origin_y, scale,
+                                               grid_x, grid_y)
                 for a in range(a0, a1 + 1):
                     for b in range(b0, b1 + 1):
                         own[a, b] = max(own[a, b], level)
@@ -1291,13 +1289,20 @@ def _own_cells(x, y, z, measured, mask, cap, observer, depth, has, options, cons
 def _mark_square(has, px, py, half, origin_x, origin_y, scale):
     """Set has over the cells of the square of half edge half about (px, py) (clipped)."""
     grid_x, grid_y = has.shape
+    a0, a1, b0, b1 = _square_cells(px, py, half, origin_x, origin_y, scale, grid_x, grid_y)
+    for a in range(a0, a1 + 1):
+        for b in range(b0, b1 + 1):
+            has[a, b] = True
+
+
+@kernel
+def _square_cells(px, py, half, origin_x, origin_y, scale, grid_x, grid_y):
+    """Return the first and last cells (a0, a1, b0, b1) of the square of half edge half."""
     a0 = min(max(int(np.floor((px - half - origin_x) * scale)), 0), grid_x - 1)
     a1 = min(max(int(np.floor((px + half - origin_x) * scale)), 0), grid_x - 1)
     b0 = min(max(int(np.floor((py - half - origin_y) * scale)), 0), grid_y - 1)
     b1 = min(max(int(np.floor((py + half - origin_y) * scale)), 0), grid_y - 1)
-    for a in range(a0, a1 + 1):
-        for b in range(b0, b1 + 1):
-            has[a, b] = True
+    return a0, a1, b0, b1
 
 
 @kernel

@@ -990,6 +990,17 @@ _PAIR_TABLE = 600  # up to this many labels, near pairs are kept in a count^2 ta
 
 
 @kernel
+def _on_label_edge(labels, r, c):
+    """Return True when a pixel of the 3 x 3 window about (r, c) holds another label."""
+    height, width = labels.shape
+    for rr in range(max(r - 1, 0), min(r + 2, height)):
+        for cc in range(max(c - 1, 0), min(c + 2, width)):
+            if labels[rr, cc] != labels[r, c]:
+                return True
+    return False
+
+
+@kernel
 def _near_pair_gaps(labels, gap, count):
     """Return (P, 2) unique pairs of labels - 1 (a < b) within gap pixels, (P,) distances."""
     height, width = labels.shape
@@ -998,14 +1009,7 @@ def _near_pair_gaps(labels, gap, count):
     for r in range(height):
         for c in range(width):
             a = labels[r, c]
-            if a <= 0:
-                continue
-            edge = False
-            for rr in range(max(r - 1, 0), min(r + 2, height)):
-                for cc in range(max(c - 1, 0), min(c + 2, width)):
-                    if labels[rr, cc] != a:
-                        edge = True
-            if not edge:
+            if a <= 0 or not _on_label_edge(labels, r, c):
                 continue
             for rr in range(max(r - gap, 0), min(r + gap + 1, height)):
                 for cc in range(max(c - gap, 0), min(c + gap + 1, width)):
@@ -1040,15 +1044,8 @@ def _near_pairs_kernel(labels, gap):
     for r in range(height):
         for c in range(width):
             a = labels[r, c]
-            if a <= 0:
-                continue
             # only pixels next to another label or none look around them
-            edge = False
-            for rr in range(max(r - 1, 0), min(r + 2, height)):
-                for cc in range(max(c - 1, 0), min(c + 2, width)):
-                    if labels[rr, cc] != a:
-                        edge = True
-            if not edge:
+            if a <= 0 or not _on_label_edge(labels, r, c):
                 continue
             for rr in range(max(r - gap, 0), min(r + gap + 1, height)):
                 for cc in range(max(c - gap, 0), min(c + gap + 1, width)):
