@@ -15,6 +15,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import fcl
+import numba
 import numpy as np
 import pinocchio as pin
 from placing_common.cell import Container
@@ -23,7 +24,8 @@ from placing_planner.robot import RobotModel
 from placing_planner.validation import check_number
 from scipy.spatial import ConvexHull
 
-__all__ = ['ObstacleHeightmap', 'CollisionConfig', 'CollisionWorld', 'convex_shape', 'ArmShapes']
+__all__ = ['ObstacleHeightmap', 'CollisionConfig', 'CollisionWorld', 'convex_shape', 'ArmShapes',
+           'HullShape', 'load_kernels']
 
 
 @dataclass(frozen=True)
@@ -47,8 +49,20 @@ class CollisionConfig:
             'min_obstacle_size', self.min_obstacle_size, 0.0, 0.1, low_open=True))
 
 
-def convex_shape(vertices: np.ndarray) -> fcl.Convex:
-    """Return an fcl.Convex of the convex hull of vertices (V, 3) [m] in the shape's frame."""
+class HullShape(fcl.Convex):
+    """
+    An fcl.Convex that keeps its vertices (V, 3) [m, the shape's frame].
+
+    FCL bounds a rotated object by its bounding sphere's cube, so that an object held just
+    above the goods meets most of the cuboids under it in the broad phase; with the vertices,
+    CollisionWorld bounds it by its exact axis-aligned box instead.
+    """
+
+    vertices: np.ndarray
+
+
+def convex_shape(vertices: np.ndarray) -> HullShape:
+    """Return the HullShape of the convex hull of vertices (V, 3) [m] in the shape's frame."""
     points = np.asarray(vertices, dtype=np.float64)
     if points.ndim != 2 or points.shape[1] != 3 or len(points) < 4:
         raise InputError(f'a convex shape needs (V, 3) vertices, V >= 4, got {points.shape}')
@@ -62,7 +76,9 @@ def convex_shape(vertices: np.ndarray) -> fcl.Convex:
     outward = np.einsum('ij,ij->i', np.cross(b - a, c - a), hull.equations[:, :3]) < 0
     triangles[outward] = triangles[outward][:, [0, 2, 1]]
     faces = np.hstack([np.full((len(triangles), 1), 3), triangles]).ravel()
-    return fcl.Convex(points[used], len(triangles), faces)
+    shape = HullShape(points[used], len(triangles), faces)
+    shape.vertices = points[used]
+    return shape
 
 
 def _geometry_vertices(geometry_object) -> np.ndarray | None:
@@ -164,6 +180,73 @@ class ArmShapes:
                               dtype=np.int64).reshape(-1, 2)
 
 
+_BOX_SLACK = 1e-6  # [m] the exact box of a hull is grown by this against rounding
+
+
+@numba.njit(cache=True, nogil=True)
+def _close_pairs(poses, centres, radii, pairs):
+    """
+    Return the pairs (M, 2) of items whose bounding spheres overlap.
+
+    poses: (n, 7) each item's x, y, z, qx, qy, qz, qw (base frame); centres: (n, 3) its
+    sphere's centre in its own frame [m]; radii: (n,) [m]; pairs: (P, 2) int64.
+    """
+    world = np.empty((poses.shape[0], 3))
+    for item in range(poses.shape[0]):
+        u = poses[item, 3:6]
+        w = poses[item, 6]
+        v = centres[item]
+        # v + 2 w (u x v) + 2 u x (u x v): v rotated by the unit quaternion (u, w)
+        cross = np.array([u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2],
+                          u[0] * v[1] - u[1] * v[0]])
+        double = np.array([u[1] * cross[2] - u[2] * cross[1],
+                           u[2] * cross[0] - u[0] * cross[2],
+                           u[0] * cross[1] - u[1] * cross[0]])
+        for axis in range(3):
+            world[item, axis] = (poses[item, axis] + v[axis] + 2.0 * w * cross[axis]
+                                 + 2.0 * double[axis])
+    keep = np.zeros(pairs.shape[0], np.bool_)
+    for index in range(pairs.shape[0]):
+        i, j = pairs[index, 0], pairs[index, 1]
+        gap = 0.0
+        for axis in range(3):
+            gap += (world[i, axis] - world[j, axis]) ** 2
+        keep[index] = gap < (radii[i] + radii[j]) ** 2
+    return pairs[keep]
+
+
+@numba.njit(cache=True, nogil=True)
+def _cuboids_meeting_box(vertices, world_T, bounds):
+    """
+    Return the cuboids that the exact axis-aligned box of a hull meets, highest top first.
+
+    vertices: (V, 3) the hull in its own frame [m]; world_T: (4, 4) its pose; bounds: (N, 6)
+    the cuboids' low corners and negated high corners (world frame) [m]. Returns (M,) int64.
+    """
+    reach = np.full(6, -np.inf)
+    for v in range(vertices.shape[0]):
+        for axis in range(3):
+            value = world_T[axis, 3]
+            for k in range(3):
+                value += world_T[axis, k] * vertices[v, k]
+            reach[axis] = max(reach[axis], value + _BOX_SLACK)
+            reach[axis + 3] = max(reach[axis + 3], _BOX_SLACK - value)
+    near = np.empty(bounds.shape[0], np.int64)
+    count = 0
+    for index in range(bounds.shape[0]):
+        meets = True
+        for k in range(6):
+            if bounds[index, k] > reach[k]:
+                meets = False
+                break
+        if meets:
+            near[count] = index
+            count += 1
+    near = near[:count]
+    # the cuboids reaching highest into the box first: where it collides, most often there
+    return near[np.argsort(bounds[near, 5])]
+
+
 def _callback(first, second, data) -> bool:
     """Narrow phase for one broad-phase candidate pair; stop at the first contact."""
     if not data.done:
@@ -225,6 +308,13 @@ class ObstacleHeightmap:
         return values.max(axis=-1)
 
 
+def load_kernels() -> None:
+    """Load the compiled kernels (from numba's cache, else compile them) before a search."""
+    pose = np.array([[0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]] * 2)
+    _close_pairs(pose, np.zeros((2, 3)), np.ones(2), np.array([[0, 1]], dtype=np.int64))
+    _cuboids_meeting_box(np.zeros((1, 3)), np.eye(4), np.zeros((1, 6)))
+
+
 class CollisionWorld:
     """
     The environment of one scene and the arm, for placement and motion checks.
@@ -254,6 +344,9 @@ class CollisionWorld:
         self.obstacle_centers, self.obstacle_sizes = centres, sizes
         self._padded = {}
         sizes = sizes + 2 * self.padding
+        # (N, 6) low corner and negated high corner: a box (high, -low) meets cuboid k where
+        # every entry of row k is at most its entry
+        self._environment_bounds = np.hstack([centres - sizes / 2, -(centres + sizes / 2)])
         self.base_T_world = np.linalg.inv(robot.world_T_base)
         rotation = self.base_T_world[:3, :3]
         local = centres @ rotation.T + self.base_T_world[:3, 3]
@@ -293,6 +386,25 @@ class CollisionWorld:
         data = fcl.CollisionData(request=self._request)
         self._environment.collide(item, data, _callback)
         return bool(data.result.is_collision)
+
+    def _hull_hit(self, item: fcl.CollisionObject, shape, world_T_item: np.ndarray) -> bool:
+        """
+        Return True when item (its transform set) touches the environment.
+
+        shape: item's geometry; a HullShape is bounded by the exact box of its vertices at
+        world_T_item (4, 4) and tested against the cuboids that box meets, else the broad phase
+        decides which ones.
+        """
+        vertices = getattr(shape, 'vertices', None)
+        if vertices is None:
+            return self._environment_hit(item)
+        near = _cuboids_meeting_box(vertices, world_T_item, self._environment_bounds)
+        result = fcl.CollisionResult()
+        for index in near:
+            fcl.collide(item, self._environment_objects[index], self._request, result)
+            if result.is_collision:
+                return True
+        return False
 
     def _pair_hit(self, first, second) -> bool:
         result = fcl.CollisionResult()
@@ -359,16 +471,18 @@ class CollisionWorld:
         other.attach(self._attached_shape, self._attached_pose if self._attached else None)
         return other
 
-    def object_collides(self, shape_object: fcl.CollisionObject, world_T_object: np.ndarray
-                        ) -> bool:
+    def object_collides(self, shape_object: fcl.CollisionObject, world_T_object: np.ndarray,
+                        shape=None) -> bool:
         """
         Return True when the object at world_T_object (4, 4) touches the environment.
 
-        shape_object: the object's fcl.CollisionObject (its transform is overwritten).
+        shape_object: the object's fcl.CollisionObject (its transform is overwritten); shape:
+        its geometry (a HullShape is bounded exactly, see _hull_hit), None for the broad phase.
         """
         self._checks += 1
+        world_T_object = np.asarray(world_T_object, dtype=np.float64)
         shape_object.setTransform(_transform(self._base_pose(world_T_object)))
-        return self._environment_hit(shape_object)
+        return self._hull_hit(shape_object, shape, world_T_object)
 
     # -- the arm ------------------------------------------------------------------------------
 
@@ -413,7 +527,8 @@ class CollisionWorld:
         tool = self.robot.base_tool()
         base_T_object = tool.homogeneous @ self._attached_pose
         self._attached.setTransform(_transform(base_T_object))
-        if environment and self._environment_hit(self._attached):
+        if environment and self._hull_hit(self._attached, self._attached_shape,
+                                          self.robot.world_T_base @ base_T_object):
             return 'the held object hits the scene'
         for index in self._held_links:
             if self._pair_hit(self._attached, self._arm[index]):
@@ -424,13 +539,10 @@ class CollisionWorld:
         """
         Check the self-collision pairs whose bounding spheres overlap.
 
-        The spheres are centred on each item's origin (no rotation needed).
+        Each item's sphere is centred on the middle of its geometry's box.
         """
         shapes = self.shapes
-        origins = self._poses[:, :3]
-        pairs = shapes.pairs
-        gaps = np.linalg.norm(origins[pairs[:, 0]] - origins[pairs[:, 1]], axis=1)
-        close = pairs[gaps < shapes.reach[pairs[:, 0]] + shapes.reach[pairs[:, 1]]]
+        close = _close_pairs(self._poses, shapes.centres, shapes.radii, shapes.pairs)
         for i, j in close:
             if self._pair_hit(self._arm[i], self._arm[j]):
                 return f'{self.shapes.links[i]} hits {self.shapes.links[j]}'

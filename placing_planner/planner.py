@@ -40,7 +40,7 @@ from placing_common.place import (JointTrajectory, PlacementCandidate, PlaceRequ
 from placing_common.resources import config_file
 from placing_common.scene import Scene
 from placing_planner.catalog import DEFAULT_CATALOG_FILE, load_catalog
-from placing_planner.collision import ArmShapes, CollisionConfig, CollisionWorld
+from placing_planner.collision import ArmShapes, CollisionConfig, CollisionWorld, load_kernels
 from placing_planner.errors import ConfigError, InputError
 from placing_planner.mcts import MctsConfig, run_mcts
 from placing_planner.motion import check_path, MotionConfig, MotionPlanner
@@ -175,6 +175,7 @@ class PlacementPlanner:
         self.cell = cell
         self.robot = RobotModel(config.robot, cell.robot_base)
         self.shapes = ArmShapes(self.robot)
+        load_kernels()
         self.motion = MotionPlanner(self.robot, config.motion, config.ik)
         self._rolls_tool = config.motion.wrist_turns and last_joint_rolls_tool(
             self.robot.tool_pose, np.stack([self.robot.preplace,

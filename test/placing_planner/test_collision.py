@@ -2,6 +2,7 @@
 # Licensed under the Apache License, Version 2.0.
 """CollisionWorld against coal (Pinocchio's own collision library) as an independent oracle."""
 
+import fcl
 import numpy as np
 import pinocchio as pin
 from placing_common.cell import Container
@@ -117,3 +118,36 @@ def test_hand_overlap_detects_an_object_through_the_gripper(robot, make_world):
 def test_convex_shape_refuses_flat_input():
     with pytest.raises(ValueError):
         convex_shape(np.zeros((3, 3)))
+
+
+def test_objects_over_a_field_of_columns_agree_with_coal(robot, make_world):
+    """The exact-box culling of held and placed hulls answers as coal does, pose by pose."""
+    rng = np.random.default_rng(21)
+    grid = np.stack(np.meshgrid(np.arange(-0.2, 0.2, 0.02), np.arange(-0.15, 0.15, 0.02)),
+                    axis=-1).reshape(-1, 2)
+    tops = rng.uniform(0.02, 0.12, len(grid))
+    centres = np.column_stack([grid, tops / 2])
+    sizes = np.column_stack([np.full((len(grid), 2), 0.02), tops])
+    world = make_world(centres, sizes)
+    half = np.array([0.13, 0.1, 0.06])
+    corners = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)]) * half
+    shape = convex_shape(corners)
+    item = fcl.CollisionObject(shape, fcl.Transform())
+    box = coal.Box(*(2 * half))
+    columns = [(coal.Box(*size), coal.Transform3s(np.eye(3), centre))
+               for centre, size in zip(centres, sizes)]
+    ours, broad, theirs = [], [], []
+    for k in range(400):
+        pose = np.eye(4)
+        pose[:3, :3] = pin.rpy.rpyToMatrix(*rng.normal(0.0, 0.3 if k % 2 else 0.02, 3))
+        pose[:3, 3] = [*rng.uniform(-0.15, 0.15, 2), rng.uniform(0.12, 0.24)]
+        ours.append(world.object_collides(item, pose, shape))
+        broad.append(world.object_collides(item, pose))
+        placed = coal.Transform3s(pose[:3, :3], pose[:3, 3])
+        theirs.append(any(
+            coal.collide(box, placed, column, where, coal.CollisionRequest(),
+                         coal.CollisionResult()) > 0 for column, where in columns))
+    ours, broad, theirs = np.array(ours), np.array(broad), np.array(theirs)
+    assert theirs.sum() >= 40 and (~theirs).sum() >= 40
+    assert np.array_equal(ours, theirs)
+    assert np.array_equal(ours, broad)
