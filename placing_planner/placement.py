@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 import math
 
 import fcl
+import numba
 import numpy as np
 
 from placing_common.geometry import Pose
@@ -102,6 +103,64 @@ def _placer(yaw: np.ndarray, faces: np.ndarray):
     return place
 
 
+@numba.njit(cache=True, nogil=True)
+def _screen_codes(x, y, yaw, face, tool_xy, tool_z, base_T_world, reach_centre, reach_sq,
+                  tests, inner, mask, mask_low, mask_step, top, top_low, top_step,
+                  limit, codes):
+    """
+    Write the cheap tests' code of each of N placements into codes (N,) (see screen).
+
+    x, y, yaw: (N,) [m, rad]; face: (K, 2) the face's vertices about its centroid at yaw 0
+    (world xy) [m]; tool_xy, tool_z: the tool about the centroid at yaw 0 and its height [m];
+    tests: (T, 2) the support test points about the centroid (the face's vertices first);
+    inner: (I, 2) the points inside the face (none: no heightmap test);
+    mask, mask_low, mask_step: a SupportMask's raster; top, top_low, top_step: the
+    ObstacleHeightmap's; limit: the highest cuboid top allowed under the inner points [m].
+    The arithmetic follows batch_geometry, _placer, SupportMask.may_pass and
+    ObstacleHeightmap.highest.
+    """
+    rows, cols = mask.shape
+    top_rows, top_cols = top.shape
+    for n in range(x.shape[0]):
+        c, s = np.cos(yaw[n]), np.sin(yaw[n])
+        tool = np.array([c * tool_xy[0] - s * tool_xy[1] + x[n],
+                         s * tool_xy[0] + c * tool_xy[1] + y[n], tool_z])
+        gap = 0.0
+        for i in range(3):
+            value = base_T_world[i, 3]
+            for k in range(3):
+                value += base_T_world[i, k] * tool[k]
+            gap += (value - reach_centre[i]) ** 2
+        if gap > reach_sq:
+            codes[n] = 1
+            continue
+        centre_x = 0.0
+        centre_y = 0.0
+        for k in range(face.shape[0]):
+            centre_x += c * face[k, 0] - s * face[k, 1] + x[n]
+            centre_y += s * face[k, 0] + c * face[k, 1] + y[n]
+        centre_x /= face.shape[0]
+        centre_y /= face.shape[0]
+        for k in range(tests.shape[0]):
+            i = int(np.rint((c * tests[k, 0] - s * tests[k, 1] + centre_x - mask_low[0])
+                            / mask_step))
+            j = int(np.rint((s * tests[k, 0] + c * tests[k, 1] + centre_y - mask_low[1])
+                            / mask_step))
+            if 0 <= i < rows and 0 <= j < cols and not mask[i, j]:
+                codes[n] = 2
+                break
+        if codes[n]:
+            continue
+        for k in range(inner.shape[0]):
+            i = int(np.floor((c * inner[k, 0] - s * inner[k, 1] + centre_x - top_low[0])
+                             / top_step))
+            j = int(np.floor((s * inner[k, 0] + c * inner[k, 1] + centre_y - top_low[1])
+                             / top_step))
+            if 0 <= i < top_rows and 0 <= j < top_cols and top[i, j] > limit:
+                codes[n] = 3
+                break
+
+
 def _boundary_distance(polygon: np.ndarray, points: np.ndarray) -> np.ndarray:
     """Return (M,) the distance of points (M, 2) to the boundary of polygon (K, 2) [m]."""
     a = polygon[None, :, :]
@@ -145,6 +204,13 @@ class PlacementProblem:
         face_world0 = face.vertices @ self.rotation0.T
         self._face_centroid0 = np.array([*face_world0[:, :2].mean(axis=0),
                                          face_world0[:, 2].min()])
+        # For screening, about the face's centroid at yaw 0 (world xy [m]): the face's vertices
+        # (K, 2) and the tool (its xy, and its height over the object frame's origin).
+        centroid = self._face_centroid0
+        self.face_local0 = face_world0[:, :2] - centroid[:2]
+        tool0 = self.rotation0 @ self.object_T_tool[:3, 3]
+        self.tool0 = np.array([*(tool0[:2] - centroid[:2]), tool0[2]])
+        self.face_centroid0_z = float(centroid[2])
         if float(np.ptp(face_world0[:, 2])) + config.contact_tolerance >= float(
                 np.ptp(model.hull @ self.rotation0[:, 2])):
             raise InputError(f'{model.name} is thinner than the contact tolerance')
@@ -437,27 +503,20 @@ class PlacementEvaluator:
         self.screened += len(x)
         problem, robot = self.problem, self.robot
         height = self.regions[region_index].height
-        faces, tools = problem.batch_geometry(x, y, height, yaw)
-        base = tools @ self.world.base_T_world[:3, :3].T + self.world.base_T_world[:3, 3]
-        offset = base - robot.reach_centre
-        far = np.einsum('ni,ni->n', offset, offset) > robot.reach_radius ** 2
-        codes[far] = 1
-        place = _placer(yaw, faces)
         mask = self._mask(region_index)
-        vertices = len(self.problem.face.vertices)
-        # Stages on shrinking subsets: the vertices, the edge points, the obstacle heightmap.
-        for points, code in ((self._tests0[:vertices], 2), (self._tests0[vertices:], 2),
-                             (self._inner0, 3)):
-            alive = np.flatnonzero(codes == 0)
-            if not len(alive) or not len(points):
-                continue
-            if code == 2:
-                bad = ~mask.may_pass(place(points, alive))
-            elif self._heightmap is not None:
-                bad = self._heightmap.highest(place(points, alive)) > height + self._screen_cut
-            else:
-                continue
-            codes[alive[bad]] = code
+        heightmap = self._heightmap
+        lift = height + problem.config.release_clearance - problem.face_centroid0_z
+        tool = problem.tool0
+        # The tool's reach, the vertices' and the edge points' support, the obstacle heightmap:
+        # each placement's code is that of the first stage it fails.
+        _screen_codes(
+            x, y, yaw, problem.face_local0, tool[:2], tool[2] + lift, self.world.base_T_world,
+            robot.reach_centre, robot.reach_radius ** 2, self._tests0,
+            self._inner0 if heightmap is not None else
+            self._inner0[:0], mask.mask, mask.low, mask.step,
+            heightmap.top if heightmap is not None else np.zeros((1, 1)),
+            heightmap.low if heightmap is not None else np.zeros(2),
+            heightmap.step if heightmap is not None else 1.0, height + self._screen_cut, codes)
         alive = np.flatnonzero(codes == 0)
         if refine and len(alive):
             codes[alive] = self.refine(region_index, x[alive], y[alive], yaw[alive])

@@ -10,7 +10,7 @@ from placing_eval.planner import synthetic
 from placing_eval.planner.synthetic import four_box_scene, two_box_scene
 from placing_planner.object_model import top_grasp
 from placing_planner.objective import make_objective
-from placing_planner.placement import PlacementEvaluator, PlacementProblem
+from placing_planner.placement import _placer, PlacementEvaluator, PlacementProblem
 import pytest
 
 
@@ -25,6 +25,50 @@ def test_batched_geometry_matches_the_single_pose(planner):
             pose = problem.object_pose(x[i], y[i], 0.12, yaw[i])
             np.testing.assert_allclose(faces[i], problem.footprint(pose), atol=1e-12)
             np.testing.assert_allclose(tools[i], problem.tool_pose(pose)[:3, 3], atol=1e-12)
+
+
+def _screen_reference(evaluator, region_index, x, y, yaw):
+    """The cheap tests in numpy, stage by stage, from the placements' geometry."""
+    codes = np.zeros(len(x), dtype=np.int64)
+    height = evaluator.regions[region_index].height
+    faces, tools = evaluator.problem.batch_geometry(x, y, height, yaw)
+    base = tools @ evaluator.world.base_T_world[:3, :3].T + evaluator.world.base_T_world[:3, 3]
+    offset = base - evaluator.robot.reach_centre
+    codes[np.einsum('ni,ni->n', offset, offset) > evaluator.robot.reach_radius ** 2] = 1
+    place = _placer(yaw, faces)
+    mask = evaluator._mask(region_index)
+    limit = height + evaluator._screen_cut
+    for points, code in ((evaluator._tests0, 2), (evaluator._inner0, 3)):
+        alive = np.flatnonzero(codes == 0)
+        where = place(points, alive)
+        bad = (~mask.may_pass(where) if code == 2
+               else evaluator._heightmap.highest(where) > limit)
+        codes[alive[bad]] = code
+    return codes
+
+
+@pytest.mark.parametrize('scene_maker, name', [(two_box_scene, 'box_26x20'),
+                                               (four_box_scene, 'can_package'),
+                                               (four_box_scene, 'small_box')])
+def test_the_compiled_cheap_tests_match_their_numpy_form(planner, scene_maker, name):
+    scene = scene_maker()
+    data = planner.scene_data(scene)
+    model = planner.catalog[name]
+    problem = PlacementProblem(model, top_grasp(model), planner.config.placement)
+    objective = make_objective(planner.config.objective, data.world.obstacle_centers,
+                               data.world.obstacle_sizes, planner.cell.container)
+    evaluator = PlacementEvaluator(planner.robot, data.world, data.support, problem, objective,
+                                   scene.regions, planner.config.ik)
+    rng = np.random.default_rng(8)
+    seen = np.zeros(4, dtype=np.int64)
+    for region_index in range(len(scene.regions)):
+        x, y = rng.uniform(-1.2, 1.2, 3000), rng.uniform(-1.2, 1.2, 3000)
+        yaw = rng.uniform(-math.pi, math.pi, 3000)
+        ours = evaluator.screen(region_index, x, y, yaw, refine=False)
+        np.testing.assert_array_equal(ours, _screen_reference(evaluator, region_index, x, y,
+                                                              yaw))
+        seen += np.bincount(ours, minlength=4)
+    assert np.all(seen > 0), seen                 # every code comes up
 
 
 def _crest(x: np.ndarray) -> np.ndarray:
