@@ -28,7 +28,7 @@ def test_batched_geometry_matches_the_single_pose(planner):
 
 
 def _screen_reference(evaluator, region_index, x, y, yaw):
-    """The cheap tests in numpy, stage by stage, from the placements' geometry."""
+    """Return the codes of the cheap tests in numpy, stage by stage (see screen)."""
     codes = np.zeros(len(x), dtype=np.int64)
     height = evaluator.regions[region_index].height
     faces, tools = evaluator.problem.batch_geometry(x, y, height, yaw)
