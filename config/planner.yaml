@@ -120,6 +120,7 @@ planner:
 
   motion:
     planning_time: 0.15          # RRTConnect per call [s]
+    seeded_iterations: 300       # rollout mode: RRTConnect iterations per call instead [1]
     transit_attempts: 3          # calls while the deadline allows (OMPL keeps its trees) [1]
     retry_lift: 0.15             # no transit found: once more from a descent this much higher [m]
     retime_reserve: 0.05         # the transit planner leaves this much of the deadline [s]

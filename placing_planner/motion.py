@@ -43,11 +43,20 @@ from placing_planner.timing import corner_stops, segment_spline, time_parameteri
 from placing_planner.validation import check_int, check_number
 
 __all__ = ['MotionConfig', 'MotionResult', 'MotionPlanner', 'check_path', 'interpolate_path',
-           'blend_corner', 'seed_ompl', 'SEEDED_SIMPLIFY_TIME']
+           'blend_corner', 'seed_ompl']
 
 _LOG_LEVELS = ('debug', 'info', 'warn', 'error', 'none')
-# The path simplifier's time limit when OMPL is seeded: it converges long before [s].
-SEEDED_SIMPLIFY_TIME = 1.0
+
+
+def _iteration_limit(iterations: int):
+    """Return a termination test that says stop from its (iterations + 1)-th call on."""
+    calls = [0]
+
+    def done() -> bool:
+        calls[0] += 1
+        return calls[0] > iterations
+
+    return done
 
 
 def seed_ompl(seed: int) -> None:
@@ -91,10 +100,14 @@ class MotionConfig:
     stops at the top of the descent and approach_height above the placement);
     wrist_turns: the arm may reach a placement with its last joint turned by a multiple of pi
     where that is the same placement (placing_planner.wrist_turns), to shorten the move there;
+    seeded_iterations: with a seed (the planner's rollout mode), each RRTConnect call ends
+    after this many of its iterations instead of after planning_time, so that the same seed
+    gives the same path under any machine load [1];
     log_level: OMPL's console output.
     """
 
     planning_time: float = 0.15
+    seeded_iterations: int = 300
     transit_attempts: int = 3
     retry_lift: float = 0.15
     retime_reserve: float = 0.05
@@ -126,6 +139,8 @@ class MotionConfig:
             object.__setattr__(self, name, check_number(name, getattr(self, name), low, high,
                                                         low_open=True))
         object.__setattr__(self, 'range', check_number('range', self.range, 0.0, 10.0))
+        object.__setattr__(self, 'seeded_iterations', check_int(
+            'seeded_iterations', self.seeded_iterations, 1, 10 ** 7))
         object.__setattr__(self, 'blend', bool(self.blend))
         object.__setattr__(self, 'wrist_turns', bool(self.wrist_turns))
         object.__setattr__(self, 'blend_tolerance', check_number(
@@ -323,10 +338,11 @@ class MotionPlanner:
         """
         Return ((W, n) path, '', checks) from start to goal, or (None, reason, checks).
 
-        seed > 0: OMPL's generators are seeded with it first and the path simplifier runs
-        until it converges (up to SEEDED_SIMPLIFY_TIME), so that the same seed gives the same
-        path whenever RRTConnect finds one within its first planning_time (OMPL's seed is
-        process-wide: two transits planned at the same time share its sequence).
+        seed > 0: OMPL's generators are seeded with it first, RRTConnect runs for
+        config.seeded_iterations per call and the path simplifier until it converges, so that
+        the same seed gives the same path whatever the machine's load (OMPL's seed is
+        process-wide: two transits planned at the same time share its sequence); the deadline
+        (planning_time) still ends the attempts.
 
         Planned against the world padded by config.padding (unless start or goal are not free
         there); the result is not re-checked against the real world (plan() does that).
@@ -375,14 +391,20 @@ class MotionPlanner:
                 left = ends - time.perf_counter()
                 if left <= 0:
                     break
-                setup.solve(min(float(config.planning_time), left))
+                if seed > 0:
+                    setup.solve(ob.PlannerTerminationCondition(
+                        _iteration_limit(config.seeded_iterations)))
+                else:
+                    setup.solve(min(float(config.planning_time), left))
                 if setup.haveExactSolutionPath():
                     break
             if setup.haveExactSolutionPath():
-                if config.simplify_time > 0:
-                    setup.simplifySolution(max(config.simplify_time, SEEDED_SIMPLIFY_TIME)
-                                           if seed > 0 else config.simplify_time)
                 solution = setup.getSolutionPath()
+                if config.simplify_time > 0 and seed > 0:
+                    setup.getPathSimplifier().simplifyMax(solution)
+                elif config.simplify_time > 0:
+                    setup.simplifySolution(config.simplify_time)
+                    solution = setup.getSolutionPath()
                 path = np.array([[state[j] for j in range(dof)]
                                  for state in solution.getStates()])
             else:

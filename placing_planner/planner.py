@@ -13,7 +13,7 @@ The placement planner: a Scene and a PlaceRequest -> a PlaceResult.
    during the search or when it picks the candidates to plan a motion for (IK is bounded by
    iterations only): the same seed, scene and request give
    the same placements and status, and the same trajectory (OMPL is seeded from the seed)
-   when RRTConnect finds its path within its first planning_time.
+   when RRTConnect finds its path within its seeded_iterations.
 4. Rank the distinct feasible placements; plan the arm motion to the best one, falling back to
    the next ones when no motion is found.
 
