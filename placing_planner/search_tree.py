@@ -16,6 +16,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 import math
 
+import numba
 import numpy as np
 
 from placing_planner.validation import check_int, check_number
@@ -314,6 +315,14 @@ def _key_cells(keys: np.ndarray) -> np.ndarray:
     return np.column_stack([keys // _KEY_SPAN - _KEY_OFFSET, keys % _KEY_SPAN - _KEY_OFFSET])
 
 
+@numba.njit(cache=True, nogil=True)
+def _shuffle_forward(order, start, draws):
+    """Swap order[start + k] with order[draws[k]] for k = 0, 1, ... (Fisher-Yates steps)."""
+    for k in range(draws.shape[0]):
+        i, j = start + k, draws[k]
+        order[i], order[j] = order[j], order[i]
+
+
 class Lattice:
     """
     The search space's cells: (region, world grid cell of step [m], yaw cell of 2 pi / yaws).
@@ -348,8 +357,10 @@ class Lattice:
         if priority is not None:
             priority = np.asarray(priority, dtype=np.float64)
             order.sort(key=lambda r: -priority[r])
-        self._queue = [[r, rng.permutation(int(self.offsets[r + 1] - self.offsets[r])), 0]
+        # [region, its sweep order (shuffled up to `ready`), cursor, ready]
+        self._queue = [[r, np.arange(int(self.offsets[r + 1] - self.offsets[r])), 0, 0]
                        for r in order if self.offsets[r + 1] > self.offsets[r]]
+        self._rng = rng
         self._turn = 0
 
     @property
@@ -406,6 +417,30 @@ class Lattice:
         """Return True when no cell is OPEN."""
         return not np.any(self.state == self.OPEN)
 
+    def _open_after(self, entry: list, count: int) -> np.ndarray:
+        """
+        Return up to count OPEN cells of entry's region from its cursor on; move the cursor.
+
+        The sweep order is a Fisher-Yates shuffle drawn as far as it is read (a uniformly
+        random order, without drawing all of a large region's cells for its first chunk).
+        """
+        region, order, cursor, ready = entry
+        base = int(self.offsets[region])
+        found = []
+        while cursor < len(order) and count > 0:
+            end = min(len(order), cursor + 2 * count)
+            if end > ready:
+                _shuffle_forward(order, ready, self._rng.integers(np.arange(ready, end),
+                                                                  len(order)))
+                ready = entry[3] = end
+            cells = base + order[cursor:end]
+            hits = np.flatnonzero(self.state[cells] == self.OPEN)[:count]
+            found.append(cells[hits])
+            count -= len(hits)
+            cursor = cursor + int(hits[-1]) + 1 if count == 0 else end
+        entry[2] = cursor
+        return np.concatenate(found) if found else np.zeros(0, dtype=np.int64)
+
     def next_open(self, count: int, skip=frozenset()) -> tuple:
         """
         Return up to count OPEN cells in sweep order: (region, cells (M,), x, y, yaw (M,)).
@@ -419,20 +454,17 @@ class Lattice:
         while self._queue:
             self._turn %= len(self._queue)
             entry = self._queue[self._turn]
-            region, order, cursor = entry
+            region = entry[0]
             if region in skip:
                 passed += 1
                 if passed >= len(self._queue):
                     break
                 self._turn += 1
                 continue
-            base = int(self.offsets[region])
-            cells = base + order[cursor:]
-            cells = cells[self.state[cells] == self.OPEN][:count]
+            cells = self._open_after(entry, count)
             if len(cells):
-                position = np.flatnonzero(order == cells[-1] - base)[0]
-                entry[2] = int(position) + 1
                 self._turn += 1
+                base = int(self.offsets[region])
                 local = (cells - base) // self.yaws
                 part = (cells - base) % self.yaws
                 centres = self._centres[region][local]

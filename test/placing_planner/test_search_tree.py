@@ -107,3 +107,30 @@ def test_the_lattice_holds_every_cell_of_a_region_point_and_finds_it_again():
     region_cells, xs, ys, cell_yaws = lattice.next_open(50)[1:]
     for cell, cx, cy, cyaw in zip(region_cells, xs, ys, cell_yaws):
         assert lattice.index(0, cx, cy, cyaw) == cell
+
+
+def test_the_sweep_visits_every_open_cell_once_in_a_uniformly_random_order():
+    rng = np.random.default_rng(6)
+    points, region = tilted_region(rng, count=300)
+    lattice = Lattice((region, region), points, 0.01, 8, rng)
+    taken, closed = [], set()
+    while True:
+        region_index, cells = lattice.next_open(int(rng.integers(1, 40)))[:2]
+        if region_index < 0:
+            break
+        assert not closed & set(cells.tolist())   # a cell found feasible elsewhere is skipped
+        taken.extend(cells.tolist())
+        lattice.state[cells] = Lattice.REFUTED
+        others = rng.integers(0, lattice.size, 3)
+        others = others[lattice.state[others] == Lattice.OPEN]
+        lattice.state[others] = Lattice.FEASIBLE
+        closed |= set(others.tolist())
+    assert len(taken) == len(set(taken))
+    assert len(taken) + len(closed) == lattice.size
+    # Where a region's first cell lies in its list, over many seeds: uniform (chi-square,
+    # 10 bins, 2000 draws; the 0.999 quantile of chi-square with 9 degrees is 27.9).
+    size = Lattice((region,), points, 0.01, 8, rng).size
+    firsts = [Lattice((region,), points, 0.01, 8, np.random.default_rng(k)).next_open(1)[1][0]
+              for k in range(2000)]
+    counts = np.bincount(np.asarray(firsts) * 10 // size, minlength=10)
+    assert np.sum((counts - 200.0) ** 2 / 200.0) < 27.9
