@@ -184,12 +184,12 @@ _BOX_SLACK = 1e-6  # [m] the exact box of a hull is grown by this against roundi
 
 
 @numba.njit(cache=True, nogil=True)
-def _close_pairs(poses, centres, radii, pairs):
+def _sphere_centres(poses, centres):
     """
-    Return the pairs (M, 2) of items whose bounding spheres overlap.
+    Return (n, 3) the bounding spheres' centres in the base frame [m].
 
     poses: (n, 7) each item's x, y, z, qx, qy, qz, qw (base frame); centres: (n, 3) its
-    sphere's centre in its own frame [m]; radii: (n,) [m]; pairs: (P, 2) int64.
+    sphere's centre in its own frame [m].
     """
     world = np.empty((poses.shape[0], 3))
     for item in range(poses.shape[0]):
@@ -205,6 +205,17 @@ def _close_pairs(poses, centres, radii, pairs):
         for axis in range(3):
             world[item, axis] = (poses[item, axis] + v[axis] + 2.0 * w * cross[axis]
                                  + 2.0 * double[axis])
+    return world
+
+
+@numba.njit(cache=True, nogil=True)
+def _close_pairs(poses, centres, radii, pairs):
+    """
+    Return the pairs (M, 2) of items whose bounding spheres overlap.
+
+    poses, centres: see _sphere_centres; radii: (n,) [m]; pairs: (P, 2) int64.
+    """
+    world = _sphere_centres(poses, centres)
     keep = np.zeros(pairs.shape[0], np.bool_)
     for index in range(pairs.shape[0]):
         i, j = pairs[index, 0], pairs[index, 1]
@@ -213,6 +224,41 @@ def _close_pairs(poses, centres, radii, pairs):
             gap += (world[i, axis] - world[j, axis]) ** 2
         keep[index] = gap < (radii[i] + radii[j]) ** 2
     return pairs[keep]
+
+
+def _bounding_sphere(shape) -> np.ndarray:
+    """Return (4,) centre (shape frame) and radius [m] of a sphere about shape (inf: none)."""
+    vertices = getattr(shape, 'vertices', None)
+    if vertices is None:
+        return np.array([0.0, 0.0, 0.0, np.inf])
+    centre = (vertices.min(axis=0) + vertices.max(axis=0)) / 2
+    return np.array([*centre, np.max(np.linalg.norm(vertices - centre, axis=1))])
+
+
+@numba.njit(cache=True, nogil=True)
+def _links_near(poses, centres, radii, links, base_T_item, sphere):
+    """
+    Return the items of links (L,) whose bounding spheres meet an object's sphere.
+
+    poses, centres, radii: as in _close_pairs; base_T_item: (4, 4) the object's pose;
+    sphere: (4,) its sphere's centre in its own frame and its radius [m] (inf: every link).
+    """
+    if not np.isfinite(sphere[3]):
+        return links
+    where = np.empty(3)
+    for axis in range(3):
+        where[axis] = base_T_item[axis, 3]
+        for k in range(3):
+            where[axis] += base_T_item[axis, k] * sphere[k]
+    world = _sphere_centres(poses, centres)
+    keep = np.zeros(links.shape[0], np.bool_)
+    for index in range(links.shape[0]):
+        item = links[index]
+        gap = 0.0
+        for axis in range(3):
+            gap += (world[item, axis] - where[axis]) ** 2
+        keep[index] = gap < (radii[item] + sphere[3]) ** 2
+    return links[keep]
 
 
 @numba.njit(cache=True, nogil=True)
@@ -313,6 +359,8 @@ def load_kernels() -> None:
     pose = np.array([[0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]] * 2)
     _close_pairs(pose, np.zeros((2, 3)), np.ones(2), np.array([[0, 1]], dtype=np.int64))
     _cuboids_meeting_box(np.zeros((1, 3)), np.eye(4), np.zeros((1, 6)))
+    _links_near(pose, np.zeros((2, 3)), np.ones(2), np.array([0, 1], dtype=np.int64),
+                np.eye(4), np.array([0.0, 0.0, 0.0, 1.0]))
 
 
 class CollisionWorld:
@@ -368,6 +416,7 @@ class CollisionWorld:
         self._attached = None
         self._attached_shape = None
         self._attached_pose = np.eye(4)
+        self._attached_sphere = np.array([0.0, 0.0, 0.0, np.inf])
         self._request = fcl.CollisionRequest()
         self._poses = np.zeros((len(self._arm), 7))
         self._checks = 0
@@ -447,6 +496,7 @@ class CollisionWorld:
         self._attached = fcl.CollisionObject(shape, fcl.Transform())
         self._attached_shape = shape
         self._attached_pose = np.asarray(tool_T_object, dtype=np.float64)
+        self._attached_sphere = _bounding_sphere(shape)
 
     def held(self) -> tuple:
         """Return (shape, tool_T_object) of the held object, (None, None) when none."""
@@ -530,7 +580,8 @@ class CollisionWorld:
         if environment and self._hull_hit(self._attached, self._attached_shape,
                                           self.robot.world_T_base @ base_T_object):
             return 'the held object hits the scene'
-        for index in self._held_links:
+        for index in _links_near(self._poses, self.shapes.centres, self.shapes.radii,
+                                 self._held_links, base_T_object, self._attached_sphere):
             if self._pair_hit(self._attached, self._arm[index]):
                 return f'the held object hits {self.shapes.links[index]}'
         return ''

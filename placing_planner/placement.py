@@ -103,6 +103,14 @@ def _placer(yaw: np.ndarray, faces: np.ndarray):
     return place
 
 
+def load_kernels() -> None:
+    """Load the compiled kernels (from numba's cache, else compile them) before a search."""
+    one, two = np.zeros(1), np.zeros((1, 2))
+    _screen_codes(one, one, one, two, np.zeros(2), 0.0, np.eye(4), np.zeros(3), 1.0, two, two,
+                  np.ones((1, 1), dtype=bool), np.zeros(2), 1.0, np.zeros((1, 1)), np.zeros(2),
+                  1.0, 0.0, np.zeros(1, dtype=np.int64))
+
+
 @numba.njit(cache=True, nogil=True)
 def _screen_codes(x, y, yaw, face, tool_xy, tool_z, base_T_world, reach_centre, reach_sq,
                   tests, inner, mask, mask_low, mask_step, top, top_low, top_step,

@@ -40,8 +40,9 @@ from placing_common.place import (JointTrajectory, PlacementCandidate, PlaceRequ
 from placing_common.resources import config_file
 from placing_common.scene import Scene
 from placing_planner.catalog import DEFAULT_CATALOG_FILE, load_catalog
-from placing_planner.collision import ArmShapes, CollisionConfig, CollisionWorld, load_kernels
+from placing_planner.collision import ArmShapes, CollisionConfig, CollisionWorld
 from placing_planner.errors import ConfigError, InputError
+from placing_planner.kernels import load_kernels
 from placing_planner.mcts import MctsConfig, run_mcts
 from placing_planner.motion import check_path, MotionConfig, MotionPlanner
 from placing_planner.object_model import box_object, MAX_OBJECT_EDGE, ObjectModel

@@ -315,6 +315,11 @@ def _key_cells(keys: np.ndarray) -> np.ndarray:
     return np.column_stack([keys // _KEY_SPAN - _KEY_OFFSET, keys % _KEY_SPAN - _KEY_OFFSET])
 
 
+def load_kernels() -> None:
+    """Load the compiled kernels (from numba's cache, else compile them) before a search."""
+    _shuffle_forward(np.arange(2), 0, np.ones(1, dtype=np.int64))
+
+
 @numba.njit(cache=True, nogil=True)
 def _shuffle_forward(order, start, draws):
     """Swap order[start + k] with order[draws[k]] for k = 0, 1, ... (Fisher-Yates steps)."""

@@ -40,6 +40,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 import math
 
+import numba
 import numpy as np
 from placing_planner.errors import InputError
 from placing_planner.validation import check_int, check_number
@@ -309,6 +310,11 @@ class SupportMask:
         return np.all(self.mask[ix, iy] | ~inside, axis=-1)
 
 
+def load_kernels() -> None:
+    """Load the compiled kernels (from numba's cache, else compile them) before a search."""
+    _span_sums(np.zeros((3, 3), dtype=np.int64), 1, np.zeros(3, dtype=np.int64))
+
+
 def _disk_sums(bins: np.ndarray, reach: int, radius: float, step: float) -> np.ndarray:
     """
     Return the sums of bins (H + 2 reach, W + 2 reach) over a disk about each inner cell.
@@ -317,19 +323,35 @@ def _disk_sums(bins: np.ndarray, reach: int, radius: float, step: float) -> np.n
     <= reach; the result is (H, W) int64, cell (i, j) summing about bins[i + reach, j +
     reach]. Row by row with prefix sums: each row of the disk is one span of columns.
     """
+    offsets = np.arange(reach + 1)
+    halves = np.array([int(within[-1]) if len(within) else -1 for within in (
+        np.flatnonzero(np.hypot(di, offsets) * step <= radius)
+        for di in range(-reach, reach + 1))], dtype=np.int64)
+    return _span_sums(np.ascontiguousarray(bins, dtype=np.int64), reach, halves)
+
+
+@numba.njit(cache=True, nogil=True)
+def _span_sums(bins, reach, halves):
+    """
+    Return (H, W) the sums of bins over the spans halves[di + reach] about each inner cell.
+
+    Row di (-reach..reach) of cell (i, j)'s disk spans the columns j + reach +- halves[di +
+    reach] of bins row i + reach + di (-1: no span); one prefix sum per row.
+    """
     rows, cols = bins.shape[0] - 2 * reach, bins.shape[1] - 2 * reach
     prefix = np.zeros((bins.shape[0], bins.shape[1] + 1), dtype=np.int64)
-    np.cumsum(bins, axis=1, out=prefix[:, 1:])
+    for i in range(bins.shape[0]):
+        for j in range(bins.shape[1]):
+            prefix[i, j + 1] = prefix[i, j] + bins[i, j]
     counts = np.zeros((rows, cols), dtype=np.int64)
-    offsets = np.arange(reach + 1)
-    for di in range(-reach, reach + 1):
-        within = np.flatnonzero(np.hypot(di, offsets) * step <= radius)
-        if not len(within):
+    for d in range(halves.shape[0]):
+        half = halves[d]
+        if half < 0:
             continue
-        half = int(within[-1])
-        band = prefix[reach + di:reach + di + rows]
-        counts += (band[:, reach + half + 1:reach + half + 1 + cols]
-                   - band[:, reach - half:reach - half + cols])
+        for i in range(rows):
+            row = i + d
+            for j in range(cols):
+                counts[i, j] += prefix[row, reach + half + 1 + j] - prefix[row, reach - half + j]
     return counts
 
 

@@ -151,3 +151,20 @@ def test_objects_over_a_field_of_columns_agree_with_coal(robot, make_world):
     assert theirs.sum() >= 40 and (~theirs).sum() >= 40
     assert np.array_equal(ours, theirs)
     assert np.array_equal(ours, broad)
+
+
+def test_culling_the_links_near_a_held_object_changes_no_answer(robot, make_world):
+    world = make_world()
+    long_box = np.array([[x, y, z] for x in (-0.05, 0.05) for y in (-0.05, 0.05)
+                         for z in (0.1, 0.5)])
+    world.attach(convex_shape(long_box), np.eye(4))
+    rng = np.random.default_rng(17)
+    culled, every = [], []
+    for q in random_configurations(robot, rng, 300, spread=1.5):
+        culled.append(world.held_object_hits_arm(q))
+        sphere = world._attached_sphere
+        world._attached_sphere = np.array([0.0, 0.0, 0.0, np.inf])
+        every.append(world.held_object_hits_arm(q))
+        world._attached_sphere = sphere
+    assert culled == every
+    assert 20 <= sum(bool(hit) for hit in culled) <= 280
