@@ -80,6 +80,9 @@ class PlannerConfig:
     motion_fraction: share of a request's budget kept for motion
     planning [1], at most max_motion_time [s]; max_motion_attempts: candidates tried for a
     motion [1]; candidate_separation: two candidates on one region must be this far apart [m];
+    motion_tie: the placements whose objective lies within this of the best one's (m for the
+    lowest objective: 0.5 mm, below the sensor's noise) are tried in the order of the arm's
+    move to them, quickest first (a lower bound from the joint speed limits) [objective];
     default_mass: mass of a box given by its size [kg]; rollout_budget: 0 for deadline mode
     (anytime), else the search checks this many placements whatever the clock says and the
     answer is deterministic for a seed [1]; deterministic_ik_time: IK's time limit in rollout
@@ -100,6 +103,7 @@ class PlannerConfig:
     max_motion_time: float = 5.0
     max_motion_attempts: int = 3
     candidate_separation: float = 0.02
+    motion_tie: float = 0.0005
     default_mass: float = 1.0
     rollout_budget: int = 0
     deterministic_ik_time: float = 1.0
@@ -115,6 +119,8 @@ class PlannerConfig:
                            check_int('max_motion_attempts', self.max_motion_attempts, 1, 100))
         object.__setattr__(self, 'candidate_separation', check_number(
             'candidate_separation', self.candidate_separation, 0.0, 1.0))
+        object.__setattr__(self, 'motion_tie',
+                           check_number('motion_tie', self.motion_tie, 0.0, 1.0))
         object.__setattr__(self, 'default_mass', check_number(
             'default_mass', self.default_mass, 0.0, 1000.0, low_open=True))
         object.__setattr__(self, 'rollout_budget',
@@ -280,7 +286,7 @@ class PlacementPlanner:
         search_deadline = (math.inf if self.config.rollout_budget
                            else deadline - motion_reserve)
         outcome, evaluator = self.search(scene, problem, rng, search_deadline, wanted=wanted)
-        ranked = self.rank(outcome.feasible)
+        ranked = self.rank(outcome.feasible, problem)
         counts = {'rollouts': outcome.rollouts,
                   'ik_calls': evaluator.ik_calls + evaluator.approach_checks,
                   'support_checks': data.support.checks - support_before,
@@ -480,12 +486,14 @@ class PlacementPlanner:
 
         return approach
 
-    def rank(self, feasible: list) -> list:
+    def rank(self, feasible: list, problem: PlacementProblem | None = None) -> list:
         """
         Return distinct feasible placements (list of Found), best objective first.
 
         Two placements are distinct when they stand on different regions or their positions
-        are more than candidate_separation apart.
+        are more than candidate_separation apart. Those within motion_tie of the best come
+        first in the order of the arm's move to them (_move_bound; problem: the object, for
+        its wrist turns, None for full turns only).
         """
         order = sorted(range(len(feasible)),
                        key=lambda i: (-feasible[i].evaluation.objective, i))
@@ -499,7 +507,33 @@ class PlacementPlanner:
                    or np.linalg.norm(other.evaluation.world_T_object[:2, 3] - position)
                    > separation for other in kept):
                 kept.append(found)
-        return kept
+        if not kept:
+            return kept
+        best = kept[0].evaluation.objective
+        tied = sum(found.evaluation.objective >= best - self.config.motion_tie for found in kept)
+        turns = allowed_turns(True, problem is not None and object_half_turn_symmetric(
+            problem.model.hull, problem.tool_T_object))
+        quickest = sorted(range(tied), key=lambda i: (self._move_bound(kept[i], turns), i))
+        return [kept[i] for i in quickest] + kept[tied:]
+
+    def _move_bound(self, found: Found, turns: tuple) -> float:
+        """
+        Return a lower bound of the arm's move from pre-place to a placement's descent [s].
+
+        The slowest joint at its speed limit, the wrist turned as _quickest_turn may turn it
+        (turns: the allowed multiples of pi; before the turned descent's collision check).
+        """
+        robot = self.robot
+        descent = found.evaluation.descent
+        if descent is None or not len(descent):
+            top = np.asarray(found.evaluation.q, dtype=np.float64)
+        else:
+            top = np.array(descent[0], dtype=np.float64)
+            if self._rolls_tool:
+                top[-1] += math.pi * nearest_turn(robot.preplace, descent, turns,
+                                                  robot.velocity_limits, robot.lower,
+                                                  robot.upper)
+        return float(np.max(np.abs(top - robot.preplace) / robot.velocity_limits))
 
     def _candidates(self, ranked: list, chosen: int | None, tried: set, wanted: int) -> tuple:
         """Candidates for the result: the one with a motion first, then untried ones."""

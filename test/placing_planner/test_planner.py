@@ -4,6 +4,7 @@
 
 from dataclasses import replace
 import math
+import time
 
 import numpy as np
 from placing_common.geometry import Pose
@@ -12,7 +13,9 @@ from placing_eval.planner.synthetic import (box_scene, four_box_scene, platform_
                                             two_box_scene)
 from placing_planner.errors import ConfigError
 from placing_planner.object_model import top_grasp
+from placing_planner.placement import PlacementProblem
 from placing_planner.planner import load_planner_config, PlannerConfig
+from placing_planner.wrist_turns import allowed_turns, object_half_turn_symmetric
 import pytest
 
 
@@ -178,3 +181,34 @@ def test_internal_errors_and_frame_mismatches_get_their_own_status(planner):
     result = faulty.plan(scene, request_for(faulty), np.random.default_rng(0))
     assert result.status is PlaceStatus.INTERNAL_ERROR, result.reason
     assert result.reason == 'internal error: IndexError: index 7 is out of bounds'
+
+
+def test_placements_as_low_as_the_best_are_tried_quickest_move_first(planner):
+    scene = four_box_scene()
+    model = planner.catalog['box_26x16']
+    problem = PlacementProblem(model, top_grasp(model), planner.config.placement)
+    wide = planner.with_config(mcts=planner.config.mcts.__class__(
+        stop_at_bound=False, max_rollouts=400, prune_regions=False, sweep_chunk=0))
+    outcome, _ = wide.search(scene, problem, np.random.default_rng(5), time.perf_counter() + 10)
+    turns = allowed_turns(True, object_half_turn_symmetric(model.hull, problem.tool_T_object))
+    by_objective = planner.with_config(motion_tie=0.0).rank(outcome.feasible, problem)
+    objectives = [f.evaluation.objective for f in by_objective]
+    assert objectives == sorted(objectives, reverse=True) and len(objectives) >= 6
+    tie = 0.003
+    ranked = planner.with_config(motion_tie=tie).rank(outcome.feasible, problem)
+    assert {id(f) for f in ranked} == {id(f) for f in by_objective}
+    tied = [f for f in ranked if f.evaluation.objective >= objectives[0] - tie]
+    assert ranked[:len(tied)] == tied                  # the tied ones first, then the rest
+    bounds = [planner._move_bound(f, turns) for f in tied]
+    assert bounds == sorted(bounds) and len(tied) >= 2
+    rest = [f.evaluation.objective for f in ranked[len(tied):]]
+    assert rest == sorted(rest, reverse=True)
+    # A quicker placement just below the best one comes first; 2 ties lower, it does not.
+    quick = min(by_objective[1:], key=lambda f: planner._move_bound(f, turns))
+    assert planner._move_bound(quick, turns) < planner._move_bound(by_objective[0], turns)
+    for below, first in ((tie / 2, True), (2 * tie, False)):
+        moved = replace(quick, evaluation=replace(
+            quick.evaluation, objective=objectives[0] - below))
+        others = [f for f in outcome.feasible if f is not quick]
+        order = planner.with_config(motion_tie=tie).rank(others + [moved], problem)
+        assert (order[0] is moved) == first
