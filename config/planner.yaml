@@ -5,7 +5,7 @@ planner:
   max_motion_time: 5.0           # at most this much of it [s]
   max_motion_attempts: 3         # ranked placements tried for a motion [1]
   candidate_separation: 0.02     # candidates on one region are further apart than this [m]
-  motion_tie: 0.0005            # placements this close to the best: quickest move first [m]
+  motion_tie: 0.0005             # placements this close to the best: quickest move first [m]
   default_mass: 1.0              # mass of a box given only by its size [kg]
   rollout_budget: 0              # 0: deadline mode (anytime); N > 0: the search checks N
                                  # placements whatever the clock says (deterministic per seed)
