@@ -51,7 +51,8 @@ from dataclasses import dataclass
 import numpy as np
 from placing_common.cell import Container
 from placing_perception.jit import kernel
-from placing_perception.regions import _label_sums, _median_by_owner, group_median_numpy
+from placing_perception.regions import (_group_median_deviation, _label_sums, _median_by_owner,
+                                        group_median_numpy)
 from placing_perception.validation import check_int, check_number, organized_mask, organized_planes
 from scipy.ndimage import maximum_filter, uniform_filter
 
@@ -526,11 +527,10 @@ def region_caps_and_noise(planes, mask, regions, depth=None, noise=None,
     noisy = noise is not None and depth is not None
     bound = np.zeros(0)
     if noisy:
-        center = np.zeros(count + 1)
-        center[1:] = _median_by_owner(local, who - 1, count)
-        deviation = np.zeros(count + 1)
-        deviation[1:] = 1.4826 * _median_by_owner(np.abs(local - center[who]), who - 1, count)
-        bound = deviation
+        middle, deviation = _group_median_deviation(np.ascontiguousarray(local, np.float64),
+                                                    (who - 1).astype(np.int64), count)
+        bound = np.zeros(count + 1)
+        bound[1:] = 1.4826 * deviation
     depth_flat = (np.ascontiguousarray(depth, np.float32).ravel() if noisy
                   else np.zeros(1, np.float32))
     constants = np.array([config.region_margin, float(np.float32(noise.diff_per_z2))
