@@ -373,19 +373,16 @@ def _grow_on_planes(planes, labels: np.ndarray, mask: np.ndarray, config: Region
         return labels
     n, mean, normal = _label_planes(planes, labels, count)
     flat = labels.ravel()
-    members = np.flatnonzero(flat)
-    owner = flat[members] - 1
     # float32: every use takes the coordinates into float64 arithmetic, converted exactly
     coords = np.asarray(planes).reshape(3, -1)
-    x, y, z = coords
     nz = np.maximum(normal[:, 2], 1e-6)
     slope_x, slope_y = -normal[:, 0] / nz, -normal[:, 1] / nz
-
-    def offset(pixels, k):
-        return np.abs(z[pixels] - mean[k, 2] - slope_x[k] * (x[pixels] - mean[k, 0])
-                      - slope_y[k] * (y[pixels] - mean[k, 1]))
-
-    spread = 1.4826 * _median_by_owner(offset(members, owner), owner, count)
+    if _NUMPY_ONLY:
+        offsets = plane_offset_medians_numpy
+    else:
+        offsets = _plane_offset_medians
+    spread = 1.4826 * offsets(np.ascontiguousarray(flat, np.int64), coords, mean, slope_x,
+                              slope_y, count)
     # a region that scatters more than the frame's level surfaces (a film, a bumpy top) grows
     # with the frame's typical spread at its depth, not with its own
     mean_depth = _sum_by_label(flat, np.asarray(depth), count) / np.maximum(n, 1)
@@ -402,6 +399,46 @@ def _grow_on_planes(planes, labels: np.ndarray, mask: np.ndarray, config: Region
     return _merge_on_planes(labels, count, (coords, mean, slope_x, slope_y), gate, config,
                             mask, band_gate)
 
+
+def plane_offset_medians_numpy(flat, coords, mean, slope_x, slope_y, count: int) -> np.ndarray:
+    """
+    Return (count,) per label 1..count the median |offset| of its points from its plane.
+
+    flat: (N,) int64 labels (0 = none); coords: (3, N) float32 x, y, z [m]; mean (K, 3),
+    slope_x, slope_y (K,): each label's plane z = mean z + slope . (x, y) - mean (x, y). The
+    numpy version of _plane_offset_medians.
+    """
+    x, y, z = coords
+    members = np.flatnonzero(flat)
+    k = flat[members] - 1
+    offset = np.abs(z[members] - mean[k, 2] - slope_x[k] * (x[members] - mean[k, 0])
+                    - slope_y[k] * (y[members] - mean[k, 1]))
+    return group_median_numpy(offset, k, count)
+
+
+@kernel
+def _plane_offset_medians(flat, coords, mean, slope_x, slope_y, count):
+    """Compute plane_offset_medians_numpy in one pass (the offsets grouped as they are made)."""
+    starts = np.zeros(count + 1, np.int64)
+    for p in range(len(flat)):
+        if flat[p] > 0:
+            starts[flat[p]] += 1
+    for k in range(count):
+        starts[k + 1] += starts[k]
+    fill = starts[:-1].copy()
+    grouped = np.empty(starts[count], np.float64)
+    for p in range(len(flat)):
+        if flat[p] > 0:
+            k = flat[p] - 1
+            grouped[fill[k]] = abs(coords[2, p] - mean[k, 2]
+                                   - slope_x[k] * (coords[0, p] - mean[k, 0])
+                                   - slope_y[k] * (coords[1, p] - mean[k, 1]))
+            fill[k] += 1
+    out = np.zeros(count, np.float64)
+    for k in range(count):
+        if starts[k + 1] > starts[k]:
+            out[k] = np.median(grouped[starts[k]:starts[k + 1]])
+    return out
 
 def _merge_on_planes(labels: np.ndarray, count: int, plane: tuple, gate: np.ndarray,
                      config: RegionFilterConfig, mask: np.ndarray, band_gate: np.ndarray

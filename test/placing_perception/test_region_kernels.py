@@ -113,6 +113,17 @@ def test_label_planes_kernel_equals_numpy():
         np.testing.assert_allclose(a, b, rtol=0, atol=1e-12)
 
 
+def test_plane_offset_medians_kernel_equals_numpy():
+    planes, labels = _random_planes_and_labels(17, 12)
+    coords = planes.reshape(3, -1)
+    flat = labels.ravel().astype(np.int64)
+    _, mean, normal = regions._label_planes(planes, labels, 12)
+    slope_x, slope_y = -normal[:, 0] / normal[:, 2], -normal[:, 1] / normal[:, 2]
+    compiled = regions._plane_offset_medians(flat, coords, mean, slope_x, slope_y, 12)
+    reference = regions.plane_offset_medians_numpy(flat, coords, mean, slope_x, slope_y, 12)
+    assert compiled[-1] == 0.0 and compiled[:-1].min() > 0
+    np.testing.assert_array_equal(compiled, reference)
+
 def test_plane_fits_kernel_equals_numpy():
     planes, labels = _random_planes_and_labels(10, 9)
     labels[:2] = 0  # the first owned point is not the first pixel
