@@ -24,6 +24,7 @@ from placing_common.scene import Scene
 from placing_perception.decimation import decimate_to_planes, DecimationConfig
 from placing_perception.errors import ConfigError
 from placing_perception.hope import grow_regions, HopeConfig
+from placing_perception.jit import kernel
 from placing_perception.normals import estimate_noise, estimate_normals, NormalConfig
 from placing_perception.obstacles import (estimate_obstacles, ObstacleConfig,
                                           region_caps_and_noise)
@@ -105,6 +106,34 @@ def warm_up_frame(cell: Cell, rng: np.random.Generator, shape: tuple = (96, 128)
     matrix = cell.camera_pose.matrix()
     optical = (world - matrix[:3, 3]) @ matrix[:3, :3]
     return optical.reshape(rows, cols, 3).astype(np.float32)
+
+
+@kernel
+def _support_cloud(planes, mask):
+    """
+    Return the (N, 3) float32 points of the (H, W) mask in row-major order, from (3, H, W).
+
+    Also (H, W) int64 each pixel's row in them: the count of masked pixels up to and
+    including it, less one (np.cumsum's, -1 before the first).
+    """
+    height, width = mask.shape
+    total = 0
+    for r in range(height):
+        for c in range(width):
+            if mask[r, c]:
+                total += 1
+    points = np.empty((total, 3), np.float32)
+    index = np.empty((height, width), np.int64)
+    n = 0
+    for r in range(height):
+        for c in range(width):
+            if mask[r, c]:
+                points[n, 0] = planes[0, r, c]
+                points[n, 1] = planes[1, r, c]
+                points[n, 2] = planes[2, r, c]
+                n += 1
+            index[r, c] = n - 1
+    return points, index
 
 
 class PerceptionPipeline:
@@ -201,9 +230,7 @@ class PerceptionPipeline:
                                    config.hope.min_points, cloud.mask)
         tick = self._lap(timings, 'hope', tick)
 
-        mask_flat = cloud.mask.ravel()
-        point_index = (np.cumsum(mask_flat) - 1).reshape(cloud.mask.shape)
-        support = np.stack([cloud.planes[i].ravel()[mask_flat] for i in range(3)], axis=1)
+        support, point_index = _support_cloud(cloud.planes, cloud.mask)
         inner = np.asarray(self.cell.container.inner_size, np.float64) / 2
         regions, candidates = describe_regions(cloud.planes, labels, point_index,
                                                config.regions, noise, cloud.depth, inner)

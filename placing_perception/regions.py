@@ -440,6 +440,7 @@ def _plane_offset_medians(flat, coords, mean, slope_x, slope_y, count):
             out[k] = np.median(grouped[starts[k]:starts[k + 1]])
     return out
 
+
 def _merge_on_planes(labels: np.ndarray, count: int, plane: tuple, gate: np.ndarray,
                      config: RegionFilterConfig, mask: np.ndarray, band_gate: np.ndarray
                      ) -> np.ndarray:

@@ -9,6 +9,7 @@ from placing_common.cell import Cell
 from placing_common.geometry import Pose
 from placing_eval.sim.synthetic import (add_depth_noise, CameraModel, cluttered_scene,
                                         container_scene, render)
+from placing_perception import pipeline as pipeline_module
 from placing_perception.errors import ConfigError
 from placing_perception.obstacles import points_inside_boxes
 from placing_perception.pipeline import (PerceptionConfig, PerceptionPipeline, PerceptionStatus,
@@ -98,3 +99,14 @@ def test_pitched_camera_transform(empty_container_frames, pitch_deg, floor_found
 def test_config_types_are_checked():
     with pytest.raises(ConfigError):
         PerceptionConfig(hope=0.02)
+
+
+def test_support_cloud_kernel_equals_numpy():
+    rng = np.random.default_rng(11)
+    planes = rng.normal(size=(3, 30, 40)).astype(np.float32)
+    mask = rng.random((30, 40)) < 0.6
+    mask[0, 0] = False  # a pixel before the first point
+    points, index = pipeline_module._support_cloud(planes, mask)
+    np.testing.assert_array_equal(points, np.stack([planes[i][mask] for i in range(3)], axis=1))
+    assert points.dtype == np.float32
+    np.testing.assert_array_equal(index, np.cumsum(mask.ravel()).reshape(mask.shape) - 1)

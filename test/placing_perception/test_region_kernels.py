@@ -124,6 +124,7 @@ def test_plane_offset_medians_kernel_equals_numpy():
     assert compiled[-1] == 0.0 and compiled[:-1].min() > 0
     np.testing.assert_array_equal(compiled, reference)
 
+
 def test_plane_fits_kernel_equals_numpy():
     planes, labels = _random_planes_and_labels(10, 9)
     labels[:2] = 0  # the first owned point is not the first pixel
