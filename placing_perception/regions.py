@@ -760,24 +760,20 @@ def _trim_and_merge(planes, labels, depth, noise: NoiseEstimate,
     if count == 0 or noise.diff_per_z2 <= 0:
         return labels.astype(np.int32)
     depth = np.asarray(depth, np.float32)
-    members = np.flatnonzero(labels.ravel())
-    sigma = noise.diff_rms(depth.ravel()[members]) / np.float32(np.sqrt(2.0))
-    owner = labels.ravel()[members] - 1
-    coords = planes.reshape(3, -1)[:, members]
-    seed = _level_seed(coords[2], owner, count, sigma, config)
+    coords = np.asarray(planes).reshape(3, -1)
+    diff, root = np.float32(noise.diff_per_z2), np.float32(np.sqrt(2.0))
+    members, owner, sigma, z = (trim_members_numpy if _NUMPY_ONLY else _trim_members)(
+        np.ascontiguousarray(labels).ravel(), depth.ravel(), coords, diff, root)
+    seed = _level_seed(z, owner, count, sigma, config)
     seed_labels = np.zeros(labels.shape, np.int32)
     seed_labels.ravel()[members[seed]] = owner[seed] + 1
     n, mean, normal = _label_planes(planes, seed_labels, count)
-    signed = np.einsum('ij,ji->i', normal[owner], coords - mean[owner].T)
-    residual = np.abs(signed)
     # the neighbour differences see only the uncorrelated part of a spatially correlated
     # noise: each region's own robust residual spread (1.4826 x the median |residual|, over
     # the seed's points) measures all of it
-    spread = 1.4826 * _median_by_owner(residual[seed], owner[seed], count)
-    cut = np.maximum(config.trim_min,
-                     config.trim_sigmas * np.maximum(sigma, spread[owner]))
-    keep = np.zeros(labels.size, bool)
-    keep[members[residual <= cut]] = True
+    signed, spread, keep = (trim_cut_numpy if _NUMPY_ONLY else _trim_cut)(
+        members, owner, seed, coords, normal, mean, sigma, count, float(config.trim_min),
+        float(config.trim_sigmas), labels.size)
     if config.local_radius > 0:
         keep[members[~_locally_level(labels, members, owner, signed, spread, config)]] = False
     labels = _relabel(keep.reshape(labels.shape), labels)
@@ -815,6 +811,110 @@ def _trim_and_merge(planes, labels, depth, noise: NoiseEstimate,
     if not join.any():
         return labels
     return _join(labels, count, i[join], j[join])
+
+
+def trim_members_numpy(flat, depth, coords, diff, root) -> tuple:
+    """
+    Return the labelled pixels of the trim: (N,) flat pixels, owners 0..K - 1, noise, heights.
+
+    flat: (H * W,) labels (0 = none); depth: (H * W,) float32 optical z [m]; coords: (3, H * W)
+    float32 world x, y, z [m]; diff, root: float32 diff_per_z2 and sqrt(2). The noise: (N,)
+    float32 expected RMS of a point [m] (NoiseEstimate.diff_rms / sqrt(2)); the heights: (N,)
+    float32 world z. The numpy version of _trim_members.
+    """
+    members = np.flatnonzero(flat)
+    d = depth[members]
+    return members, flat[members] - 1, diff * d * d / root, coords[2, members]
+
+
+@kernel
+def _trim_members(flat, depth, coords, diff, root):
+    """Compute trim_members_numpy in one pass."""
+    total = 0
+    for p in range(len(flat)):
+        if flat[p] != 0:
+            total += 1
+    members = np.empty(total, np.int64)
+    owner = np.empty(total, flat.dtype)
+    sigma = np.empty(total, np.float32)
+    z = np.empty(total, np.float32)
+    n = 0
+    for p in range(len(flat)):
+        if flat[p] != 0:
+            d = depth[p]
+            members[n] = p
+            owner[n] = flat[p] - 1
+            sigma[n] = diff * d * d / root
+            z[n] = coords[2, p]
+            n += 1
+    return members, owner, sigma, z
+
+
+def trim_cut_numpy(members, owner, seed, coords, normal, mean, sigma, count: int,
+                   trim_min: float, trim_sigmas: float, size: int) -> tuple:
+    """
+    Return the trim's (N,) signed plane residuals [m], (K,) spreads [m] and (size,) kept mask.
+
+    members, owner, sigma: trim_members_numpy's; seed: (N,) bool the level seed's points;
+    coords: (3, size) world x, y, z [m]; normal, mean: (K, 3) the seed planes. The spread:
+    1.4826 x the median |residual| over the seed's points of each region; kept: the members
+    within max(trim_min, trim_sigmas x max(sigma, spread)) of their plane. The numpy version
+    of _trim_cut.
+    """
+    points = coords[:, members]
+    signed = np.einsum('ij,ji->i', normal[owner], points - mean[owner].T)
+    residual = np.abs(signed)
+    spread = 1.4826 * group_median_numpy(residual[seed], owner[seed], count)
+    cut = np.maximum(trim_min, trim_sigmas * np.maximum(sigma, spread[owner]))
+    keep = np.zeros(size, bool)
+    keep[members[residual <= cut]] = True
+    return signed, spread, keep
+
+
+@kernel
+def _trim_cut(members, owner, seed, coords, normal, mean, sigma, count, trim_min, trim_sigmas,
+              size):
+    """Compute trim_cut_numpy in one pass over the members and one over the regions."""
+    total = len(members)
+    signed = np.empty(total, np.float64)
+    starts = np.zeros(count + 1, np.int64)
+    for n in range(total):
+        k = owner[n]
+        p = members[n]
+        # np.einsum's order over the three products (its SIMD dot product: lanes 0 + 2,
+        # then lane 1), added to its zeroed output
+        signed[n] = ((normal[k, 0] * (coords[0, p] - mean[k, 0])
+                      + normal[k, 2] * (coords[2, p] - mean[k, 2]))
+                     + normal[k, 1] * (coords[1, p] - mean[k, 1])) + 0.0
+        if seed[n]:
+            starts[k + 1] += 1
+    for k in range(count):
+        starts[k + 1] += starts[k]
+    fill = starts[:-1].copy()
+    grouped = np.empty(starts[count], np.float64)
+    for n in range(total):
+        if seed[n]:
+            grouped[fill[owner[n]]] = abs(signed[n])
+            fill[owner[n]] += 1
+    spread = np.zeros(count, np.float64)
+    for k in range(count):
+        if starts[k + 1] > starts[k]:
+            spread[k] = 1.4826 * np.median(grouped[starts[k]:starts[k + 1]])
+    keep = np.zeros(size, np.bool_)
+    for n in range(total):
+        cut = _nan_maximum(trim_min, trim_sigmas * _nan_maximum(np.float64(sigma[n]),
+                                                                spread[owner[n]]))
+        if abs(signed[n]) <= cut:
+            keep[members[n]] = True
+    return signed, spread, keep
+
+
+@kernel
+def _nan_maximum(a, b):
+    """Return np.maximum(a, b) of two float64 scalars (NaN when either is)."""
+    if a != a or b != b:
+        return np.nan
+    return a if a >= b else b
 
 
 def _locally_level(labels: np.ndarray, members: np.ndarray, owner: np.ndarray,

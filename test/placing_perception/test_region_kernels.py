@@ -125,6 +125,28 @@ def test_plane_offset_medians_kernel_equals_numpy():
     np.testing.assert_array_equal(compiled, reference)
 
 
+def test_trim_kernels_equal_numpy():
+    planes, labels = _random_planes_and_labels(18, 10)
+    rng = np.random.default_rng(18)
+    depth = rng.uniform(0.5, 1.5, labels.size).astype(np.float32)
+    coords = planes.reshape(3, -1)
+    diff, root = np.float32(0.004), np.float32(np.sqrt(2.0))
+    compiled = regions._trim_members(labels.ravel(), depth, coords, diff, root)
+    reference = regions.trim_members_numpy(labels.ravel(), depth, coords, diff, root)
+    for a, b in zip(compiled, reference):
+        assert a.dtype == b.dtype
+        np.testing.assert_array_equal(a, b)
+    members, owner, sigma, _ = reference
+    seed = rng.random(len(members)) < 0.7
+    _, mean, normal = regions._label_planes(planes, labels, 10)
+    arguments = (members, owner, seed, coords, normal, mean, sigma, 10, 0.004, 3.0, labels.size)
+    compiled = regions._trim_cut(*arguments)
+    reference = regions.trim_cut_numpy(*arguments)
+    assert 0 < reference[2].sum() < len(members)
+    for a, b in zip(compiled, reference):
+        np.testing.assert_array_equal(a, b)
+
+
 def test_plane_fits_kernel_equals_numpy():
     planes, labels = _random_planes_and_labels(10, 9)
     labels[:2] = 0  # the first owned point is not the first pixel
