@@ -223,9 +223,35 @@ def _sort_by_label(positions: np.ndarray, labels: np.ndarray, count: int
 
     Return the sorted positions and the (count + 1,) bounds of each label's run.
     """
-    order = np.argsort(labels.astype(np.int16 if count < 32767 else np.int32), kind='stable')
-    bounds = np.searchsorted(labels[order], np.arange(1, count + 2))
-    return positions[order], bounds
+    if _NUMPY_ONLY:
+        order = np.argsort(labels.astype(np.int16 if count < 32767 else np.int32),
+                           kind='stable')
+        bounds = np.searchsorted(labels[order], np.arange(1, count + 2))
+        return positions[order], bounds
+    return _counting_sort(np.ascontiguousarray(positions), np.ascontiguousarray(labels),
+                          int(count))
+
+
+@kernel
+def _counting_sort(positions, labels, count):
+    """
+    Compute _sort_by_label's stable sort by counting (labels 0..count, larger ones last).
+
+    Return the sorted positions and the (count + 1,) int64 bounds: the starts of labels
+    1..count and the end of label count.
+    """
+    starts = np.zeros(count + 3, np.int64)
+    for n in range(len(labels)):
+        starts[min(labels[n], count + 1) + 1] += 1
+    for k in range(count + 2):
+        starts[k + 1] += starts[k]
+    bounds = starts[1:count + 2].copy()
+    out = np.empty_like(positions)
+    for n in range(len(labels)):
+        bucket = min(labels[n], count + 1)
+        out[starts[bucket]] = positions[n]
+        starts[bucket] += 1
+    return out, bounds
 
 
 def _label_planes(planes, labels, count):

@@ -147,6 +147,19 @@ def test_trim_kernels_equal_numpy():
         np.testing.assert_array_equal(a, b)
 
 
+def test_sort_by_label_kernel_equals_stable_argsort(monkeypatch):
+    rng = np.random.default_rng(19)
+    labels = rng.integers(0, 14, size=3000)  # 0 and 13 lie outside 1..12
+    labels[labels == 5] = 4  # a label without positions
+    positions = rng.permutation(10 * len(labels))[:len(labels)]
+    compiled = regions._sort_by_label(positions, labels, 12)
+    monkeypatch.setattr(regions, '_NUMPY_ONLY', True)
+    reference = regions._sort_by_label(positions, labels, 12)
+    for a, b in zip(compiled, reference):
+        assert a.dtype == b.dtype
+        np.testing.assert_array_equal(a, b)
+
+
 def test_plane_fits_kernel_equals_numpy():
     planes, labels = _random_planes_and_labels(10, 9)
     labels[:2] = 0  # the first owned point is not the first pixel
