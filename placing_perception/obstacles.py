@@ -1239,22 +1239,16 @@ def _own_cells(x, y, z, measured, mask, cap, observer, depth, has, options, cons
                     points[3, count] = fill
                     count += 1
             last = c
-            for move in range(4 if reached else 0):
-                rr = r + (1 if move == 0 else -1 if move == 1 else 0)
-                cc = c + (1 if move == 2 else -1 if move == 3 else 0)
-                if not (0 <= rr < height and 0 <= cc < width and mask[rr, cc]
-                        and z[r, c] - z[rr, cc] > step):
-                    continue
-                dx, dy = x[rr, cc] - x[r, c], y[rr, cc] - y[r, c]
-                toward = min(np.float32(1.0), reach / max(
-                    np.float32(np.sqrt(dx * dx + dy * dy)), np.float32(1e-6)))
-                for k in range(2):
-                    share = np.float32(0.5) if k == 0 else np.float32(1.0)
-                    points[0, count] = x[r, c] + share * toward * dx
-                    points[1, count] = y[r, c] + share * toward * dy
-                    points[2, count] = z[r, c]
-                    points[3, count] = fill
-                    count += 1
+            if reached:  # the step edges down to the 4 neighbours, in this order
+                zc = z[r, c]
+                if r + 1 < height and mask[r + 1, c] and zc - z[r + 1, c] > step:
+                    count = _edge_points(points, count, x, y, z, r, c, r + 1, c, reach, fill)
+                if r > 0 and mask[r - 1, c] and zc - z[r - 1, c] > step:
+                    count = _edge_points(points, count, x, y, z, r, c, r - 1, c, reach, fill)
+                if c + 1 < width and mask[r, c + 1] and zc - z[r, c + 1] > step:
+                    count = _edge_points(points, count, x, y, z, r, c, r, c + 1, reach, fill)
+                if c > 0 and mask[r, c - 1] and zc - z[r, c - 1] > step:
+                    count = _edge_points(points, count, x, y, z, r, c, r, c - 1, reach, fill)
             for s in range(count):
                 px, py, half = points[0, s], points[1, s], points[3, s]
                 i = int(np.floor((px - origin_x) * scale))
@@ -1283,6 +1277,22 @@ def _own_cells(x, y, z, measured, mask, cap, observer, depth, has, options, cons
                 for d in range(max(b - 1, 0), min(b + 1, grid_y - 1) + 1):
                     grown[a, b] = max(grown[a, b], own[c, d])
     return grown
+
+
+@kernel
+def _edge_points(points, count, x, y, z, r, c, rr, cc, reach, fill):
+    """Append the two samples of the step edge from (r, c) towards (rr, cc); return the count."""
+    dx, dy = x[rr, cc] - x[r, c], y[rr, cc] - y[r, c]
+    toward = min(np.float32(1.0), reach / max(
+        np.float32(np.sqrt(dx * dx + dy * dy)), np.float32(1e-6)))
+    for k in range(2):
+        share = np.float32(0.5) if k == 0 else np.float32(1.0)
+        points[0, count] = x[r, c] + share * toward * dx
+        points[1, count] = y[r, c] + share * toward * dy
+        points[2, count] = z[r, c]
+        points[3, count] = fill
+        count += 1
+    return count
 
 
 @kernel
