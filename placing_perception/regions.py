@@ -206,6 +206,8 @@ def _moments(coords: np.ndarray, bounds: np.ndarray) -> tuple[np.ndarray, ...]:
 
 def _boundary(labels: np.ndarray) -> np.ndarray:
     """(H, W) bool: labelled pixels with a 4-neighbour of another label (or the image border)."""
+    if not _NUMPY_ONLY:
+        return _boundary_kernel(np.ascontiguousarray(labels))
     edge = np.zeros(labels.shape, bool)
     edge[:, 1:] |= labels[:, 1:] != labels[:, :-1]
     edge[:, :-1] |= labels[:, :-1] != labels[:, 1:]
@@ -214,6 +216,21 @@ def _boundary(labels: np.ndarray) -> np.ndarray:
     edge[[0, -1]] = True
     edge[:, [0, -1]] = True
     return edge & (labels > 0)
+
+
+@kernel
+def _boundary_kernel(labels):
+    """Compute _boundary in one pass."""
+    height, width = labels.shape
+    edge = np.zeros((height, width), np.bool_)
+    for r in range(height):
+        for c in range(width):
+            own = labels[r, c]
+            if own > 0:
+                edge[r, c] = (r == 0 or r == height - 1 or c == 0 or c == width - 1
+                              or labels[r - 1, c] != own or labels[r + 1, c] != own
+                              or labels[r, c - 1] != own or labels[r, c + 1] != own)
+    return edge
 
 
 def _sort_by_label(positions: np.ndarray, labels: np.ndarray, count: int

@@ -160,6 +160,16 @@ def test_sort_by_label_kernel_equals_stable_argsort(monkeypatch):
         np.testing.assert_array_equal(a, b)
 
 
+def test_boundary_kernel_equals_numpy(monkeypatch):
+    _, labels = _random_planes_and_labels(20, 4)
+    labels[10:30, 20:50] = 2  # a region with an inside
+    compiled = regions._boundary(labels)
+    monkeypatch.setattr(regions, '_NUMPY_ONLY', True)
+    reference = regions._boundary(labels)
+    assert 0 < reference.sum() < (labels > 0).sum()
+    np.testing.assert_array_equal(compiled, reference)
+
+
 def test_plane_fits_kernel_equals_numpy():
     planes, labels = _random_planes_and_labels(10, 9)
     labels[:2] = 0  # the first owned point is not the first pixel
