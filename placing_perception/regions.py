@@ -1052,14 +1052,35 @@ def _level_seed(z: np.ndarray, owner: np.ndarray, count: int, sigma: np.ndarray,
     the least-squares plane; a tilted or curved surface alone spreads widely and keeps
     nearly all of its points.
     """
+    if not _NUMPY_ONLY:
+        return _level_seed_kernel(np.ascontiguousarray(z), np.ascontiguousarray(owner),
+                                  int(count), np.ascontiguousarray(sigma),
+                                  float(config.trim_min), float(config.trim_sigmas))
     values = np.ascontiguousarray(z, np.float64)
     groups = np.ascontiguousarray(owner, np.int64)
-    middle, deviation = (group_median_deviation_numpy if _NUMPY_ONLY else
-                         _group_median_deviation)(values, groups, int(count))
+    middle, deviation = group_median_deviation_numpy(values, groups, int(count))
     level = np.abs(values - middle[groups])
     spread = 1.4826 * deviation
     cut = np.maximum(config.trim_min, config.trim_sigmas * np.maximum(sigma, spread[owner]))
     return level <= cut
+
+
+@kernel
+def _level_seed_kernel(z, owner, count, sigma, trim_min, trim_sigmas):
+    """Compute _level_seed's (N,) bool in one grouping of the heights (float64 arithmetic)."""
+    values = np.empty(len(z), np.float64)
+    groups = np.empty(len(owner), np.int64)
+    for n in range(len(z)):
+        values[n] = z[n]
+        groups[n] = owner[n]
+    middle, deviation = _group_median_deviation(values, groups, count)
+    seed = np.empty(len(z), np.bool_)
+    for n in range(len(z)):
+        k = groups[n]
+        cut = _nan_maximum(trim_min, trim_sigmas * _nan_maximum(np.float64(sigma[n]),
+                                                                1.4826 * deviation[k]))
+        seed[n] = abs(values[n] - middle[k]) <= cut
+    return seed
 
 
 def group_median_deviation_numpy(values: np.ndarray, owner: np.ndarray, count: int

@@ -170,6 +170,19 @@ def test_boundary_kernel_equals_numpy(monkeypatch):
     np.testing.assert_array_equal(compiled, reference)
 
 
+def test_level_seed_kernel_equals_numpy(monkeypatch):
+    rng = np.random.default_rng(21)
+    owner = rng.integers(0, 6, 4000).astype(np.int32)
+    z = (0.1 * owner + rng.standard_t(2, 4000) * 0.003).astype(np.float32)
+    sigma = rng.uniform(0.0005, 0.002, 4000).astype(np.float32)
+    config = regions.RegionFilterConfig()
+    compiled = regions._level_seed(z, owner, 7, sigma, config)
+    monkeypatch.setattr(regions, '_NUMPY_ONLY', True)
+    reference = regions._level_seed(z, owner, 7, sigma, config)
+    assert 0 < reference.sum() < len(z)
+    np.testing.assert_array_equal(compiled, reference)
+
+
 def test_plane_fits_kernel_equals_numpy():
     planes, labels = _random_planes_and_labels(10, 9)
     labels[:2] = 0  # the first owned point is not the first pixel
