@@ -206,6 +206,8 @@ def _moments(coords: np.ndarray, bounds: np.ndarray) -> tuple[np.ndarray, ...]:
 
 def _boundary(labels: np.ndarray) -> np.ndarray:
     """(H, W) bool: labelled pixels with a 4-neighbour of another label (or the image border)."""
+    if not _NUMPY_ONLY:
+        return _boundary_kernel(np.ascontiguousarray(labels))
     edge = np.zeros(labels.shape, bool)
     edge[:, 1:] |= labels[:, 1:] != labels[:, :-1]
     edge[:, :-1] |= labels[:, :-1] != labels[:, 1:]
@@ -216,6 +218,21 @@ def _boundary(labels: np.ndarray) -> np.ndarray:
     return edge & (labels > 0)
 
 
+@kernel
+def _boundary_kernel(labels):
+    """Compute _boundary in one pass."""
+    height, width = labels.shape
+    edge = np.zeros((height, width), np.bool_)
+    for r in range(height):
+        for c in range(width):
+            own = labels[r, c]
+            if own > 0:
+                edge[r, c] = (r == 0 or r == height - 1 or c == 0 or c == width - 1
+                              or labels[r - 1, c] != own or labels[r + 1, c] != own
+                              or labels[r, c - 1] != own or labels[r, c + 1] != own)
+    return edge
+
+
 def _sort_by_label(positions: np.ndarray, labels: np.ndarray, count: int
                    ) -> tuple[np.ndarray, np.ndarray]:
     """
@@ -223,9 +240,35 @@ def _sort_by_label(positions: np.ndarray, labels: np.ndarray, count: int
 
     Return the sorted positions and the (count + 1,) bounds of each label's run.
     """
-    order = np.argsort(labels.astype(np.int16 if count < 32767 else np.int32), kind='stable')
-    bounds = np.searchsorted(labels[order], np.arange(1, count + 2))
-    return positions[order], bounds
+    if _NUMPY_ONLY:
+        order = np.argsort(labels.astype(np.int16 if count < 32767 else np.int32),
+                           kind='stable')
+        bounds = np.searchsorted(labels[order], np.arange(1, count + 2))
+        return positions[order], bounds
+    return _counting_sort(np.ascontiguousarray(positions), np.ascontiguousarray(labels),
+                          int(count))
+
+
+@kernel
+def _counting_sort(positions, labels, count):
+    """
+    Compute _sort_by_label's stable sort by counting (labels 0..count, larger ones last).
+
+    Return the sorted positions and the (count + 1,) int64 bounds: the starts of labels
+    1..count and the end of label count.
+    """
+    starts = np.zeros(count + 3, np.int64)
+    for n in range(len(labels)):
+        starts[min(labels[n], count + 1) + 1] += 1
+    for k in range(count + 2):
+        starts[k + 1] += starts[k]
+    bounds = starts[1:count + 2].copy()
+    out = np.empty_like(positions)
+    for n in range(len(labels)):
+        bucket = min(labels[n], count + 1)
+        out[starts[bucket]] = positions[n]
+        starts[bucket] += 1
+    return out, bounds
 
 
 def _label_planes(planes, labels, count):
@@ -373,19 +416,16 @@ def _grow_on_planes(planes, labels: np.ndarray, mask: np.ndarray, config: Region
         return labels
     n, mean, normal = _label_planes(planes, labels, count)
     flat = labels.ravel()
-    members = np.flatnonzero(flat)
-    owner = flat[members] - 1
     # float32: every use takes the coordinates into float64 arithmetic, converted exactly
     coords = np.asarray(planes).reshape(3, -1)
-    x, y, z = coords
     nz = np.maximum(normal[:, 2], 1e-6)
     slope_x, slope_y = -normal[:, 0] / nz, -normal[:, 1] / nz
-
-    def offset(pixels, k):
-        return np.abs(z[pixels] - mean[k, 2] - slope_x[k] * (x[pixels] - mean[k, 0])
-                      - slope_y[k] * (y[pixels] - mean[k, 1]))
-
-    spread = 1.4826 * _median_by_owner(offset(members, owner), owner, count)
+    if _NUMPY_ONLY:
+        offsets = plane_offset_medians_numpy
+    else:
+        offsets = _plane_offset_medians
+    spread = 1.4826 * offsets(np.ascontiguousarray(flat, np.int64), coords, mean, slope_x,
+                              slope_y, count)
     # a region that scatters more than the frame's level surfaces (a film, a bumpy top) grows
     # with the frame's typical spread at its depth, not with its own
     mean_depth = _sum_by_label(flat, np.asarray(depth), count) / np.maximum(n, 1)
@@ -401,6 +441,47 @@ def _grow_on_planes(planes, labels: np.ndarray, mask: np.ndarray, config: Region
         int(config.grow_steps))
     return _merge_on_planes(labels, count, (coords, mean, slope_x, slope_y), gate, config,
                             mask, band_gate)
+
+
+def plane_offset_medians_numpy(flat, coords, mean, slope_x, slope_y, count: int) -> np.ndarray:
+    """
+    Return (count,) per label 1..count the median |offset| of its points from its plane.
+
+    flat: (N,) int64 labels (0 = none); coords: (3, N) float32 x, y, z [m]; mean (K, 3),
+    slope_x, slope_y (K,): each label's plane z = mean z + slope . (x, y) - mean (x, y). The
+    numpy version of _plane_offset_medians.
+    """
+    x, y, z = coords
+    members = np.flatnonzero(flat)
+    k = flat[members] - 1
+    offset = np.abs(z[members] - mean[k, 2] - slope_x[k] * (x[members] - mean[k, 0])
+                    - slope_y[k] * (y[members] - mean[k, 1]))
+    return group_median_numpy(offset, k, count)
+
+
+@kernel
+def _plane_offset_medians(flat, coords, mean, slope_x, slope_y, count):
+    """Compute plane_offset_medians_numpy in one pass (the offsets grouped as they are made)."""
+    starts = np.zeros(count + 1, np.int64)
+    for p in range(len(flat)):
+        if flat[p] > 0:
+            starts[flat[p]] += 1
+    for k in range(count):
+        starts[k + 1] += starts[k]
+    fill = starts[:-1].copy()
+    grouped = np.empty(starts[count], np.float64)
+    for p in range(len(flat)):
+        if flat[p] > 0:
+            k = flat[p] - 1
+            grouped[fill[k]] = abs(coords[2, p] - mean[k, 2]
+                                   - slope_x[k] * (coords[0, p] - mean[k, 0])
+                                   - slope_y[k] * (coords[1, p] - mean[k, 1]))
+            fill[k] += 1
+    out = np.zeros(count, np.float64)
+    for k in range(count):
+        if starts[k + 1] > starts[k]:
+            out[k] = np.median(grouped[starts[k]:starts[k + 1]])
+    return out
 
 
 def _merge_on_planes(labels: np.ndarray, count: int, plane: tuple, gate: np.ndarray,
@@ -722,24 +803,20 @@ def _trim_and_merge(planes, labels, depth, noise: NoiseEstimate,
     if count == 0 or noise.diff_per_z2 <= 0:
         return labels.astype(np.int32)
     depth = np.asarray(depth, np.float32)
-    members = np.flatnonzero(labels.ravel())
-    sigma = noise.diff_rms(depth.ravel()[members]) / np.float32(np.sqrt(2.0))
-    owner = labels.ravel()[members] - 1
-    coords = planes.reshape(3, -1)[:, members]
-    seed = _level_seed(coords[2], owner, count, sigma, config)
+    coords = np.asarray(planes).reshape(3, -1)
+    diff, root = np.float32(noise.diff_per_z2), np.float32(np.sqrt(2.0))
+    members, owner, sigma, z = (trim_members_numpy if _NUMPY_ONLY else _trim_members)(
+        np.ascontiguousarray(labels).ravel(), depth.ravel(), coords, diff, root)
+    seed = _level_seed(z, owner, count, sigma, config)
     seed_labels = np.zeros(labels.shape, np.int32)
     seed_labels.ravel()[members[seed]] = owner[seed] + 1
     n, mean, normal = _label_planes(planes, seed_labels, count)
-    signed = np.einsum('ij,ji->i', normal[owner], coords - mean[owner].T)
-    residual = np.abs(signed)
     # the neighbour differences see only the uncorrelated part of a spatially correlated
     # noise: each region's own robust residual spread (1.4826 x the median |residual|, over
     # the seed's points) measures all of it
-    spread = 1.4826 * _median_by_owner(residual[seed], owner[seed], count)
-    cut = np.maximum(config.trim_min,
-                     config.trim_sigmas * np.maximum(sigma, spread[owner]))
-    keep = np.zeros(labels.size, bool)
-    keep[members[residual <= cut]] = True
+    signed, spread, keep = (trim_cut_numpy if _NUMPY_ONLY else _trim_cut)(
+        members, owner, seed, coords, normal, mean, sigma, count, float(config.trim_min),
+        float(config.trim_sigmas), labels.size)
     if config.local_radius > 0:
         keep[members[~_locally_level(labels, members, owner, signed, spread, config)]] = False
     labels = _relabel(keep.reshape(labels.shape), labels)
@@ -777,6 +854,110 @@ def _trim_and_merge(planes, labels, depth, noise: NoiseEstimate,
     if not join.any():
         return labels
     return _join(labels, count, i[join], j[join])
+
+
+def trim_members_numpy(flat, depth, coords, diff, root) -> tuple:
+    """
+    Return the labelled pixels of the trim: (N,) flat pixels, owners 0..K - 1, noise, heights.
+
+    flat: (H * W,) labels (0 = none); depth: (H * W,) float32 optical z [m]; coords: (3, H * W)
+    float32 world x, y, z [m]; diff, root: float32 diff_per_z2 and sqrt(2). The noise: (N,)
+    float32 expected RMS of a point [m] (NoiseEstimate.diff_rms / sqrt(2)); the heights: (N,)
+    float32 world z. The numpy version of _trim_members.
+    """
+    members = np.flatnonzero(flat)
+    d = depth[members]
+    return members, flat[members] - 1, diff * d * d / root, coords[2, members]
+
+
+@kernel
+def _trim_members(flat, depth, coords, diff, root):
+    """Compute trim_members_numpy in one pass."""
+    total = 0
+    for p in range(len(flat)):
+        if flat[p] != 0:
+            total += 1
+    members = np.empty(total, np.int64)
+    owner = np.empty(total, flat.dtype)
+    sigma = np.empty(total, np.float32)
+    z = np.empty(total, np.float32)
+    n = 0
+    for p in range(len(flat)):
+        if flat[p] != 0:
+            d = depth[p]
+            members[n] = p
+            owner[n] = flat[p] - 1
+            sigma[n] = diff * d * d / root
+            z[n] = coords[2, p]
+            n += 1
+    return members, owner, sigma, z
+
+
+def trim_cut_numpy(members, owner, seed, coords, normal, mean, sigma, count: int,
+                   trim_min: float, trim_sigmas: float, size: int) -> tuple:
+    """
+    Return the trim's (N,) signed plane residuals [m], (K,) spreads [m] and (size,) kept mask.
+
+    members, owner, sigma: trim_members_numpy's; seed: (N,) bool the level seed's points;
+    coords: (3, size) world x, y, z [m]; normal, mean: (K, 3) the seed planes. The spread:
+    1.4826 x the median |residual| over the seed's points of each region; kept: the members
+    within max(trim_min, trim_sigmas x max(sigma, spread)) of their plane. The numpy version
+    of _trim_cut.
+    """
+    points = coords[:, members]
+    signed = np.einsum('ij,ji->i', normal[owner], points - mean[owner].T)
+    residual = np.abs(signed)
+    spread = 1.4826 * group_median_numpy(residual[seed], owner[seed], count)
+    cut = np.maximum(trim_min, trim_sigmas * np.maximum(sigma, spread[owner]))
+    keep = np.zeros(size, bool)
+    keep[members[residual <= cut]] = True
+    return signed, spread, keep
+
+
+@kernel
+def _trim_cut(members, owner, seed, coords, normal, mean, sigma, count, trim_min, trim_sigmas,
+              size):
+    """Compute trim_cut_numpy in one pass over the members and one over the regions."""
+    total = len(members)
+    signed = np.empty(total, np.float64)
+    starts = np.zeros(count + 1, np.int64)
+    for n in range(total):
+        k = owner[n]
+        p = members[n]
+        # np.einsum's order over the three products (its SIMD dot product: lanes 0 + 2,
+        # then lane 1), added to its zeroed output
+        signed[n] = ((normal[k, 0] * (coords[0, p] - mean[k, 0])
+                      + normal[k, 2] * (coords[2, p] - mean[k, 2]))
+                     + normal[k, 1] * (coords[1, p] - mean[k, 1])) + 0.0
+        if seed[n]:
+            starts[k + 1] += 1
+    for k in range(count):
+        starts[k + 1] += starts[k]
+    fill = starts[:-1].copy()
+    grouped = np.empty(starts[count], np.float64)
+    for n in range(total):
+        if seed[n]:
+            grouped[fill[owner[n]]] = abs(signed[n])
+            fill[owner[n]] += 1
+    spread = np.zeros(count, np.float64)
+    for k in range(count):
+        if starts[k + 1] > starts[k]:
+            spread[k] = 1.4826 * np.median(grouped[starts[k]:starts[k + 1]])
+    keep = np.zeros(size, np.bool_)
+    for n in range(total):
+        cut = _nan_maximum(trim_min, trim_sigmas * _nan_maximum(np.float64(sigma[n]),
+                                                                spread[owner[n]]))
+        if abs(signed[n]) <= cut:
+            keep[members[n]] = True
+    return signed, spread, keep
+
+
+@kernel
+def _nan_maximum(a, b):
+    """Return np.maximum(a, b) of two float64 scalars (NaN when either is)."""
+    if a != a or b != b:
+        return np.nan
+    return a if a >= b else b
 
 
 def _locally_level(labels: np.ndarray, members: np.ndarray, owner: np.ndarray,
@@ -871,14 +1052,35 @@ def _level_seed(z: np.ndarray, owner: np.ndarray, count: int, sigma: np.ndarray,
     the least-squares plane; a tilted or curved surface alone spreads widely and keeps
     nearly all of its points.
     """
+    if not _NUMPY_ONLY:
+        return _level_seed_kernel(np.ascontiguousarray(z), np.ascontiguousarray(owner),
+                                  int(count), np.ascontiguousarray(sigma),
+                                  float(config.trim_min), float(config.trim_sigmas))
     values = np.ascontiguousarray(z, np.float64)
     groups = np.ascontiguousarray(owner, np.int64)
-    middle, deviation = (group_median_deviation_numpy if _NUMPY_ONLY else
-                         _group_median_deviation)(values, groups, int(count))
+    middle, deviation = group_median_deviation_numpy(values, groups, int(count))
     level = np.abs(values - middle[groups])
     spread = 1.4826 * deviation
     cut = np.maximum(config.trim_min, config.trim_sigmas * np.maximum(sigma, spread[owner]))
     return level <= cut
+
+
+@kernel
+def _level_seed_kernel(z, owner, count, sigma, trim_min, trim_sigmas):
+    """Compute _level_seed's (N,) bool in one grouping of the heights (float64 arithmetic)."""
+    values = np.empty(len(z), np.float64)
+    groups = np.empty(len(owner), np.int64)
+    for n in range(len(z)):
+        values[n] = z[n]
+        groups[n] = owner[n]
+    middle, deviation = _group_median_deviation(values, groups, count)
+    seed = np.empty(len(z), np.bool_)
+    for n in range(len(z)):
+        k = groups[n]
+        cut = _nan_maximum(trim_min, trim_sigmas * _nan_maximum(np.float64(sigma[n]),
+                                                                1.4826 * deviation[k]))
+        seed[n] = abs(values[n] - middle[k]) <= cut
+    return seed
 
 
 def group_median_deviation_numpy(values: np.ndarray, owner: np.ndarray, count: int

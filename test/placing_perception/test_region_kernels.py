@@ -2,9 +2,15 @@
 # Licensed under the Apache License, Version 2.0.
 """The compiled kernels of the region refinement and the obstacle map equal their numpy code."""
 
+import dataclasses
+import pathlib
+
 import numpy as np
 from placing_common.cell import Container
+from placing_eval.perception.bench import load_frames
+from placing_eval.perception.evaluate import REPO_ROOT, SCENES, truth_cell
 from placing_eval.sim.camera import CameraModel
+from placing_eval.sim.ground_truth import load
 from placing_eval.sim.noise import calibrated_config
 from placing_eval.sim.random_scenes import random_scene, render_sequence, scene_cell
 from placing_perception import obstacles, regions
@@ -39,6 +45,37 @@ def test_pipeline_with_kernels_equals_numpy_on_test_scenes(index, monkeypatch):
                                reference.scene.obstacle_centers[order_b], atol=1e-9)
     np.testing.assert_allclose(compiled.scene.obstacle_sizes[order_a],
                                reference.scene.obstacle_sizes[order_b], atol=1e-9)
+
+
+def _thesis_results(name: str, numpy_only: bool, monkeypatch) -> list:
+    monkeypatch.setattr(regions, '_NUMPY_ONLY', numpy_only)
+    monkeypatch.setattr(obstacles, '_NUMPY_ONLY', numpy_only)
+    bag = pathlib.Path(REPO_ROOT) / 'bags' / name
+    frames, _ = load_frames(bag, 3)
+    pipeline = PerceptionPipeline(cell=truth_cell(load(bag)))
+    return [pipeline.process(xyz, valid) for xyz, valid in frames]
+
+
+@pytest.mark.parametrize('name', SCENES)
+def test_pipeline_scenes_equal_numpy_on_thesis_bags(name, monkeypatch):
+    """Every field of the scenes is equal; the candidates' bending to rounding (its sums)."""
+    compiled = _thesis_results(name, False, monkeypatch)
+    reference = _thesis_results(name, True, monkeypatch)
+    assert sum(len(result.scene.regions) for result in reference) > 0
+    for got, want in zip(compiled, reference):
+        np.testing.assert_array_equal(got.scene.obstacle_centers, want.scene.obstacle_centers)
+        np.testing.assert_array_equal(got.scene.obstacle_sizes, want.scene.obstacle_sizes)
+        np.testing.assert_array_equal(got.scene.support_points, want.scene.support_points)
+        assert len(got.scene.regions) == len(want.scene.regions)
+        for a, b in zip(got.scene.regions, want.scene.regions):
+            for item in dataclasses.fields(a):
+                np.testing.assert_array_equal(getattr(a, item.name), getattr(b, item.name))
+        assert len(got.candidates) == len(want.candidates)
+        for a, b in zip(got.candidates, want.candidates):
+            assert (a.label, a.points, a.tilt, a.curvature, a.accepted, a.reason) == \
+                (b.label, b.points, b.tilt, b.curvature, b.accepted, b.reason)
+            np.testing.assert_allclose([a.bend, a.bend_error], [b.bend, b.bend_error],
+                                       rtol=1e-9)
 
 
 def test_group_median_kernel_equals_numpy():
@@ -111,6 +148,76 @@ def test_label_planes_kernel_equals_numpy():
     np.testing.assert_array_equal(compiled[0], reference[0])
     for a, b in zip(compiled[1:], reference[1:]):
         np.testing.assert_allclose(a, b, rtol=0, atol=1e-12)
+
+
+def test_plane_offset_medians_kernel_equals_numpy():
+    planes, labels = _random_planes_and_labels(17, 12)
+    coords = planes.reshape(3, -1)
+    flat = labels.ravel().astype(np.int64)
+    _, mean, normal = regions._label_planes(planes, labels, 12)
+    slope_x, slope_y = -normal[:, 0] / normal[:, 2], -normal[:, 1] / normal[:, 2]
+    compiled = regions._plane_offset_medians(flat, coords, mean, slope_x, slope_y, 12)
+    reference = regions.plane_offset_medians_numpy(flat, coords, mean, slope_x, slope_y, 12)
+    assert compiled[-1] == 0.0 and compiled[:-1].min() > 0
+    np.testing.assert_array_equal(compiled, reference)
+
+
+def test_trim_kernels_equal_numpy():
+    planes, labels = _random_planes_and_labels(18, 10)
+    rng = np.random.default_rng(18)
+    depth = rng.uniform(0.5, 1.5, labels.size).astype(np.float32)
+    coords = planes.reshape(3, -1)
+    diff, root = np.float32(0.004), np.float32(np.sqrt(2.0))
+    compiled = regions._trim_members(labels.ravel(), depth, coords, diff, root)
+    reference = regions.trim_members_numpy(labels.ravel(), depth, coords, diff, root)
+    for a, b in zip(compiled, reference):
+        assert a.dtype == b.dtype
+        np.testing.assert_array_equal(a, b)
+    members, owner, sigma, _ = reference
+    seed = rng.random(len(members)) < 0.7
+    _, mean, normal = regions._label_planes(planes, labels, 10)
+    arguments = (members, owner, seed, coords, normal, mean, sigma, 10, 0.004, 3.0, labels.size)
+    compiled = regions._trim_cut(*arguments)
+    reference = regions.trim_cut_numpy(*arguments)
+    assert 0 < reference[2].sum() < len(members)
+    for a, b in zip(compiled, reference):
+        np.testing.assert_array_equal(a, b)
+
+
+def test_sort_by_label_kernel_equals_stable_argsort(monkeypatch):
+    rng = np.random.default_rng(19)
+    labels = rng.integers(0, 14, size=3000)  # 0 and 13 lie outside 1..12
+    labels[labels == 5] = 4  # a label without positions
+    positions = rng.permutation(10 * len(labels))[:len(labels)]
+    compiled = regions._sort_by_label(positions, labels, 12)
+    monkeypatch.setattr(regions, '_NUMPY_ONLY', True)
+    reference = regions._sort_by_label(positions, labels, 12)
+    for a, b in zip(compiled, reference):
+        assert a.dtype == b.dtype
+        np.testing.assert_array_equal(a, b)
+
+
+def test_boundary_kernel_equals_numpy(monkeypatch):
+    _, labels = _random_planes_and_labels(20, 4)
+    labels[10:30, 20:50] = 2  # a region with an inside
+    compiled = regions._boundary(labels)
+    monkeypatch.setattr(regions, '_NUMPY_ONLY', True)
+    reference = regions._boundary(labels)
+    assert 0 < reference.sum() < (labels > 0).sum()
+    np.testing.assert_array_equal(compiled, reference)
+
+
+def test_level_seed_kernel_equals_numpy(monkeypatch):
+    rng = np.random.default_rng(21)
+    owner = rng.integers(0, 6, 4000).astype(np.int32)
+    z = (0.1 * owner + rng.standard_t(2, 4000) * 0.003).astype(np.float32)
+    sigma = rng.uniform(0.0005, 0.002, 4000).astype(np.float32)
+    config = regions.RegionFilterConfig()
+    compiled = regions._level_seed(z, owner, 7, sigma, config)
+    monkeypatch.setattr(regions, '_NUMPY_ONLY', True)
+    reference = regions._level_seed(z, owner, 7, sigma, config)
+    assert 0 < reference.sum() < len(z)
+    np.testing.assert_array_equal(compiled, reference)
 
 
 def test_plane_fits_kernel_equals_numpy():
