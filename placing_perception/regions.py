@@ -905,7 +905,11 @@ def trim_cut_numpy(members, owner, seed, coords, normal, mean, sigma, count: int
     of _trim_cut.
     """
     points = coords[:, members]
-    signed = np.einsum('ij,ji->i', normal[owner], points - mean[owner].T)
+    offset = points - mean[owner].T
+    near = normal[owner]
+    # x, z, then y: the order numpy's einsum summed them in when this was written (so the
+    # results equal the earlier ones there), fixed so that both forms agree on any machine
+    signed = (near[:, 0] * offset[0] + near[:, 2] * offset[2]) + near[:, 1] * offset[1] + 0.0
     residual = np.abs(signed)
     spread = 1.4826 * group_median_numpy(residual[seed], owner[seed], count)
     cut = np.maximum(trim_min, trim_sigmas * np.maximum(sigma, spread[owner]))
@@ -924,8 +928,7 @@ def _trim_cut(members, owner, seed, coords, normal, mean, sigma, count, trim_min
     for n in range(total):
         k = owner[n]
         p = members[n]
-        # np.einsum's order over the three products (its SIMD dot product: lanes 0 + 2,
-        # then lane 1), added to its zeroed output
+        # x, z, then y, as trim_cut_numpy
         signed[n] = ((normal[k, 0] * (coords[0, p] - mean[k, 0])
                       + normal[k, 2] * (coords[2, p] - mean[k, 2]))
                      + normal[k, 1] * (coords[1, p] - mean[k, 1])) + 0.0
