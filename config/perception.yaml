@@ -160,3 +160,7 @@
       band_sigmas: 6.0
       # ... and at most this share of the band between them is valid points off both planes by as much (0.0 .. 1.0)
       band_off_share: 0.2
+      # regions of one plane farther apart than band_gap merge across a band of this half-width that shows no depth or points in front of the plane (0: never) ... [pixels] (0 .. 64)
+      occluder_gap: 0
+      # ... when at most this share of the band is valid points behind a plane (a gap, a hole, a step down) (0.0 .. 1.0)
+      occluder_behind_share: 0.02

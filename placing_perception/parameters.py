@@ -169,6 +169,12 @@ SCHEMA = ParameterSchema('perception_node', [
                   0.0, 100.0),
     ParameterSpec('regions.band_off_share', 0.2, '... and at most this share of the band '
                   'between them is valid points off both planes by as much', '', 0.0, 1.0),
+    ParameterSpec('regions.occluder_gap', 0, 'regions of one plane farther apart than band_gap '
+                  'merge across a band of this half-width that shows no depth or points in '
+                  'front of the plane (0: never) ...', 'pixels', 0, 64),
+    ParameterSpec('regions.occluder_behind_share', 0.02, '... when at most this share of the '
+                  'band is valid points behind a plane (a gap, a hole, a step down)', '', 0.0,
+                  1.0),
 ])
 
 

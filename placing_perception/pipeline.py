@@ -198,7 +198,7 @@ class PerceptionPipeline:
         labels = hope.labels
         if noise is not None:
             labels = refine_labels(cloud.planes, labels, cloud.depth, noise, config.regions,
-                                   config.hope.min_points, cloud.mask)
+                                   config.hope.min_points, cloud.mask, cloud.viewpoint)
         tick = self._lap(timings, 'hope', tick)
 
         mask_flat = cloud.mask.ravel()

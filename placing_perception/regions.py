@@ -37,7 +37,11 @@ holds merge_share of its points; regions within band_gap pixels join whatever th
 when the larger plane holds merge_share of the smaller one within band_sigmas robust residual
 spreads and at most band_off_share of the band between them is valid points off both planes
 (the rest without depth or on a plane: a far floor cut by dropouts is one surface, two boxes
-of one height parted by a visible crack are two). A region that passes the shape tests but
+of one height parted by a visible crack are two); with occluder_gap, regions of one plane
+farther apart than band_gap join across a band (within occluder_gap pixels of both) that
+shows no depth or points in front of the plane as seen from the camera, an object standing on
+the surface that hides it, with at most occluder_behind_share of the band behind the plane (a
+gap, a hole, a step down). A region that passes the shape tests but
 lies on the plane of a neighbour rejected as tilted (within grow_sigmas of its own residual
 RMS) is a piece of that ramp and rejected as 'tilt'. Regions with most points beyond the
 container's inner footprint (its wall tops) are rejected as 'outside'; the tilt test
@@ -63,6 +67,7 @@ from placing_perception.hope import _components_4
 from placing_perception.jit import kernel
 from placing_perception.normals import NoiseEstimate
 from placing_perception.validation import check_number, organized_planes
+from scipy import ndimage
 from scipy.spatial import ConvexHull
 from scipy.spatial import QhullError
 
@@ -87,7 +92,9 @@ class RegionFilterConfig:
     fragment_share [1], held_gap [grid pixels]: the merge after growth;
     local_radius [grid pixels] (0: off) and local_sigmas [1]: the windowed residual test;
     band_gap [grid pixels] (0: off), band_sigmas and band_off_share [1]: the merge across
-    bands without depth.
+    bands without depth; occluder_gap [grid pixels] (0: off) and occluder_behind_share [1]:
+    the merge across bands of occluders (points in front of the plane, see
+    _occluder_pairs).
     """
 
     max_tilt: float = 0.08
@@ -114,6 +121,8 @@ class RegionFilterConfig:
     band_gap: int = 4
     band_sigmas: float = 6.0
     band_off_share: float = 0.2
+    occluder_gap: int = 0
+    occluder_behind_share: float = 0.02
 
     def __post_init__(self) -> None:
         object.__setattr__(self, 'max_tilt',
@@ -153,6 +162,12 @@ class RegionFilterConfig:
                            check_number('band_sigmas', self.band_sigmas, 0.0, 100.0))
         object.__setattr__(self, 'band_off_share',
                            check_number('band_off_share', self.band_off_share, 0.0, 1.0))
+        if int(self.occluder_gap) != self.occluder_gap or not 0 <= self.occluder_gap <= 64:
+            raise ConfigError(f'occluder_gap must be an integer in 0..64, got '
+                              f'{self.occluder_gap!r}')
+        object.__setattr__(self, 'occluder_behind_share',
+                           check_number('occluder_behind_share', self.occluder_behind_share,
+                                        0.0, 1.0))
         if int(self.merge_gap) != self.merge_gap or not 0 <= self.merge_gap <= 8:
             raise ConfigError(f'merge_gap must be an integer in 0..8, got {self.merge_gap!r}')
 
@@ -342,23 +357,25 @@ def label_planes_numpy(planes, labels, count):
 
 def refine_labels(planes, labels, depth, noise: NoiseEstimate,
                   config: RegionFilterConfig | None = None, min_points: int = 1,
-                  mask=None) -> np.ndarray:
+                  mask=None, viewpoint=None) -> np.ndarray:
     """
     Trim, merge and grow HoPE's regions (see the module docstring); return (H, W) int32 labels.
 
     planes: (3, H, W) world x, y, z [m]; labels: (H, W) int, 0 = none; depth: (H, W) optical
     z [m]; min_points: pieces smaller than this are dropped; mask: (H, W) bool valid points
-    (None: no growth).
+    (None: no growth); viewpoint: (3,) camera origin in the world [m] (None: above every
+    region's plane), the side of a plane that occluders are on.
     """
     labels = _trim_and_merge(planes, labels, depth, noise, config, min_points)
     if mask is not None:
         config = config if config is not None else RegionFilterConfig()
-        labels = _grow_on_planes(planes, labels, np.asarray(mask, bool), config, depth, noise)
+        labels = _grow_on_planes(planes, labels, np.asarray(mask, bool), config, depth, noise,
+                                 viewpoint)
     return labels
 
 
 def _grow_on_planes(planes, labels: np.ndarray, mask: np.ndarray, config: RegionFilterConfig,
-                    depth, noise: NoiseEstimate) -> np.ndarray:
+                    depth, noise: NoiseEstimate, viewpoint=None) -> np.ndarray:
     """
     Let valid points outside every region join a 4-neighbour's region when its plane holds them.
 
@@ -400,12 +417,12 @@ def _grow_on_planes(planes, labels: np.ndarray, mask: np.ndarray, config: Region
         labels.astype(np.int32), mask, coords, mean, slope_x, slope_y, gate,
         int(config.grow_steps))
     return _merge_on_planes(labels, count, (coords, mean, slope_x, slope_y), gate, config,
-                            mask, band_gate)
+                            mask, band_gate, viewpoint)
 
 
 def _merge_on_planes(labels: np.ndarray, count: int, plane: tuple, gate: np.ndarray,
-                     config: RegionFilterConfig, mask: np.ndarray, band_gate: np.ndarray
-                     ) -> np.ndarray:
+                     config: RegionFilterConfig, mask: np.ndarray, band_gate: np.ndarray,
+                     viewpoint=None) -> np.ndarray:
     """
     Join regions within held_gap pixels when the larger one's plane holds the smaller one.
 
@@ -416,12 +433,14 @@ def _merge_on_planes(labels: np.ndarray, count: int, plane: tuple, gate: np.ndar
     next to it is not; only a fragment of at most fragment_share of the larger region's
     points joins (compiled: _held_shares). Regions that do not touch but come within band_gap
     pixels join whatever their sizes when each plane holds the other's points and what lies
-    between them is a band without depth (see _band_pairs).
+    between them is a band without depth (see _band_pairs); regions of one plane farther
+    apart join across occluders (see _occluder_pairs).
     """
     pairs, touching = _near_pairs_within(labels, max(int(config.held_gap),
                                                      int(config.band_gap)), int(config.held_gap))
+    hidden = _occluder_pairs(labels, mask, plane, band_gate, config, pairs, viewpoint)
     if len(pairs) == 0:
-        return labels
+        return _join(labels, count, *hidden) if len(hidden[0]) else labels
     flat = labels.ravel()
     members = np.flatnonzero(flat)
     members, bounds = _sort_by_label(members, flat[members], count)
@@ -443,9 +462,10 @@ def _merge_on_planes(labels: np.ndarray, count: int, plane: tuple, gate: np.ndar
         loose = (held_shares_numpy if _NUMPY_ONLY else _held_shares)(
             *arguments[:6], np.ascontiguousarray(band_gate, np.float64), *arguments[7:])
         join |= _band_pairs(labels, mask, plane, band_gate, config, pairs, loose)
-    if not join.any():
+    if not join.any() and not len(hidden[0]):
         return labels
-    return _join(labels, count, small[join], large[join])
+    return _join(labels, count, np.concatenate([small[join], hidden[0]]),
+                 np.concatenate([large[join], hidden[1]]))
 
 
 def _band_pairs(labels: np.ndarray, mask: np.ndarray, plane: tuple, gate: np.ndarray,
@@ -606,6 +626,155 @@ def _chebyshev_dilation(inside: np.ndarray, gap: int) -> np.ndarray:
         for dv in range(-gap, gap + 1):
             out[max(du, 0):height + min(du, 0), max(dv, 0):width + min(dv, 0)] |= inside[
                 max(-du, 0):height + min(-du, 0), max(-dv, 0):width + min(-dv, 0)]
+    return out
+
+
+def _occluder_pairs(labels: np.ndarray, mask: np.ndarray, plane: tuple, gate: np.ndarray,
+                    config: RegionFilterConfig, near: np.ndarray, viewpoint=None) -> tuple:
+    """
+    Return (M,) small and (M,) large regions 0..K - 1: pairs of one plane behind occluders.
+
+    A pair: regions whose image boxes come within 2 occluder_gap pixels of each other and
+    that are not near (P, 2), the pairs within max(held_gap, band_gap) pixels, which the
+    band merge and its crack test judge (a rib on a top, a crack: two surfaces). They join
+    when one plane explains both: merge_share of the smaller region's points lie on the
+    larger one's plane within the wider of their gates (gate: (K,) [m], band_sigmas robust
+    residual spreads at each region's own depth); and the plane continues behind what lies
+    between them: of the band's pixels (neither region's, within occluder_gap pixels of
+    both) at most occluder_behind_share are behind a plane (valid, beyond the gate on the far
+    side from the viewpoint: the floor through a gap, a hole, a step down), the others have
+    no depth, lie on a plane or in front of both (an object standing on the surface, its
+    sides, the mixed pixels at its edges). plane: (coords (3, H W), mean (K, 3), slope_x,
+    slope_y (K,)) as in _merge_on_planes; viewpoint: (3,) [m] or None (above every plane).
+    """
+    empty = (np.zeros(0, np.int64), np.zeros(0, np.int64))
+    gap = int(config.occluder_gap)
+    count = int(labels.max()) if labels.size else 0
+    if gap < 1 or count < 2:
+        return empty
+    small, large = _box_pairs(labels, count, 2 * gap, near)
+    if len(small) == 0:
+        return empty
+    coords, mean, slope_x, slope_y = plane
+    pair_gate = np.ascontiguousarray(np.maximum(gate[small], gate[large]), np.float64)
+    flat = labels.ravel()
+    members = np.flatnonzero(flat)
+    members, bounds = _sort_by_label(members, flat[members], count)
+    held = (held_shares_numpy if _NUMPY_ONLY else _held_shares)(
+        members.astype(np.int64), bounds.astype(np.int64), coords,
+        np.ascontiguousarray(mean[large], np.float64),
+        np.ascontiguousarray(slope_x[large], np.float64),
+        np.ascontiguousarray(slope_y[large], np.float64), pair_gate, small.astype(np.int64),
+        np.arange(len(large), dtype=np.int64))
+    chosen = np.flatnonzero(held >= config.merge_share)
+    if len(chosen) == 0:
+        return empty
+    side = np.ones(len(mean))
+    if viewpoint is not None:
+        vx, vy, vz = np.asarray(viewpoint, np.float64).reshape(3)
+        side = np.where(vz >= mean[:, 2] + slope_x * (vx - mean[:, 0])
+                        + slope_y * (vy - mean[:, 1]), 1.0, -1.0)
+    counts = (band_sides_numpy if _NUMPY_ONLY else _band_sides)(
+        np.ascontiguousarray(labels, np.int32), np.ascontiguousarray(mask, bool), coords,
+        np.ascontiguousarray(mean, np.float64), np.ascontiguousarray(slope_x, np.float64),
+        np.ascontiguousarray(slope_y, np.float64), pair_gate[chosen], side,
+        small[chosen].astype(np.int64) + 1, large[chosen].astype(np.int64) + 1, gap)
+    total = counts.sum(axis=1)
+    join = (total > 0) & (counts[:, 2] <= config.occluder_behind_share * total)
+    return small[chosen[join]], large[chosen[join]]
+
+
+def _box_pairs(labels: np.ndarray, count: int, reach: int, near: np.ndarray) -> tuple:
+    """
+    Return (M,) small and (M,) large labels - 1 of the pairs whose boxes come within reach.
+
+    Boxes: each label's row and column bounds in the (H, W) labels; within reach pixels
+    (Chebyshev) of each other; the pairs in near (P, 2) are left out; small has at most as
+    many pixels as large.
+    """
+    found = ndimage.find_objects(labels, count)
+    box = np.array([(f[0].start, f[0].stop - 1, f[1].start, f[1].stop - 1) if f is not None
+                    else (0, -1 - 2 * reach, 0, -1 - 2 * reach) for f in found], np.int64)
+    rows = np.maximum(box[:, None, 0] - box[None, :, 1], box[None, :, 0] - box[:, None, 1])
+    cols = np.maximum(box[:, None, 2] - box[None, :, 3], box[None, :, 2] - box[:, None, 3])
+    present = np.array([f is not None for f in found])
+    close = (np.maximum(rows, cols) <= reach) & present[:, None] & present[None, :]
+    first, second = np.nonzero(np.triu(close, 1))
+    if len(near):
+        keep = ~np.isin(first * count + second, near[:, 0] * count + near[:, 1])
+        first, second = first[keep], second[keep]
+    sizes = np.bincount(labels.ravel(), minlength=count + 1)[1:]
+    swap = sizes[first] > sizes[second]
+    return np.where(swap, second, first), np.where(swap, first, second)
+
+
+def band_sides_numpy(labels, mask, coords, mean, slope_x, slope_y, gate, side, first, second,
+                     gap):
+    """
+    Return (P, 4) per pair the band's pixels on a plane, in front, behind, without depth.
+
+    labels: (H, W) int32 regions 1..K; mask: (H, W) valid; coords: (3, H W) grid x, y, z
+    [m]; mean (K, 3), slope_x, slope_y (K,) the regions' planes; gate: (P,) the pairs' gates
+    [m]; side: (K,) +1 / -1, the viewpoint above / below each plane; first, second: (P,) the
+    pairs' labels 1..K; gap [pixels]: the band, pixels of neither within gap of both. On: a
+    valid pixel within the gate of either plane; behind: else beyond the gate on the far side
+    of either plane; in front: beyond it on the viewpoint's side of both. The numpy version of
+    _band_sides.
+    """
+    x, y, z = (c.reshape(labels.shape).astype(np.float64) for c in coords)
+    out = np.zeros((len(first), 4), np.int64)
+    for row, (a, b) in enumerate(zip(first, second)):
+        band = (_chebyshev_dilation(labels == a, gap) & _chebyshev_dilation(labels == b, gap)
+                & (labels != a) & (labels != b))
+        on = np.zeros(labels.shape, bool)
+        behind = np.zeros(labels.shape, bool)
+        for k in (a - 1, b - 1):
+            off = z - mean[k, 2] - slope_x[k] * (x - mean[k, 0]) - slope_y[k] * (y - mean[k, 1])
+            on |= np.abs(off) <= gate[row]
+            behind |= off * side[k] < 0
+        valid = band & mask
+        out[row, 0] = np.count_nonzero(valid & on)
+        out[row, 1] = np.count_nonzero(valid & ~on & ~behind)
+        out[row, 2] = np.count_nonzero(valid & ~on & behind)
+        out[row, 3] = np.count_nonzero(band & ~mask)
+    return out
+
+
+@kernel
+def _band_sides(labels, mask, coords, mean, slope_x, slope_y, gate, side, first, second, gap):
+    """Compute band_sides_numpy, compiled (each pair within its grown boxes' overlap)."""
+    height, width = labels.shape
+    boxes = _label_boxes(labels, max(first.max(), second.max()))
+    out = np.zeros((len(first), 4), np.int64)
+    for row in range(len(first)):
+        a, b = first[row], second[row]
+        top = max(max(boxes[a, 0], boxes[b, 0]) - gap, 0)
+        bottom = min(min(boxes[a, 1], boxes[b, 1]) + gap, height - 1)
+        left = max(max(boxes[a, 2], boxes[b, 2]) - gap, 0)
+        right = min(min(boxes[a, 3], boxes[b, 3]) + gap, width - 1)
+        if top > bottom or left > right:
+            continue
+        near_a = _near_label(labels, a, top, bottom, left, right, gap)
+        near_b = _near_label(labels, b, top, bottom, left, right, gap)
+        for r in range(top, bottom + 1):
+            for c in range(left, right + 1):
+                own = labels[r, c]
+                if own == a or own == b or not (near_a[r - top, c - left]
+                                                and near_b[r - top, c - left]):
+                    continue
+                if not mask[r, c]:
+                    out[row, 3] += 1
+                    continue
+                flat = r * width + c
+                on = False
+                behind = False
+                for k in (a - 1, b - 1):
+                    off = (np.float64(coords[2, flat]) - mean[k, 2]
+                           - slope_x[k] * (np.float64(coords[0, flat]) - mean[k, 0])
+                           - slope_y[k] * (np.float64(coords[1, flat]) - mean[k, 1]))
+                    on = on or abs(off) <= gate[row]
+                    behind = behind or off * side[k] < 0
+                out[row, 0 if on else (2 if behind else 1)] += 1
     return out
 
 

@@ -148,3 +148,72 @@ def test_pieces_of_one_plane_merge_across_a_band_without_depth_not_a_crack(crack
     assert len(left) == len(right) == 1 and (left[0] == right[0]) == merged
     alone = refine_labels(planes, labels, depth, noise, RegionFilterConfig(band_gap=0), 20, mask)
     assert len(np.unique(alone[alone > 0])) == 2
+
+
+def _halves_across(band_rows, rise, occluder_gap, viewpoint=None, seed=9):
+    """Return the refined labels of a level plane's two halves parted by a band of columns."""
+    rng = np.random.default_rng(seed)
+    planes, depth = level_grid(40, 90, 0.002, rng)
+    mask = np.ones(depth.shape, bool)
+    band = np.zeros(depth.shape, bool)
+    band[:, 40:50] = True  # ten columns: beyond band_gap
+    labels = np.where(planes[0] < planes[0][0, 45], 1, 2).astype(np.int32)
+    labels[band] = 0
+    planes[2][band] += rise
+    rows = np.zeros(depth.shape, bool)
+    rows[band_rows] = True
+    # the band's own edges: no depth on its two outer columns (stereo shadow, mixed pixels)
+    mask[rows & band & ((planes[0] < planes[0][0, 41]) | (planes[0] > planes[0][0, 48]))] = False
+    noise = estimate_noise(planes, depth, mask)
+    config = RegionFilterConfig(occluder_gap=occluder_gap)
+    return refine_labels(planes, labels, depth, noise, config, 20, mask, viewpoint)
+
+
+def _pieces(refined):
+    left, right = refined[:, :35], refined[:, 55:]
+    assert np.count_nonzero(left) > 0.95 * left.size
+    assert np.count_nonzero(right) > 0.95 * right.size
+    left, right = np.unique(left[left > 0]), np.unique(right[right > 0])
+    assert len(left) == len(right) == 1
+    return left[0], right[0]
+
+
+@pytest.mark.parametrize('rise', [0.05, 0.3])
+def test_a_plane_parted_by_an_object_standing_on_it_is_one_region(rise):
+    # a box 5 cm or 30 cm tall standing on the plane hides it across the whole image height
+    left, right = _pieces(_halves_across(slice(None), rise, 8))
+    assert left == right
+    left, right = _pieces(_halves_across(slice(None), rise, 0))
+    assert left != right  # off: today's merge keeps the two
+
+
+@pytest.mark.parametrize('rise', [-0.2, -0.03, -0.012])
+def test_a_hole_or_step_down_between_two_pieces_of_one_height_keeps_them_apart(rise):
+    # the floor 20 cm down between two boxes of one height, a 3 cm or a 12 mm step down
+    left, right = _pieces(_halves_across(slice(None), rise, 8))
+    assert left != right
+
+
+def test_the_side_of_an_occluder_follows_the_viewpoint():
+    # seen from below the plane (a shelf board's underside), a band above it is behind it
+    above = np.array([0.27, 0.12, 1.0])
+    below = np.array([0.27, 0.12, -1.0])
+    assert len(set(_pieces(_halves_across(slice(None), 0.05, 8, above)))) == 1
+    assert len(set(_pieces(_halves_across(slice(None), 0.05, 8, below)))) == 2
+    assert len(set(_pieces(_halves_across(slice(None), -0.05, 8, below)))) == 1
+
+
+def test_a_narrow_rib_stays_with_the_crack_test():
+    # a band within band_gap pixels is judged by the crack test alone, occluders or not
+    rng = np.random.default_rng(8)
+    planes, depth = level_grid(40, 90, 0.002, rng)
+    mask = np.ones(depth.shape, bool)
+    band = np.zeros(depth.shape, bool)
+    band[:, 43:46] = True
+    labels = np.where(planes[0] < planes[0][0, 45], 1, 2).astype(np.int32)
+    labels[band] = 0
+    planes[2][band] += 0.03
+    noise = estimate_noise(planes, depth, mask)
+    refined = refine_labels(planes, labels, depth, noise, RegionFilterConfig(occluder_gap=8),
+                            20, mask)
+    assert len(np.unique(refined[refined > 0])) == 2

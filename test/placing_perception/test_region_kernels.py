@@ -283,3 +283,25 @@ def test_near_pairs_within_kernels_equal_numpy(labels_count):
     near = regions.near_pairs_numpy(labels, 1)
     np.testing.assert_array_equal(pairs[close], near)
     assert 0 < len(near) < len(pairs)
+
+
+def test_band_sides_kernel_equals_numpy():
+    rng = np.random.default_rng(17)
+    labels = np.zeros((40, 50), np.int32)
+    labels[:, :18], labels[:, 30:], labels[5:15, 20:26] = 1, 2, 3
+    labels[rng.random(labels.shape) < 0.1] = 0
+    mask = rng.random(labels.shape) > 0.2
+    coords = rng.normal(0.0, 0.02, (3, labels.size)).astype(np.float32)
+    mean = rng.normal(0.0, 0.01, (3, 3))
+    slope_x, slope_y = rng.normal(0.0, 0.05, 3), rng.normal(0.0, 0.05, 3)
+    side = np.array([1.0, -1.0, 1.0])
+    first, second = np.array([1, 1, 2]), np.array([2, 3, 3])
+    gate = np.array([0.01, 0.02, 0.015])
+    for gap in (2, 8):
+        arguments = (labels, mask, coords, mean, slope_x, slope_y, gate, side, first, second,
+                     gap)
+        compiled = regions._band_sides(*arguments)
+        np.testing.assert_array_equal(compiled, regions.band_sides_numpy(*arguments))
+        # twelve columns part regions 1 and 2: a band only within 6 or more pixels of both
+        assert (compiled[0].sum() > 0) == (gap == 8)
+        assert compiled[0, :3].min() > 0 or gap == 2
