@@ -178,9 +178,11 @@ def _pieces(refined):
     return left[0], right[0]
 
 
+@pytest.mark.parametrize('numpy_only', [False, True])
 @pytest.mark.parametrize('rise', [0.05, 0.3])
-def test_a_plane_parted_by_an_object_standing_on_it_is_one_region(rise):
+def test_a_plane_parted_by_an_object_standing_on_it_is_one_region(rise, numpy_only, monkeypatch):
     # a box 5 cm or 30 cm tall standing on the plane hides it across the whole image height
+    monkeypatch.setattr(regions, '_NUMPY_ONLY', numpy_only)
     left, right = _pieces(_halves_across(slice(None), rise, 8))
     assert left == right
     left, right = _pieces(_halves_across(slice(None), rise, 0))
