@@ -282,18 +282,12 @@ class SupportMask:
         self.low = np.asarray(low, dtype=np.float64)
         shape = np.maximum(1, np.ceil((np.asarray(high) - self.low) / step).astype(int) + 1)
         self.shape = tuple(int(v) for v in shape)
-        points = checker.points
         # A point within r of a test point lies within r of it in xy too and within r in z;
         # test point and point are each at most step / sqrt(2) from their grid nodes.
         band = config.vertex_band or config.radius
-        near = points[(points[:, 2] >= height - band) & (points[:, 2] <= height + rise + band)] \
-            if len(points) else np.zeros((0, 3))
         reach = int(np.ceil((config.radius + np.sqrt(2.0) * step) / step))
-        padded = (self.shape[0] + 2 * reach, self.shape[1] + 2 * reach)
-        index = np.rint((near[:, :2] - self.low) / step).astype(np.int64) + reach
-        keep = np.all((index >= 0) & (index < np.array(padded)), axis=1)
-        bins = np.bincount(index[keep, 0] * padded[1] + index[keep, 1],
-                           minlength=padded[0] * padded[1]).reshape(padded)
+        bins = _band_bins(checker.points, height - band, height + rise + band, self.low, step,
+                          reach, self.shape[0] + 2 * reach, self.shape[1] + 2 * reach)
         counts = _disk_sums(bins, reach, config.radius + np.sqrt(2.0) * step + 1e-12, step)
         self.mask = counts >= config.min_points - 0.5
 
@@ -313,6 +307,27 @@ class SupportMask:
 def load_kernels() -> None:
     """Load the compiled kernels (from numba's cache, else compile them) before a search."""
     _span_sums(np.zeros((3, 3), dtype=np.int64), 1, np.zeros(3, dtype=np.int64))
+    _band_bins(np.zeros((1, 3)), 0.0, 1.0, np.zeros(2), 1.0, 0, 1, 1)
+
+
+@numba.njit(cache=True, nogil=True)
+def _band_bins(points, low_z, high_z, low, step, reach, rows, cols):
+    """
+    Return (rows, cols) int64 counts of the points (P, 3) with low_z <= z <= high_z [m].
+
+    Each point counts at its nearest node of the grid step [m] apart from low (2,) [m],
+    shifted by reach nodes; points outside the grid are left out.
+    """
+    bins = np.zeros((rows, cols), dtype=np.int64)
+    for k in range(points.shape[0]):
+        z = points[k, 2]
+        if z < low_z or z > high_z:
+            continue
+        i = int(np.rint((points[k, 0] - low[0]) / step)) + reach
+        j = int(np.rint((points[k, 1] - low[1]) / step)) + reach
+        if 0 <= i < rows and 0 <= j < cols:
+            bins[i, j] += 1
+    return bins
 
 
 def _disk_sums(bins: np.ndarray, reach: int, radius: float, step: float) -> np.ndarray:

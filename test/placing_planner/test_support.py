@@ -164,3 +164,25 @@ def test_the_disk_sums_equal_a_convolution_with_the_disk(reach, radius, step):
             <= radius).astype(np.int64)
     expected = convolve2d(bins, disk, mode='same')[reach:-reach, reach:-reach]
     np.testing.assert_array_equal(_disk_sums(bins, reach, radius, step), expected)
+
+
+def test_the_mask_counts_the_band_as_numpy_does():
+    rng = np.random.default_rng(12)
+    points = np.column_stack([rng.uniform(-0.3, 0.3, (900, 2)), rng.normal(0.1, 0.02, 900)])
+    checker = SupportChecker(points)
+    config = checker.config
+    low, high, height, rise = np.array([-0.2, -0.25]), np.array([0.25, 0.2]), 0.1, 0.004
+    mask = SupportMask(checker, height, low, high, rise)
+    band = config.vertex_band or config.radius
+    near = points[(points[:, 2] >= height - band) & (points[:, 2] <= height + rise + band)]
+    step = config.mask_step
+    reach = int(np.ceil((config.radius + np.sqrt(2.0) * step) / step))
+    padded = (mask.shape[0] + 2 * reach, mask.shape[1] + 2 * reach)
+    index = np.rint((near[:, :2] - low) / step).astype(np.int64) + reach
+    keep = np.all((index >= 0) & (index < np.array(padded)), axis=1)
+    bins = np.bincount(index[keep, 0] * padded[1] + index[keep, 1],
+                       minlength=padded[0] * padded[1]).reshape(padded)
+    counts = _disk_sums(bins, reach, config.radius + np.sqrt(2.0) * step + 1e-12, step)
+    expected = counts >= config.min_points - 0.5
+    assert 0 < expected.sum() < expected.size          # both kinds of cell
+    np.testing.assert_array_equal(mask.mask, expected)
