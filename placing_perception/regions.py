@@ -663,37 +663,58 @@ def _near_label(labels, a, top, bottom, left, right, gap):
 
 
 @kernel
+def _pair_band(labels, boxes, a, b, gap):
+    """
+    Return (top, left, band): the pixels of neither region a nor b within gap of both.
+
+    band: (h, w) bool over the overlap of the two regions' boxes grown by gap, its corner at
+    (top, left); (0, 0) when they do not overlap.
+    """
+    height, width = labels.shape
+    top = max(max(boxes[a, 0], boxes[b, 0]) - gap, 0)
+    bottom = min(min(boxes[a, 1], boxes[b, 1]) + gap, height - 1)
+    left = max(max(boxes[a, 2], boxes[b, 2]) - gap, 0)
+    right = min(min(boxes[a, 3], boxes[b, 3]) + gap, width - 1)
+    if top > bottom or left > right:
+        return top, left, np.zeros((0, 0), np.bool_)
+    band = (_near_label(labels, a, top, bottom, left, right, gap)
+            & _near_label(labels, b, top, bottom, left, right, gap))
+    for r in range(top, bottom + 1):
+        for c in range(left, right + 1):
+            if labels[r, c] == a or labels[r, c] == b:
+                band[r - top, c - left] = False
+    return top, left, band
+
+
+@kernel
+def _plane_offset(coords, flat, mean, slope_x, slope_y, k):
+    """Return the signed height [m] of grid point flat over region k's plane."""
+    return (np.float64(coords[2, flat]) - mean[k, 2]
+            - slope_x[k] * (np.float64(coords[0, flat]) - mean[k, 0])
+            - slope_y[k] * (np.float64(coords[1, flat]) - mean[k, 1]))
+
+
+@kernel
 def _band_counts(labels, mask, coords, mean, slope_x, slope_y, gate, first, second, gap):
     """Compute band_counts_numpy, compiled (each pair within its grown boxes' overlap)."""
-    height, width = labels.shape
+    width = labels.shape[1]
     boxes = _label_boxes(labels, max(first.max(), second.max()))
     out = np.zeros((len(first), 3), np.int64)
     for row in range(len(first)):
         a, b = first[row], second[row]
-        top = max(max(boxes[a, 0], boxes[b, 0]) - gap, 0)
-        bottom = min(min(boxes[a, 1], boxes[b, 1]) + gap, height - 1)
-        left = max(max(boxes[a, 2], boxes[b, 2]) - gap, 0)
-        right = min(min(boxes[a, 3], boxes[b, 3]) + gap, width - 1)
-        if top > bottom or left > right:
-            continue
-        near_a = _near_label(labels, a, top, bottom, left, right, gap)
-        near_b = _near_label(labels, b, top, bottom, left, right, gap)
-        for r in range(top, bottom + 1):
-            for c in range(left, right + 1):
-                own = labels[r, c]
-                if own == a or own == b or not (near_a[r - top, c - left]
-                                                and near_b[r - top, c - left]):
+        top, left, band = _pair_band(labels, boxes, a, b, gap)
+        for i in range(band.shape[0]):
+            for j in range(band.shape[1]):
+                if not band[i, j]:
                     continue
+                r, c = top + i, left + j
                 if not mask[r, c]:
                     out[row, 2] += 1
                     continue
-                flat = r * width + c
                 kind = 1
                 for k in (a - 1, b - 1):
-                    off = abs(np.float64(coords[2, flat]) - mean[k, 2]
-                              - slope_x[k] * (np.float64(coords[0, flat]) - mean[k, 0])
-                              - slope_y[k] * (np.float64(coords[1, flat]) - mean[k, 1]))
-                    if off <= gate[k]:
+                    if abs(_plane_offset(coords, r * width + c, mean, slope_x, slope_y,
+                                         k)) <= gate[k]:
                         kind = 0
                 out[row, kind] += 1
     return out
@@ -824,35 +845,24 @@ def band_sides_numpy(labels, mask, coords, mean, slope_x, slope_y, gate, side, f
 @kernel
 def _band_sides(labels, mask, coords, mean, slope_x, slope_y, gate, side, first, second, gap):
     """Compute band_sides_numpy, compiled (each pair within its grown boxes' overlap)."""
-    height, width = labels.shape
+    width = labels.shape[1]
     boxes = _label_boxes(labels, max(first.max(), second.max()))
     out = np.zeros((len(first), 4), np.int64)
     for row in range(len(first)):
         a, b = first[row], second[row]
-        top = max(max(boxes[a, 0], boxes[b, 0]) - gap, 0)
-        bottom = min(min(boxes[a, 1], boxes[b, 1]) + gap, height - 1)
-        left = max(max(boxes[a, 2], boxes[b, 2]) - gap, 0)
-        right = min(min(boxes[a, 3], boxes[b, 3]) + gap, width - 1)
-        if top > bottom or left > right:
-            continue
-        near_a = _near_label(labels, a, top, bottom, left, right, gap)
-        near_b = _near_label(labels, b, top, bottom, left, right, gap)
-        for r in range(top, bottom + 1):
-            for c in range(left, right + 1):
-                own = labels[r, c]
-                if own == a or own == b or not (near_a[r - top, c - left]
-                                                and near_b[r - top, c - left]):
+        top, left, band = _pair_band(labels, boxes, a, b, gap)
+        for i in range(band.shape[0]):
+            for j in range(band.shape[1]):
+                if not band[i, j]:
                     continue
+                r, c = top + i, left + j
                 if not mask[r, c]:
                     out[row, 3] += 1
                     continue
-                flat = r * width + c
                 on = False
                 behind = False
                 for k in (a - 1, b - 1):
-                    off = (np.float64(coords[2, flat]) - mean[k, 2]
-                           - slope_x[k] * (np.float64(coords[0, flat]) - mean[k, 0])
-                           - slope_y[k] * (np.float64(coords[1, flat]) - mean[k, 1]))
+                    off = _plane_offset(coords, r * width + c, mean, slope_x, slope_y, k)
                     on = on or abs(off) <= gate[row]
                     behind = behind or off * side[k] < 0
                 out[row, 0 if on else (2 if behind else 1)] += 1
