@@ -27,6 +27,17 @@ def test_batched_geometry_matches_the_single_pose(planner):
             np.testing.assert_allclose(tools[i], problem.tool_pose(pose)[:3, 3], atol=1e-12)
 
 
+def _evaluator(planner, scene, name: str) -> PlacementEvaluator:
+    """Return the planner's PlacementEvaluator of object name in scene."""
+    data = planner.scene_data(scene)
+    model = planner.catalog[name]
+    problem = PlacementProblem(model, top_grasp(model), planner.config.placement)
+    objective = make_objective(planner.config.objective, data.world.obstacle_centers,
+                               data.world.obstacle_sizes, planner.cell.container)
+    return PlacementEvaluator(planner.robot, data.world, data.support, problem, objective,
+                              scene.regions, planner.config.ik)
+
+
 def _screen_reference(evaluator, region_index, x, y, yaw):
     """Return the codes of the cheap tests in numpy, stage by stage (see screen)."""
     codes = np.zeros(len(x), dtype=np.int64)
@@ -52,13 +63,7 @@ def _screen_reference(evaluator, region_index, x, y, yaw):
                                                (four_box_scene, 'small_box')])
 def test_the_compiled_cheap_tests_match_their_numpy_form(planner, scene_maker, name):
     scene = scene_maker()
-    data = planner.scene_data(scene)
-    model = planner.catalog[name]
-    problem = PlacementProblem(model, top_grasp(model), planner.config.placement)
-    objective = make_objective(planner.config.objective, data.world.obstacle_centers,
-                               data.world.obstacle_sizes, planner.cell.container)
-    evaluator = PlacementEvaluator(planner.robot, data.world, data.support, problem, objective,
-                                   scene.regions, planner.config.ik)
+    evaluator = _evaluator(planner, scene, name)
     rng = np.random.default_rng(8)
     seen = np.zeros(4, dtype=np.int64)
     for region_index in range(len(scene.regions)):
@@ -90,13 +95,7 @@ def _rippled_crest(x: np.ndarray) -> np.ndarray:
                                                 'box_26x20')])
 def test_the_cheap_tests_never_refuse_a_feasible_placement(planner, scene_maker, name):
     scene = scene_maker()
-    data = planner.scene_data(scene)
-    model = planner.catalog[name]
-    problem = PlacementProblem(model, top_grasp(model), planner.config.placement)
-    objective = make_objective(planner.config.objective, data.world.obstacle_centers,
-                               data.world.obstacle_sizes, planner.cell.container)
-    evaluator = PlacementEvaluator(planner.robot, data.world, data.support, problem, objective,
-                                   scene.regions, planner.config.ik)
+    evaluator = _evaluator(planner, scene, name)
     rng = np.random.default_rng(3)
     refused = feasible = 0
     for region_index, region in enumerate(scene.regions):
