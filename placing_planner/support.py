@@ -308,6 +308,32 @@ def load_kernels() -> None:
     """Load the compiled kernels (from numba's cache, else compile them) before a search."""
     _span_sums(np.zeros((3, 3), dtype=np.int64), 1, np.zeros(3, dtype=np.int64))
     _band_bins(np.zeros((1, 3)), 0.0, 1.0, np.zeros(2), 1.0, 0, 1, 1)
+    _cell_levels(np.zeros((1, 3)), 0.0, 1.0, np.zeros(2), 1.0, 1, 1, 1)
+
+
+@numba.njit(cache=True, nogil=True)
+def _cell_levels(points, height, reach, low, cell, rows, cols, rank):
+    """
+    Return (rows, cols) the rank-th highest z [m] of the points (P, 3) in each cell.
+
+    Only points with |z - height| <= reach count; cells are cell [m] wide from low (2,) [m];
+    -inf where a cell holds fewer than rank points.
+    """
+    top = np.full((rows, cols, rank), -np.inf)
+    for k in range(points.shape[0]):
+        z = points[k, 2]
+        if not abs(z - height) <= reach:
+            continue
+        i = int(np.floor((points[k, 0] - low[0]) / cell))
+        j = int(np.floor((points[k, 1] - low[1]) / cell))
+        if not (0 <= i < rows and 0 <= j < cols) or z <= top[i, j, rank - 1]:
+            continue
+        slot = rank - 1
+        while slot > 0 and top[i, j, slot - 1] < z:
+            top[i, j, slot] = top[i, j, slot - 1]
+            slot -= 1
+        top[i, j, slot] = z
+    return top[:, :, rank - 1].copy()
 
 
 @numba.njit(cache=True, nogil=True)
@@ -389,21 +415,8 @@ class LevelRaster:
         self.low = np.asarray(low, dtype=np.float64)
         shape = np.maximum(1, np.ceil((np.asarray(high) - self.low) / self.cell).astype(int))
         self.shape = tuple(int(v) for v in shape)
-        points = checker.points
-        band = points[np.abs(points[:, 2] - height) <= reach] if len(points) else points
-        index = np.floor((band[:, :2] - self.low) / self.cell).astype(np.int64)
-        keep = np.all((index >= 0) & (index < np.array(self.shape)), axis=1)
-        flat = index[keep, 0] * self.shape[1] + index[keep, 1]
-        z = band[keep, 2]
-        order = np.lexsort((-z, flat))
-        flat, z = flat[order], z[order]
-        first = np.concatenate([[0], np.flatnonzero(np.diff(flat)) + 1]) if len(flat) else \
-            np.zeros(0, dtype=np.int64)
-        rank = np.arange(len(flat)) - np.repeat(first, np.diff(np.append(first, len(flat))))
-        picked = rank == config.min_points - 1
-        self.level = np.full(self.shape[0] * self.shape[1], -np.inf)
-        self.level[flat[picked]] = z[picked]
-        self.level = self.level.reshape(self.shape)
+        self.level = _cell_levels(checker.points, height, reach, self.low, self.cell,
+                                  self.shape[0], self.shape[1], config.min_points)
 
     def lower_bound(self, points_xy: np.ndarray) -> np.ndarray:
         """

@@ -186,3 +186,24 @@ def test_the_mask_counts_the_band_as_numpy_does():
     expected = counts >= config.min_points - 0.5
     assert 0 < expected.sum() < expected.size          # both kinds of cell
     np.testing.assert_array_equal(mask.mask, expected)
+
+
+@pytest.mark.parametrize('min_points', [1, 3, 5])
+def test_the_level_raster_picks_each_cells_rank_th_highest_point(min_points):
+    rng = np.random.default_rng(min_points)
+    xy = rng.uniform(-0.1, 0.5, (9000, 2))
+    z = np.round(rng.normal(0.1, 0.01, 9000), 3)        # many ties
+    points = np.column_stack([xy, z])
+    checker = SupportChecker(points, SupportConfig(min_points=min_points))
+    low, high, height, reach = np.array([-0.05, -0.05]), np.array([0.45, 0.35]), 0.1, 0.015
+    raster = LevelRaster(checker, height, reach, low, high)
+    expected = np.full(raster.shape, -np.inf)
+    band = points[np.abs(points[:, 2] - height) <= reach]
+    cells = np.floor((band[:, :2] - low) / raster.cell).astype(np.int64)
+    inside = np.all((cells >= 0) & (cells < np.array(raster.shape)), axis=1)
+    for (i, j) in {tuple(c) for c in cells[inside]}:
+        here = np.sort(band[inside][np.all(cells[inside] == (i, j), axis=1), 2])[::-1]
+        if len(here) >= min_points:
+            expected[i, j] = here[min_points - 1]
+    assert np.isfinite(expected).sum() > 20 and np.isinf(expected).sum() > 20
+    np.testing.assert_array_equal(raster.level, expected)
