@@ -504,7 +504,7 @@ class PlacementEvaluator:
         refuse it too). refine: also run the refined support tests (refine) on the survivors;
         without it a caller that checks only a few survivors refines just those.
         """
-        x, y, yaw = (np.asarray(v, dtype=np.float64).reshape(-1) for v in (x, y, yaw))
+        x, y, yaw = (np.ascontiguousarray(v, dtype=np.float64).reshape(-1) for v in (x, y, yaw))
         codes = np.zeros(len(x), dtype=np.int64)
         if not self.problem.config.screen or not len(x):
             return codes
