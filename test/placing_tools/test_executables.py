@@ -51,6 +51,7 @@ def test_perception_node_stops_cleanly_while_clouds_arrive(way, ros_domain):
         player.wait(timeout=10.0)
     assert READY['placing_perception.node'] in output
     _check(code, output, seconds)
+    assert 'unexpected' not in output, output      # a frame in flight at the stop is no error
     assert player.returncode == 0
 
 
