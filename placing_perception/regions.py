@@ -665,10 +665,9 @@ def _near_label(labels, a, top, bottom, left, right, gap):
 @kernel
 def _pair_band(labels, boxes, a, b, gap):
     """
-    Return (top, left, band): the pixels of neither region a nor b within gap of both.
+    Return (M,) the flat pixels of neither region a nor b within gap of both.
 
-    band: (h, w) bool over the overlap of the two regions' boxes grown by gap, its corner at
-    (top, left); (0, 0) when they do not overlap.
+    Searched in the overlap of the two regions' boxes grown by gap, row by row.
     """
     height, width = labels.shape
     top = max(max(boxes[a, 0], boxes[b, 0]) - gap, 0)
@@ -676,14 +675,17 @@ def _pair_band(labels, boxes, a, b, gap):
     left = max(max(boxes[a, 2], boxes[b, 2]) - gap, 0)
     right = min(min(boxes[a, 3], boxes[b, 3]) + gap, width - 1)
     if top > bottom or left > right:
-        return top, left, np.zeros((0, 0), np.bool_)
-    band = (_near_label(labels, a, top, bottom, left, right, gap)
+        return np.zeros(0, np.int64)
+    near = (_near_label(labels, a, top, bottom, left, right, gap)
             & _near_label(labels, b, top, bottom, left, right, gap))
+    out = np.empty(near.size, np.int64)
+    count = 0
     for r in range(top, bottom + 1):
         for c in range(left, right + 1):
-            if labels[r, c] == a or labels[r, c] == b:
-                band[r - top, c - left] = False
-    return top, left, band
+            if near[r - top, c - left] and labels[r, c] != a and labels[r, c] != b:
+                out[count] = r * width + c
+                count += 1
+    return out[:count]
 
 
 @kernel
@@ -702,21 +704,15 @@ def _band_counts(labels, mask, coords, mean, slope_x, slope_y, gate, first, seco
     out = np.zeros((len(first), 3), np.int64)
     for row in range(len(first)):
         a, b = first[row], second[row]
-        top, left, band = _pair_band(labels, boxes, a, b, gap)
-        for i in range(band.shape[0]):
-            for j in range(band.shape[1]):
-                if not band[i, j]:
-                    continue
-                r, c = top + i, left + j
-                if not mask[r, c]:
-                    out[row, 2] += 1
-                    continue
-                kind = 1
-                for k in (a - 1, b - 1):
-                    if abs(_plane_offset(coords, r * width + c, mean, slope_x, slope_y,
-                                         k)) <= gate[k]:
-                        kind = 0
-                out[row, kind] += 1
+        for flat in _pair_band(labels, boxes, a, b, gap):
+            if not mask[flat // width, flat % width]:
+                out[row, 2] += 1
+                continue
+            kind = 1
+            for k in (a - 1, b - 1):
+                if abs(_plane_offset(coords, flat, mean, slope_x, slope_y, k)) <= gate[k]:
+                    kind = 0
+            out[row, kind] += 1
     return out
 
 
@@ -850,22 +846,17 @@ def _band_sides(labels, mask, coords, mean, slope_x, slope_y, gate, side, first,
     out = np.zeros((len(first), 4), np.int64)
     for row in range(len(first)):
         a, b = first[row], second[row]
-        top, left, band = _pair_band(labels, boxes, a, b, gap)
-        for i in range(band.shape[0]):
-            for j in range(band.shape[1]):
-                if not band[i, j]:
-                    continue
-                r, c = top + i, left + j
-                if not mask[r, c]:
-                    out[row, 3] += 1
-                    continue
-                on = False
-                behind = False
-                for k in (a - 1, b - 1):
-                    off = _plane_offset(coords, r * width + c, mean, slope_x, slope_y, k)
-                    on = on or abs(off) <= gate[row]
-                    behind = behind or off * side[k] < 0
-                out[row, 0 if on else (2 if behind else 1)] += 1
+        for flat in _pair_band(labels, boxes, a, b, gap):
+            if not mask[flat // width, flat % width]:
+                out[row, 3] += 1
+                continue
+            on = False
+            behind = False
+            for k in (a - 1, b - 1):
+                off = _plane_offset(coords, flat, mean, slope_x, slope_y, k)
+                on = on or abs(off) <= gate[row]
+                behind = behind or off * side[k] < 0
+            out[row, 0 if on else (2 if behind else 1)] += 1
     return out
 
 
