@@ -160,8 +160,8 @@ class ArmShapes:
                     np.linalg.norm(half))
             else:
                 shape = convex_shape(vertices)
-                centre = (vertices.min(axis=0) + vertices.max(axis=0)) / 2
-                radius = float(np.max(np.linalg.norm(vertices - centre, axis=1)))
+                *centre, radius = _bounding_sphere(shape)
+                centre, radius = np.array(centre), float(radius)
             shapes.append(shape)
             centres.append(centre)
             radii.append(radius)
