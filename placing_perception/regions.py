@@ -141,30 +141,23 @@ class RegionFilterConfig:
                            check_number('max_tilt_noisy', self.max_tilt_noisy, 0.0, np.pi / 2))
         object.__setattr__(self, 'noise_pixels',
                            check_number('noise_pixels', self.noise_pixels, 1.0, 1e3))
-        if int(self.held_gap) != self.held_gap or not 0 <= self.held_gap <= 16:
-            raise ConfigError(f'held_gap must be an integer in 0..16, got {self.held_gap!r}')
-        if int(self.grow_steps) != self.grow_steps or not 0 <= self.grow_steps <= 64:
-            raise ConfigError(f'grow_steps must be an integer in 0..64, got {self.grow_steps!r}')
+        for name, high in (('held_gap', 16), ('grow_steps', 64), ('local_radius', 8),
+                           ('band_gap', 16), ('occluder_gap', 64)):
+            value = getattr(self, name)
+            if int(value) != value or not 0 <= value <= high:
+                raise ConfigError(f'{name} must be an integer in 0..{high}, got {value!r}')
         object.__setattr__(self, 'fragment_share',
                            check_number('fragment_share', self.fragment_share, 0.0, 1.0))
         object.__setattr__(self, 'merge_share',
                            check_number('merge_share', self.merge_share, 0.0, 1.0))
         object.__setattr__(self, 'grow_sigmas',
                            check_number('grow_sigmas', self.grow_sigmas, 0.0, 100.0))
-        if int(self.local_radius) != self.local_radius or not 0 <= self.local_radius <= 8:
-            raise ConfigError(f'local_radius must be an integer in 0..8, got '
-                              f'{self.local_radius!r}')
         object.__setattr__(self, 'local_sigmas',
                            check_number('local_sigmas', self.local_sigmas, 0.0, 100.0))
-        if int(self.band_gap) != self.band_gap or not 0 <= self.band_gap <= 16:
-            raise ConfigError(f'band_gap must be an integer in 0..16, got {self.band_gap!r}')
         object.__setattr__(self, 'band_sigmas',
                            check_number('band_sigmas', self.band_sigmas, 0.0, 100.0))
         object.__setattr__(self, 'band_off_share',
                            check_number('band_off_share', self.band_off_share, 0.0, 1.0))
-        if int(self.occluder_gap) != self.occluder_gap or not 0 <= self.occluder_gap <= 64:
-            raise ConfigError(f'occluder_gap must be an integer in 0..64, got '
-                              f'{self.occluder_gap!r}')
         object.__setattr__(self, 'occluder_behind_share',
                            check_number('occluder_behind_share', self.occluder_behind_share,
                                         0.0, 1.0))
