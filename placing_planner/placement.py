@@ -34,7 +34,6 @@ from placing_planner.objective import Objective
 from placing_planner.robot import IkConfig, RobotModel, tool_down_matrix
 from placing_planner.support import edge_points, LevelRaster, SupportChecker, SupportMask
 from placing_planner.validation import check_number
-from scipy.spatial import cKDTree
 
 __all__ = ['PlacementConfig', 'PlacementProblem', 'Evaluation', 'PlacementEvaluator',
            'LEVEL_STEP']
@@ -438,44 +437,6 @@ class PlacementEvaluator:
             self._masks[(region_index, level)] = mask
         return mask
 
-    def _band_counts(self, region_index: int, floor: int, where: np.ndarray) -> np.ndarray:
-        """
-        Return (T,) an upper bound of the support test's counts at test points where (T, 2).
-
-        floor: the release lies at least floor x LEVEL_STEP above the region. Points below
-        that height count within radius in 3-D of the test point at it, the others (up to
-        the band above the highest release) within radius horizontally. The trees are kept
-        with the scene's SupportChecker (the same scene is searched again with other requests).
-        """
-        low, high = self._bounds(region_index)
-        height = self.regions[region_index].height
-        reach = self.problem.config.contact_tolerance
-        key = (round(height, 9), reach, floor, *np.round(low, 6), *np.round(high, 6))
-        trees = self.support.__dict__.setdefault('_band_trees', {})
-        if key not in trees:
-            config = self.support.config
-            band = config.vertex_band or config.radius
-            base = height + floor * LEVEL_STEP
-            points = self.support.points
-            near = points[(points[:, 2] >= base - band)
-                          & (points[:, 2] <= height + reach + band)
-                          & np.all((points[:, :2] >= low) & (points[:, :2] <= high), axis=1)]
-            below, above = near[near[:, 2] < base], near[near[:, 2] >= base]
-            # With vertex_band the test is within radius horizontally: no 3-D part.
-            lower = (cKDTree(below if not config.vertex_band else below[:, :2])
-                     if len(below) else None)
-            trees[key] = (base, lower, cKDTree(above[:, :2]) if len(above) else None)
-        base, lower, upper = trees[key]
-        radius = self.support.config.radius
-        counts = np.zeros(len(where), dtype=np.int64)
-        if lower is not None:
-            at = (np.column_stack([where, np.full(len(where), base)])
-                  if lower.m == 3 else where)
-            counts += lower.query_ball_point(at, radius, return_length=True)
-        if upper is not None:
-            counts += upper.query_ball_point(where, radius, return_length=True)
-        return counts
-
     def _release_levels(self, region_index: int, where: np.ndarray) -> np.ndarray:
         """
         Return (N,) how many LEVEL_STEPs above the region N faces are released at least.
@@ -536,11 +497,10 @@ class PlacementEvaluator:
         Return (N,) codes (0 or 2, see screen) of the refined support tests of N placements.
 
         For placements that passed the cheap tests: the release is bounded from below
-        (LevelRaster under the face's inner points); the vertices and the edge points go
-        against the raster mask of that level, then against the points themselves: a point
-        below the bound counts within radius in 3-D of the test point at the bound (it is
-        within radius of the test point at the release only then), one above it within radius
-        horizontally.
+        (LevelRaster under the face's inner points) and the vertices and the edge points go
+        against the raster mask of that level; the survivors get the exact check's release
+        and vertex and edge counts (SupportChecker.batch), which refuse only faces the exact
+        check refuses.
         """
         x, y, yaw = (np.asarray(v, dtype=np.float64).reshape(-1) for v in (x, y, yaw))
         codes = np.zeros(len(x), dtype=np.int64)
@@ -556,13 +516,11 @@ class PlacementEvaluator:
             bad = ~self._mask(region_index, int(level)).may_pass(place(self._tests0, group))
             codes[group[bad]] = 2
         alive = np.flatnonzero(codes == 0)
-        for floor in np.unique(levels[alive]):
-            group = alive[levels[alive] == floor]
-            where = place(self._tests0, group)
-            counts = self._band_counts(region_index, int(floor), where.reshape(-1, 2))
-            bad = np.any(np.reshape(counts, where.shape[:2])
-                         < self.support.config.min_points, axis=1)
-            codes[group[bad]] = 2
+        if len(alive):
+            supported = self.support.batch.check(faces[alive, :, :2],
+                                                 self.regions[region_index].height,
+                                                 self.problem.config.contact_tolerance)
+            codes[alive[~supported]] = 2
         return codes
 
     def screened_evaluation(self, region_index: int, x: float, y: float, yaw: float,

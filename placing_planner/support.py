@@ -32,7 +32,9 @@ r + 1.5 grid diagonals around each node, so a test point whose nearest node coun
 certainly fails the exact test. LevelRaster bounds the release height from below for many
 candidates at once (the min_points-th highest point of each raster cell narrower than r, under
 the face's inner points), so that the mask's height band can start that much higher: a face
-on the crest of a bag is refused there, not by the exact test.
+on the crest of a bag is refused there, not by the exact test. BatchSupport (support_batch)
+then gives the survivors the exact test's release height and vertex and edge counts, compiled
+for many faces at once.
 """
 
 from __future__ import annotations
@@ -43,6 +45,7 @@ import math
 import numba
 import numpy as np
 from placing_planner.errors import InputError
+from placing_planner.support_batch import BatchSupport
 from placing_planner.validation import check_int, check_number
 from scipy.spatial import cKDTree, ConvexHull, QhullError
 
@@ -120,6 +123,16 @@ class SupportChecker:
         self.config = config
         self.tree = cKDTree(self.points) if len(self.points) else None
         self.checks = 0
+        self._batch = None
+
+    @property
+    def batch(self) -> BatchSupport:
+        """Return the BatchSupport of these points (built on first use, then kept)."""
+        if self._batch is None:
+            config = self.config
+            self._batch = BatchSupport(self.points, config.radius, config.min_points,
+                                       config.edge_spacing, config.vertex_band)
+        return self._batch
 
     def check(self, face: np.ndarray, com: np.ndarray, surface_z: float) -> SupportResult:
         """
