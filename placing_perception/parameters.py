@@ -175,6 +175,18 @@ SCHEMA = ParameterSchema('perception_node', [
     ParameterSpec('regions.occluder_behind_share', 0.02, '... when at most this share of the '
                   'band is valid points behind a plane (a gap, a hole, a step down)', '', 0.0,
                   1.0),
+    ParameterSpec('regions.surround_radius', 6, 'a region too small for its own bending test '
+                  'is rejected when its surroundings fall away smoothly this many pixels out '
+                  '(a ball, a lying can; 0: never) ...', 'pixels', 0, 16),
+    ParameterSpec('regions.surround_share', 0.9, '... on at least this share of its edge ...',
+                  '', 0.0, 1.0),
+    ParameterSpec('regions.surround_sigmas', 5.0, '... and lie below its plane by more than '
+                  'this many standard errors of their mean', '', 0.0, 100.0),
+    ParameterSpec('regions.surround_step_sigmas', 2.0, 'a pixel continues a surface when it '
+                  'differs from a neighbour by at most this many neighbour-difference RMS ...',
+                  '', 0.0, 100.0),
+    ParameterSpec('regions.surround_rise', 1.0, '... plus this slope times their horizontal '
+                  'distance', '', 0.0, 100.0),
 ])
 
 

@@ -53,12 +53,16 @@ variation is taken after removing the expected noise variance, and a quadratic f
 z = a + b x + c y + d x^2 + e x y + f y^2 rejects regions bent by more than max_bend (1 / radius)
 with a significance of bend_sigmas standard errors (a ball's cap, a lying can), whatever the
 cap's size. Standard errors count one independent sample per noise_pixels grid pixels (the
-noise is spatially correlated).
+noise is spatially correlated). A region too small for that bending test to show a bend of
+max_bend is also judged by what surrounds it (_rounded): a level face ends in a step or goes
+on along its plane, while the top of a ball or of a lying can goes on smoothly downwards on
+every side; such a region is rejected as 'rounded'.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+import math
 
 import numpy as np
 from placing_common.scene import Region
@@ -94,7 +98,9 @@ class RegionFilterConfig:
     band_gap [grid pixels] (0: off), band_sigmas and band_off_share [1]: the merge across
     bands without depth; occluder_gap [grid pixels] (0: off) and occluder_behind_share [1]:
     the merge across bands of occluders (points in front of the plane, see
-    _occluder_pairs).
+    _occluder_pairs); surround_radius [grid pixels] (0: off), surround_share [1],
+    surround_sigmas [1], surround_step_sigmas [1] and surround_rise [1]: the test of what
+    surrounds a region (see _rounded).
     """
 
     max_tilt: float = 0.08
@@ -123,6 +129,11 @@ class RegionFilterConfig:
     band_off_share: float = 0.2
     occluder_gap: int = 0
     occluder_behind_share: float = 0.02
+    surround_radius: int = 6
+    surround_share: float = 0.9
+    surround_sigmas: float = 5.0
+    surround_step_sigmas: float = 2.0
+    surround_rise: float = 1.0
 
     def __post_init__(self) -> None:
         object.__setattr__(self, 'max_tilt',
@@ -132,7 +143,8 @@ class RegionFilterConfig:
         object.__setattr__(self, 'min_area', check_number('min_area', self.min_area, 0.0))
         if np.isnan(self.min_height):
             raise ConfigError('min_height must be a number (-1: none below the floor)')
-        for name in ('trim_sigmas', 'merge_sigmas', 'tilt_sigmas', 'bend_sigmas'):
+        for name in ('trim_sigmas', 'merge_sigmas', 'tilt_sigmas', 'bend_sigmas',
+                     'surround_sigmas', 'surround_step_sigmas', 'surround_rise'):
             object.__setattr__(self, name, check_number(name, getattr(self, name), 0.0, 100.0))
         for name in ('trim_min', 'merge_min'):
             object.__setattr__(self, name, check_number(name, getattr(self, name), 0.0, 1.0))
@@ -142,7 +154,7 @@ class RegionFilterConfig:
         object.__setattr__(self, 'noise_pixels',
                            check_number('noise_pixels', self.noise_pixels, 1.0, 1e3))
         for name, high in (('held_gap', 16), ('grow_steps', 64), ('local_radius', 8),
-                           ('band_gap', 16), ('occluder_gap', 64)):
+                           ('band_gap', 16), ('occluder_gap', 64), ('surround_radius', 16)):
             value = getattr(self, name)
             if int(value) != value or not 0 <= value <= high:
                 raise ConfigError(f'{name} must be an integer in 0..{high}, got {value!r}')
@@ -150,6 +162,8 @@ class RegionFilterConfig:
                            check_number('fragment_share', self.fragment_share, 0.0, 1.0))
         object.__setattr__(self, 'merge_share',
                            check_number('merge_share', self.merge_share, 0.0, 1.0))
+        object.__setattr__(self, 'surround_share',
+                           check_number('surround_share', self.surround_share, 0.0, 1.0))
         object.__setattr__(self, 'grow_sigmas',
                            check_number('grow_sigmas', self.grow_sigmas, 0.0, 100.0))
         object.__setattr__(self, 'local_sigmas',
@@ -173,7 +187,8 @@ class RegionCandidate:
     label, points, tilt [rad], curvature [1], area [m^2] (nan when not computed), accepted,
     reason ('' when accepted; else 'degenerate' (points on a line), 'height' (below
     min_height), 'tilt', 'curvature', 'bent' (the quadratic fit's bending), 'outside' (on
-    the container's wall tops), 'outline' (no hull) or 'area'); bend, bend_error: the
+    the container's wall tops), 'rounded' (its surroundings fall away smoothly on every side,
+    see _rounded), 'outline' (no hull) or 'area'); bend, bend_error: the
     quadratic fit's largest principal curvature and its standard error [1/m] (0 and inf
     without a noise estimate).
     """
@@ -1639,13 +1654,15 @@ def describe_regions(planes, labels, point_index, config: RegionFilterConfig | N
                 for k in range(count)]
     on_ramp = (_on_tilted_neighbour(labels, stats, verdicts, config) if noise is not None
                else np.zeros(count, bool))
+    rounded = _rounded(planes, labels, stats, limits, verdicts, on_ramp, config, noise, depth)
     for k in range(count):
         if stats.n[k] == 0:
             continue
         common = {'label': k + 1, 'points': int(stats.n[k]), 'tilt': float(stats.tilt[k]),
                   'curvature': float(stats.curvature[k]), 'bend': float(limits.bend[k]),
                   'bend_error': float(limits.bend_error[k])}
-        reason = verdicts[k] or ('tilt' if on_ramp[k] else '')
+        reason = verdicts[k] or ('tilt' if on_ramp[k] else '') or (
+            'rounded' if rounded[k] else '')
         if not reason and outside[k] > 0.5:
             reason = 'outside'
         hull = outline_xy = None
@@ -1705,6 +1722,52 @@ def _on_tilted_neighbour(labels: np.ndarray, stats, verdicts: list,
                      gates, a[row:row + 1].astype(np.int64), b[row:row + 1].astype(np.int64))
         held[row] = (held_shares_numpy if _NUMPY_ONLY else _held_shares)(*arguments)[0]
     out[a[held >= config.merge_share]] = True
+    return out
+
+
+def _rounded(planes, labels: np.ndarray, stats, limits, verdicts: list, on_ramp: np.ndarray,
+             config: RegionFilterConfig, noise: NoiseEstimate | None, depth) -> np.ndarray:
+    """
+    Return per label whether its surroundings fall away from its plane smoothly on every side.
+
+    A level face ends in a step (an edge down to what it stands on, a shadow without depth) or
+    goes on along its own plane; the top of a ball or of a lying cylinder goes on downwards:
+    its pixels just beyond the region differ from their neighbours by no more than the noise
+    and a slope (surround_step_sigmas neighbour-difference RMS at the region's depth plus
+    surround_rise times their horizontal distance), and they lie ever lower below the plane.
+    A label that passed the shape tests is rejected when at least surround_share of its valid
+    8-adjacent pixels continue it that way and the pixels so reached within surround_radius
+    steps lie below its least-squares plane on average by more than surround_sigmas standard
+    errors of such a mean (one independent sample per noise_pixels pixels; the noise RMS of
+    a point is the neighbour-difference RMS / sqrt 2 at the region's depth). Only labels too
+    small for their own bending test are tested: those whose points cannot show a bend of
+    max_bend at bend_sigmas standard errors (a table or a floor shows its own shape; a real
+    stereo camera's depth runs smoothly over the edge of a table down to the floor).
+    """
+    count = len(verdicts)
+    out = np.zeros(count, bool)
+    tested = (np.array([not v for v in verdicts]) & ~on_ramp
+              & (config.bend_sigmas * limits.bend_error > config.max_bend))
+    if (noise is None or depth is None or config.surround_radius < 1 or not tested.any()
+            or not noise.diff_per_z2 > 0):
+        return out
+    depth = np.ascontiguousarray(depth, np.float32)
+    mean_depth = _sum_by_label(stats.flat_labels, depth, count) / np.maximum(stats.n, 1)
+    diff = noise.diff_rms(mean_depth).astype(np.float64)
+    nz = np.maximum(stats.normal[:, 2], 1e-6)
+    slope_x = np.ascontiguousarray(-stats.normal[:, 0] / nz)
+    slope_y = np.ascontiguousarray(-stats.normal[:, 1] / nz)
+    arguments = (np.ascontiguousarray(labels, np.int32), depth,
+                 np.ascontiguousarray(planes, np.float32), stats.members.astype(np.int64),
+                 stats.bounds.astype(np.int64), np.ascontiguousarray(stats.mean, np.float64),
+                 slope_x, slope_y, config.surround_step_sigmas * diff,
+                 float(config.surround_rise), tested, int(config.surround_radius))
+    sums = (surround_numpy if _NUMPY_ONLY else _surround)(*arguments)
+    adjacent, continued, reached, below = sums.T
+    reached_safe = np.maximum(reached, 1.0)
+    error = diff / np.sqrt(2.0) * np.sqrt(config.noise_pixels / reached_safe)
+    out = (tested & (adjacent > 0) & (continued >= config.surround_share * adjacent)
+           & (below / reached_safe > config.surround_sigmas * error))
     return out
 
 
@@ -1828,3 +1891,127 @@ class _Outlines:
             return ConvexHull(outline_xy), outline_xy
         except (QhullError, ValueError):
             return None, outline_xy
+
+
+def surround_numpy(labels, depth, planes, members, bounds, mean, slope_x, slope_y, gate, rise,
+                   tested, radius: int) -> np.ndarray:
+    """
+    Return (K, 4) per label how its surroundings continue: the numpy version of _surround.
+
+    labels: (H, W) int32, 0 = none; depth: (H, W) optical z [m], 0 where no point; planes:
+    (3, H, W) float32 world x, y, z [m]; members, bounds: the labels' flat pixels sorted by
+    label and the (K + 1,) segment starts; mean (K, 3), slope_x, slope_y (K,): each label's
+    plane z = mean_z + slope . (xy - mean_xy); gate (K,) [m] and rise [1]: a pixel continues
+    the surface of a neighbour it differs from in height by at most gate + rise times their
+    horizontal distance; tested (K,) bool; radius [grid pixels]. Per tested label: the valid
+    pixels 8-adjacent to it (its perimeter), those of them that continue it, then every pixel
+    reached from it through continuing 8-neighbour steps within radius steps, and the sum of
+    their depths below its plane [m] (plane height - z).
+    """
+    height, width = labels.shape
+    count = len(tested)
+    out = np.zeros((count, 4))
+    x, y, z = (np.asarray(planes[i], np.float64) for i in range(3))
+    valid = np.asarray(depth) > 0
+    shifts = [(dr, dc) for dr in (-1, 0, 1) for dc in (-1, 0, 1) if dr or dc]
+
+    def shifted(a, dr, dc, fill):
+        """Return b with b[r, c] = a[r - dr, c - dc] (fill outside)."""
+        b = np.full(a.shape, fill, dtype=a.dtype)
+        b[max(dr, 0):height + min(dr, 0), max(dc, 0):width + min(dc, 0)] = \
+            a[max(-dr, 0):height + min(-dr, 0), max(-dc, 0):width + min(-dc, 0)]
+        return b
+
+    for k in np.flatnonzero(tested):
+        inside = np.zeros(labels.shape, bool)
+        inside.flat[members[bounds[k]:bounds[k + 1]]] = True
+        candidate = valid & ~inside
+        perimeter = np.zeros(labels.shape, bool)
+        for dr, dc in shifts:
+            perimeter |= shifted(inside, dr, dc, False)
+        perimeter &= candidate
+        reached, frontier = inside.copy(), inside.copy()
+        total = 0.0
+        below = mean[k, 2] + slope_x[k] * (x - mean[k, 0]) + slope_y[k] * (y - mean[k, 1]) - z
+        for step in range(1, int(radius) + 1):
+            new = np.zeros(labels.shape, bool)
+            for dr, dc in shifts:
+                near = (np.abs(z - shifted(z, dr, dc, np.nan))
+                        <= gate[k] + rise * np.hypot(x - shifted(x, dr, dc, np.nan),
+                                                     y - shifted(y, dr, dc, np.nan)))
+                new |= shifted(frontier, dr, dc, False) & near
+            new &= candidate & ~reached
+            if step == 1:
+                out[k, 1] = np.count_nonzero(new & perimeter)
+            total += float(np.sum(below[new]))
+            out[k, 2] += np.count_nonzero(new)
+            reached |= new
+            frontier = new
+        out[k, 0] = np.count_nonzero(perimeter)
+        out[k, 3] = total
+    return out
+
+
+@kernel
+def _surround(labels, depth, planes, members, bounds, mean, slope_x, slope_y, gate, rise,
+              tested, radius):
+    """Compute surround_numpy by a breadth-first search from each label's edge pixels."""
+    height, width = labels.shape
+    count = len(tested)
+    out = np.zeros((count, 4))
+    seen = np.zeros((height, width), np.int32)
+    adjacent = np.zeros((height, width), np.int32)
+    frontier = np.empty(height * width, np.int64)
+    following = np.empty(height * width, np.int64)
+    for k in range(count):
+        if not tested[k]:
+            continue
+        label = k + 1
+        size = 0
+        for p in range(bounds[k], bounds[k + 1]):
+            f = members[p]
+            r, c = f // width, f % width
+            edge = False
+            for dr in range(-1, 2):
+                for dc in range(-1, 2):
+                    rr, cc = r + dr, c + dc
+                    if 0 <= rr < height and 0 <= cc < width and labels[rr, cc] != label:
+                        edge = True
+            if edge:
+                frontier[size] = f
+                size += 1
+        for step in range(1, radius + 1):
+            grown = 0
+            for i in range(size):
+                f = frontier[i]
+                r, c = f // width, f % width
+                xq, yq, zq = planes[0, r, c], planes[1, r, c], planes[2, r, c]
+                for dr in range(-1, 2):
+                    for dc in range(-1, 2):
+                        rr, cc = r + dr, c + dc
+                        if (dr == 0 and dc == 0) or not (0 <= rr < height and 0 <= cc < width):
+                            continue
+                        if labels[rr, cc] == label or depth[rr, cc] <= 0:
+                            continue
+                        if step == 1 and adjacent[rr, cc] != label:
+                            adjacent[rr, cc] = label
+                            out[k, 0] += 1.0
+                        if seen[rr, cc] == label:
+                            continue
+                        x = np.float64(planes[0, rr, cc])
+                        y = np.float64(planes[1, rr, cc])
+                        z = np.float64(planes[2, rr, cc])
+                        run = math.hypot(x - xq, y - yq)
+                        if abs(z - zq) > gate[k] + rise * run:
+                            continue
+                        seen[rr, cc] = label
+                        following[grown] = rr * width + cc
+                        grown += 1
+                        if step == 1:
+                            out[k, 1] += 1.0
+                        out[k, 2] += 1.0
+                        out[k, 3] += (mean[k, 2] + slope_x[k] * (x - mean[k, 0])
+                                      + slope_y[k] * (y - mean[k, 1]) - z)
+            frontier, following = following, frontier
+            size = grown
+    return out
