@@ -167,9 +167,11 @@
       # a region too small for its own bending test is rejected when its surroundings fall away smoothly this many pixels out (a ball, a lying can; 0: never) ... [pixels] (0 .. 16)
       surround_radius: 6
       # ... on at least this share of its edge ... (0.0 .. 1.0)
-      surround_share: 0.9
-      # ... and lie below its plane by more than this many standard errors of their mean (0.0 .. 100.0)
+      surround_share: 0.8
+      # ... and lie below its plane by more than this many standard errors of their mean ... (0.0 .. 100.0)
       surround_sigmas: 5.0
+      # ... and this many noise RMS of a point (0.0 .. 100.0)
+      surround_depth_sigmas: 2.0
       # a pixel continues a surface when it differs from a neighbour by at most this many neighbour-difference RMS ... (0.0 .. 100.0)
       surround_step_sigmas: 2.0
       # ... plus this slope times their horizontal distance (0.0 .. 100.0)

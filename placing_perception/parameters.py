@@ -178,10 +178,12 @@ SCHEMA = ParameterSchema('perception_node', [
     ParameterSpec('regions.surround_radius', 6, 'a region too small for its own bending test '
                   'is rejected when its surroundings fall away smoothly this many pixels out '
                   '(a ball, a lying can; 0: never) ...', 'pixels', 0, 16),
-    ParameterSpec('regions.surround_share', 0.9, '... on at least this share of its edge ...',
-                  '', 0.0, 1.0),
+    ParameterSpec('regions.surround_share', 0.8, '... on at least this share of its edge '
+                  '...', '', 0.0, 1.0),
     ParameterSpec('regions.surround_sigmas', 5.0, '... and lie below its plane by more than '
-                  'this many standard errors of their mean', '', 0.0, 100.0),
+                  'this many standard errors of their mean ...', '', 0.0, 100.0),
+    ParameterSpec('regions.surround_depth_sigmas', 2.0, '... and this many noise RMS of a point',
+                  '', 0.0, 100.0),
     ParameterSpec('regions.surround_step_sigmas', 2.0, 'a pixel continues a surface when it '
                   'differs from a neighbour by at most this many neighbour-difference RMS ...',
                   '', 0.0, 100.0),

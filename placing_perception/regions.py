@@ -99,8 +99,8 @@ class RegionFilterConfig:
     bands without depth; occluder_gap [grid pixels] (0: off) and occluder_behind_share [1]:
     the merge across bands of occluders (points in front of the plane, see
     _occluder_pairs); surround_radius [grid pixels] (0: off), surround_share [1],
-    surround_sigmas [1], surround_step_sigmas [1] and surround_rise [1]: the test of what
-    surrounds a region (see _rounded).
+    surround_sigmas [1], surround_depth_sigmas [1], surround_step_sigmas [1] and
+    surround_rise [1]: the test of what surrounds a region (see _rounded).
     """
 
     max_tilt: float = 0.08
@@ -130,8 +130,9 @@ class RegionFilterConfig:
     occluder_gap: int = 0
     occluder_behind_share: float = 0.02
     surround_radius: int = 6
-    surround_share: float = 0.9
+    surround_share: float = 0.8
     surround_sigmas: float = 5.0
+    surround_depth_sigmas: float = 2.0
     surround_step_sigmas: float = 2.0
     surround_rise: float = 1.0
 
@@ -144,7 +145,8 @@ class RegionFilterConfig:
         if np.isnan(self.min_height):
             raise ConfigError('min_height must be a number (-1: none below the floor)')
         for name in ('trim_sigmas', 'merge_sigmas', 'tilt_sigmas', 'bend_sigmas',
-                     'surround_sigmas', 'surround_step_sigmas', 'surround_rise'):
+                     'surround_sigmas', 'surround_depth_sigmas', 'surround_step_sigmas',
+                     'surround_rise'):
             object.__setattr__(self, name, check_number(name, getattr(self, name), 0.0, 100.0))
         for name in ('trim_min', 'merge_min'):
             object.__setattr__(self, name, check_number(name, getattr(self, name), 0.0, 1.0))
@@ -909,6 +911,9 @@ def _held_shares(members, bounds, coords, mean, slope_x, slope_y, gate, small, l
 
 
 _NUMPY_ONLY = False  # the kernels' tests switch to the numpy versions
+# a pixel that continues a surface lies at least this share of a grid spacing from its
+# neighbour horizontally (a wall's pixels lie above one another)
+_MIN_RUN = 0.5
 _TYPICAL_POINTS = 200  # regions this large set the frame's typical residual spread
 
 
@@ -1730,16 +1735,19 @@ def _rounded(planes, labels: np.ndarray, stats, limits, verdicts: list, on_ramp:
     """
     Return per label whether its surroundings fall away from its plane smoothly on every side.
 
-    A level face ends in a step (an edge down to what it stands on, a shadow without depth) or
-    goes on along its own plane; the top of a ball or of a lying cylinder goes on downwards:
-    its pixels just beyond the region differ from their neighbours by no more than the noise
-    and a slope (surround_step_sigmas neighbour-difference RMS at the region's depth plus
-    surround_rise times their horizontal distance), and they lie ever lower below the plane.
-    A label that passed the shape tests is rejected when at least surround_share of its valid
+    A level face ends in a step (an edge down to what it stands on, a wall, a shadow without
+    depth) or goes on along its own plane; the top of a ball or of a lying cylinder goes on
+    downwards: its pixels just beyond the region differ from their neighbours by no more than
+    the noise and a slope (surround_step_sigmas neighbour-difference RMS at the region's depth
+    plus surround_rise times their horizontal distance, which is at least half a grid spacing:
+    a wall's pixels lie above one another), they stay within the same noise plus surround_rise
+    times their grid steps out of the region's plane, and they lie ever lower below it. A
+    label that passed the shape tests is rejected when at least surround_share of its valid
     8-adjacent pixels continue it that way and the pixels so reached within surround_radius
-    steps lie below its least-squares plane on average by more than surround_sigmas standard
-    errors of such a mean (one independent sample per noise_pixels pixels; the noise RMS of
-    a point is the neighbour-difference RMS / sqrt 2 at the region's depth). Only labels too
+    steps lie below its least-squares plane on average by more than surround_depth_sigmas
+    noise RMS of a point and surround_sigmas standard errors of such a mean (one independent
+    sample per noise_pixels pixels; the noise RMS of a point is the neighbour-difference RMS /
+    sqrt 2 at the region's depth). Only labels too
     small for their own bending test are tested: those whose points cannot show a bend of
     max_bend at bend_sigmas standard errors (a table or a floor shows its own shape; a real
     stereo camera's depth runs smoothly over the edge of a table down to the floor).
@@ -1749,7 +1757,7 @@ def _rounded(planes, labels: np.ndarray, stats, limits, verdicts: list, on_ramp:
     tested = (np.array([not v for v in verdicts]) & ~on_ramp
               & (config.bend_sigmas * limits.bend_error > config.max_bend))
     if (noise is None or depth is None or config.surround_radius < 1 or not tested.any()
-            or not noise.diff_per_z2 > 0):
+            or not noise.diff_per_z2 > 0 or not noise.pitch > 0):
         return out
     depth = np.ascontiguousarray(depth, np.float32)
     mean_depth = _sum_by_label(stats.flat_labels, depth, count) / np.maximum(stats.n, 1)
@@ -1761,13 +1769,17 @@ def _rounded(planes, labels: np.ndarray, stats, limits, verdicts: list, on_ramp:
                  np.ascontiguousarray(planes, np.float32), stats.members.astype(np.int64),
                  stats.bounds.astype(np.int64), np.ascontiguousarray(stats.mean, np.float64),
                  slope_x, slope_y, config.surround_step_sigmas * diff,
-                 float(config.surround_rise), tested, int(config.surround_radius))
+                 float(config.surround_rise), float(noise.pitch), tested,
+                 int(config.surround_radius))
     sums = (surround_numpy if _NUMPY_ONLY else _surround)(*arguments)
     adjacent, continued, reached, below = sums.T
     reached_safe = np.maximum(reached, 1.0)
-    error = diff / np.sqrt(2.0) * np.sqrt(config.noise_pixels / reached_safe)
+    sigma = diff / np.sqrt(2.0)
+    error = sigma * np.sqrt(config.noise_pixels / reached_safe)
+    depth_below = below / reached_safe
     out = (tested & (adjacent > 0) & (continued >= config.surround_share * adjacent)
-           & (below / reached_safe > config.surround_sigmas * error))
+           & (depth_below > config.surround_sigmas * error)
+           & (depth_below > config.surround_depth_sigmas * sigma))
     return out
 
 
@@ -1894,16 +1906,18 @@ class _Outlines:
 
 
 def surround_numpy(labels, depth, planes, members, bounds, mean, slope_x, slope_y, gate, rise,
-                   tested, radius: int) -> np.ndarray:
+                   pitch, tested, radius: int) -> np.ndarray:
     """
     Return (K, 4) per label how its surroundings continue: the numpy version of _surround.
 
     labels: (H, W) int32, 0 = none; depth: (H, W) optical z [m], 0 where no point; planes:
     (3, H, W) float32 world x, y, z [m]; members, bounds: the labels' flat pixels sorted by
     label and the (K + 1,) segment starts; mean (K, 3), slope_x, slope_y (K,): each label's
-    plane z = mean_z + slope . (xy - mean_xy); gate (K,) [m] and rise [1]: a pixel continues
-    the surface of a neighbour it differs from in height by at most gate + rise times their
-    horizontal distance; tested (K,) bool; radius [grid pixels]. Per tested label: the valid
+    plane z = mean_z + slope . (xy - mean_xy); gate (K,) [m], rise [1] and pitch [1] (grid
+    spacing per optical depth): a pixel s steps out continues the surface of a neighbour it
+    differs from in height by at most gate + rise times their horizontal distance when it lies
+    within gate + rise times s grid spacings of the plane (a wall drops faster than it runs);
+    tested (K,) bool; radius [grid pixels]. Per tested label: the valid
     pixels 8-adjacent to it (its perimeter), those of them that continue it, then every pixel
     reached from it through continuing 8-neighbour steps within radius steps, and the sum of
     their depths below its plane [m] (plane height - z).
@@ -1933,14 +1947,15 @@ def surround_numpy(labels, depth, planes, members, bounds, mean, slope_x, slope_
         reached, frontier = inside.copy(), inside.copy()
         total = 0.0
         below = mean[k, 2] + slope_x[k] * (x - mean[k, 0]) + slope_y[k] * (y - mean[k, 1]) - z
+        spacing = pitch * np.asarray(depth, np.float64)
         for step in range(1, int(radius) + 1):
             new = np.zeros(labels.shape, bool)
             for dr, dc in shifts:
-                near = (np.abs(z - shifted(z, dr, dc, np.nan))
-                        <= gate[k] + rise * np.hypot(x - shifted(x, dr, dc, np.nan),
-                                                     y - shifted(y, dr, dc, np.nan)))
+                run = np.hypot(x - shifted(x, dr, dc, np.nan), y - shifted(y, dr, dc, np.nan))
+                near = ((np.abs(z - shifted(z, dr, dc, np.nan)) <= gate[k] + rise * run)
+                        & (run >= _MIN_RUN * spacing))
                 new |= shifted(frontier, dr, dc, False) & near
-            new &= candidate & ~reached
+            new &= candidate & ~reached & (np.abs(below) <= gate[k] + rise * step * spacing)
             if step == 1:
                 out[k, 1] = np.count_nonzero(new & perimeter)
             total += float(np.sum(below[new]))
@@ -1954,7 +1969,7 @@ def surround_numpy(labels, depth, planes, members, bounds, mean, slope_x, slope_
 
 @kernel
 def _surround(labels, depth, planes, members, bounds, mean, slope_x, slope_y, gate, rise,
-              tested, radius):
+              pitch, tested, radius):
     """Compute surround_numpy by a breadth-first search from each label's edge pixels."""
     height, width = labels.shape
     count = len(tested)
@@ -2002,7 +2017,12 @@ def _surround(labels, depth, planes, members, bounds, mean, slope_x, slope_y, ga
                         y = np.float64(planes[1, rr, cc])
                         z = np.float64(planes[2, rr, cc])
                         run = math.hypot(x - xq, y - yq)
-                        if abs(z - zq) > gate[k] + rise * run:
+                        spacing = pitch * depth[rr, cc]
+                        if abs(z - zq) > gate[k] + rise * run or run < _MIN_RUN * spacing:
+                            continue
+                        below = (mean[k, 2] + slope_x[k] * (x - mean[k, 0])
+                                 + slope_y[k] * (y - mean[k, 1]) - z)
+                        if abs(below) > gate[k] + rise * step * spacing:
                             continue
                         seen[rr, cc] = label
                         following[grown] = rr * width + cc
@@ -2010,8 +2030,7 @@ def _surround(labels, depth, planes, members, bounds, mean, slope_x, slope_y, ga
                         if step == 1:
                             out[k, 1] += 1.0
                         out[k, 2] += 1.0
-                        out[k, 3] += (mean[k, 2] + slope_x[k] * (x - mean[k, 0])
-                                      + slope_y[k] * (y - mean[k, 1]) - z)
+                        out[k, 3] += below
             frontier, following = following, frontier
             size = grown
     return out
