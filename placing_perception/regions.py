@@ -1760,14 +1760,13 @@ def _rounded(planes, labels: np.ndarray, stats, limits, verdicts: list, on_ramp:
             or not noise.diff_per_z2 > 0 or not noise.pitch > 0):
         return out
     depth = np.ascontiguousarray(depth, np.float32)
-    mean_depth = _sum_by_label(stats.flat_labels, depth, count) / np.maximum(stats.n, 1)
-    diff = noise.diff_rms(mean_depth).astype(np.float64)
+    diff = limits.diff
     nz = np.maximum(stats.normal[:, 2], 1e-6)
     slope_x = np.ascontiguousarray(-stats.normal[:, 0] / nz)
     slope_y = np.ascontiguousarray(-stats.normal[:, 1] / nz)
     arguments = (np.ascontiguousarray(labels, np.int32), depth,
-                 np.ascontiguousarray(planes, np.float32), stats.members.astype(np.int64),
-                 stats.bounds.astype(np.int64), np.ascontiguousarray(stats.mean, np.float64),
+                 np.ascontiguousarray(planes, np.float32), np.asarray(stats.members, np.int64),
+                 np.asarray(stats.bounds, np.int64), np.ascontiguousarray(stats.mean, np.float64),
                  slope_x, slope_y, config.surround_step_sigmas * diff,
                  float(config.surround_rise), float(noise.pitch), tested,
                  int(config.surround_radius))
@@ -1841,11 +1840,13 @@ class _Limits:
         self.bend = np.zeros(count)
         self.bend_error = np.full(count, np.inf)
         self.slope = stats.tilt
+        self.diff = np.zeros(count)
         if noise is None or depth is None or not noise.diff_per_z2 > 0:
             return
         depth = np.asarray(depth, np.float32)
         mean_depth = _sum_by_label(stats.flat_labels, depth, count) / np.maximum(stats.n, 1)
-        sigma_sq = (noise.diff_rms(mean_depth).astype(np.float64) ** 2) / 2.0
+        self.diff = noise.diff_rms(mean_depth).astype(np.float64)
+        sigma_sq = self.diff ** 2 / 2.0
         samples = np.maximum(stats.n / config.noise_pixels, 1.0)
         spread = np.sqrt(np.maximum(stats.values[:, 1], 1e-12))
         self.tilt = np.minimum(
