@@ -147,18 +147,22 @@ class SearchSpace:
         return node.region not in self.closed
 
     def _make_cell(self, region: int, ids: np.ndarray) -> _Cell:
-        coords = self.points[ids, :2] @ self._axes[region].T
-        extent = float(np.max(np.ptp(coords, axis=0))) if len(ids) else 0.0
+        coords = self._coords(region, ids)
+        extent = float(np.max(coords.max(axis=1) - coords.min(axis=1))) if len(ids) else 0.0
         return _Cell(ids, extent)
+
+    def _coords(self, region: int, ids: np.ndarray) -> np.ndarray:
+        """Return (2, M) the points' coordinates along the region's axes (rows contiguous)."""
+        return self._axes[region] @ self.points[ids, :2].T
 
     def _quadrants(self, region: int, path: tuple) -> list:
         """Return the non-empty (quadrant, cell) splits of the cell at (region, path)."""
         cell = self._cells[(region, *path)]
         if cell.quadrants is None:
             ids = cell.indices
-            coords = self.points[ids, :2] @ self._axes[region].T
-            signs = coords >= coords.mean(axis=0)
-            codes = signs[:, 0].astype(np.int64) + 2 * signs[:, 1].astype(np.int64)
+            coords = self._coords(region, ids)
+            signs = coords >= coords.mean(axis=1, keepdims=True)
+            codes = signs[0].astype(np.int64) + 2 * signs[1].astype(np.int64)
             quadrants = []
             for quadrant in range(4):
                 child_ids = ids[codes == quadrant]
