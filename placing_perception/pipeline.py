@@ -28,7 +28,8 @@ from placing_perception.jit import kernel
 from placing_perception.normals import estimate_noise, estimate_normals, NormalConfig
 from placing_perception.obstacles import (estimate_obstacles, ObstacleConfig,
                                           region_caps_and_noise)
-from placing_perception.regions import describe_regions, refine_labels, RegionFilterConfig
+from placing_perception.regions import (describe_regions, load_kernels, refine_labels,
+                                        RegionFilterConfig)
 from placing_perception.temporal_filter import TemporalFilter, TemporalFilterConfig
 from placing_perception.transform import to_world_window, WorkingVolumeConfig
 from placing_perception.validation import organized_mask, organized_xyz
@@ -155,6 +156,7 @@ class PerceptionPipeline:
 
     def warm_up(self) -> PerceptionResult:
         """Process two synthetic frames on a throwaway pipeline (this one keeps no state)."""
+        load_kernels()
         spare = PerceptionPipeline(self.config, self.cell, warm_up=False)
         xyz = warm_up_frame(self.cell, np.random.default_rng(0))
         spare.process(xyz)

@@ -75,7 +75,8 @@ from scipy import ndimage
 from scipy.spatial import ConvexHull
 from scipy.spatial import QhullError
 
-__all__ = ['RegionFilterConfig', 'RegionCandidate', 'describe_regions', 'refine_labels']
+__all__ = ['RegionFilterConfig', 'RegionCandidate', 'describe_regions', 'load_kernels',
+           'refine_labels']
 
 
 @dataclass(frozen=True)
@@ -1966,6 +1967,26 @@ def surround_numpy(labels, depth, planes, members, bounds, mean, slope_x, slope_
         out[k, 0] = np.count_nonzero(perimeter)
         out[k, 3] = total
     return out
+
+
+def load_kernels() -> None:
+    """
+    Compile (or load from numba's cache) the kernels a warm-up frame leaves out.
+
+    The surround test runs only on regions too small for their own bending test, which the
+    pipeline's synthetic warm-up frame does not have, nor two pieces of one plane.
+    """
+    one, indices = np.zeros(1), np.ones(1, np.int64)
+    labels = np.zeros((2, 2), np.int32)
+    _surround(labels, np.zeros((2, 2), np.float32), np.zeros((3, 2, 2), np.float32),
+              np.zeros(1, np.int64), np.zeros(2, np.int64), np.zeros((1, 3)), one, one, one,
+              0.0, 1.0, np.zeros(1, bool), 1)
+    # The merges across bands and the held shares run only where two pieces of a plane meet.
+    _band_counts(labels, np.zeros((2, 2), bool), np.zeros((3, 4), np.float32),
+                 np.zeros((1, 3)), one, one, one, indices, indices, 1)
+    _held_shares(np.zeros(1, np.int64), np.zeros(2, np.int64), np.zeros((3, 2), order='F'),
+                 np.zeros((2, 3), order='F'), one, one, one, np.zeros(0, np.int64),
+                 np.zeros(0, np.int64))
 
 
 @kernel

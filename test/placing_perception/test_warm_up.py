@@ -1,0 +1,58 @@
+# Copyright 2026 The placing authors.
+# Licensed under the Apache License, Version 2.0.
+"""A built pipeline has every kernel a real frame needs: the first frame compiles nothing."""
+
+import json
+import pathlib
+import subprocess
+import sys
+
+REPO = pathlib.Path(__file__).resolve().parents[2]
+
+# In a fresh interpreter: kernels compiled by earlier tests in this process would hide a gap.
+SCRIPT = """
+import json
+import numba
+from msg_adapters.bags import POINTCLOUD2, raw_clouds
+from msg_adapters.pointcloud import pointcloud2_to_organized
+from rosbags.typesys import get_typestore, Stores
+from placing_eval.perception.evaluate import truth_cell
+from placing_eval.sim.ground_truth import load
+from placing_perception import (decimation, hope, normals, obstacles, pipeline, regions,
+                                temporal_filter, transform)
+from placing_perception.parameters import perception_config
+
+
+def signatures():
+    return {f'{module.__name__}.{name}': len(value.signatures)
+            for module in (decimation, hope, normals, obstacles, pipeline, regions,
+                           temporal_filter, transform)
+            for name, value in vars(module).items()
+            if isinstance(value, numba.core.registry.CPUDispatcher)}
+
+
+store = get_typestore(Stores.ROS2_JAZZY)
+built, added = {}, {}
+for scene in ('semi_filled', 'clutter'):
+    bag = '@BAGS@/' + scene
+    perception = pipeline.PerceptionPipeline(perception_config({}, True), truth_cell(load(bag)))
+    built = signatures()
+    for raw, _ in raw_clouds(bag, limit=3):
+        msg = store.deserialize_cdr(raw, POINTCLOUD2)
+        # The node's read: every fourth pixel of every fourth row (decimation 4).
+        cloud = pointcloud2_to_organized(msg, with_rgb=False, stride=4)
+        perception.process(cloud.xyz, cloud.valid)
+    added.update({name: count for name, count in signatures().items()
+                  if count != built.get(name)})
+print(json.dumps({'compiled': sum(count > 0 for count in built.values()), 'added': added}))
+"""
+
+
+def test_the_first_real_frames_compile_no_kernel():
+    script = SCRIPT.replace('@BAGS@', str(REPO / 'bags'))
+    done = subprocess.run([sys.executable, '-c', script], capture_output=True, text=True,
+                          timeout=600, cwd=REPO)
+    assert done.returncode == 0, done.stderr[-3000:]
+    result = json.loads(done.stdout.strip().splitlines()[-1])
+    assert result['compiled'] >= 20, result
+    assert result['added'] == {}, result
