@@ -330,15 +330,11 @@ class ObstacleHeightmap:
             self.low, extent = np.zeros(2), np.zeros(2)
         self.shape = tuple(int(v) for v in np.ceil(extent / self.step).astype(int) + 1)
         self.top = np.full(self.shape, -np.inf)
-        for lo, hi in zip(low, high):
-            if lo[2] > floor_z:
-                continue
-            first = np.ceil((lo[:2] - self.low) / self.step - 1e-9).astype(int)
-            last = np.floor((hi[:2] - self.low) / self.step + 1e-9).astype(int)
-            if np.any(last <= first):
-                continue
-            cells = self.top[first[0]:last[0], first[1]:last[1]]
-            np.maximum(cells, hi[2], out=cells)
+        standing = low[:, 2] <= floor_z
+        # the whole cells each cuboid covers: rows and columns first .. last - 1
+        first = np.ceil((low[standing, :2] - self.low) / self.step - 1e-9).astype(np.int64)
+        last = np.floor((high[standing, :2] - self.low) / self.step + 1e-9).astype(np.int64)
+        _raise_tops(self.top, first, last, np.ascontiguousarray(high[standing, 2]))
 
     def highest(self, points_xy: np.ndarray) -> np.ndarray:
         """
@@ -354,8 +350,26 @@ class ObstacleHeightmap:
         return values.max(axis=-1)
 
 
+@numba.njit(cache=True, nogil=True)
+def _raise_tops(top, first, last, heights):
+    """
+    Raise the cells first[k] .. last[k] - 1 (rows, columns) of top (R, C) to heights[k].
+
+    first, last: (N, 2) int64 cell indices (clipped to top); heights: (N,) [m]. A cuboid
+    whose range is empty along either axis raises nothing.
+    """
+    rows, cols = top.shape
+    for k in range(first.shape[0]):
+        for i in range(max(first[k, 0], 0), min(last[k, 0], rows)):
+            for j in range(max(first[k, 1], 0), min(last[k, 1], cols)):
+                if heights[k] > top[i, j]:
+                    top[i, j] = heights[k]
+
+
 def load_kernels() -> None:
     """Load the compiled kernels (from numba's cache, else compile them) before a search."""
+    _raise_tops(np.zeros((1, 1)), np.zeros((1, 2), dtype=np.int64),
+                np.ones((1, 2), dtype=np.int64), np.zeros(1))
     pose = np.array([[0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]] * 2)
     _close_pairs(pose, np.zeros((2, 3)), np.ones(2), np.array([[0, 1]], dtype=np.int64))
     _cuboids_meeting_box(np.zeros((1, 3)), np.eye(4), np.zeros((1, 6)))

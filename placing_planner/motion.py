@@ -74,6 +74,11 @@ def seed_ompl(seed: int) -> None:
         ou.setLogLevel(level)
 
 
+# Wall-clock limit of each descent step's IK [s]: its iterations take below 1 ms, so only a
+# process that does not run for this long fails a step (as IK in the planner's rollout mode).
+DESCENT_IK_TIME = 1.0
+
+
 @dataclass(frozen=True)
 class MotionConfig:
     """
@@ -304,7 +309,9 @@ class MotionPlanner:
         Return the straight descent onto placement_q: ((W, n) states, '') or (None, reason).
 
         It starts height [m] (default approach_height) above the placement; ik_config: IK
-        settings (default: this planner's).
+        settings (default: this planner's). Each step's IK starts from the step below, a
+        descent_step away, and is bounded by its iterations: its wall-clock limit is at least
+        DESCENT_IK_TIME, so that a busy machine does not make a reachable descent fail.
         """
         robot, config = self.robot, self.config
         base = self.ik_config if ik_config is None else ik_config
@@ -312,7 +319,7 @@ class MotionPlanner:
         bottom = robot.tool_pose(placement_q)
         steps = max(1, int(math.ceil(height / config.descent_step)))
         states = [np.asarray(placement_q, dtype=np.float64)]
-        ik = IkConfig(time_limit=max(base.time_limit, 0.005),
+        ik = IkConfig(time_limit=max(base.time_limit, DESCENT_IK_TIME),
                       max_iterations=base.max_iterations, restarts=0,
                       position_tolerance=base.position_tolerance,
                       orientation_tolerance=base.orientation_tolerance)
@@ -321,7 +328,8 @@ class MotionPlanner:
             target[2, 3] += height * step / steps
             solution = robot.ik(target, states[-1], rng, ik)
             if not solution.success:
-                return None, f'no IK {target[2, 3] - bottom[2, 3]:.3f} m above the placement'
+                return None, (f'no IK {target[2, 3] - bottom[2, 3]:.3f} m above the placement'
+                              f' ({solution.status.value})')
             if np.max(np.abs(solution.q - states[-1])) > config.max_joint_jump:
                 return None, 'the arm would flip on the descent'
             states.append(solution.q)

@@ -6,7 +6,7 @@ import fcl
 import numpy as np
 import pinocchio as pin
 from placing_common.cell import Container
-from placing_planner.collision import convex_shape
+from placing_planner.collision import convex_shape, ObstacleHeightmap
 from placing_planner.object_model import box_object, top_grasp
 from placing_planner.placement import PlacementProblem
 import pytest
@@ -168,3 +168,34 @@ def test_culling_the_links_near_a_held_object_changes_no_answer(robot, make_worl
         world._attached_sphere = sphere
     assert culled == every
     assert 20 <= sum(bool(hit) for hit in culled) <= 280
+
+
+def _heightmap_reference(centres, sizes, step, floor_z):
+    """Return the ObstacleHeightmap raster, one cuboid at a time with numpy slices."""
+    low, high = centres - sizes / 2, centres + sizes / 2
+    origin = low[:, :2].min(axis=0)
+    extent = high[:, :2].max(axis=0) - origin
+    top = np.full(tuple(np.ceil(extent / step).astype(int) + 1), -np.inf)
+    for lo, hi in zip(low, high):
+        first = np.ceil((lo[:2] - origin) / step - 1e-9).astype(int)
+        last = np.floor((hi[:2] - origin) / step + 1e-9).astype(int)
+        if lo[2] <= floor_z and np.all(last > first):
+            cells = top[first[0]:last[0], first[1]:last[1]]
+            np.maximum(cells, hi[2], out=cells)
+    return top
+
+
+def test_the_heightmap_keeps_the_highest_top_of_the_cuboids_covering_each_cell():
+    rng = np.random.default_rng(7)
+    for count in (1, 40, 300):
+        centres = rng.uniform([-0.3, -0.4, 0.0], [0.3, 0.4, 0.3], (count, 3))
+        sizes = rng.uniform([0.001, 0.001, 0.001], [0.2, 0.2, 0.3], (count, 3))
+        # Most stand on the floor; the rest float (left out); some are thinner than a cell.
+        floating = rng.random(count) < 0.2
+        centres[~floating, 2] = sizes[~floating, 2] / 2
+        heightmap = ObstacleHeightmap(centres, sizes, 0.005, 0.005)
+        expected = _heightmap_reference(centres, sizes, 0.005, 0.005)
+        np.testing.assert_array_equal(heightmap.top, expected)
+        assert count == 1 or np.isfinite(heightmap.top).any()
+    empty = ObstacleHeightmap(np.zeros((0, 3)), np.zeros((0, 3)))
+    assert not np.isfinite(empty.top).any()

@@ -6,12 +6,14 @@ from dataclasses import replace
 import pathlib
 import subprocess
 import sys
+import threading
 import time
 
 import numpy as np
 from placing_common.cell import Container
 from placing_eval.planner.synthetic import two_box_scene
-from placing_planner.motion import check_path, MotionConfig, MotionPlanner
+from placing_planner.motion import (check_path, DESCENT_IK_TIME, MotionConfig,
+                                    MotionPlanner)
 from placing_planner.object_model import top_grasp
 from placing_planner.placement import PlacementProblem
 from placing_planner.timing import (corner_stops, limit_violations, resample,
@@ -238,3 +240,43 @@ def test_the_transit_blends_into_the_descent_at_its_speed(planner, placements):
         blended += bool(moving.min() > 1e-3)
     # At least one motion goes down without stopping at the top of the descent or above.
     assert blended >= 1
+
+
+def test_a_descent_does_not_fail_on_a_busy_machine(planner, placements):
+    """A thread whose C calls hold the GIL for milliseconds stalls the IK steps in between."""
+    scene, problem, evaluations = placements
+    world = planner.scene_data(scene).world
+    world.attach(problem.descent_shape, problem.tool_T_object)
+    ik = replace(planner.motion.ik_config, time_limit=0.002)
+
+    def descend():
+        return planner.motion.descent(world, evaluations[0].q, np.random.default_rng(0), 0.3,
+                                      ik)
+
+    calm, reason = descend()
+    assert calm is not None, reason
+    # One C call that keeps the GIL until it returns, about 10 ms long here.
+    began = time.perf_counter()
+    sum(range(100_000))
+    count = int(100_000 * 0.01 / max(time.perf_counter() - began, 1e-6))
+    stop = threading.Event()
+    stalls = []
+
+    def hog() -> None:
+        while not stop.is_set():
+            began = time.perf_counter()
+            sum(range(count))
+            stalls.append(time.perf_counter() - began)
+
+    thread = threading.Thread(target=hog, daemon=True)
+    thread.start()
+    try:
+        results = [descend() for _ in range(8)]
+    finally:
+        stop.set()
+        thread.join()
+    # It did stall the descents, longer than the IK's own limit, far shorter than a descent's.
+    assert len(stalls) >= 8 and ik.time_limit < np.median(stalls) < DESCENT_IK_TIME / 10
+    for path, reason in results:
+        assert path is not None, reason
+        np.testing.assert_array_equal(path, calm)
