@@ -40,6 +40,7 @@ for many faces at once.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+import functools
 import math
 
 import numba
@@ -379,11 +380,17 @@ def _disk_sums(bins: np.ndarray, reach: int, radius: float, step: float) -> np.n
     <= reach; the result is (H, W) int64, cell (i, j) summing about bins[i + reach, j +
     reach]. Row by row with prefix sums: each row of the disk is one span of columns.
     """
-    offsets = np.arange(reach + 1)
-    halves = np.array([int(within[-1]) if len(within) else -1 for within in (
-        np.flatnonzero(np.hypot(di, offsets) * step <= radius)
-        for di in range(-reach, reach + 1))], dtype=np.int64)
+    halves = np.array(_disk_halves(int(reach), float(radius), float(step)), dtype=np.int64)
     return _span_sums(np.ascontiguousarray(bins, dtype=np.int64), reach, halves)
+
+
+@functools.lru_cache(maxsize=64)
+def _disk_halves(reach: int, radius: float, step: float) -> tuple:
+    """Return each disk row's half width, rows di = -reach..reach [cells] (-1: no span)."""
+    offsets = np.arange(reach + 1)
+    return tuple(int(within[-1]) if len(within) else -1 for within in (
+        np.flatnonzero(np.hypot(di, offsets) * step <= radius)
+        for di in range(-reach, reach + 1)))
 
 
 @numba.njit(cache=True, nogil=True)

@@ -46,10 +46,8 @@ class BatchSupport:
         self.low = points[:, :2].min(axis=0) if len(points) else np.zeros(2)
         span = points[:, :2].max(axis=0) - self.low if len(points) else np.zeros(2)
         self.shape = tuple(int(v) for v in np.floor(span / self.radius).astype(np.int64) + 1)
-        cells = _cell_of(points, self.low, self.radius, self.shape[1])
-        order = np.argsort(cells, kind='stable')
-        self.points = np.ascontiguousarray(points[order])
-        self.starts = np.searchsorted(cells[order], np.arange(self.shape[0] * self.shape[1] + 1))
+        self.points, self.starts = _bucket(points, self.low, self.radius, self.shape[0],
+                                           self.shape[1])
 
     def check(self, faces_xy: np.ndarray, surface_z: float, reach: float) -> np.ndarray:
         """
@@ -68,9 +66,33 @@ class BatchSupport:
         return out
 
 
-def _cell_of(points: np.ndarray, low: np.ndarray, width: float, columns: int) -> np.ndarray:
-    index = np.floor((points[:, :2] - low) / width).astype(np.int64)
-    return index[:, 0] * columns + index[:, 1]
+@numba.njit(cache=True, nogil=True)
+def _bucket(points, low, width, rows, cols):
+    """
+    Return the points (P, 3) ordered by cell, stably, and (rows cols + 1,) each cell's first row.
+
+    Cell (i, j) = floor(((x, y) - low) / width), numbered i cols + j, holds the rows starts[c] ..
+    starts[c + 1] - 1 of the result, in their order in points; every point lies in the grid.
+    """
+    count = rows * cols
+    cells = np.empty(points.shape[0], np.int64)
+    for p in range(points.shape[0]):
+        i = np.int64(np.floor((points[p, 0] - low[0]) / width))
+        j = np.int64(np.floor((points[p, 1] - low[1]) / width))
+        cells[p] = i * cols + j
+    starts = np.zeros(count + 1, np.int64)
+    for p in range(cells.shape[0]):
+        starts[cells[p] + 1] += 1
+    for c in range(count):
+        starts[c + 1] += starts[c]
+    filled = starts[:-1].copy()
+    ordered = np.empty((cells.shape[0], 3))
+    for p in range(cells.shape[0]):
+        row = filled[cells[p]]
+        filled[cells[p]] += 1
+        for axis in range(3):
+            ordered[row, axis] = points[p, axis]
+    return ordered, starts
 
 
 def load_kernels() -> None:

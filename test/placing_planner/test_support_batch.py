@@ -86,3 +86,17 @@ def test_no_points_and_no_faces():
     assert empty.check(np.zeros((2, 4, 2)), 0.0, 0.02).tolist() == [True, True]
     some = BatchSupport(np.zeros((5, 3)), 0.015, 3, 0.015, 0.0)
     assert some.check(np.zeros((0, 4, 2)), 0.0, 0.02).shape == (0,)
+
+
+def test_the_buckets_hold_every_point_of_their_cell_in_its_order():
+    points = bumpy_cloud(np.random.default_rng(5))
+    batch = BatchSupport(points, 0.015, 3, 0.015, 0.0)
+    rows, cols = batch.shape
+    cells = np.floor((points[:, :2] - batch.low) / batch.radius).astype(np.int64)
+    flat = cells[:, 0] * cols + cells[:, 1]
+    assert batch.starts[0] == 0 and batch.starts[-1] == len(points)
+    assert len(batch.starts) == rows * cols + 1
+    for cell in np.unique(flat):
+        np.testing.assert_array_equal(
+            batch.points[batch.starts[cell]:batch.starts[cell + 1]], points[flat == cell])
+    assert np.all(np.diff(batch.starts) >= 0)
