@@ -120,7 +120,8 @@ class SupportChecker:
         points = np.asarray(support_points, dtype=np.float64)
         if points.ndim != 2 or points.shape[1] != 3:
             raise InputError(f'support points must be (P, 3), got {points.shape}')
-        self.points = points[np.all(np.isfinite(points), axis=1)]
+        finite = np.isfinite(points)
+        self.points = points if finite.all() else points[finite.all(axis=1)]
         self.config = config
         # Median splits and compact nodes make queries no faster here, the build 2.5x slower.
         self.tree = (cKDTree(self.points, balanced_tree=False, compact_nodes=False)

@@ -33,6 +33,18 @@ def test_a_box_inside_the_plate_is_stable(plate):
     assert result.com_distance > 0.04
 
 
+def test_points_without_a_finite_position_are_left_out():
+    points = grid(0.0, 0.4, 0.0, 0.3, 0.1)
+    broken = points.copy()
+    broken[::7, 2] = np.nan
+    broken[3::11, 0] = np.inf
+    checker = SupportChecker(broken)
+    kept = np.all(np.isfinite(broken), axis=1)
+    np.testing.assert_array_equal(checker.points, broken[kept])
+    assert 0 < len(checker.points) < len(points)
+    assert len(SupportChecker(points).points) == len(points)
+
+
 def test_an_overhang_fails_and_a_small_one_passes(plate):
     # 3 cm past the plate's +x edge: two vertices have no support within 1.5 cm.
     over = plate.check(footprint(0.33, 0.15, 0.2, 0.1, 0.1), [0.33, 0.15, 0.15], 0.1)
