@@ -202,18 +202,7 @@ class SupportChecker:
         """
         if self.tree is None:
             return float(surface_z)
-        flat = np.asarray(face_xy, dtype=np.float64)
-        centre = flat.mean(axis=0)
-        radius = float(np.max(np.linalg.norm(flat - centre, axis=1)))
-        ids = self.tree.query_ball_point([centre[0], centre[1], surface_z],
-                                         float(np.hypot(radius, reach)))
-        if not ids:
-            return float(surface_z)
-        near = self.points[ids]
-        near = near[np.abs(near[:, 2] - surface_z) <= reach]
-        if not len(near):
-            return float(surface_z)
-        under = near[_inside_convex(flat, near[:, :2])]
+        under = self.batch.under(face_xy, surface_z, reach)
         return float(max(surface_z, self._carried_level(under)))
 
     def _carried_level(self, points: np.ndarray) -> float:
@@ -242,16 +231,7 @@ class SupportChecker:
     def _com_distance(self, face: np.ndarray, com: np.ndarray, surface_z: float) -> float:
         """Distance of com's xy to the boundary of the hull of the points under the face."""
         band = self.config.band or self.config.radius
-        flat = face[:, :2]
-        centre = flat.mean(axis=0)
-        reach = float(np.max(np.linalg.norm(flat - centre, axis=1)))
-        ids = self.tree.query_ball_point([centre[0], centre[1], surface_z],
-                                         float(np.hypot(reach, band)))
-        if len(ids) < 3:
-            return -np.inf
-        near = self.points[ids]
-        near = near[np.abs(near[:, 2] - surface_z) <= band]
-        inside = near[_inside_convex(flat, near[:, :2])][:, :2]
+        inside = self.batch.under(face[:, :2], surface_z, band)[:, :2]
         if len(inside) < 3:
             return -np.inf
         try:
@@ -454,11 +434,3 @@ class LevelRaster:
         iy = np.clip(index[..., 1], 0, self.shape[1] - 1)
         return np.max(np.where(inside, self.level[ix, iy], -np.inf), axis=-1,
                       initial=-np.inf)
-
-
-def _inside_convex(polygon: np.ndarray, points: np.ndarray) -> np.ndarray:
-    """Return (M,) bool: which points (M, 2) lie inside the convex polygon (K, 2), any winding."""
-    edges = np.roll(polygon, -1, axis=0) - polygon
-    relative = points[:, None, :] - polygon[None, :, :]
-    cross = edges[None, :, 0] * relative[..., 1] - edges[None, :, 1] * relative[..., 0]
-    return np.all(cross >= -1e-12, axis=1) | np.all(cross <= 1e-12, axis=1)

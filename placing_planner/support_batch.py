@@ -49,6 +49,19 @@ class BatchSupport:
         self.points, self.starts = _bucket(points, self.low, self.radius, self.shape[0],
                                            self.shape[1])
 
+    def under(self, face_xy: np.ndarray, surface_z: float, band: float) -> np.ndarray:
+        """
+        Return the points (M, 3) within band [m] of surface_z [m] that lie under a face.
+
+        face_xy: (K, 2) convex polygon, either winding (world xy [m]); a point on its boundary
+        (within 1e-12 m^2 of cross product) counts, as in the exact support check.
+        """
+        face = np.ascontiguousarray(face_xy, dtype=np.float64)
+        if not len(self.points) or not len(face):
+            return np.zeros((0, 3))
+        return _under(self.points, self.starts, self.low, self.radius, self.shape[0],
+                      self.shape[1], face, float(surface_z), float(band))
+
     def check(self, faces_xy: np.ndarray, surface_z: float, reach: float) -> np.ndarray:
         """
         Return (N,) bool: False where the exact support check certainly refuses the face.
@@ -99,6 +112,7 @@ def load_kernels() -> None:
     """Load the compiled kernel (from numba's cache, else compile it) before a search."""
     support = BatchSupport(np.zeros((3, 3)), 0.015, 3, 0.015, 0.0)
     support.check(np.zeros((1, 3, 2)), 0.0, 0.02)
+    support.under(np.zeros((3, 2)), 0.0, 0.02)
 
 
 @numba.njit(cache=True, nogil=True)
@@ -114,6 +128,31 @@ def _inside(face, x, y, tolerance):
         above = above and cross >= -tolerance
         below = below and cross <= tolerance
     return above or below
+
+
+@numba.njit(cache=True, nogil=True)
+def _under(points, starts, low, width, rows, cols, face, surface_z, band):
+    """Return the points (M, 3) with |z - surface_z| <= band inside face (K, 2), cell by cell."""
+    x_low, y_low = face[:, 0].min(), face[:, 1].min()
+    x_high, y_high = face[:, 0].max(), face[:, 1].max()
+    margin = 1e-6
+    i0, i1 = _cell_range(0.5 * (x_low + x_high), low[0], width, rows,
+                         0.5 * (x_high - x_low) + margin)
+    j0, j1 = _cell_range(0.5 * (y_low + y_high), low[1], width, cols,
+                         0.5 * (y_high - y_low) + margin)
+    chosen = []
+    for i in range(i0, i1 + 1):
+        for j in range(j0, j1 + 1):
+            cell = i * cols + j
+            for p in range(starts[cell], starts[cell + 1]):
+                if (abs(points[p, 2] - surface_z) <= band
+                        and _inside(face, points[p, 0], points[p, 1], 1e-12)):
+                    chosen.append(p)
+    out = np.empty((len(chosen), 3))
+    for row in range(len(chosen)):
+        for axis in range(3):
+            out[row, axis] = points[chosen[row], axis]
+    return out
 
 
 @numba.njit(cache=True, nogil=True)

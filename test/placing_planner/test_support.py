@@ -219,3 +219,42 @@ def test_the_level_raster_picks_each_cells_rank_th_highest_point(min_points):
             expected[i, j] = here[min_points - 1]
     assert np.isfinite(expected).sum() > 20 and np.isinf(expected).sum() > 20
     np.testing.assert_array_equal(raster.level, expected)
+
+
+def _under_by_ball(checker, face_xy, surface_z, band):
+    """Return the points under a face found with the KD-tree: a ball, the band, the polygon."""
+    centre = face_xy.mean(axis=0)
+    radius = float(np.max(np.linalg.norm(face_xy - centre, axis=1)))
+    ids = checker.tree.query_ball_point([centre[0], centre[1], surface_z],
+                                        float(np.hypot(radius, band)))
+    near = checker.points[ids]
+    near = near[np.abs(near[:, 2] - surface_z) <= band]
+    edges = np.roll(face_xy, -1, axis=0) - face_xy
+    relative = near[:, None, :2] - face_xy[None, :, :]
+    cross = edges[None, :, 0] * relative[..., 1] - edges[None, :, 1] * relative[..., 0]
+    return near[np.all(cross >= -1e-12, axis=1) | np.all(cross <= 1e-12, axis=1)]
+
+
+def test_the_points_under_a_face_are_those_a_ball_query_finds():
+    rng = np.random.default_rng(3)
+    points = grid(0.0, 0.4, 0.0, 0.3, 0.1)
+    points[:, 2] += rng.normal(0.0, 0.002, len(points))
+    points[rng.random(len(points)) < 0.1, 2] += 0.03
+    checker = SupportChecker(points)
+    sizes = []
+    for _ in range(200):
+        centre = rng.uniform([-0.05, -0.05], [0.45, 0.35])
+        size = rng.uniform(0.02, 0.3, 2)
+        yaw = rng.uniform(0.0, np.pi)
+        corners = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]]) * size / 2
+        turn = np.array([[np.cos(yaw), -np.sin(yaw)], [np.sin(yaw), np.cos(yaw)]])
+        face = corners @ turn.T + centre
+        if rng.random() < 0.5:
+            face = face[::-1]
+        band = rng.choice([0.004, 0.015, 0.05])
+        found = checker.batch.under(face, 0.1, band)
+        expected = _under_by_ball(checker, face, 0.1, band)
+        order = np.lexsort(found.T)
+        np.testing.assert_array_equal(found[order], expected[np.lexsort(expected.T)])
+        sizes.append(len(found))
+    assert min(sizes) == 0 and max(sizes) > 500
