@@ -4,7 +4,7 @@
 The placement planner: a Scene and a PlaceRequest -> a PlaceResult.
 
 1. Validate the request (object by catalog name or box size, grasp, budget, candidates).
-2. Build (once per scene) the collision world and the support cloud's KD-tree.
+2. Build (once per scene) the collision world and the support cloud's bucket grid.
 3. Search placements until the search's share of the budget is spent: the Monte Carlo tree
    search (benchmarks hand the planner another Searcher: placing_eval.planner.baselines).
    Deadline mode (rollout_budget 0) is anytime: it returns the best placement found when the
@@ -159,7 +159,7 @@ def load_planner_config(path: str | pathlib.Path = DEFAULT_PLANNER_FILE) -> Plan
 
 
 class _SceneData:
-    """What is built once per scene: the collision world and the support KD-tree."""
+    """What is built once per scene: the collision world and the support checker."""
 
     def __init__(self, scene: Scene, world: CollisionWorld, support: SupportChecker) -> None:
         """Initialise; see the class docstring."""

@@ -112,7 +112,11 @@ class SupportResult:
 
 
 class SupportChecker:
-    """KD-tree over one scene's support cloud (P, 3) float32 world frame [m], built once."""
+    """
+    The exact support check over one scene's support cloud (P, 3) world frame [m].
+
+    Its queries go to the cloud's bucket grid (BatchSupport, built at the first check).
+    """
 
     def __init__(self, support_points: np.ndarray,
                  config: SupportConfig = SupportConfig()) -> None:
@@ -123,9 +127,6 @@ class SupportChecker:
         finite = np.isfinite(points)
         self.points = points if finite.all() else points[finite.all(axis=1)]
         self.config = config
-        # Median splits and compact nodes make queries no faster here, the build 2.5x slower.
-        self.tree = (cKDTree(self.points, balanced_tree=False, compact_nodes=False)
-                     if len(self.points) else None)
         self.checks = 0
         self._batch = None
 
@@ -150,7 +151,7 @@ class SupportChecker:
         config = self.config
         face = np.array(face, dtype=np.float64).reshape(-1, 3)
         face[:, 2] += surface_z - face[:, 2].min()
-        if self.tree is None:
+        if not len(self.points):
             return SupportResult(False, np.zeros(len(face), int), -np.inf, 'no support points')
         tests = edge_points(face, config.edge_spacing)
         every = self.counts(tests, surface_z)
@@ -177,19 +178,7 @@ class SupportChecker:
         Within radius in 3-D, or (vertex_band > 0) within radius horizontally and vertex_band
         of surface_z vertically.
         """
-        config = self.config
-        if not config.vertex_band:
-            return np.asarray(self.tree.query_ball_point(tests, config.radius,
-                                                         return_length=True))
-        reach = float(np.hypot(config.radius, config.vertex_band))
-        out = np.zeros(len(tests), dtype=np.int64)
-        for index, ids in enumerate(self.tree.query_ball_point(tests, reach)):
-            if ids:
-                near = self.points[ids]
-                out[index] = np.count_nonzero(
-                    (np.hypot(near[:, 0] - tests[index, 0], near[:, 1] - tests[index, 1])
-                     <= config.radius) & (np.abs(near[:, 2] - surface_z) <= config.vertex_band))
-        return out
+        return self.batch.counts(tests, surface_z)
 
     def release_height(self, face_xy: np.ndarray, surface_z: float, reach: float) -> float:
         """
@@ -200,7 +189,7 @@ class SupportChecker:
         level is the highest that min_points points within radius reach (_carried_level);
         at least surface_z.
         """
-        if self.tree is None:
+        if not len(self.points):
             return float(surface_z)
         under = self.batch.under(face_xy, surface_z, reach)
         return float(max(surface_z, self._carried_level(under)))

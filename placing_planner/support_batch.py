@@ -19,6 +19,8 @@ The centre-of-mass test is left to the exact check.
 
 from __future__ import annotations
 
+import math
+
 import numba
 import numpy as np
 
@@ -61,6 +63,21 @@ class BatchSupport:
             return np.zeros((0, 3))
         return _under(self.points, self.starts, self.low, self.radius, self.shape[0],
                       self.shape[1], face, float(surface_z), float(band))
+
+    def counts(self, tests: np.ndarray, surface_z: float) -> np.ndarray:
+        """
+        Return (T,) how many points support each test point (T, 3) at surface_z [m].
+
+        Within radius in 3-D or, with vertex_band > 0, within radius horizontally and
+        vertex_band of surface_z (and within hypot(radius, vertex_band) in 3-D): as the exact
+        support check counts them.
+        """
+        tests = np.ascontiguousarray(tests, dtype=np.float64).reshape(-1, 3)
+        out = np.zeros(len(tests), dtype=np.int64)
+        if len(tests) and len(self.points):
+            _count_near(self.points, self.starts, self.low, self.radius, self.shape[0],
+                        self.shape[1], tests, self.vertex_band, float(surface_z), out)
+        return out
 
     def check(self, faces_xy: np.ndarray, surface_z: float, reach: float) -> np.ndarray:
         """
@@ -113,6 +130,7 @@ def load_kernels() -> None:
     support = BatchSupport(np.zeros((3, 3)), 0.015, 3, 0.015, 0.0)
     support.check(np.zeros((1, 3, 2)), 0.0, 0.02)
     support.under(np.zeros((3, 2)), 0.0, 0.02)
+    support.counts(np.zeros((2, 3)), 0.0)
 
 
 @numba.njit(cache=True, nogil=True)
@@ -153,6 +171,32 @@ def _under(points, starts, low, width, rows, cols, face, surface_z, band):
         for axis in range(3):
             out[row, axis] = points[chosen[row], axis]
     return out
+
+
+@numba.njit(cache=True, nogil=True)
+def _count_near(points, starts, low, width, rows, cols, tests, band, surface_z, out):
+    """Write BatchSupport.counts of tests (T, 3) into out (T,); the radius is width [m]."""
+    radius = width
+    reach = math.hypot(radius, band) if band > 0 else radius
+    for t in range(tests.shape[0]):
+        x, y, z = tests[t, 0], tests[t, 1], tests[t, 2]
+        i0, i1 = _cell_range(x, low[0], width, rows, reach + 1e-6)
+        j0, j1 = _cell_range(y, low[1], width, cols, reach + 1e-6)
+        count = 0
+        for i in range(i0, i1 + 1):
+            for j in range(j0, j1 + 1):
+                cell = i * cols + j
+                for p in range(starts[cell], starts[cell + 1]):
+                    dx = points[p, 0] - x
+                    dy = points[p, 1] - y
+                    dz = points[p, 2] - z
+                    if dx * dx + dy * dy + dz * dz > reach * reach:
+                        continue
+                    if band > 0 and not (math.hypot(dx, dy) <= radius
+                                         and abs(points[p, 2] - surface_z) <= band):
+                        continue
+                    count += 1
+        out[t] = count
 
 
 @numba.njit(cache=True, nogil=True)

@@ -7,6 +7,7 @@ from placing_planner.support import _disk_sums, edge_points, LevelRaster, Suppor
     SupportConfig, SupportMask
 import pytest
 from scipy.signal import convolve2d
+from scipy.spatial import cKDTree
 
 
 def grid(x0, x1, y0, y1, z, step=0.006):
@@ -119,8 +120,7 @@ def test_the_screening_mask_never_refuses_what_the_exact_test_passes():
     checker = SupportChecker(cloud)
     mask = SupportMask(checker, 0.1, np.array([-0.1, -0.1]), np.array([0.4, 0.3]))
     tests = rng.uniform([-0.05, -0.05], [0.35, 0.2], size=(4000, 2))
-    exact = np.asarray(checker.tree.query_ball_point(np.column_stack(
-        [tests, np.full(len(tests), 0.1)]), checker.config.radius, return_length=True)) >= 3
+    exact = checker.counts(np.column_stack([tests, np.full(len(tests), 0.1)]), 0.1) >= 3
     cheap = mask.may_pass(tests[:, None, :])
     assert not np.any(exact & ~cheap)
     assert np.count_nonzero(~cheap) > 500      # it does refuse the clearly unsupported ones
@@ -225,8 +225,8 @@ def _under_by_ball(checker, face_xy, surface_z, band):
     """Return the points under a face found with the KD-tree: a ball, the band, the polygon."""
     centre = face_xy.mean(axis=0)
     radius = float(np.max(np.linalg.norm(face_xy - centre, axis=1)))
-    ids = checker.tree.query_ball_point([centre[0], centre[1], surface_z],
-                                        float(np.hypot(radius, band)))
+    ids = cKDTree(checker.points).query_ball_point([centre[0], centre[1], surface_z],
+                                                   float(np.hypot(radius, band)))
     near = checker.points[ids]
     near = near[np.abs(near[:, 2] - surface_z) <= band]
     edges = np.roll(face_xy, -1, axis=0) - face_xy
@@ -258,3 +258,27 @@ def test_the_points_under_a_face_are_those_a_ball_query_finds():
         np.testing.assert_array_equal(found[order], expected[np.lexsort(expected.T)])
         sizes.append(len(found))
     assert min(sizes) == 0 and max(sizes) > 500
+
+
+@pytest.mark.parametrize('band', [0.0, 0.004])
+def test_the_counts_are_those_of_a_ball_query(band):
+    rng = np.random.default_rng(11)
+    points = grid(0.0, 0.4, 0.0, 0.3, 0.1)
+    points = points + rng.normal(0.0, 0.002, points.shape)
+    checker = SupportChecker(points, SupportConfig(vertex_band=band))
+    tests = np.column_stack([rng.uniform(-0.05, 0.45, 3000), rng.uniform(-0.05, 0.35, 3000),
+                             np.full(3000, 0.1)])
+    tree = cKDTree(checker.points)
+    radius = checker.config.radius
+    if band:
+        expected = []
+        for test, ids in zip(tests, tree.query_ball_point(tests, float(np.hypot(radius, band)))):
+            near = checker.points[ids]
+            expected.append(np.count_nonzero(
+                (np.hypot(near[:, 0] - test[0], near[:, 1] - test[1]) <= radius)
+                & (np.abs(near[:, 2] - 0.1) <= band)))
+    else:
+        expected = tree.query_ball_point(tests, radius, return_length=True)
+    counts = checker.counts(tests, 0.1)
+    np.testing.assert_array_equal(counts, expected)
+    assert counts.min() == 0 and counts.max() >= 10
