@@ -48,7 +48,7 @@ import numpy as np
 from placing_planner.errors import InputError
 from placing_planner.support_batch import BatchSupport
 from placing_planner.validation import check_int, check_number
-from scipy.spatial import cKDTree, ConvexHull, QhullError
+from scipy.spatial import ConvexHull, QhullError
 
 __all__ = ['SupportConfig', 'SupportResult', 'SupportChecker', 'SupportMask', 'LevelRaster',
            'edge_points']
@@ -185,37 +185,15 @@ class SupportChecker:
         Return the height of the highest level the support points carry under a footprint [m].
 
         face_xy: (K, 2) convex polygon (world xy); only points between surface_z - reach and
-        surface_z + reach count (higher ones are obstacles for the collision check); the
-        level is the highest that min_points points within radius reach (_carried_level);
-        at least surface_z.
+        surface_z + reach count (higher ones are obstacles for the collision check). The
+        level is the largest z of a point with at least min_points - 1 others within radius
+        of it horizontally that lie as high or higher: the support test's own notion of a
+        surface under a vertex. A face resting on the points rests there; a lone noisy pixel
+        above it (fewer than min_points in any disk) cannot hold it up. At least surface_z.
         """
         if not len(self.points):
             return float(surface_z)
-        under = self.batch.under(face_xy, surface_z, reach)
-        return float(max(surface_z, self._carried_level(under)))
-
-    def _carried_level(self, points: np.ndarray) -> float:
-        """
-        Return the highest level that min_points of points (M, 3) within radius reach [m].
-
-        That is the largest z of a point with at least min_points - 1 others within radius
-        of it horizontally that lie as high or higher: the support test's own notion of a
-        surface under a vertex. A face resting on the points rests there; a lone noisy
-        pixel above it (fewer than min_points in any disk) cannot hold it up. -inf when no
-        level is carried (fewer points, or all of them isolated).
-        """
-        need = self.config.min_points
-        if len(points) < need:
-            return -np.inf
-        order = np.argsort(-points[:, 2], kind='stable')
-        tree = cKDTree(points[:, :2])
-        for start in range(0, len(order), 32):
-            chunk = order[start:start + 32]
-            for index, ids in zip(chunk, tree.query_ball_point(points[chunk, :2],
-                                                               self.config.radius)):
-                if np.count_nonzero(points[ids, 2] >= points[index, 2]) >= need:
-                    return float(points[index, 2])
-        return -np.inf
+        return float(max(surface_z, self.batch.carried_level(face_xy, surface_z, reach)))
 
     def _com_distance(self, face: np.ndarray, com: np.ndarray, surface_z: float) -> float:
         """Distance of com's xy to the boundary of the hull of the points under the face."""

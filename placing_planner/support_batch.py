@@ -50,6 +50,7 @@ class BatchSupport:
         self.shape = tuple(int(v) for v in np.floor(span / self.radius).astype(np.int64) + 1)
         self.points, self.starts = _bucket(points, self.low, self.radius, self.shape[0],
                                            self.shape[1])
+        self._flags = None
 
     def under(self, face_xy: np.ndarray, surface_z: float, band: float) -> np.ndarray:
         """
@@ -63,6 +64,23 @@ class BatchSupport:
             return np.zeros((0, 3))
         return _under(self.points, self.starts, self.low, self.radius, self.shape[0],
                       self.shape[1], face, float(surface_z), float(band))
+
+    def carried_level(self, face_xy: np.ndarray, surface_z: float, reach: float) -> float:
+        """
+        Return the highest level [m] that min_points points within radius carry under a face.
+
+        The points within reach of surface_z under face_xy (K, 2) count (BatchSupport.under);
+        the level is the largest z of one of them with min_points - 1 others at least as high
+        within radius horizontally (-inf: none): SupportChecker.release_height's level.
+        """
+        face = np.ascontiguousarray(face_xy, dtype=np.float64)
+        if len(self.points) < self.min_points or not len(face):
+            return -np.inf
+        if self._flags is None:
+            self._flags = np.zeros(len(self.points), dtype=np.int8)
+        return float(_carried(self.points, self.starts, self.low, self.radius, self.shape[0],
+                              self.shape[1], face, float(surface_z), float(reach),
+                              self.min_points, self._flags))
 
     def counts(self, tests: np.ndarray, surface_z: float) -> np.ndarray:
         """
@@ -131,6 +149,7 @@ def load_kernels() -> None:
     support.check(np.zeros((1, 3, 2)), 0.0, 0.02)
     support.under(np.zeros((3, 2)), 0.0, 0.02)
     support.counts(np.zeros((2, 3)), 0.0)
+    support.carried_level(np.zeros((3, 2)), 0.0, 0.02)
 
 
 @numba.njit(cache=True, nogil=True)
@@ -171,6 +190,41 @@ def _under(points, starts, low, width, rows, cols, face, surface_z, band):
         for axis in range(3):
             out[row, axis] = points[chosen[row], axis]
     return out
+
+
+@numba.njit(cache=True, nogil=True)
+def _carried(points, starts, low, width, rows, cols, face, surface_z, reach, need, flags):
+    """Return BatchSupport.carried_level's level; flags: (P,) int8 scratch, all zero."""
+    x_low, y_low = face[:, 0].min(), face[:, 1].min()
+    x_high, y_high = face[:, 0].max(), face[:, 1].max()
+    margin = 1e-6
+    i0, i1 = _cell_range(0.5 * (x_low + x_high), low[0], width, rows,
+                         0.5 * (x_high - x_low) + margin)
+    j0, j1 = _cell_range(0.5 * (y_low + y_high), low[1], width, cols,
+                         0.5 * (y_high - y_low) + margin)
+    under = []
+    for i in range(i0, i1 + 1):
+        for j in range(j0, j1 + 1):
+            cell = i * cols + j
+            for p in range(starts[cell], starts[cell + 1]):
+                if (abs(points[p, 2] - surface_z) <= reach
+                        and _inside(face, points[p, 0], points[p, 1], 1e-12)):
+                    flags[p] = 1
+                    under.append(p)
+    level = -np.inf
+    if len(under) >= need:
+        candidates = np.array(under)
+        heights = np.empty(len(candidates))
+        for k in range(len(candidates)):
+            heights[k] = points[candidates[k], 2]
+        for k in np.argsort(-heights):
+            if _carries(points, starts, low, width, rows, cols, candidates[k], need, flags, 1,
+                        width):
+                level = heights[k]
+                break
+    for p in under:
+        flags[p] = 0
+    return level
 
 
 @numba.njit(cache=True, nogil=True)

@@ -282,3 +282,35 @@ def test_the_counts_are_those_of_a_ball_query(band):
     counts = checker.counts(tests, 0.1)
     np.testing.assert_array_equal(counts, expected)
     assert counts.min() == 0 and counts.max() >= 10
+
+
+def _carried_by_tree(points, need, radius):
+    """Return the highest z of a point with need points as high within radius, or -inf."""
+    if len(points) < need:
+        return -np.inf
+    tree = cKDTree(points[:, :2])
+    for index in np.argsort(-points[:, 2], kind='stable'):
+        ids = tree.query_ball_point(points[index, :2], radius)
+        if np.count_nonzero(points[ids, 2] >= points[index, 2]) >= need:
+            return float(points[index, 2])
+    return -np.inf
+
+
+def test_the_release_level_is_the_one_a_ball_query_finds():
+    rng = np.random.default_rng(2)
+    points = grid(0.0, 0.4, 0.0, 0.3, 0.1)
+    points[:, 2] += rng.normal(0.0, 0.002, len(points))
+    bumps = rng.random(len(points)) < 0.02
+    points[bumps, 2] += rng.uniform(0.002, 0.015, np.count_nonzero(bumps))
+    checker = SupportChecker(points)
+    raised = 0
+    for _ in range(200):
+        centre = rng.uniform([0.0, 0.0], [0.4, 0.3])
+        size = rng.uniform(0.01, 0.25, 2)
+        face = footprint(centre[0], centre[1], size[0], size[1], 0.1)[:, :2]
+        under = _under_by_ball(checker, face, 0.1, 0.02)
+        expected = max(0.1, _carried_by_tree(under, checker.config.min_points,
+                                             checker.config.radius))
+        assert checker.release_height(face, 0.1, 0.02) == expected
+        raised += expected > 0.1
+    assert raised > 50
