@@ -176,3 +176,7 @@
       surround_step_sigmas: 2.0
       # ... plus this slope times their horizontal distance (0.0 .. 100.0)
       surround_rise: 1.0
+      # a region curved across its minor axis more than this, falling away on both sides (a lying can), is rejected ... [1/m] (0.0 .. 10000.0)
+      max_arch: 16.0
+      # ... when the curvature is this significant (standard errors from the region's own fit residual) (0.0 .. 100.0)
+      arch_sigmas: 3.0

@@ -189,6 +189,11 @@ SCHEMA = ParameterSchema('perception_node', [
                   '', 0.0, 100.0),
     ParameterSpec('regions.surround_rise', 1.0, '... plus this slope times their horizontal '
                   'distance', '', 0.0, 100.0),
+    ParameterSpec('regions.max_arch', 16.0, 'a region curved across its minor axis more than '
+                  'this, falling away on both sides (a lying can), is rejected ...', '1/m', 0.0,
+                  10000.0),
+    ParameterSpec('regions.arch_sigmas', 3.0, '... when the curvature is this significant '
+                  "(standard errors from the region's own fit residual)", '', 0.0, 100.0),
 ])
 
 

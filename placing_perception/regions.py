@@ -56,7 +56,13 @@ cap's size. Standard errors count one independent sample per noise_pixels grid p
 noise is spatially correlated). A region too small for that bending test to show a bend of
 max_bend is also judged by what surrounds it (_rounded): a level face ends in a step or goes
 on along its plane, while the top of a ball or of a lying can goes on smoothly downwards on
-every side; such a region is rejected as 'rounded'.
+every side; such a region is rejected as 'rounded'. A narrow strip along a lying can's top
+shows no significant bend of max_bend in its worse-determined axis, but its curvature across
+its minor axis, taken from the same fit, is a single well-posed quantity: a region curved
+across it by more than max_arch (falling away on both sides) with a significance of
+arch_sigmas standard errors is rejected as 'arched'; the error counts the fit's own residual
+RMS (one independent sample per noise_pixels grid pixels), not the frame's noise at the
+region's depth, which a coarse grid's neighbour differences inflate with the slopes among them.
 """
 
 from __future__ import annotations
@@ -101,7 +107,8 @@ class RegionFilterConfig:
     the merge across bands of occluders (points in front of the plane, see
     _occluder_pairs); surround_radius [grid pixels] (0: off), surround_share [1],
     surround_sigmas [1], surround_depth_sigmas [1], surround_step_sigmas [1] and
-    surround_rise [1]: the test of what surrounds a region (see _rounded).
+    surround_rise [1]: the test of what surrounds a region (see _rounded); max_arch [1/m] and
+    arch_sigmas [1]: the arch test (the curvature across the minor axis, see _bending).
     """
 
     max_tilt: float = 0.08
@@ -136,6 +143,8 @@ class RegionFilterConfig:
     surround_depth_sigmas: float = 2.0
     surround_step_sigmas: float = 2.0
     surround_rise: float = 1.0
+    max_arch: float = 16.0
+    arch_sigmas: float = 3.0
 
     def __post_init__(self) -> None:
         object.__setattr__(self, 'max_tilt',
@@ -147,11 +156,12 @@ class RegionFilterConfig:
             raise ConfigError('min_height must be a number (-1: none below the floor)')
         for name in ('trim_sigmas', 'merge_sigmas', 'tilt_sigmas', 'bend_sigmas',
                      'surround_sigmas', 'surround_depth_sigmas', 'surround_step_sigmas',
-                     'surround_rise'):
+                     'surround_rise', 'arch_sigmas'):
             object.__setattr__(self, name, check_number(name, getattr(self, name), 0.0, 100.0))
         for name in ('trim_min', 'merge_min'):
             object.__setattr__(self, name, check_number(name, getattr(self, name), 0.0, 1.0))
-        object.__setattr__(self, 'max_bend', check_number('max_bend', self.max_bend, 0.0, 1e4))
+        for name in ('max_bend', 'max_arch'):
+            object.__setattr__(self, name, check_number(name, getattr(self, name), 0.0, 1e4))
         object.__setattr__(self, 'max_tilt_noisy',
                            check_number('max_tilt_noisy', self.max_tilt_noisy, 0.0, np.pi / 2))
         object.__setattr__(self, 'noise_pixels',
@@ -191,9 +201,11 @@ class RegionCandidate:
     reason ('' when accepted; else 'degenerate' (points on a line), 'height' (below
     min_height), 'tilt', 'curvature', 'bent' (the quadratic fit's bending), 'outside' (on
     the container's wall tops), 'rounded' (its surroundings fall away smoothly on every side,
-    see _rounded), 'outline' (no hull) or 'area'); bend, bend_error: the
-    quadratic fit's largest principal curvature and its standard error [1/m] (0 and inf
-    without a noise estimate).
+    see _rounded), 'arched' (it falls away on both sides of its minor axis: the top of a
+    lying can), 'outline' (no hull) or 'area'); bend, bend_error: the quadratic fit's largest
+    principal curvature and its standard error [1/m]; arch, arch_error: its curvature across
+    the minor axis (positive: convex) and its standard error [1/m] (0 and inf without a noise
+    estimate).
     """
 
     label: int
@@ -205,6 +217,8 @@ class RegionCandidate:
     reason: str
     bend: float = 0.0
     bend_error: float = float('inf')
+    arch: float = 0.0
+    arch_error: float = float('inf')
 
 
 def _moments(coords: np.ndarray, bounds: np.ndarray) -> tuple[np.ndarray, ...]:
@@ -1530,12 +1544,16 @@ def _relabel(keep: np.ndarray, labels: np.ndarray) -> np.ndarray:
     return _components_4(keep, join_u, join_v).astype(np.int32)
 
 
-def _bending(coords, mean, bounds, n, config: RegionFilterConfig, sigma_sq):
+def _bending(coords, mean, bounds, n, config: RegionFilterConfig, sigma_sq, minor, square_z):
     """
-    Return per region the largest |principal curvature| of a quadratic fit and its error.
+    Return per region the bending of a quadratic fit z = a + b x + c y + d x^2 + e xy + f y^2.
 
-    Both in 1/m; coords (3, N) sorted by region, mean (K, 3), sigma_sq (K,) expected noise
-    variance [m^2].
+    Return (bend, bend_error, arch, arch_error), each (K,) [1/m]: the largest |principal
+    curvature| and its standard error, and the curvature across the region's minor axis,
+    positive where the surface falls away on both sides of the axis (the top of a lying can),
+    and its standard error. coords (3, N) sorted by region, mean (K, 3), sigma_sq (K,) expected
+    noise variance [m^2], minor (K, 2) the unit horizontal minor axes, square_z (K,) the sum of
+    the squared heights about the mean [m^2].
     """
     count = len(n)
     if _NUMPY_ONLY:
@@ -1559,7 +1577,8 @@ def _bending(coords, mean, bounds, n, config: RegionFilterConfig, sigma_sq):
     try:
         inverse = np.linalg.inv(normal)
     except np.linalg.LinAlgError:
-        return np.zeros(count), np.full(count, np.inf)
+        return (np.zeros(count), np.full(count, np.inf), np.zeros(count),
+                np.full(count, np.inf))
     coef = np.einsum('kij,kj->ki', inverse, rhs)
     hessian = np.stack([np.stack([2 * coef[:, 3], coef[:, 4]], -1),
                         np.stack([coef[:, 4], 2 * coef[:, 5]], -1)], 1)
@@ -1567,7 +1586,17 @@ def _bending(coords, mean, bounds, n, config: RegionFilterConfig, sigma_sq):
     variance = sigma_sq * config.noise_pixels
     error = 2.0 * np.sqrt(variance * np.maximum(inverse[:, 3, 3], inverse[:, 5, 5]))
     error[n < 12] = np.inf
-    return bend, error
+    # the curvature across the minor axis m, m^T H m, falling away (> 0) on both sides, and
+    # its error from the fit's own residual: the frame's noise at a depth counts the slopes
+    # among a coarse grid's neighbour differences, the residual has the shape removed
+    weights = 2.0 * np.stack([minor[:, 0] ** 2, minor[:, 0] * minor[:, 1], minor[:, 1] ** 2], 1)
+    arch = -np.einsum('ki,ki->k', weights, coef[:, 3:6])
+    residual = np.maximum(square_z - np.einsum('ki,ki->k', coef, rhs), 0.0)
+    own = residual / np.maximum(n - 6.0, 1.0) * config.noise_pixels
+    arch_error = np.sqrt(own * np.maximum(
+        np.einsum('ki,kij,kj->k', weights, inverse[:, 3:6, 3:6], weights), 0.0))
+    arch_error[n < 12] = np.inf
+    return bend, error, arch, arch_error
 
 
 def bending_sums_numpy(coords, mean, bounds, n) -> np.ndarray:
@@ -1666,7 +1695,8 @@ def describe_regions(planes, labels, point_index, config: RegionFilterConfig | N
             continue
         common = {'label': k + 1, 'points': int(stats.n[k]), 'tilt': float(stats.tilt[k]),
                   'curvature': float(stats.curvature[k]), 'bend': float(limits.bend[k]),
-                  'bend_error': float(limits.bend_error[k])}
+                  'bend_error': float(limits.bend_error[k]), 'arch': float(limits.arch[k]),
+                  'arch_error': float(limits.arch_error[k])}
         reason = verdicts[k] or ('tilt' if on_ramp[k] else '') or (
             'rounded' if rounded[k] else '')
         if not reason and outside[k] > 0.5:
@@ -1840,6 +1870,8 @@ class _Limits:
         self.curvature = stats.curvature
         self.bend = np.zeros(count)
         self.bend_error = np.full(count, np.inf)
+        self.arch = np.zeros(count)
+        self.arch_error = np.full(count, np.inf)
         self.slope = stats.tilt
         self.diff = np.zeros(count)
         if noise is None or depth is None or not noise.diff_per_z2 > 0:
@@ -1855,8 +1887,10 @@ class _Limits:
             max(config.max_tilt_noisy, config.max_tilt))
         self.curvature = np.divide(np.maximum(stats.values[:, 0] - sigma_sq, 0.0), stats.total,
                                    out=np.zeros(count), where=stats.total > 0)
-        self.bend, self.bend_error = _bending(stats.coords, stats.mean, stats.bounds, stats.n,
-                                              config, sigma_sq)
+        minor = np.stack([-stats.axes[:, 1], stats.axes[:, 0]], axis=1)
+        self.bend, self.bend_error, self.arch, self.arch_error = _bending(
+            stats.coords, stats.mean, stats.bounds, stats.n, config, sigma_sq, minor,
+            stats.n * stats.cov[:, 2, 2])
         # the least-squares plane's normal of a narrow region turns towards its long axis when
         # the noise variance nears its width's variance; the regression of z on x, y does not
         self.slope = _regression_tilt(stats.cov)
@@ -1886,6 +1920,9 @@ def _shape_verdict(k: int, stats: _RegionStats, limits: _Limits,
     if limits.bend[k] > config.max_bend and limits.bend[k] > config.bend_sigmas * \
             limits.bend_error[k]:
         return 'bent'
+    if limits.arch[k] > config.max_arch and limits.arch[k] > config.arch_sigmas * \
+            limits.arch_error[k]:
+        return 'arched'
     return ''
 
 
