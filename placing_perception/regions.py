@@ -1544,6 +1544,18 @@ def _relabel(keep: np.ndarray, labels: np.ndarray) -> np.ndarray:
     return _components_4(keep, join_u, join_v).astype(np.int32)
 
 
+def _normal_monomials() -> np.ndarray:
+    """Return (6, 6) the row of bending_sums_numpy that each normal-equation entry sums."""
+    index = {(0, 0): 0, (1, 0): 1, (0, 1): 2, (2, 0): 3, (1, 1): 4, (0, 2): 5, (3, 0): 6,
+             (2, 1): 7, (1, 2): 8, (0, 3): 9, (4, 0): 10, (3, 1): 11, (2, 2): 12, (1, 3): 13,
+             (0, 4): 14}
+    powers = [(0, 0), (1, 0), (0, 1), (2, 0), (1, 1), (0, 2)]
+    return np.array([[index[(a + p, b + q)] for p, q in powers] for a, b in powers])
+
+
+_NORMAL_MONOMIALS = _normal_monomials()
+
+
 def _bending(coords, mean, bounds, n, config: RegionFilterConfig, sigma_sq, minor, square_z):
     """
     Return per region the bending of a quadratic fit z = a + b x + c y + d x^2 + e xy + f y^2.
@@ -1562,15 +1574,7 @@ def _bending(coords, mean, bounds, n, config: RegionFilterConfig, sigma_sq, mino
         sums = _bending_sums(np.ascontiguousarray(coords, np.float64),
                              np.ascontiguousarray(mean, np.float64),
                              np.ascontiguousarray(bounds, np.int64))
-    m = sums[:15]
-    index = {(0, 0): 0, (1, 0): 1, (0, 1): 2, (2, 0): 3, (1, 1): 4, (0, 2): 5, (3, 0): 6,
-             (2, 1): 7, (1, 2): 8, (0, 3): 9, (4, 0): 10, (3, 1): 11, (2, 2): 12, (1, 3): 13,
-             (0, 4): 14}
-    powers = [(0, 0), (1, 0), (0, 1), (2, 0), (1, 1), (0, 2)]
-    normal = np.empty((count, 6, 6))
-    for r, (a, b) in enumerate(powers):
-        for c, (p, q) in enumerate(powers):
-            normal[:, r, c] = m[index[(a + p, b + q)]]
+    normal = np.ascontiguousarray(sums[_NORMAL_MONOMIALS].transpose(2, 0, 1))
     scale = np.maximum(np.trace(normal, axis1=1, axis2=2), 1e-30)[:, None, None]
     normal += np.eye(6) * 1e-12 * scale
     rhs = sums[15:].T
@@ -1586,17 +1590,58 @@ def _bending(coords, mean, bounds, n, config: RegionFilterConfig, sigma_sq, mino
     variance = sigma_sq * config.noise_pixels
     error = 2.0 * np.sqrt(variance * np.maximum(inverse[:, 3, 3], inverse[:, 5, 5]))
     error[n < 12] = np.inf
-    # the curvature across the minor axis m, m^T H m, falling away (> 0) on both sides, and
-    # its error from the fit's own residual: the frame's noise at a depth counts the slopes
-    # among a coarse grid's neighbour differences, the residual has the shape removed
-    weights = 2.0 * np.stack([minor[:, 0] ** 2, minor[:, 0] * minor[:, 1], minor[:, 1] ** 2], 1)
-    arch = -np.einsum('ki,ki->k', weights, coef[:, 3:6])
-    residual = np.maximum(square_z - np.einsum('ki,ki->k', coef, rhs), 0.0)
-    own = residual / np.maximum(n - 6.0, 1.0) * config.noise_pixels
-    arch_error = np.sqrt(own * np.maximum(
-        np.einsum('ki,kij,kj->k', weights, inverse[:, 3:6, 3:6], weights), 0.0))
-    arch_error[n < 12] = np.inf
+    arch, arch_error = (arch_numpy if _NUMPY_ONLY else _arch)(
+        np.ascontiguousarray(coef), np.ascontiguousarray(inverse), np.ascontiguousarray(rhs),
+        np.ascontiguousarray(minor, np.float64),
+        np.asarray(square_z, np.float64), np.asarray(n, np.float64), float(config.noise_pixels))
     return bend, error, arch, arch_error
+
+
+def arch_numpy(coef, inverse, rhs, minor, square_z, n, noise_pixels) -> tuple:
+    """
+    Return per region the curvature across its minor axis and its standard error [1/m].
+
+    The curvature m^T H m of the quadratic fit along the unit minor axis m, positive where the
+    surface falls away on both sides (K,); its error from the fit's own residual RMS, one
+    independent sample per noise_pixels points (inf below 12 points): the frame's noise at a
+    depth counts the slopes among a coarse grid's neighbour differences, the fit's residual
+    has the shape removed. coef (K, 6), inverse (K, 6, 6) the fit's coefficients and inverse
+    normal matrix, rhs (K, 6) its right-hand sides, minor (K, 2), square_z (K,) the sum of the
+    squared heights about the mean [m^2], n (K,) point counts. The numpy version of _arch.
+    """
+    weights = 2.0 * np.stack([minor[:, 0] ** 2, minor[:, 0] * minor[:, 1], minor[:, 1] ** 2], 1)
+    arch = -(weights * coef[:, 3:6]).sum(axis=1)
+    residual = np.maximum(square_z - (coef * rhs).sum(axis=1), 0.0)
+    own = residual / np.maximum(n - 6.0, 1.0) * noise_pixels
+    spread = (weights[:, :, None] * inverse[:, 3:6, 3:6]).sum(axis=1)
+    error = np.sqrt(own * np.maximum((spread * weights).sum(axis=1), 0.0))
+    error[n < 12] = np.inf
+    return arch, error
+
+
+@kernel
+def _arch(coef, inverse, rhs, minor, square_z, n, noise_pixels):
+    """Compute arch_numpy in one compiled pass."""
+    count = len(n)
+    arch = np.zeros(count)
+    error = np.full(count, np.inf)
+    weights = np.zeros(3)
+    for k in range(count):
+        weights[0] = 2.0 * minor[k, 0] * minor[k, 0]
+        weights[1] = 2.0 * minor[k, 0] * minor[k, 1]
+        weights[2] = 2.0 * minor[k, 1] * minor[k, 1]
+        explained = 0.0
+        for i in range(6):
+            explained += coef[k, i] * rhs[k, i]
+        quadratic = 0.0
+        for i in range(3):
+            arch[k] -= weights[i] * coef[k, 3 + i]
+            for j in range(3):
+                quadratic += weights[i] * inverse[k, 3 + i, 3 + j] * weights[j]
+        if n[k] >= 12:
+            own = max(square_z[k] - explained, 0.0) / max(n[k] - 6.0, 1.0) * noise_pixels
+            error[k] = math.sqrt(own * max(quadratic, 0.0))
+    return arch, error
 
 
 def bending_sums_numpy(coords, mean, bounds, n) -> np.ndarray:
@@ -2021,6 +2066,8 @@ def load_kernels() -> None:
     # The merges across bands and the held shares run only where two pieces of a plane meet.
     _band_counts(labels, np.zeros((2, 2), bool), np.zeros((3, 4), np.float32),
                  np.zeros((1, 3)), one, one, one, indices, indices, 1)
+    _arch(np.zeros((1, 6)), np.zeros((1, 6, 6)), np.zeros((1, 6)), np.zeros((1, 2)), one, one,
+          4.0)
     _held_shares(np.zeros(1, np.int64), np.zeros(2, np.int64), np.zeros((3, 2), order='F'),
                  np.zeros((2, 3), order='F'), one, one, one, np.zeros(0, np.int64),
                  np.zeros(0, np.int64))

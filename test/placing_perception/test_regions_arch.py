@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 from placing_eval.sim.noise import CALIBRATED, depth_rms, sigma_scale, smooth_field
+from placing_perception import regions
 from placing_perception.normals import estimate_noise
 from placing_perception.regions import describe_regions, RegionFilterConfig
 import pytest
@@ -76,3 +77,19 @@ def test_a_flat_strip_of_the_same_size_is_kept(radius, noise_scale, seed):
     candidate = _candidate('box', radius, noise_scale, seed)
     assert candidate.accepted, (candidate.reason, candidate.arch, candidate.arch_error)
     assert abs(candidate.points - can.points) <= 0.1 * can.points
+
+
+def test_arch_kernel_equals_numpy(monkeypatch):
+    planes, labels, index, depth, noise = _frame('can', 0.04, 1.0, 7)
+    labels = labels.copy()
+    labels[:, :12] = 2  # a second label: a piece of the floor
+    labels[:2, 20:25] = 3  # a third one under 12 points: no error
+    config = RegionFilterConfig(**ONLY_ARCH)
+    _, compiled = describe_regions(planes, labels, index, config, noise, depth)
+    monkeypatch.setattr(regions, '_NUMPY_ONLY', True)
+    _, reference = describe_regions(planes, labels, index, config, noise, depth)
+    arch = np.array([[c.arch, c.arch_error] for c in compiled])
+    np.testing.assert_allclose(arch, [[c.arch, c.arch_error] for c in reference], rtol=1e-9,
+                               atol=1e-9)
+    assert arch[0, 0] > config.arch_sigmas * arch[0, 1] > 0 and np.isinf(arch[2, 1])
+    assert [c.reason for c in compiled] == [c.reason for c in reference]

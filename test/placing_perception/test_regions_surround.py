@@ -62,10 +62,10 @@ def _frame(kind: str, noise_scale: float, seed: int):
     return planes, region.astype(np.int32), index, depth, noise
 
 
-# only the surround test: the shape bounds opened, the bending test never significant (a
-# single raw frame is noisier than the pipeline's temporally filtered ones)
+# only the surround test: the shape bounds opened, the bending and arch tests never
+# significant (a single raw frame is noisier than the pipeline's temporally filtered ones)
 ONLY_SURROUND = {'max_tilt': 0.4, 'max_tilt_noisy': 0.4, 'max_curvature': 0.3,
-                 'bend_sigmas': 100.0}
+                 'bend_sigmas': 100.0, 'arch_sigmas': 100.0}
 
 
 def _verdict(kind: str, noise_scale: float = 1.0, seed: int = 0, **changes):
