@@ -206,8 +206,10 @@ def check_path(world: CollisionWorld, path: np.ndarray, resolution: float,
     The path is re-sampled every resolution [rad]; every state must be collision-free and
     inside the joint limits.
     """
-    for index, q in enumerate(interpolate_path(path, resolution)):
-        if not world.robot.within_limits(q):
+    states = interpolate_path(path, resolution)
+    inside = world.robot.rows_within_limits(states)
+    for index, q in enumerate(states):
+        if not inside[index]:
             return f'state {index} is outside the joint limits'
         hit = world.arm_collision(q, attached=attached)
         if hit:

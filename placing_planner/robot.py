@@ -403,6 +403,13 @@ class RobotModel:
         return bool(q.shape == (self.dof,) and np.all(q >= self.lower - 1e-12)
                     and np.all(q <= self.upper + 1e-12))
 
+    def rows_within_limits(self, states: np.ndarray) -> np.ndarray:
+        """Return (W,) bool: within_limits of each row of states (W, n)."""
+        states = np.asarray(states, dtype=np.float64)
+        if states.ndim != 2 or states.shape[1] != self.dof:
+            return np.zeros(len(states), dtype=bool)
+        return np.all((states >= self.lower - 1e-12) & (states <= self.upper + 1e-12), axis=1)
+
     def tool_pose(self, q: np.ndarray) -> np.ndarray:
         """Return world_T_tool (4, 4) at configuration q (n,)."""
         pin.framesForwardKinematics(self.model, self.data, np.asarray(q, dtype=np.float64))

@@ -87,6 +87,18 @@ def test_unreachable_poses_fail_within_the_bounds(robot):
     assert bounded.status is IkStatus.NO_CONVERGENCE and bounded.iterations <= 20
 
 
+def test_rows_within_limits_is_within_limits_row_by_row(robot):
+    rng = np.random.default_rng(1)
+    span = robot.upper - robot.lower
+    states = rng.uniform(robot.lower - 0.2 * span, robot.upper + 0.2 * span, (500, robot.dof))
+    states[:5] = robot.lower
+    states[5:10] = robot.upper
+    inside = robot.rows_within_limits(states)
+    assert inside.tolist() == [robot.within_limits(q) for q in states]
+    assert 10 <= inside.sum() < 500
+    assert not robot.rows_within_limits(np.zeros((3, robot.dof + 1))).any()
+
+
 def test_reach_sphere_holds_every_sampled_tool_position(robot):
     rng = np.random.default_rng(9)
     base_inverse = np.linalg.inv(robot.world_T_base)
