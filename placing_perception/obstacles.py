@@ -96,7 +96,13 @@ class ObstacleConfig:
     floor, observes nothing); 0 (the default): off. On dev, 0.25 (half the way to the next
     point) freed 1.2 points of the 848x480 free floor but left 42 more truth points uncovered at
     twice the noise (0.5: 76 more), so it stays off: a missed obstacle costs more than a lost
-    placement [1].
+    placement [1];
+    face_sigmas: with the frame's noise and the camera's position, a point inside the
+    container whose ray meets a wall's inner face less than this many noise RMS (scaled by
+    the noise ratio) beyond the point lies on that face, which the wall's known box holds: it
+    raises nothing, as the points beyond the face (its square would block the floor before
+    the face up to the wall's height), unless a 4-neighbour off the faces reaches within
+    edge_step of its height (an object against the wall); 0: off [1].
     """
 
     inflation: float = 1.10
@@ -116,6 +122,7 @@ class ObstacleConfig:
     absorb_pixels: int = 2
     absorb_sigmas: float = 3.5
     observed_share: float = 0.0
+    face_sigmas: float = 3.0
 
     def __post_init__(self) -> None:
         object.__setattr__(self, 'quad_block', check_int('quad_block', self.quad_block, 1, 8))
@@ -144,6 +151,8 @@ class ObstacleConfig:
                            check_number('observed_share', self.observed_share, 0.0, 1.0))
         object.__setattr__(self, 'own_slack_sigmas',
                            check_number('own_slack_sigmas', self.own_slack_sigmas, 0.0, 100.0))
+        object.__setattr__(self, 'face_sigmas',
+                           check_number('face_sigmas', self.face_sigmas, 0.0, 100.0))
 
 
 @dataclass(frozen=True, eq=False)
@@ -959,7 +968,8 @@ def _robust_spread(values: np.ndarray, owner: np.ndarray, count: int, median) ->
 
 def estimate_obstacles(planes, mask, container: Container | None = None,
                        config: ObstacleConfig | None = None, cap=None, depth=None,
-                       noise=None, noise_ratio: float = 1.0, plane=None) -> ObstacleMap:
+                       noise=None, noise_ratio: float = 1.0, plane=None,
+                       viewpoint=None) -> ObstacleMap:
     """
     Return the merged obstacle boxes of an organized world cloud.
 
@@ -968,7 +978,8 @@ def estimate_obstacles(planes, mask, container: Container | None = None,
     cap: optional (H, W) highest height a pixel raises its cuboids to [m] (region_caps);
     depth, noise: optional (H, W) optical z [m] and the frame's NoiseEstimate (own_slack_sigmas);
     noise_ratio: the noise RMS over the neighbour differences' prediction [1]; plane: optional
-    (H, W) region plane height per capped pixel [m] (both from region_caps_and_noise).
+    (H, W) region plane height per capped pixel [m] (both from region_caps_and_noise);
+    viewpoint: optional (3,) camera origin, world [m] (face_sigmas; None: no face points).
     Two compiled passes (_block_extents over the pixels, _cell_levels over blocks, pixels and
     cells) compute estimate_obstacles_numpy's boxes in its float32 arithmetic.
     """
@@ -978,7 +989,7 @@ def estimate_obstacles(planes, mask, container: Container | None = None,
     float32_caps = all(a is None or np.asarray(a).dtype == np.float32 for a in (cap, plane))
     if _NUMPY_ONLY or not float32_caps:
         return estimate_obstacles_numpy(planes, mask, container, config, cap, depth, noise,
-                                        noise_ratio, plane)
+                                        noise_ratio, plane, viewpoint)
     centers, sizes = [], []
     merged = blocks = 0
     if mask.any():
@@ -991,11 +1002,15 @@ def estimate_obstacles(planes, mask, container: Container | None = None,
         half_x, half_y = ((np.float32(v / 2) for v in container.inner_size) if walls
                           else (np.float32(np.inf),) * 2)
         surface = np.array([cap is not None, cap is not None and plane is not None, walls])
-        bounds = np.array([half_x, half_y, np.float32(config.floor_height),
-                           np.float32((config.inflation - 1.0) / 2.0),
-                           np.float32(config.edge_step)], np.float32)
+        face = _face_constants(config, walls, depth, noise, noise_ratio, viewpoint)
+        bounds = np.concatenate([np.array([half_x, half_y, np.float32(config.floor_height),
+                                           np.float32((config.inflation - 1.0) / 2.0),
+                                           np.float32(config.edge_step)], np.float32), face])
+        face_depth = (np.ascontiguousarray(depth, np.float32) if face[2] > 0
+                      else np.zeros((1, 1), np.float32))
         extents, full_block, smooth, heights, measured, observer = _block_extents(
-            x, y, z, mask, cap_grid, plane_grid, surface, bounds, config.quad_block)
+            x, y, z, mask, cap_grid, plane_grid, surface, bounds, config.quad_block,
+            face_depth)
         blocks = extents.shape[1]
     if blocks:
         cell = config.cell_size
@@ -1013,6 +1028,53 @@ def estimate_obstacles(planes, mask, container: Container | None = None,
         sizes.append(high - low)
         merged = len(low)
     return _with_container(centers, sizes, container, config, blocks, merged)
+
+
+def _face_constants(config: ObstacleConfig, walls: bool, depth, noise, noise_ratio: float,
+                    viewpoint) -> np.ndarray:
+    """
+    Return (4,) float32 the camera's x, y, face_sigmas x noise ratio / sqrt(2), diff_per_z2.
+
+    The noise RMS at optical depth d is the last times d^2 times the third over face_sigmas;
+    all 0 (no face points) without walls, noise, depth or viewpoint.
+    """
+    if not (walls and noise is not None and depth is not None and viewpoint is not None
+            and config.face_sigmas > 0 and noise.diff_per_z2 > 0):
+        return np.zeros(4, np.float32)
+    camera = np.asarray(viewpoint, np.float64).reshape(-1)
+    return np.array([camera[0], camera[1], config.face_sigmas * noise_ratio / np.sqrt(2.0),
+                     noise.diff_per_z2], np.float32)
+
+
+def _face_points_numpy(planes, mask, depth, half_x, half_y, face, step) -> np.ndarray:
+    """
+    Return (H, W) bool: the points that lie on a container wall's inner face (face_sigmas).
+
+    planes: (3, H, W) float32 world points, capped (not lowered) [m]; half_x, half_y: the
+    inner half extents [m] (float32); face: _face_constants; step: edge_step [m]. The numpy
+    version of _block_extents' face points.
+    """
+    x, y, z = planes
+    depth = np.asarray(depth, np.float32)
+    noise = face[2] * (face[3] * depth * depth)
+    beyond = (np.abs(x) > half_x) | (np.abs(y) > half_y)
+    on = np.zeros(mask.shape, bool)
+    for values, half, camera in ((x, half_x, face[0]), (y, half_y, face[1])):
+        on |= (values > 0) & (values > camera) & ((half - values) * depth
+                                                  <= noise * (values - camera))
+        on |= (values < 0) & (values < camera) & ((half + values) * depth
+                                                  <= noise * (camera - values))
+    on &= mask & ~beyond
+    other = mask & ~beyond & ~on
+    held = np.zeros(mask.shape, bool)
+    floor = z - np.float32(step)
+    height, width = mask.shape
+    for dr, dc in ((1, 0), (-1, 0), (0, 1), (0, -1)):
+        rows = slice(max(-dr, 0), height - max(dr, 0))
+        cols = slice(max(-dc, 0), width - max(dc, 0))
+        near = (slice(max(dr, 0), height + min(dr, 0)), slice(max(dc, 0), width + min(dc, 0)))
+        held[rows, cols] |= other[near] & (z[near] >= floor[rows, cols])
+    return on & ~held
 
 
 def _levels_compiled(x, y, z, measured, mask, cap, observer, surface, extents, full_block,
@@ -1062,13 +1124,15 @@ def _surface_height(height, limit, plane, px, py, surface, half_x, half_y, floor
 
 
 @kernel
-def _block_extents(x, y, z, mask, cap, plane, surface, bounds, block):
+def _block_extents(x, y, z, mask, cap, plane, surface, bounds, block, depth):
     """
     Return the kept blocks of _quad_extents: (5, B) float32 inflated x0, x1, y0, y1 and top.
 
     Also (B,) bool: all of the block's pixels are valid (_full_blocks), and its height span is
     at most bounds[4] (edge_step), in row-major block order; kept: valid with the top above
-    the floor bounds[2]; bounds[3]: the inflation's half growth (k - 1) / 2. Last the (H, W)
+    the floor bounds[2]; bounds[3]: the inflation's half growth (k - 1) / 2; bounds[5:9]:
+    _face_constants (bounds[7] 0: no face points, then depth may be (1, 1); face points are
+    lowered as the points beyond the walls). Last the (H, W)
     heights of _surface_height (valid pixels only) that the later passes use, and the same
     without the walls lowered (the bridged runs' ends: a grazing ray meets a wall where it is);
     and (H, W) bool: the pixel has a finite cap at or above its z (observed_cells_numpy's).
@@ -1093,6 +1157,8 @@ def _block_extents(x, y, z, mask, cap, plane, surface, bounds, block):
                                                 surface, bounds[0], bounds[1], bounds[2])
                 measured[r, c] = _surface_height(z[r, c], limit, level, x[r, c], y[r, c],
                                                  surface, inf, inf, bounds[2])
+    if bounds[7] > 0:
+        _lower_face_points(x, y, mask, depth, heights, measured, bounds)
     kept = 0
     for row in range(rows):
         for col in range(cols):
@@ -1119,6 +1185,44 @@ def _block_extents(x, y, z, mask, cap, plane, surface, bounds, block):
             kept += 1
     return (extents[:, :kept].copy(), full[:kept].copy(), smooth[:kept].copy(), heights,
             measured, observer)
+
+
+@kernel
+def _on_face(px, py, d, bounds):
+    """Return whether a point inside the walls is within _face_points_numpy's noise of one."""
+    noise = bounds[7] * (bounds[8] * d * d)
+    on = False
+    for values, half, camera in ((px, bounds[0], bounds[5]), (py, bounds[1], bounds[6])):
+        if values > 0 and values > camera and (half - values) * d <= noise * (values - camera):
+            on = True
+        if values < 0 and values < camera and (half + values) * d <= noise * (camera - values):
+            on = True
+    return on
+
+
+@kernel
+def _lower_face_points(x, y, mask, depth, heights, measured, bounds):
+    """Lower _face_points_numpy's points in heights to the floor bounds[2] (in place)."""
+    height, width = mask.shape
+    on = np.zeros((height, width), np.bool_)
+    other = np.zeros((height, width), np.bool_)
+    for r in range(height):
+        for c in range(width):
+            if mask[r, c] and abs(x[r, c]) <= bounds[0] and abs(y[r, c]) <= bounds[1]:
+                on[r, c] = _on_face(x[r, c], y[r, c], depth[r, c], bounds)
+                other[r, c] = not on[r, c]
+    for r in range(height):
+        for c in range(width):
+            if not on[r, c]:
+                continue
+            low = measured[r, c] - bounds[4]
+            held = False
+            for rr, cc in ((r + 1, c), (r - 1, c), (r, c + 1), (r, c - 1)):
+                if 0 <= rr < height and 0 <= cc < width and other[rr, cc] \
+                        and measured[rr, cc] >= low:
+                    held = True
+            if not held and bounds[2] < heights[r, c]:
+                heights[r, c] = bounds[2]
 
 
 @kernel
@@ -1333,7 +1437,7 @@ def _median_reach(mask, depth, constants):
 
 def estimate_obstacles_numpy(planes, mask, container: Container | None = None,
                              config: ObstacleConfig | None = None, cap=None, depth=None,
-                             noise=None, noise_ratio: float = 1.0, plane=None
+                             noise=None, noise_ratio: float = 1.0, plane=None, viewpoint=None
                              ) -> ObstacleMap:
     """
     Return the merged obstacle boxes of an organized world cloud.
@@ -1343,7 +1447,8 @@ def estimate_obstacles_numpy(planes, mask, container: Container | None = None,
     cap: optional (H, W) highest height a pixel raises its cuboids to [m] (region_caps);
     depth, noise: optional (H, W) optical z [m] and the frame's NoiseEstimate (own_slack_sigmas);
     noise_ratio: the noise RMS over the neighbour differences' prediction [1]; plane: optional
-    (H, W) region plane height per capped pixel [m] (both from region_caps_and_noise).
+    (H, W) region plane height per capped pixel [m] (both from region_caps_and_noise);
+    viewpoint: optional (3,) camera origin, world [m] (face_sigmas).
     """
     config = config if config is not None else ObstacleConfig()
     planes = organized_planes(planes)
@@ -1364,6 +1469,11 @@ def estimate_obstacles_numpy(planes, mask, container: Container | None = None,
         # they raise nothing (kept as points: a hole would be bridged or filled)
         half_x, half_y = (np.float32(v / 2) for v in container.inner_size)
         beyond = (np.abs(planes[0]) > half_x) | (np.abs(planes[1]) > half_y)
+        face = _face_constants(config, True, depth, noise, noise_ratio, viewpoint)
+        if face[2] > 0:
+            # points on a wall's inner face within the noise lie on the wall too
+            beyond |= _face_points_numpy(planes, mask, depth, half_x, half_y, face,
+                                         np.float32(config.edge_step))
         floor = np.float32(config.floor_height)
         planes = np.stack([planes[0], planes[1],
                            np.where(beyond, np.minimum(planes[2], floor), planes[2])])

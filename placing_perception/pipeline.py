@@ -243,7 +243,8 @@ class PerceptionPipeline:
             cap, ratio, plane = region_caps_and_noise(cloud.planes, cloud.mask, regions,
                                                       cloud.depth, noise, config.obstacles)
         obstacles = estimate_obstacles(cloud.planes, cloud.mask, self.cell.container,
-                                       config.obstacles, cap, cloud.depth, noise, ratio, plane)
+                                       config.obstacles, cap, cloud.depth, noise, ratio, plane,
+                                       cloud.viewpoint)
         self._lap(timings, 'obstacles', tick)
 
         timings['total'] = (time.perf_counter_ns() - start) / 1e6

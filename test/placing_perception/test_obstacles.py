@@ -162,3 +162,50 @@ def test_cells_beside_a_far_floors_points_are_observed():
                 floor, result.centers, result.sizes, 0.0).mean()
     assert blocked[0.5, estimate_obstacles] == blocked[0.5, estimate_obstacles_numpy]
     assert blocked[0.5, estimate_obstacles] < blocked[0.0, estimate_obstacles]
+
+
+def _wall_scene(box: bool):
+    """Return planes, mask, depth: a floor or a box against a wall's inner face, and the face."""
+    # along each row (x), seen from 1 m above the origin: the floor, or a box top 0.1 m up from
+    # x = 0.25 to the wall's inner face (x = 0.305), its last point 2.5 mm before the face, in
+    # the 1 cm cell that its other points' squares and edges do not reach; then points on the face
+    # measured 3 mm inside it, 0.15-0.3 m up; rows in y
+    columns = np.concatenate([np.arange(0.13, 0.2885, 0.006), [0.3025]])
+    heights = np.where(box & (columns >= 0.25), 0.1, 0.0)
+    x = np.concatenate([columns, np.full(6, 0.302)])
+    z = np.concatenate([heights, np.linspace(0.15, 0.3, 6)])
+    rows = np.arange(-0.06, 0.06, 0.006)
+    planes = np.zeros((3, len(rows), len(x)), np.float32)
+    planes[0] = x
+    planes[1] = rows[:, None]
+    planes[2] = z
+    depth = (1.0 - planes[2]).astype(np.float32)
+    return planes, np.ones(planes.shape[1:], bool), depth
+
+
+@pytest.mark.parametrize('face_sigmas', [0.0, 3.0])
+def test_points_on_a_walls_face_do_not_block_the_floor_before_it(face_sigmas):
+    # the face points' rays meet the face 3-4 mm (about 1.5-2 noise RMS) beyond them: taken as
+    # the face's, they no longer raise the floor cell before the face to the wall's height;
+    # a box top against the wall, whose last point is as near the face, stays covered
+    from placing_perception.normals import NoiseEstimate
+    noise = NoiseEstimate(0.008, 1000, 0.006)
+    container = Container(inner_size=(0.61, 0.5))
+    config = ObstacleConfig(face_sigmas=face_sigmas)
+    top = np.stack(np.meshgrid(np.linspace(0.25, 0.3049, 30), np.linspace(-0.057, 0.05, 20),
+                               [0.099]), axis=-1).reshape(-1, 3)
+    floor = np.stack(np.meshgrid(np.linspace(0.3002, 0.3045, 5), np.linspace(-0.05, 0.05, 9),
+                                 [0.021]), axis=-1).reshape(-1, 3)
+    for box in (False, True):
+        planes, mask, depth = _wall_scene(box)
+        results = [estimate(planes, mask, container, config, None, depth, noise, 1.0, None,
+                            np.array([0.0, 0.0, 1.0]))
+                   for estimate in (estimate_obstacles, estimate_obstacles_numpy)]
+        assert np.array_equal(results[1].centers, results[0].centers)
+        assert np.array_equal(results[1].sizes, results[0].sizes)
+        centers, sizes = results[0].centers, results[0].sizes
+        if box:
+            assert points_inside_boxes(top, centers, sizes, 0.0).all()
+        else:
+            blocked = points_inside_boxes(floor, centers, sizes, 0.0).mean()
+            assert blocked == (1.0 if face_sigmas == 0.0 else 0.0)

@@ -306,9 +306,11 @@ def test_compiled_obstacles_equal_numpy(options):
     config = obstacles.ObstacleConfig(**options)
     noise = NoiseEstimate(0.002, 1000, 0.006)
     container = Container(inner_size=(0.56, 0.44))
+    viewpoint = np.array([0.05, -0.03, 1.0])  # the points near the walls' faces lie on them
     for seed in range(3):
         planes, mask, cap, plane, depth = _obstacle_scene(seed)
         for arguments in ((container, config, cap, depth, noise, 1.3, plane),
+                          (container, config, cap, depth, noise, 1.3, plane, viewpoint),
                           (container, config, None, depth, noise),
                           (None, config, cap, None, None, 1.0, plane), (container, config)):
             compiled = obstacles.estimate_obstacles(planes, mask, *arguments)
