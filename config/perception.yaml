@@ -81,8 +81,6 @@
       observed_share: 0.0
       # a point whose ray meets a container wall's inner face within this many noise RMS beyond it lies on the face and raises nothing, unless a neighbour off the faces reaches its height (0: off) (0.0 .. 100.0)
       face_sigmas: 3.0
-      # a point less than this share of its grid spacing inside a container wall's inner face lies on the face and raises nothing (0: off) (0.0 .. 4.0)
-      face_share: 1.0
     normals:
       # integral-image window radius at 1 m [pixels] (0.5 .. 64.0)
       window_radius: 2.5

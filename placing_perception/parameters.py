@@ -101,9 +101,6 @@ SCHEMA = ParameterSchema('perception_node', [
                   'inner face within this many noise RMS beyond it lies on the face and raises '
                   'nothing, unless a neighbour off the faces reaches its height (0: off)', '',
                   0.0, 100.0),
-    ParameterSpec('obstacles.face_share', 1.0, 'a point less than this share of its grid '
-                  "spacing inside a container wall's inner face lies on the face and raises "
-                  'nothing (0: off)', '', 0.0, 4.0),
     ParameterSpec('normals.window_radius', 2.5, 'integral-image window radius at 1 m',
                   'pixels', 0.5, 64.0),
     ParameterSpec('normals.depth_change_factor', 0.02, 'depth edge where a neighbour step '
