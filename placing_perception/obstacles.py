@@ -1008,10 +1008,11 @@ def estimate_obstacles(planes, mask, container: Container | None = None,
                                            np.float32(config.edge_step)], np.float32), face])
         face_depth = (np.ascontiguousarray(depth, np.float32) if face[2] > 0
                       else np.zeros((1, 1), np.float32))
-        extents, full_block, smooth, heights, measured, observer = _block_extents(
+        extents, full_block, smooth, heights, measured, observer, slabs = _block_extents(
             x, y, z, mask, cap_grid, plane_grid, surface, bounds, config.quad_block,
             face_depth)
         blocks = extents.shape[1]
+        _append_slabs(centers, sizes, slabs, container, config)
     if blocks:
         cell = config.cell_size
         # the guard keeps float32 rounding from uncovering a point
@@ -1046,25 +1047,44 @@ def _face_constants(config: ObstacleConfig, walls: bool, depth, noise, noise_rat
                      noise.diff_per_z2], np.float32)
 
 
-def _face_points_numpy(planes, mask, depth, half_x, half_y, face, step) -> np.ndarray:
+def _face_sides_numpy(planes, mask, depth, half_x, half_y, face) -> tuple:
+    """Return (H, W) _face_side per point (0: none) and its (H, W) float32 offset [m]."""
+    x, y = planes[0], planes[1]
+    depth = np.asarray(depth, np.float32)
+    noise = face[2] * (face[3] * depth * depth)
+    beyond = (np.abs(x) > half_x) | (np.abs(y) > half_y)
+    sides, offsets = [], []
+    for axis, values, half, camera in ((0, x, half_x, face[0]), (1, y, half_y, face[1])):
+        side = np.zeros(mask.shape, np.int64)
+        offset = np.zeros(mask.shape, np.float32)
+        plus = (values > 0) & (values > camera) & ((half - values) * depth
+                                                   <= noise * (values - camera))
+        minus = (values < 0) & (values < camera) & ((half + values) * depth
+                                                    <= noise * (camera - values))
+        side[plus], offset[plus] = 2 * axis + 1, (half - values)[plus]
+        side[minus], offset[minus] = 2 * axis + 2, (half + values)[minus]
+        sides.append(side)
+        offsets.append(offset)
+    first = (sides[0] > 0) & ((sides[1] == 0) | (offsets[0] <= offsets[1]))
+    side = np.where(first, sides[0], sides[1])
+    offset = np.where(first, offsets[0], offsets[1])
+    inside = mask & ~beyond
+    return np.where(inside, side, 0), offset
+
+
+def face_points_numpy(planes, mask, depth, half_x, half_y, face, step) -> tuple:
     """
     Return (H, W) bool: the points that lie on a container wall's inner face (face_sigmas).
 
     planes: (3, H, W) float32 world points, capped (not lowered) [m]; half_x, half_y: the
-    inner half extents [m] (float32); face: _face_constants; step: edge_step [m]. The numpy
-    version of _block_extents' face points.
+    inner half extents [m] (float32); face: _face_constants; step: edge_step [m]. Also the
+    (4, 2) float32 face slabs (_lower_face_points'). The numpy version of _block_extents'
+    face points.
     """
     x, y, z = planes
-    depth = np.asarray(depth, np.float32)
-    noise = face[2] * (face[3] * depth * depth)
+    side, offset = _face_sides_numpy(planes, mask, depth, half_x, half_y, face)
+    on = side > 0
     beyond = (np.abs(x) > half_x) | (np.abs(y) > half_y)
-    on = np.zeros(mask.shape, bool)
-    for values, half, camera in ((x, half_x, face[0]), (y, half_y, face[1])):
-        on |= (values > 0) & (values > camera) & ((half - values) * depth
-                                                  <= noise * (values - camera))
-        on |= (values < 0) & (values < camera) & ((half + values) * depth
-                                                  <= noise * (camera - values))
-    on &= mask & ~beyond
     other = mask & ~beyond & ~on
     held = np.zeros(mask.shape, bool)
     floor = z - np.float32(step)
@@ -1074,7 +1094,40 @@ def _face_points_numpy(planes, mask, depth, half_x, half_y, face, step) -> np.nd
         cols = slice(max(-dc, 0), width - max(dc, 0))
         near = (slice(max(dr, 0), height + min(dr, 0)), slice(max(dc, 0), width + min(dc, 0)))
         held[rows, cols] |= other[near] & (z[near] >= floor[rows, cols])
-    return on & ~held
+    lowered = on & ~held
+    slabs = np.full((4, 2), -np.inf, np.float32)
+    for k in range(4):
+        chosen = lowered & (side == k + 1)
+        if chosen.any():
+            slabs[k] = offset[chosen].max(), z[chosen].max()
+    return lowered, slabs
+
+
+def _append_slabs(centers: list, sizes: list, slabs: np.ndarray, container: Container | None,
+                  config: ObstacleConfig) -> None:
+    """
+    Append a box per wall face whose points were lowered: they stay covered.
+
+    The box reaches from the face the largest offset of those points inside it (plus
+    _GUARD) along the whole face, from the floor to their highest height rounded up to
+    height_step (slabs: (4, 2) per face +x, -x, +y, -y the offset and the height [m]).
+    """
+    if container is None or not np.isfinite(slabs[:, 0]).any():
+        return
+    half_x, half_y = (v / 2 for v in container.inner_size)
+    floor, step = config.floor_height, config.height_step
+    for k in np.flatnonzero(np.isfinite(slabs[:, 0])):
+        depth = float(slabs[k, 0]) + _GUARD
+        top = floor + max(np.ceil((float(slabs[k, 1]) + _GUARD - floor) / step), 1) * step
+        sign = 1.0 if k % 2 == 0 else -1.0
+        if k < 2:
+            center = [sign * (half_x - depth / 2), 0.0, (floor + top) / 2]
+            size = [depth, 2 * half_y, top - floor]
+        else:
+            center = [0.0, sign * (half_y - depth / 2), (floor + top) / 2]
+            size = [2 * half_x, depth, top - floor]
+        centers.append(np.array([center]))
+        sizes.append(np.array([size]))
 
 
 def _levels_compiled(x, y, z, measured, mask, cap, observer, surface, extents, full_block,
@@ -1135,7 +1188,8 @@ def _block_extents(x, y, z, mask, cap, plane, surface, bounds, block, depth):
     lowered as the points beyond the walls). Last the (H, W)
     heights of _surface_height (valid pixels only) that the later passes use, and the same
     without the walls lowered (the bridged runs' ends: a grazing ray meets a wall where it is);
-    and (H, W) bool: the pixel has a finite cap at or above its z (observed_cells_numpy's).
+    and (H, W) bool: the pixel has a finite cap at or above its z (observed_cells_numpy's);
+    last the (4, 2) face slabs of _lower_face_points.
     """
     height, width = mask.shape
     rows = (max(height - 1, 1) + block - 1) // block
@@ -1157,8 +1211,9 @@ def _block_extents(x, y, z, mask, cap, plane, surface, bounds, block, depth):
                                                 surface, bounds[0], bounds[1], bounds[2])
                 measured[r, c] = _surface_height(z[r, c], limit, level, x[r, c], y[r, c],
                                                  surface, inf, inf, bounds[2])
+    slabs = np.full((4, 2), -np.inf, np.float32)
     if bounds[7] > 0:
-        _lower_face_points(x, y, mask, depth, heights, measured, bounds)
+        _lower_face_points(x, y, mask, depth, heights, measured, bounds, slabs)
     kept = 0
     for row in range(rows):
         for col in range(cols):
@@ -1184,32 +1239,49 @@ def _block_extents(x, y, z, mask, cap, plane, surface, bounds, block, depth):
             smooth[kept] = (top - bottom) <= bounds[4]
             kept += 1
     return (extents[:, :kept].copy(), full[:kept].copy(), smooth[:kept].copy(), heights,
-            measured, observer)
+            measured, observer, slabs)
 
 
 @kernel
-def _on_face(px, py, d, bounds):
-    """Return whether a point inside the walls is within _face_points_numpy's noise of one."""
+def _face_side(px, py, d, bounds):
+    """
+    Return the face a point inside the walls lies on (_face_points_numpy): 0 none, 1-4.
+
+    1, 2: the +x and -x faces, 3, 4: the +y and -y faces; on two, the nearer (x when equal).
+    """
     noise = bounds[7] * (bounds[8] * d * d)
-    on = False
-    for values, half, camera in ((px, bounds[0], bounds[5]), (py, bounds[1], bounds[6])):
+    sides = np.zeros(2, np.int64)
+    offsets = np.zeros(2, np.float32)
+    for axis in range(2):
+        values, half, camera = (px, bounds[0], bounds[5]) if axis == 0 else \
+            (py, bounds[1], bounds[6])
         if values > 0 and values > camera and (half - values) * d <= noise * (values - camera):
-            on = True
+            sides[axis], offsets[axis] = 2 * axis + 1, half - values
         if values < 0 and values < camera and (half + values) * d <= noise * (camera - values):
-            on = True
-    return on
+            sides[axis], offsets[axis] = 2 * axis + 2, half + values
+    if sides[0] > 0 and (sides[1] == 0 or offsets[0] <= offsets[1]):
+        return sides[0], offsets[0]
+    return sides[1], offsets[1]
 
 
 @kernel
-def _lower_face_points(x, y, mask, depth, heights, measured, bounds):
-    """Lower _face_points_numpy's points in heights to the floor bounds[2] (in place)."""
+def _lower_face_points(x, y, mask, depth, heights, measured, bounds, slabs):
+    """
+    Lower _face_points_numpy's points in heights to the floor bounds[2] (in place).
+
+    slabs: (4, 2) float32 per face 1-4 (_face_side) the largest offset inside it and the
+    highest measured height of its lowered points, raised in place (face_slabs_numpy's).
+    """
     height, width = mask.shape
     on = np.zeros((height, width), np.bool_)
     other = np.zeros((height, width), np.bool_)
+    side = np.zeros((height, width), np.int64)
+    offset = np.zeros((height, width), np.float32)
     for r in range(height):
         for c in range(width):
             if mask[r, c] and abs(x[r, c]) <= bounds[0] and abs(y[r, c]) <= bounds[1]:
-                on[r, c] = _on_face(x[r, c], y[r, c], depth[r, c], bounds)
+                side[r, c], offset[r, c] = _face_side(x[r, c], y[r, c], depth[r, c], bounds)
+                on[r, c] = side[r, c] > 0
                 other[r, c] = not on[r, c]
     for r in range(height):
         for c in range(width):
@@ -1223,6 +1295,10 @@ def _lower_face_points(x, y, mask, depth, heights, measured, bounds):
                     held = True
             if not held and bounds[2] < heights[r, c]:
                 heights[r, c] = bounds[2]
+            if not held:
+                k = side[r, c] - 1
+                slabs[k, 0] = max(slabs[k, 0], offset[r, c])
+                slabs[k, 1] = max(slabs[k, 1], measured[r, c])
 
 
 @kernel
@@ -1464,6 +1540,7 @@ def estimate_obstacles_numpy(planes, mask, container: Container | None = None,
             raised = np.where(np.isfinite(plane), cap, raised)
         planes = np.stack([planes[0], planes[1], raised])
     measured = planes
+    slabs = None
     if config.own_points and config.include_container and container is not None:
         # points beyond the container's inner faces lie on its walls, which are known boxes:
         # they raise nothing (kept as points: a hole would be bridged or filled)
@@ -1472,12 +1549,15 @@ def estimate_obstacles_numpy(planes, mask, container: Container | None = None,
         face = _face_constants(config, True, depth, noise, noise_ratio, viewpoint)
         if face[2] > 0:
             # points on a wall's inner face within the noise lie on the wall too
-            beyond |= _face_points_numpy(planes, mask, depth, half_x, half_y, face,
-                                         np.float32(config.edge_step))
+            lowered, slabs = face_points_numpy(planes, mask, depth, half_x, half_y, face,
+                                               np.float32(config.edge_step))
+            beyond |= lowered
         floor = np.float32(config.floor_height)
         planes = np.stack([planes[0], planes[1],
                            np.where(beyond, np.minimum(planes[2], floor), planes[2])])
     centers, sizes = [], []
+    if slabs is not None and mask.any():
+        _append_slabs(centers, sizes, slabs, container, config)
     merged = blocks = 0
     if mask.any():
         extents = _quad_extents(planes, mask, config.inflation, config.quad_block)

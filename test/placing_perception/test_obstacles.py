@@ -186,15 +186,16 @@ def _wall_scene(box: bool):
 @pytest.mark.parametrize('face_sigmas', [0.0, 3.0])
 def test_points_on_a_walls_face_do_not_block_the_floor_before_it(face_sigmas):
     # the face points' rays meet the face 3-4 mm (about 1.5-2 noise RMS) beyond them: taken as
-    # the face's, they no longer raise the floor cell before the face to the wall's height;
-    # a box top against the wall, whose last point is as near the face, stays covered
+    # the face's, they no longer raise the floor cell before the face to the wall's height,
+    # only a slab as deep as they lie inside it; a box top against the wall, whose last point
+    # is as near the face, stays covered, and so does every point
     from placing_perception.normals import NoiseEstimate
     noise = NoiseEstimate(0.008, 1000, 0.006)
     container = Container(inner_size=(0.61, 0.5))
     config = ObstacleConfig(face_sigmas=face_sigmas)
     top = np.stack(np.meshgrid(np.linspace(0.25, 0.3049, 30), np.linspace(-0.057, 0.05, 20),
                                [0.099]), axis=-1).reshape(-1, 3)
-    floor = np.stack(np.meshgrid(np.linspace(0.3002, 0.3045, 5), np.linspace(-0.05, 0.05, 9),
+    floor = np.stack(np.meshgrid(np.linspace(0.3002, 0.3015, 5), np.linspace(-0.05, 0.05, 9),
                                  [0.021]), axis=-1).reshape(-1, 3)
     for box in (False, True):
         planes, mask, depth = _wall_scene(box)
@@ -204,6 +205,8 @@ def test_points_on_a_walls_face_do_not_block_the_floor_before_it(face_sigmas):
         assert np.array_equal(results[1].centers, results[0].centers)
         assert np.array_equal(results[1].sizes, results[0].sizes)
         centers, sizes = results[0].centers, results[0].sizes
+        points = np.stack([planes[i][mask] for i in range(3)], axis=1)
+        assert points_inside_boxes(points, centers, sizes, 0.0).all()
         if box:
             assert points_inside_boxes(top, centers, sizes, 0.0).all()
         else:
