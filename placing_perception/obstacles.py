@@ -1245,23 +1245,29 @@ def _block_extents(x, y, z, mask, cap, plane, surface, bounds, block, depth):
 @kernel
 def _face_side(px, py, d, bounds):
     """
-    Return the face a point inside the walls lies on (_face_points_numpy): 0 none, 1-4.
+    Return the face a point inside the walls lies on (_face_points_numpy) and its offset.
 
-    1, 2: the +x and -x faces, 3, 4: the +y and -y faces; on two, the nearer (x when equal).
+    1, 2: the +x and -x faces, 3, 4: the +y and -y faces, 0: none; on two, the nearer (x when
+    equal).
     """
     noise = bounds[7] * (bounds[8] * d * d)
-    sides = np.zeros(2, np.int64)
-    offsets = np.zeros(2, np.float32)
-    for axis in range(2):
-        values, half, camera = (px, bounds[0], bounds[5]) if axis == 0 else \
-            (py, bounds[1], bounds[6])
-        if values > 0 and values > camera and (half - values) * d <= noise * (values - camera):
-            sides[axis], offsets[axis] = 2 * axis + 1, half - values
-        if values < 0 and values < camera and (half + values) * d <= noise * (camera - values):
-            sides[axis], offsets[axis] = 2 * axis + 2, half + values
-    if sides[0] > 0 and (sides[1] == 0 or offsets[0] <= offsets[1]):
-        return sides[0], offsets[0]
-    return sides[1], offsets[1]
+    side_x, offset_x = _axis_face(px, bounds[0], bounds[5], d, noise)
+    side_y, offset_y = _axis_face(py, bounds[1], bounds[6], d, noise)
+    if side_x > 0 and (side_y == 0 or offset_x <= offset_y):
+        return side_x, offset_x
+    if side_y > 0:
+        return side_y + 2, offset_y
+    return 0, offset_y
+
+
+@kernel
+def _axis_face(value, half, camera, d, noise):
+    """Return 1 (+ face), 2 (- face) or 0 along one axis, and the offset inside the face."""
+    if value > 0 and value > camera and (half - value) * d <= noise * (value - camera):
+        return 1, half - value
+    if value < 0 and value < camera and (half + value) * d <= noise * (camera - value):
+        return 2, half + value
+    return 0, np.float32(0.0)
 
 
 @kernel
