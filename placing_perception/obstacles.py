@@ -102,7 +102,9 @@ class ObstacleConfig:
     the noise ratio) beyond the point lies on that face, which the wall's known box holds: it
     raises nothing, as the points beyond the face (its square would block the floor before
     the face up to the wall's height), unless a 4-neighbour off the faces reaches within
-    edge_step of its height (an object against the wall); 0: off [1].
+    edge_step of its height (an object against the wall); 0: off [1]; face_depth: a face
+    point lies at most this far inside its face [m] (a slab as deep as the deepest of them
+    along the face keeps them covered).
     """
 
     inflation: float = 1.10
@@ -123,6 +125,7 @@ class ObstacleConfig:
     absorb_sigmas: float = 3.5
     observed_share: float = 0.0
     face_sigmas: float = 3.0
+    face_depth: float = 0.005
 
     def __post_init__(self) -> None:
         object.__setattr__(self, 'quad_block', check_int('quad_block', self.quad_block, 1, 8))
@@ -153,6 +156,8 @@ class ObstacleConfig:
                            check_number('own_slack_sigmas', self.own_slack_sigmas, 0.0, 100.0))
         object.__setattr__(self, 'face_sigmas',
                            check_number('face_sigmas', self.face_sigmas, 0.0, 100.0))
+        object.__setattr__(self, 'face_depth',
+                           check_number('face_depth', self.face_depth, 0.0, 0.1))
 
 
 @dataclass(frozen=True, eq=False)
@@ -1034,17 +1039,18 @@ def estimate_obstacles(planes, mask, container: Container | None = None,
 def _face_constants(config: ObstacleConfig, walls: bool, depth, noise, noise_ratio: float,
                     viewpoint) -> np.ndarray:
     """
-    Return (4,) float32 the camera's x, y, face_sigmas x noise ratio / sqrt(2), diff_per_z2.
+    Return (5,) float32 the camera's x, y, face_sigmas x noise ratio / sqrt(2), diff_per_z2
+    and face_depth.
 
     The noise RMS at optical depth d is the last times d^2 times the third over face_sigmas;
     all 0 (no face points) without walls, noise, depth or viewpoint.
     """
     if not (walls and noise is not None and depth is not None and viewpoint is not None
             and config.face_sigmas > 0 and noise.diff_per_z2 > 0):
-        return np.zeros(4, np.float32)
+        return np.zeros(5, np.float32)
     camera = np.asarray(viewpoint, np.float64).reshape(-1)
     return np.array([camera[0], camera[1], config.face_sigmas * noise_ratio / np.sqrt(2.0),
-                     noise.diff_per_z2], np.float32)
+                     noise.diff_per_z2, config.face_depth], np.float32)
 
 
 def _face_sides_numpy(planes, mask, depth, half_x, half_y, face) -> tuple:
@@ -1059,8 +1065,10 @@ def _face_sides_numpy(planes, mask, depth, half_x, half_y, face) -> tuple:
         offset = np.zeros(mask.shape, np.float32)
         plus = (values > 0) & (values > camera) & ((half - values) * depth
                                                    <= noise * (values - camera))
+        plus &= half - values <= face[4]
         minus = (values < 0) & (values < camera) & ((half + values) * depth
                                                     <= noise * (camera - values))
+        minus &= half + values <= face[4]
         side[plus], offset[plus] = 2 * axis + 1, (half - values)[plus]
         side[minus], offset[minus] = 2 * axis + 2, (half + values)[minus]
         sides.append(side)
@@ -1183,7 +1191,7 @@ def _block_extents(x, y, z, mask, cap, plane, surface, bounds, block, depth):
 
     Also (B,) bool: all of the block's pixels are valid (_full_blocks), and its height span is
     at most bounds[4] (edge_step), in row-major block order; kept: valid with the top above
-    the floor bounds[2]; bounds[3]: the inflation's half growth (k - 1) / 2; bounds[5:9]:
+    the floor bounds[2]; bounds[3]: the inflation's half growth (k - 1) / 2; bounds[5:10]:
     _face_constants (bounds[7] 0: no face points, then depth may be (1, 1); face points are
     lowered as the points beyond the walls). Last the (H, W)
     heights of _surface_height (valid pixels only) that the later passes use, and the same
@@ -1251,8 +1259,8 @@ def _face_side(px, py, d, bounds):
     equal).
     """
     noise = bounds[7] * (bounds[8] * d * d)
-    side_x, offset_x = _axis_face(px, bounds[0], bounds[5], d, noise)
-    side_y, offset_y = _axis_face(py, bounds[1], bounds[6], d, noise)
+    side_x, offset_x = _axis_face(px, bounds[0], bounds[5], d, noise, bounds[9])
+    side_y, offset_y = _axis_face(py, bounds[1], bounds[6], d, noise, bounds[9])
     if side_x > 0 and (side_y == 0 or offset_x <= offset_y):
         return side_x, offset_x
     if side_y > 0:
@@ -1261,11 +1269,17 @@ def _face_side(px, py, d, bounds):
 
 
 @kernel
-def _axis_face(value, half, camera, d, noise):
-    """Return 1 (+ face), 2 (- face) or 0 along one axis, and the offset inside the face."""
-    if value > 0 and value > camera and (half - value) * d <= noise * (value - camera):
+def _axis_face(value, half, camera, d, noise, deepest):
+    """
+    Return 1 (+ face), 2 (- face) or 0 along one axis, and the offset inside the face.
+
+    deepest: the largest offset of a face point [m].
+    """
+    if value > 0 and value > camera and (half - value) * d <= noise * (value - camera) \
+            and half - value <= deepest:
         return 1, half - value
-    if value < 0 and value < camera and (half + value) * d <= noise * (camera - value):
+    if value < 0 and value < camera and (half + value) * d <= noise * (camera - value) \
+            and half + value <= deepest:
         return 2, half + value
     return 0, np.float32(0.0)
 

@@ -101,6 +101,8 @@ SCHEMA = ParameterSchema('perception_node', [
                   'inner face within this many noise RMS beyond it lies on the face and raises '
                   'nothing, unless a neighbour off the faces reaches its height (0: off)', '',
                   0.0, 100.0),
+    ParameterSpec('obstacles.face_depth', 0.005, 'a face point lies at most this far inside '
+                  'its face (a slab that deep along the face covers them)', 'm', 0.0, 0.1),
     ParameterSpec('normals.window_radius', 2.5, 'integral-image window radius at 1 m',
                   'pixels', 0.5, 64.0),
     ParameterSpec('normals.depth_change_factor', 0.02, 'depth edge where a neighbour step '
