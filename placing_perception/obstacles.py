@@ -1039,8 +1039,7 @@ def estimate_obstacles(planes, mask, container: Container | None = None,
 def _face_constants(config: ObstacleConfig, walls: bool, depth, noise, noise_ratio: float,
                     viewpoint) -> np.ndarray:
     """
-    Return (5,) float32 the camera's x, y, face_sigmas x noise ratio / sqrt(2), diff_per_z2
-    and face_depth.
+    Return (5,) float32: camera x, y, face_sigmas x ratio / sqrt(2), diff_per_z2, face_depth.
 
     The noise RMS at optical depth d is the last times d^2 times the third over face_sigmas;
     all 0 (no face points) without walls, noise, depth or viewpoint.
