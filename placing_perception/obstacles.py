@@ -96,7 +96,15 @@ class ObstacleConfig:
     floor, observes nothing); 0 (the default): off. On dev, 0.25 (half the way to the next
     point) freed 1.2 points of the 848x480 free floor but left 42 more truth points uncovered at
     twice the noise (0.5: 76 more), so it stays off: a missed obstacle costs more than a lost
-    placement [1].
+    placement [1];
+    face_sigmas: with the frame's noise and the camera's position, a point inside the
+    container whose ray meets a wall's inner face less than this many noise RMS (scaled by
+    the noise ratio) beyond the point lies on that face, which the wall's known box holds: it
+    raises nothing, as the points beyond the face (its square would block the floor before
+    the face up to the wall's height), unless a 4-neighbour off the faces reaches within
+    edge_step of its height (an object against the wall); 0: off [1]; face_depth: a face
+    point lies at most this far inside its face [m] (a slab as deep as the deepest of them
+    along the face keeps them covered).
     """
 
     inflation: float = 1.10
@@ -116,6 +124,8 @@ class ObstacleConfig:
     absorb_pixels: int = 2
     absorb_sigmas: float = 3.5
     observed_share: float = 0.0
+    face_sigmas: float = 3.0
+    face_depth: float = 0.005
 
     def __post_init__(self) -> None:
         object.__setattr__(self, 'quad_block', check_int('quad_block', self.quad_block, 1, 8))
@@ -144,6 +154,10 @@ class ObstacleConfig:
                            check_number('observed_share', self.observed_share, 0.0, 1.0))
         object.__setattr__(self, 'own_slack_sigmas',
                            check_number('own_slack_sigmas', self.own_slack_sigmas, 0.0, 100.0))
+        object.__setattr__(self, 'face_sigmas',
+                           check_number('face_sigmas', self.face_sigmas, 0.0, 100.0))
+        object.__setattr__(self, 'face_depth',
+                           check_number('face_depth', self.face_depth, 0.0, 0.1))
 
 
 @dataclass(frozen=True, eq=False)
@@ -959,7 +973,8 @@ def _robust_spread(values: np.ndarray, owner: np.ndarray, count: int, median) ->
 
 def estimate_obstacles(planes, mask, container: Container | None = None,
                        config: ObstacleConfig | None = None, cap=None, depth=None,
-                       noise=None, noise_ratio: float = 1.0, plane=None) -> ObstacleMap:
+                       noise=None, noise_ratio: float = 1.0, plane=None,
+                       viewpoint=None) -> ObstacleMap:
     """
     Return the merged obstacle boxes of an organized world cloud.
 
@@ -968,7 +983,8 @@ def estimate_obstacles(planes, mask, container: Container | None = None,
     cap: optional (H, W) highest height a pixel raises its cuboids to [m] (region_caps);
     depth, noise: optional (H, W) optical z [m] and the frame's NoiseEstimate (own_slack_sigmas);
     noise_ratio: the noise RMS over the neighbour differences' prediction [1]; plane: optional
-    (H, W) region plane height per capped pixel [m] (both from region_caps_and_noise).
+    (H, W) region plane height per capped pixel [m] (both from region_caps_and_noise);
+    viewpoint: optional (3,) camera origin, world [m] (face_sigmas; None: no face points).
     Two compiled passes (_block_extents over the pixels, _cell_levels over blocks, pixels and
     cells) compute estimate_obstacles_numpy's boxes in its float32 arithmetic.
     """
@@ -978,7 +994,7 @@ def estimate_obstacles(planes, mask, container: Container | None = None,
     float32_caps = all(a is None or np.asarray(a).dtype == np.float32 for a in (cap, plane))
     if _NUMPY_ONLY or not float32_caps:
         return estimate_obstacles_numpy(planes, mask, container, config, cap, depth, noise,
-                                        noise_ratio, plane)
+                                        noise_ratio, plane, viewpoint)
     centers, sizes = [], []
     merged = blocks = 0
     if mask.any():
@@ -991,12 +1007,17 @@ def estimate_obstacles(planes, mask, container: Container | None = None,
         half_x, half_y = ((np.float32(v / 2) for v in container.inner_size) if walls
                           else (np.float32(np.inf),) * 2)
         surface = np.array([cap is not None, cap is not None and plane is not None, walls])
-        bounds = np.array([half_x, half_y, np.float32(config.floor_height),
-                           np.float32((config.inflation - 1.0) / 2.0),
-                           np.float32(config.edge_step)], np.float32)
-        extents, full_block, smooth, heights, measured, observer = _block_extents(
-            x, y, z, mask, cap_grid, plane_grid, surface, bounds, config.quad_block)
+        face = _face_constants(config, walls, depth, noise, noise_ratio, viewpoint)
+        bounds = np.concatenate([np.array([half_x, half_y, np.float32(config.floor_height),
+                                           np.float32((config.inflation - 1.0) / 2.0),
+                                           np.float32(config.edge_step)], np.float32), face])
+        face_depth = (np.ascontiguousarray(depth, np.float32) if face[2] > 0
+                      else np.zeros((1, 1), np.float32))
+        extents, full_block, smooth, heights, measured, observer, slabs = _block_extents(
+            x, y, z, mask, cap_grid, plane_grid, surface, bounds, config.quad_block,
+            face_depth)
         blocks = extents.shape[1]
+        _append_slabs(centers, sizes, slabs, container, config)
     if blocks:
         cell = config.cell_size
         # the guard keeps float32 rounding from uncovering a point
@@ -1013,6 +1034,107 @@ def estimate_obstacles(planes, mask, container: Container | None = None,
         sizes.append(high - low)
         merged = len(low)
     return _with_container(centers, sizes, container, config, blocks, merged)
+
+
+def _face_constants(config: ObstacleConfig, walls: bool, depth, noise, noise_ratio: float,
+                    viewpoint) -> np.ndarray:
+    """
+    Return (5,) float32: camera x, y, face_sigmas x ratio / sqrt(2), diff_per_z2, face_depth.
+
+    The noise RMS at optical depth d is the last times d^2 times the third over face_sigmas;
+    all 0 (no face points) without walls, noise, depth or viewpoint.
+    """
+    if not (walls and noise is not None and depth is not None and viewpoint is not None
+            and config.face_sigmas > 0 and noise.diff_per_z2 > 0):
+        return np.zeros(5, np.float32)
+    camera = np.asarray(viewpoint, np.float64).reshape(-1)
+    return np.array([camera[0], camera[1], config.face_sigmas * noise_ratio / np.sqrt(2.0),
+                     noise.diff_per_z2, config.face_depth], np.float32)
+
+
+def _face_sides_numpy(planes, mask, depth, half_x, half_y, face) -> tuple:
+    """Return (H, W) _face_side per point (0: none) and its (H, W) float32 offset [m]."""
+    x, y = planes[0], planes[1]
+    depth = np.asarray(depth, np.float32)
+    noise = face[2] * (face[3] * depth * depth)
+    beyond = (np.abs(x) > half_x) | (np.abs(y) > half_y)
+    sides, offsets = [], []
+    for axis, values, half, camera in ((0, x, half_x, face[0]), (1, y, half_y, face[1])):
+        side = np.zeros(mask.shape, np.int64)
+        offset = np.zeros(mask.shape, np.float32)
+        plus = (values > 0) & (values > camera) & ((half - values) * depth
+                                                   <= noise * (values - camera))
+        plus &= half - values <= face[4]
+        minus = (values < 0) & (values < camera) & ((half + values) * depth
+                                                    <= noise * (camera - values))
+        minus &= half + values <= face[4]
+        side[plus], offset[plus] = 2 * axis + 1, (half - values)[plus]
+        side[minus], offset[minus] = 2 * axis + 2, (half + values)[minus]
+        sides.append(side)
+        offsets.append(offset)
+    first = (sides[0] > 0) & ((sides[1] == 0) | (offsets[0] <= offsets[1]))
+    side = np.where(first, sides[0], sides[1])
+    offset = np.where(first, offsets[0], offsets[1])
+    inside = mask & ~beyond
+    return np.where(inside, side, 0), offset
+
+
+def face_points_numpy(planes, mask, depth, half_x, half_y, face, step) -> tuple:
+    """
+    Return (H, W) bool: the points that lie on a container wall's inner face (face_sigmas).
+
+    planes: (3, H, W) float32 world points, capped (not lowered) [m]; half_x, half_y: the
+    inner half extents [m] (float32); face: _face_constants; step: edge_step [m]. Also the
+    (4, 2) float32 face slabs (_lower_face_points'). The numpy version of _block_extents'
+    face points.
+    """
+    x, y, z = planes
+    side, offset = _face_sides_numpy(planes, mask, depth, half_x, half_y, face)
+    on = side > 0
+    beyond = (np.abs(x) > half_x) | (np.abs(y) > half_y)
+    other = mask & ~beyond & ~on
+    held = np.zeros(mask.shape, bool)
+    floor = z - np.float32(step)
+    height, width = mask.shape
+    for dr, dc in ((1, 0), (-1, 0), (0, 1), (0, -1)):
+        rows = slice(max(-dr, 0), height - max(dr, 0))
+        cols = slice(max(-dc, 0), width - max(dc, 0))
+        near = (slice(max(dr, 0), height + min(dr, 0)), slice(max(dc, 0), width + min(dc, 0)))
+        held[rows, cols] |= other[near] & (z[near] >= floor[rows, cols])
+    lowered = on & ~held
+    slabs = np.full((4, 2), -np.inf, np.float32)
+    for k in range(4):
+        chosen = lowered & (side == k + 1)
+        if chosen.any():
+            slabs[k] = offset[chosen].max(), z[chosen].max()
+    return lowered, slabs
+
+
+def _append_slabs(centers: list, sizes: list, slabs: np.ndarray, container: Container | None,
+                  config: ObstacleConfig) -> None:
+    """
+    Append a box per wall face whose points were lowered: they stay covered.
+
+    The box reaches from the face the largest offset of those points inside it (plus
+    _GUARD) along the whole face, from the floor to their highest height rounded up to
+    height_step (slabs: (4, 2) per face +x, -x, +y, -y the offset and the height [m]).
+    """
+    if container is None or not np.isfinite(slabs[:, 0]).any():
+        return
+    half_x, half_y = (v / 2 for v in container.inner_size)
+    floor, step = config.floor_height, config.height_step
+    for k in np.flatnonzero(np.isfinite(slabs[:, 0])):
+        depth = float(slabs[k, 0]) + _GUARD
+        top = floor + max(np.ceil((float(slabs[k, 1]) + _GUARD - floor) / step), 1) * step
+        sign = 1.0 if k % 2 == 0 else -1.0
+        if k < 2:
+            center = [sign * (half_x - depth / 2), 0.0, (floor + top) / 2]
+            size = [depth, 2 * half_y, top - floor]
+        else:
+            center = [0.0, sign * (half_y - depth / 2), (floor + top) / 2]
+            size = [2 * half_x, depth, top - floor]
+        centers.append(np.array([center]))
+        sizes.append(np.array([size]))
 
 
 def _levels_compiled(x, y, z, measured, mask, cap, observer, surface, extents, full_block,
@@ -1062,16 +1184,19 @@ def _surface_height(height, limit, plane, px, py, surface, half_x, half_y, floor
 
 
 @kernel
-def _block_extents(x, y, z, mask, cap, plane, surface, bounds, block):
+def _block_extents(x, y, z, mask, cap, plane, surface, bounds, block, depth):
     """
     Return the kept blocks of _quad_extents: (5, B) float32 inflated x0, x1, y0, y1 and top.
 
     Also (B,) bool: all of the block's pixels are valid (_full_blocks), and its height span is
     at most bounds[4] (edge_step), in row-major block order; kept: valid with the top above
-    the floor bounds[2]; bounds[3]: the inflation's half growth (k - 1) / 2. Last the (H, W)
+    the floor bounds[2]; bounds[3]: the inflation's half growth (k - 1) / 2; bounds[5:10]:
+    _face_constants (bounds[7] 0: no face points, then depth may be (1, 1); face points are
+    lowered as the points beyond the walls). Last the (H, W)
     heights of _surface_height (valid pixels only) that the later passes use, and the same
     without the walls lowered (the bridged runs' ends: a grazing ray meets a wall where it is);
-    and (H, W) bool: the pixel has a finite cap at or above its z (observed_cells_numpy's).
+    and (H, W) bool: the pixel has a finite cap at or above its z (observed_cells_numpy's);
+    last the (4, 2) face slabs of _lower_face_points.
     """
     height, width = mask.shape
     rows = (max(height - 1, 1) + block - 1) // block
@@ -1093,6 +1218,9 @@ def _block_extents(x, y, z, mask, cap, plane, surface, bounds, block):
                                                 surface, bounds[0], bounds[1], bounds[2])
                 measured[r, c] = _surface_height(z[r, c], limit, level, x[r, c], y[r, c],
                                                  surface, inf, inf, bounds[2])
+    slabs = np.full((4, 2), -np.inf, np.float32)
+    if bounds[7] > 0:
+        _lower_face_points(x, y, mask, depth, heights, measured, bounds, slabs)
     kept = 0
     for row in range(rows):
         for col in range(cols):
@@ -1118,7 +1246,78 @@ def _block_extents(x, y, z, mask, cap, plane, surface, bounds, block):
             smooth[kept] = (top - bottom) <= bounds[4]
             kept += 1
     return (extents[:, :kept].copy(), full[:kept].copy(), smooth[:kept].copy(), heights,
-            measured, observer)
+            measured, observer, slabs)
+
+
+@kernel
+def _face_side(px, py, d, bounds):
+    """
+    Return the face a point inside the walls lies on (_face_points_numpy) and its offset.
+
+    1, 2: the +x and -x faces, 3, 4: the +y and -y faces, 0: none; on two, the nearer (x when
+    equal).
+    """
+    noise = bounds[7] * (bounds[8] * d * d)
+    side_x, offset_x = _axis_face(px, bounds[0], bounds[5], d, noise, bounds[9])
+    side_y, offset_y = _axis_face(py, bounds[1], bounds[6], d, noise, bounds[9])
+    if side_x > 0 and (side_y == 0 or offset_x <= offset_y):
+        return side_x, offset_x
+    if side_y > 0:
+        return side_y + 2, offset_y
+    return 0, offset_y
+
+
+@kernel
+def _axis_face(value, half, camera, d, noise, deepest):
+    """
+    Return 1 (+ face), 2 (- face) or 0 along one axis, and the offset inside the face.
+
+    deepest: the largest offset of a face point [m].
+    """
+    if value > 0 and value > camera and (half - value) * d <= noise * (value - camera) \
+            and half - value <= deepest:
+        return 1, half - value
+    if value < 0 and value < camera and (half + value) * d <= noise * (camera - value) \
+            and half + value <= deepest:
+        return 2, half + value
+    return 0, np.float32(0.0)
+
+
+@kernel
+def _lower_face_points(x, y, mask, depth, heights, measured, bounds, slabs):
+    """
+    Lower _face_points_numpy's points in heights to the floor bounds[2] (in place).
+
+    slabs: (4, 2) float32 per face 1-4 (_face_side) the largest offset inside it and the
+    highest measured height of its lowered points, raised in place (face_slabs_numpy's).
+    """
+    height, width = mask.shape
+    on = np.zeros((height, width), np.bool_)
+    other = np.zeros((height, width), np.bool_)
+    side = np.zeros((height, width), np.int64)
+    offset = np.zeros((height, width), np.float32)
+    for r in range(height):
+        for c in range(width):
+            if mask[r, c] and abs(x[r, c]) <= bounds[0] and abs(y[r, c]) <= bounds[1]:
+                side[r, c], offset[r, c] = _face_side(x[r, c], y[r, c], depth[r, c], bounds)
+                on[r, c] = side[r, c] > 0
+                other[r, c] = not on[r, c]
+    for r in range(height):
+        for c in range(width):
+            if not on[r, c]:
+                continue
+            low = measured[r, c] - bounds[4]
+            held = False
+            for rr, cc in ((r + 1, c), (r - 1, c), (r, c + 1), (r, c - 1)):
+                if 0 <= rr < height and 0 <= cc < width and other[rr, cc] \
+                        and measured[rr, cc] >= low:
+                    held = True
+            if not held and bounds[2] < heights[r, c]:
+                heights[r, c] = bounds[2]
+            if not held:
+                k = side[r, c] - 1
+                slabs[k, 0] = max(slabs[k, 0], offset[r, c])
+                slabs[k, 1] = max(slabs[k, 1], measured[r, c])
 
 
 @kernel
@@ -1333,7 +1532,7 @@ def _median_reach(mask, depth, constants):
 
 def estimate_obstacles_numpy(planes, mask, container: Container | None = None,
                              config: ObstacleConfig | None = None, cap=None, depth=None,
-                             noise=None, noise_ratio: float = 1.0, plane=None
+                             noise=None, noise_ratio: float = 1.0, plane=None, viewpoint=None
                              ) -> ObstacleMap:
     """
     Return the merged obstacle boxes of an organized world cloud.
@@ -1343,7 +1542,8 @@ def estimate_obstacles_numpy(planes, mask, container: Container | None = None,
     cap: optional (H, W) highest height a pixel raises its cuboids to [m] (region_caps);
     depth, noise: optional (H, W) optical z [m] and the frame's NoiseEstimate (own_slack_sigmas);
     noise_ratio: the noise RMS over the neighbour differences' prediction [1]; plane: optional
-    (H, W) region plane height per capped pixel [m] (both from region_caps_and_noise).
+    (H, W) region plane height per capped pixel [m] (both from region_caps_and_noise);
+    viewpoint: optional (3,) camera origin, world [m] (face_sigmas).
     """
     config = config if config is not None else ObstacleConfig()
     planes = organized_planes(planes)
@@ -1359,15 +1559,24 @@ def estimate_obstacles_numpy(planes, mask, container: Container | None = None,
             raised = np.where(np.isfinite(plane), cap, raised)
         planes = np.stack([planes[0], planes[1], raised])
     measured = planes
+    slabs = None
     if config.own_points and config.include_container and container is not None:
         # points beyond the container's inner faces lie on its walls, which are known boxes:
         # they raise nothing (kept as points: a hole would be bridged or filled)
         half_x, half_y = (np.float32(v / 2) for v in container.inner_size)
         beyond = (np.abs(planes[0]) > half_x) | (np.abs(planes[1]) > half_y)
+        face = _face_constants(config, True, depth, noise, noise_ratio, viewpoint)
+        if face[2] > 0:
+            # points on a wall's inner face within the noise lie on the wall too
+            lowered, slabs = face_points_numpy(planes, mask, depth, half_x, half_y, face,
+                                               np.float32(config.edge_step))
+            beyond |= lowered
         floor = np.float32(config.floor_height)
         planes = np.stack([planes[0], planes[1],
                            np.where(beyond, np.minimum(planes[2], floor), planes[2])])
     centers, sizes = [], []
+    if slabs is not None and mask.any():
+        _append_slabs(centers, sizes, slabs, container, config)
     merged = blocks = 0
     if mask.any():
         extents = _quad_extents(planes, mask, config.inflation, config.quad_block)
