@@ -29,8 +29,9 @@ def placements(planner):
     scene = two_box_scene()
     model = planner.catalog['box_26x20']
     problem = PlacementProblem(model, top_grasp(model))
-    # Neither pruning nor the lowest-first sweep: placements on several regions are wanted.
-    fast = planner.with_config(mcts=planner.config.mcts.__class__(
+    # Neither pruning nor the lowest-first sweep: placements on several regions are wanted;
+    # rollout mode, so that they do not depend on the machine's load.
+    fast = planner.with_config(rollout_budget=300, mcts=planner.config.mcts.__class__(
         stop_at_bound=False, max_rollouts=300, prune_regions=False, sweep_chunk=0))
     outcome, _ = fast.search(scene, problem, np.random.default_rng(4), time.perf_counter() + 10)
     ranked = fast.rank(outcome.feasible)

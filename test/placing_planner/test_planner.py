@@ -187,7 +187,9 @@ def test_placements_as_low_as_the_best_are_tried_quickest_move_first(planner):
     scene = four_box_scene()
     model = planner.catalog['box_26x16']
     problem = PlacementProblem(model, top_grasp(model), planner.config.placement)
-    wide = planner.with_config(mcts=planner.config.mcts.__class__(
+    # Rollout mode: IK is bounded by its iterations, so the placements found do not depend on
+    # the machine's load.
+    wide = planner.with_config(rollout_budget=400, mcts=planner.config.mcts.__class__(
         stop_at_bound=False, max_rollouts=400, prune_regions=False, sweep_chunk=0))
     outcome, _ = wide.search(scene, problem, np.random.default_rng(5), time.perf_counter() + 10)
     turns = allowed_turns(True, object_half_turn_symmetric(model.hull, problem.tool_T_object))
