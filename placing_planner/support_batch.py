@@ -62,8 +62,9 @@ class BatchSupport:
         face = np.ascontiguousarray(face_xy, dtype=np.float64)
         if not len(self.points) or not len(face):
             return np.zeros((0, 3))
-        return _under(self.points, self.starts, self.low, self.radius, self.shape[0],
-                      self.shape[1], face, float(surface_z), float(band))
+        return self.points[_rows_under(self.points, self.starts, self.low, self.radius,
+                                       self.shape[0], self.shape[1], face, float(surface_z),
+                                       float(band))]
 
     def carried_level(self, face_xy: np.ndarray, surface_z: float, reach: float) -> float:
         """
@@ -168,8 +169,8 @@ def _inside(face, x, y, tolerance):
 
 
 @numba.njit(cache=True, nogil=True)
-def _under(points, starts, low, width, rows, cols, face, surface_z, band):
-    """Return the points (M, 3) with |z - surface_z| <= band inside face (K, 2), cell by cell."""
+def _face_cells(face, low, width, rows, cols):
+    """Return the cell rows i0..i1 and columns j0..j1 that face (K, 2)'s box reaches."""
     x_low, y_low = face[:, 0].min(), face[:, 1].min()
     x_high, y_high = face[:, 0].max(), face[:, 1].max()
     margin = 1e-6
@@ -177,6 +178,13 @@ def _under(points, starts, low, width, rows, cols, face, surface_z, band):
                          0.5 * (x_high - x_low) + margin)
     j0, j1 = _cell_range(0.5 * (y_low + y_high), low[1], width, cols,
                          0.5 * (y_high - y_low) + margin)
+    return i0, i1, j0, j1
+
+
+@numba.njit(cache=True, nogil=True)
+def _rows_under(points, starts, low, width, rows, cols, face, surface_z, band):
+    """Return the rows (M,) of the points with |z - surface_z| <= band inside face (K, 2)."""
+    i0, i1, j0, j1 = _face_cells(face, low, width, rows, cols)
     chosen = []
     for i in range(i0, i1 + 1):
         for j in range(j0, j1 + 1):
@@ -185,35 +193,20 @@ def _under(points, starts, low, width, rows, cols, face, surface_z, band):
                 if (abs(points[p, 2] - surface_z) <= band
                         and _inside(face, points[p, 0], points[p, 1], 1e-12)):
                     chosen.append(p)
-    out = np.empty((len(chosen), 3))
-    for row in range(len(chosen)):
-        for axis in range(3):
-            out[row, axis] = points[chosen[row], axis]
+    out = np.empty(len(chosen), np.int64)
+    for k in range(len(chosen)):
+        out[k] = chosen[k]
     return out
 
 
 @numba.njit(cache=True, nogil=True)
 def _carried(points, starts, low, width, rows, cols, face, surface_z, reach, need, flags):
     """Return BatchSupport.carried_level's level; flags: (P,) int8 scratch, all zero."""
-    x_low, y_low = face[:, 0].min(), face[:, 1].min()
-    x_high, y_high = face[:, 0].max(), face[:, 1].max()
-    margin = 1e-6
-    i0, i1 = _cell_range(0.5 * (x_low + x_high), low[0], width, rows,
-                         0.5 * (x_high - x_low) + margin)
-    j0, j1 = _cell_range(0.5 * (y_low + y_high), low[1], width, cols,
-                         0.5 * (y_high - y_low) + margin)
-    under = []
-    for i in range(i0, i1 + 1):
-        for j in range(j0, j1 + 1):
-            cell = i * cols + j
-            for p in range(starts[cell], starts[cell + 1]):
-                if (abs(points[p, 2] - surface_z) <= reach
-                        and _inside(face, points[p, 0], points[p, 1], 1e-12)):
-                    flags[p] = 1
-                    under.append(p)
+    candidates = _rows_under(points, starts, low, width, rows, cols, face, surface_z, reach)
+    for p in candidates:
+        flags[p] = 1
     level = -np.inf
-    if len(under) >= need:
-        candidates = np.array(under)
+    if len(candidates) >= need:
         heights = np.empty(len(candidates))
         for k in range(len(candidates)):
             heights[k] = points[candidates[k], 2]
@@ -222,7 +215,7 @@ def _carried(points, starts, low, width, rows, cols, face, surface_z, reach, nee
                         width):
                 level = heights[k]
                 break
-    for p in under:
+    for p in candidates:
         flags[p] = 0
     return level
 
@@ -266,18 +259,12 @@ def _levels(points, starts, low, width, rows, cols, face, surface_z, reach, need
     """
     Return (lower, upper) bounds of the level SupportChecker.release_height finds under face.
 
-    As SupportChecker._carried_level on the points within reach of surface_z under face (K,
+    As BatchSupport.carried_level on the points within reach of surface_z under face (K,
     2): the lower bound from the points inside it by slack (cross product [m^2]) and
     neighbours within radius - slack, the upper one from those inside it within slack and
     neighbours within radius + slack (-inf: no level). flags: (P,) int8 scratch, all zero.
     """
-    x_low, y_low = face[:, 0].min(), face[:, 1].min()
-    x_high, y_high = face[:, 0].max(), face[:, 1].max()
-    margin = 1e-6
-    i0, i1 = _cell_range(0.5 * (x_low + x_high), low[0], width, rows,
-                         0.5 * (x_high - x_low) + margin)
-    j0, j1 = _cell_range(0.5 * (y_low + y_high), low[1], width, cols,
-                         0.5 * (y_high - y_low) + margin)
+    i0, i1, j0, j1 = _face_cells(face, low, width, rows, cols)
     under = []
     for i in range(i0, i1 + 1):
         for j in range(j0, j1 + 1):
