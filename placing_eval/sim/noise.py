@@ -35,6 +35,7 @@ from scipy.ndimage import gaussian_filter, gaussian_filter1d, uniform_filter
 
 
 __all__ = ['D435NoiseConfig', 'depth_rms', 'min_depth', 'smooth_field', 'mixed_field',
+           'noisy_top_down',
            'calibrated_config', 'MEASURED_D435', 'CALIBRATED', 'sigma_scale',
            'detrended_residual', 'row_correlation', 'model_row_correlation',
            'DETREND_RETAINED', 'MEASURED_LAGS', 'DETREND_PX']
@@ -170,6 +171,22 @@ def smooth_field(rng: np.random.Generator, shape: tuple, sigma_px: float) -> np.
         return white
     return gaussian_filter(white, sigma_px, mode='wrap', truncate=4.0) / _filtered_std(
         float(sigma_px))
+
+
+def noisy_top_down(z: np.ndarray, camera_height: float, f_px: float, decimation: int,
+                   rng: np.random.Generator, noise_scale: float = 1.0,
+                   config: D435NoiseConfig | None = None) -> np.ndarray:
+    """
+    Return heights z (H, W) [m] seen by a camera looking straight down, with its depth noise.
+
+    The camera is camera_height [m] above z = 0 with a full image 2 f_px [px] wide; z is its
+    grid decimated by decimation. The noise is config's (default CALIBRATED) at each point's
+    depth, times noise_scale, spatially correlated as on the full image.
+    """
+    config = CALIBRATED if config is None else config
+    sigma = depth_rms(camera_height - z, f_px, config) * noise_scale
+    width = config.dynamic_sigma_px * sigma_scale(int(2 * f_px), config) / decimation
+    return z + sigma * smooth_field(rng, z.shape, width)
 
 
 def mixed_field(static: np.ndarray, dynamic: np.ndarray, static_share: float) -> np.ndarray:

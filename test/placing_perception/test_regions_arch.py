@@ -5,7 +5,7 @@
 from __future__ import annotations
 
 import numpy as np
-from placing_eval.sim.noise import CALIBRATED, depth_rms, sigma_scale, smooth_field
+from placing_eval.sim.noise import noisy_top_down
 from placing_perception import regions
 from placing_perception.normals import estimate_noise
 from placing_perception.regions import describe_regions, RegionFilterConfig
@@ -40,10 +40,7 @@ def _frame(kind: str, radius: float, noise_scale: float, seed: int):
                      radius + np.sqrt(np.maximum(radius ** 2 - y ** 2, 0.0)), 0.0)
     else:
         z = np.where(along & (np.abs(y) < radius), 2.0 * radius, 0.0)
-    depth = CAMERA_HEIGHT - z
-    sigma = depth_rms(depth, F_PX, CALIBRATED) * noise_scale
-    width = CALIBRATED.dynamic_sigma_px * sigma_scale(int(2 * F_PX), CALIBRATED) / DECIMATION
-    z = z + sigma * smooth_field(rng, z.shape, width)
+    z = noisy_top_down(z, CAMERA_HEIGHT, F_PX, DECIMATION, rng, noise_scale)
     planes = np.stack([x, y, z]).astype(np.float32)
     depth = (CAMERA_HEIGHT - planes[2]).astype(np.float32)
     noise = estimate_noise(planes, depth, np.ones(depth.shape, bool))

@@ -5,7 +5,7 @@
 from __future__ import annotations
 
 import numpy as np
-from placing_eval.sim.noise import CALIBRATED, depth_rms, sigma_scale, smooth_field
+from placing_eval.sim.noise import noisy_top_down
 from placing_perception import regions
 from placing_perception.normals import estimate_noise
 from placing_perception.regions import describe_regions, RegionFilterConfig
@@ -49,12 +49,7 @@ def _frame(kind: str, noise_scale: float, seed: int):
     rng = np.random.default_rng(seed)
     y, x = (np.mgrid[:ROWS, :COLS] - (ROWS - 1) / 2.0) * SPACING
     z, region = _heights(kind, x, y)
-    depth = CAMERA_HEIGHT - z
-    config = CALIBRATED
-    # the calibrated D435 noise of the full image, its correlation width on the decimated grid
-    sigma = depth_rms(depth, F_PX, config) * noise_scale
-    width = config.dynamic_sigma_px * sigma_scale(int(2 * F_PX), config) / DECIMATION
-    z = z + sigma * smooth_field(rng, z.shape, width)
+    z = noisy_top_down(z, CAMERA_HEIGHT, F_PX, DECIMATION, rng, noise_scale)
     planes = np.stack([x, y, z]).astype(np.float32)
     depth = (CAMERA_HEIGHT - planes[2]).astype(np.float32)
     noise = estimate_noise(planes, depth, np.ones(depth.shape, bool))
