@@ -32,7 +32,11 @@ is modelled as its static ground-truth mesh: rigid, it does not give under the o
 
 The placed object is a free body: a box of the catalog object's size and mass, friction
 `friction`, with MuJoCo's multi-point convex collision (multiccd) so that a face resting on one
-convex mesh gets several contacts.
+convex mesh gets several contacts. The drop runs its convex pairs through libccd, MuJoCo's
+native CCD switched off: with native CCD a box resting on the toolbox's frustum with one corner
+past its edge got two contacts, both at one end, rocked on them and crept 6-9 mm away in 2 s,
+where libccd gives the corners of the contact polygon and the box stays put. The penetration
+is measured with native CCD (mj_geomDistance without it reports half of a box-box depth).
 """
 
 from __future__ import annotations
@@ -547,8 +551,13 @@ class DropTester:
         penetrating = depth > config.penetration_tolerance
         released = planned.copy()
         released[2, 3] += config.lift
-        self._set(released)
-        self._mj.mj_step(self.model, self.data, nstep=self.steps)
+        native = int(self._mj.mjtDisableBit.mjDSBL_NATIVECCD)
+        self.model.opt.disableflags |= native
+        try:
+            self._set(released)
+            self._mj.mj_step(self.model, self.data, nstep=self.steps)
+        finally:
+            self.model.opt.disableflags &= ~native
         final = np.eye(4)
         final[:3, :3] = self.data.xmat[self.body].reshape(3, 3)
         final[:3, 3] = self.data.xpos[self.body]

@@ -126,6 +126,44 @@ def test_toolbox_placement_passes_the_physics_check():
         assert drop.supports == ('toolbox/shell',)
 
 
+@pytest.fixture(scope='module')
+def toolbox_top():
+    """Return the small box's drop tester on the toolbox scene and the toolbox's top [m]."""
+    truth = ex.load_truth('toolbox')
+    model = PlacementPlanner(load_planner_config(), load_cell()).catalog['small_box']
+    shell = [s for s in truth_shapes(truth.objects) if s.name == 'toolbox/shell']
+    assert len(shell) == 1 and shell[0].kind == 'mesh'
+    top = float((shell[0].vertices @ shell[0].rotation.T + shell[0].position)[:, 2].max())
+    return DropTester(truth_shapes(truth.objects), model.size, model.mass), model.size, top
+
+
+@pytest.mark.parametrize('x, y, yaw_deg', [(-0.003, -0.11, 49), (0.0, 0.041, 29),
+                                           (-0.004, -0.062, 22), (0.012, 0.079, 116),
+                                           (0.008, -0.017, -159), (0.0019, -0.0583, 107.5)])
+def test_box_with_a_corner_past_the_frustums_edge_stays_put(toolbox_top, x, y, yaw_deg):
+    # The toolbox top spans x in [-0.055, 0.095]: one corner of the 19 x 8 cm box hangs past
+    # its edge, the centre of mass is well inside. With MuJoCo's native CCD these boxes rocked
+    # on two contacts at one end and crept 6-9 mm away in 2 s.
+    tester, size, top = toolbox_top
+    pose = Pose.from_xyz_yaw([x, y, top + 0.004 + size[2] / 2], math.radians(yaw_deg)).matrix()
+    result = tester.drop(pose)
+    assert result.ok, result.reason
+    assert np.linalg.norm(result.final[:2, 3] - pose[:2, 3]) < 0.001
+    assert abs(result.final[2, 3] - size[2] / 2 - top) < 0.001
+
+
+def test_box_past_the_frustums_edge_tips_and_one_sunk_into_it_penetrates(toolbox_top):
+    tester, size, top = toolbox_top
+    # Short side across the edge at x = -0.055, the centre of mass 1 cm beyond it.
+    beyond = Pose.from_xyz_yaw([-0.065, 0.0, top + 0.002 + size[2] / 2], math.pi / 2).matrix()
+    result = tester.drop(beyond)
+    assert not result.penetrating and not result.stable, result
+    sunk = Pose.from_xyz_yaw([0.02, 0.0, top - 0.003 + size[2] / 2], 0.3).matrix()
+    result = tester.drop(sunk)
+    assert result.penetrating and result.touching == 'toolbox/shell'
+    assert abs(result.penetration - 0.003) < 5e-4
+
+
 def test_a_box_on_the_cans_film_rests_on_it_where_the_rims_hold_it():
     # Thesis 4.1.2: the film lies 1 mm above the can rims; a box let go just above the film
     # stays there, resting on the film, and the film's sides carry nothing.
