@@ -61,9 +61,11 @@ import yaml
 __all__ = ['PlannerConfig', 'PlacementPlanner', 'load_planner_config', 'Searcher',
            'DEFAULT_PLANNER_FILE', 'MAX_TIME_BUDGET', 'MAX_CANDIDATES']
 
-# A placement search: (scene, evaluator, deadline [perf_counter s], rng, wanted) -> outcome.
-# The planner runs the tree search; benchmarks hand it another one (placing_eval's baselines).
-Searcher = Callable[[Scene, PlacementEvaluator, float, np.random.Generator, int], SearchOutcome]
+# A placement search: (scene, evaluator, deadline [perf_counter s], rng, wanted, started
+# [perf_counter s, where its times count from]) -> outcome. The planner runs the tree search;
+# benchmarks hand it another one (placing_eval's baselines).
+Searcher = Callable[[Scene, PlacementEvaluator, float, np.random.Generator, int, float],
+                    SearchOutcome]
 MAX_TIME_BUDGET = 600.0
 MAX_CANDIDATES = 100
 DEFAULT_PLANNER_FILE = config_file('planner.yaml')
@@ -441,8 +443,9 @@ class PlacementPlanner:
         Search placements until deadline: the given searcher, this planner's, or the tree.
 
         deadline: time.perf_counter() value [s]; wanted: candidates asked for (the tree search
-        may stop once it has them). The tree search's times (first feasible, best) count from
-        this call, its set-up included.
+        may stop once it has them). Every searcher's times (first feasible, best) count from
+        this call, the set-up they share (the scene's data, the evaluator) and their own
+        included.
         """
         began = time.perf_counter()
         data = self.scene_data(scene)
@@ -454,7 +457,7 @@ class PlacementPlanner:
                                        approach=self._approach(data.world, problem, ik_config))
         searcher = searcher or self.searcher
         if searcher is not None:
-            return searcher(scene, evaluator, deadline, rng, wanted), evaluator
+            return searcher(scene, evaluator, deadline, rng, wanted, began), evaluator
         tree = self.config.tree
         rollouts = self.config.rollout_budget or self.config.mcts.max_rollouts
         space = SearchSpace(scene.regions, scene.support_points, tree)

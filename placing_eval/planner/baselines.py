@@ -49,9 +49,14 @@ class GridConfig:
 
 def run_random(regions: tuple, support_points: np.ndarray, evaluator: PlacementEvaluator,
                deadline: float, rng: np.random.Generator, max_rollouts: int = 0,
-               improvement_tolerance: float = 1e-4) -> SearchOutcome:
-    """Sample a region (probability by point count), one of its points and a yaw uniformly."""
-    recorder = Recorder('random', improvement_tolerance)
+               improvement_tolerance: float = 1e-4, started: float | None = None
+               ) -> SearchOutcome:
+    """
+    Sample a region (probability by point count), one of its points and a yaw uniformly.
+
+    started: time.perf_counter() value the outcome's times count from (None: now).
+    """
+    recorder = Recorder('random', improvement_tolerance, started=started)
     points = np.asarray(support_points, dtype=np.float64)
     indices = [np.asarray(r.point_indices, dtype=np.int64) for r in regions]
     counts = np.array([len(i) for i in indices], dtype=np.float64)
@@ -82,9 +87,10 @@ def grid_positions(points_xy: np.ndarray, step: float) -> np.ndarray:
 
 def run_grid(regions: tuple, support_points: np.ndarray, evaluator: PlacementEvaluator,
              rng: np.random.Generator, config: GridConfig = GridConfig(),
-             deadline: float = math.inf, improvement_tolerance: float = 1e-4) -> SearchOutcome:
+             deadline: float = math.inf, improvement_tolerance: float = 1e-4,
+             started: float | None = None) -> SearchOutcome:
     """Check every grid position of every region at every grid yaw (until the deadline)."""
-    recorder = Recorder('grid', improvement_tolerance)
+    recorder = Recorder('grid', improvement_tolerance, started=started)
     points = np.asarray(support_points, dtype=np.float64)
     yaws = -math.pi + 2 * math.pi * np.arange(config.yaw_steps) / config.yaw_steps
     for region_index, region in enumerate(regions):
@@ -102,9 +108,9 @@ def run_grid(regions: tuple, support_points: np.ndarray, evaluator: PlacementEva
 
 def run_fine(lattice: Lattice, evaluator: PlacementEvaluator, rng: np.random.Generator,
              deadline: float = math.inf, improvement_tolerance: float = 1e-4,
-             chunk: int = 512) -> SearchOutcome:
+             chunk: int = 512, started: float | None = None) -> SearchOutcome:
     """Screen every open cell of lattice at its centre and check each survivor exactly."""
-    recorder = Recorder('fine', improvement_tolerance)
+    recorder = Recorder('fine', improvement_tolerance, started=started)
     while True:
         region, cells, xs, ys, yaws = lattice.next_open(chunk)
         if region < 0:
@@ -129,28 +135,29 @@ def run_fine(lattice: Lattice, evaluator: PlacementEvaluator, rng: np.random.Gen
 
 def random_searcher(max_rollouts: int = 0, improvement_tolerance: float = 1e-4) -> Searcher:
     """Return uniform random sampling as a placing_planner.planner.Searcher."""
-    def search(scene, evaluator, deadline, rng, wanted):
+    def search(scene, evaluator, deadline, rng, wanted, started=None):
         return run_random(scene.regions, scene.support_points, evaluator, deadline, rng,
-                          max_rollouts, improvement_tolerance)
+                          max_rollouts, improvement_tolerance, started)
     return search
 
 
 def grid_searcher(config: GridConfig = GridConfig(),
                   improvement_tolerance: float = 1e-4) -> Searcher:
     """Return the exhaustive grid as a placing_planner.planner.Searcher."""
-    def search(scene, evaluator, deadline, rng, wanted):
+    def search(scene, evaluator, deadline, rng, wanted, started=None):
         return run_grid(scene.regions, scene.support_points, evaluator, rng, config, deadline,
-                        improvement_tolerance)
+                        improvement_tolerance, started)
     return search
 
 
 def fine_searcher(tree: SearchTreeConfig = SearchTreeConfig(),
                   improvement_tolerance: float = 1e-4) -> Searcher:
     """Return the fine reference (every lattice cell of the tree's resolution) as a Searcher."""
-    def search(scene, evaluator, deadline, rng, wanted):
+    def search(scene, evaluator, deadline, rng, wanted, started=None):
         lattice = Lattice(scene.regions, scene.support_points, tree.cell_step, tree.cell_yaws,
                           rng, evaluator.region_bounds())
-        return run_fine(lattice, evaluator, rng, deadline, improvement_tolerance)
+        return run_fine(lattice, evaluator, rng, deadline, improvement_tolerance,
+                        started=started)
     return search
 
 

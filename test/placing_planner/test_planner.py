@@ -174,7 +174,7 @@ def test_internal_errors_and_frame_mismatches_get_their_own_status(planner):
     # A fault inside the search (a searcher that fails: no real input makes the planner raise)
     # is answered, not raised, and not blamed on the request.
 
-    def broken_search(scene, evaluator, deadline, rng, wanted):
+    def broken_search(scene, evaluator, deadline, rng, wanted, started):
         raise IndexError('index 7 is out of bounds')
 
     faulty = planner.with_searcher(broken_search)

@@ -2,6 +2,8 @@
 # Licensed under the Apache License, Version 2.0.
 """The baselines search with the planner's own checks, handed to it as searchers."""
 
+import time
+
 import numpy as np
 from placing_common.place import PlaceRequest, PlaceStatus
 from placing_eval.planner.baselines import grid_searcher, GridConfig, random_searcher, \
@@ -9,6 +11,7 @@ from placing_eval.planner.baselines import grid_searcher, GridConfig, random_sea
 from placing_eval.planner.synthetic import platform_scene
 from placing_planner.motion import MotionConfig
 from placing_planner.object_model import top_grasp
+from placing_planner.placement import PlacementProblem
 from placing_planner.timing import TimingConfig
 import pytest
 
@@ -52,3 +55,24 @@ def test_the_filing_time_retiming_stops_at_every_waypoint():
         3.0 + descent)
     assert stop_at_every_waypoint(halted, 2, np.vstack([tools[:1], tools]), limits,
                                   config) == pytest.approx(2 * np.sqrt(3.0) + descent)
+
+
+def test_a_baselines_times_count_from_the_search_call_like_the_trees(planner):
+    # The set-up the searchers share (the scene's data, the evaluator) is charged to each:
+    # a baseline's first feasible time is at least the time from the call to its first check.
+    scene = platform_scene((0.25, 0.12))
+    model = planner.catalog['box_26x16']
+    problem = PlacementProblem(model, top_grasp(model), planner.config.placement)
+    began = []
+    searcher = random_searcher(max_rollouts=200)
+
+    def timed(scene, evaluator, deadline, rng, wanted, started):
+        began.append((started, time.perf_counter()))
+        time.sleep(0.05)
+        return searcher(scene, evaluator, deadline, rng, wanted, started)
+
+    outcome, _ = planner.search(scene, problem, np.random.default_rng(0),
+                                time.perf_counter() + 5.0, searcher=timed)
+    started, entered = began[0]
+    assert started <= entered
+    assert outcome.feasible and outcome.feasible[0].time >= 0.05 + (entered - started)
