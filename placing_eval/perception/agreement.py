@@ -1,7 +1,7 @@
 # Copyright 2026 The placing authors.
 # Licensed under the Apache License, Version 2.0.
 """
-Do two perceptions of one frame find the same support surfaces?
+Whether two perceptions of one frame found the same support surfaces.
 
 A benchmark's speed ratio compares two methods only when they do the same job. Two
 segmentations of one scene may cut it differently (the Open3D baseline's RANSAC plane joins four
