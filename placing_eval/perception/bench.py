@@ -16,13 +16,16 @@ counted.
 
 The baseline runs on the same decimated input as the pipeline (`speedup`: the methods compared
 like with like) and on the full cloud (`speedup_full_input`), and the share of the pipeline's
-large regions that the baseline finds too is reported (`same_surfaces`), so that the ratio
-compares methods that see the same surfaces. Prints per resolution the per-stage medians and
+large regions that the baseline finds too is reported (`same_surfaces`: covered by the
+baseline's regions at their height, however it cuts them; placing_eval.perception.agreement),
+the share of the baseline's found by the pipeline (`same_surfaces_reverse`) and the one-to-one
+IoU matches (`same_segments`), so that the ratio compares methods that see the same surfaces. Prints per resolution the per-stage medians and
 90th percentiles of both, the median totals, the stride-4 message read and the first frame of a
 new pipeline after start (building the pipeline, which warms its compiled kernels up, is
 startup_ms); --compare-reference adds each compiled stage's time beside its numpy reference's,
 side by side on the same input. Then one JSON object per resolution, and last one JSON line
-with median_ms, read_ms_median, speedup, speedup_full_input, same_surfaces (per resolution),
+with median_ms, read_ms_median, speedup, speedup_full_input, same_surfaces,
+same_surfaces_reverse (per resolution),
 first_frame_ms and startup_ms.
 """
 
@@ -39,6 +42,7 @@ from msg_adapters.bags import POINTCLOUD2, raw_clouds
 from msg_adapters.pointcloud import pointcloud2_to_organized
 import numpy as np
 from placing_eval.perception import numpy_reference as reference
+from placing_eval.perception.agreement import surface_agreement
 from placing_eval.perception.baseline_open3d import BASELINE_STAGES, BaselineOpen3D
 from placing_eval.perception.evaluate import apply_overrides, REPO_ROOT, SCENES, truth_cell
 from placing_eval.sim.camera import CameraModel, parse_resolution
@@ -54,7 +58,6 @@ from placing_perception.regions import describe_regions, refine_labels
 from placing_perception.temporal_filter import TemporalFilter
 from placing_perception.transform import to_world_window
 from rosbags.typesys import get_typestore, Stores
-from shapely.geometry import Polygon
 
 __all__ = ['TARGET_MS', 'TARGET_SPEEDUP', 'ensure_bags', 'load_frames', 'run_resolution',
            'main']
@@ -125,31 +128,6 @@ def _stats(values) -> tuple[float, float]:
     return float(np.median(values)), float(np.percentile(values, 90))
 
 
-def same_surfaces(ours, theirs, min_area: float = 0.01, min_iou: float = 0.5) -> float:
-    """
-    Return the share of our regions of at least min_area [m^2] that one of theirs matches.
-
-    A match overlaps by IoU >= min_iou in the horizontal plane (outlines as shapely polygons)
-    and lies within 2 cm in height. 1.0 when we have no such region.
-    """
-    def polygons(scene):
-        return [(Polygon(r.outline[:, :2]), r.height) for r in scene.regions
-                if len(r.outline) >= 3]
-    mine = [(p, h) for p, h in polygons(ours) if p.area >= min_area]
-    other = polygons(theirs)
-    if not mine:
-        return 1.0
-    found = 0
-    for polygon, height in mine:
-        for candidate, other_height in other:
-            if abs(height - other_height) <= 0.02 and polygon.intersects(candidate):
-                union = polygon.union(candidate).area
-                if union > 0 and polygon.intersection(candidate).area / union >= min_iou:
-                    found += 1
-                    break
-    return found / len(mine)
-
-
 def run_resolution(folder: pathlib.Path, scenes, frames: int, repeat: int, baseline: bool,
                    config: PerceptionConfig | None = None, log=print) -> dict:
     """
@@ -197,7 +175,7 @@ def run_resolution(folder: pathlib.Path, scenes, frames: int, repeat: int, basel
                 base_rows.append([other.timings_ms[s] for s in BASELINE_STAGES + ('total',)])
                 full_rows.append(full.process(xyz, valid).timings_ms['total'])
                 if run == 0:
-                    matched.append(same_surfaces(result.scene, other.scene))
+                    matched.append(surface_agreement(result.scene, other.scene))
     pipe = np.array(pipe_rows)
     out = {'resolution': resolution, 'frames': len(pipe_rows), 'scenes': list(scenes),
            'repeat': repeat, 'points_in_volume_median': float(np.median(points))}
@@ -220,7 +198,9 @@ def run_resolution(folder: pathlib.Path, scenes, frames: int, repeat: int, basel
         out['speedup_per_frame_median'] = float(np.median(table[:, -1] / pipe[:, -1]))
         out['baseline_full_input_median_ms'] = float(np.median(full_rows))
         out['speedup_full_input'] = out['baseline_full_input_median_ms'] / out['median_ms']
-        out['same_surfaces'] = float(np.mean(matched))
+        out['same_surfaces'] = float(np.mean([m.found_by_other for m in matched]))
+        out['same_surfaces_reverse'] = float(np.mean([m.found_in_first for m in matched]))
+        out['same_segments'] = float(np.mean([m.one_to_one for m in matched]))
     return out
 
 
@@ -345,7 +325,9 @@ def _print_result(result: dict) -> None:
               f'{result["speedup_full_input"]:.1f} x against the baseline on the full cloud '
               f'({result["baseline_full_input_median_ms"]:.1f} ms)')
         print(f'  regions of >= 100 cm^2 that the baseline also finds: '
-              f'{result["same_surfaces"]:.0%}')
+              f'{result["same_surfaces"]:.0%} (its regions the pipeline finds: '
+              f'{result["same_surfaces_reverse"]:.0%}; one to one by IoU >= 0.5: '
+              f'{result["same_segments"]:.0%})')
     for stage, row in result.get('kernels_vs_numpy', {}).items():
         print(f'  kernel {stage:<14} {row["kernel_ms"]:>7.3f} ms, numpy reference '
               f'{row["numpy_ms"]:>7.3f} ms: {row["ratio"]:.1f} x')
@@ -421,6 +403,7 @@ def summary(results: list) -> dict:
     return {'median_ms': per('median_ms'), 'read_ms_median': per('adapter_stride4_ms_median'),
             'speedup': per('speedup'), 'speedup_full_input': per('speedup_full_input'),
             'same_surfaces': per('same_surfaces'),
+            'same_surfaces_reverse': per('same_surfaces_reverse'),
             'first_frame_ms': max(r['first_frame_ms'] for r in results),
             'startup_ms': max(r['startup_ms'] for r in results)}
 
