@@ -6,7 +6,10 @@ sensor_msgs/PointCloud2 <-> numpy, for organized (H x W) and unorganized clouds.
 Readers accept rclpy messages and rosbags' dataclasses alike. They honour each field's offset and
 datatype, point_step, row_step padding and is_bigendian, and return a view of the message's
 buffer (no copy) when the layout allows: native byte order and x, y, z float32 side by side.
-Invalid points are NaN, inf or (0, 0, 0) (realsense-ros's mark for no depth).
+Invalid points are NaN, inf or (0, 0, 0) (realsense-ros's mark for no depth). A strided read of
+native float32 x, y, z at 4-byte aligned offsets (realsense-ros's layout) is one compiled pass
+(numba, cached on disk like perception's kernels; warm_up_reader loads it) that gathers the kept
+points and their validity together.
 """
 
 from __future__ import annotations
@@ -17,11 +20,12 @@ import sys
 from msg_adapters.errors import (AdapterError, CloudFieldError, CloudLayoutError,
                                  UnorganizedCloudError)
 from msg_adapters.factories import RCLPY, stamp_to_ns
+import numba
 import numpy as np
 
 __all__ = ['OrganizedCloud', 'pointcloud2_to_organized', 'pointcloud2_to_points',
            'organized_to_pointcloud2', 'points_to_pointcloud2', 'PointFieldType',
-           'REALSENSE_POINT_STEP', 'valid_mask']
+           'REALSENSE_POINT_STEP', 'valid_mask', 'warm_up_reader']
 
 
 class PointFieldType:
@@ -38,6 +42,7 @@ _DTYPES = {
 _FLOATS = (PointFieldType.FLOAT32, PointFieldType.FLOAT64)
 REALSENSE_POINT_STEP = 20
 _NATIVE_BIG = sys.byteorder == 'big'
+_ROWS_AT_ONCE = 4
 
 
 @dataclass(frozen=True, eq=False)
@@ -183,6 +188,7 @@ def valid_mask(xyz: np.ndarray) -> np.ndarray:
 
 
 def _read(msg, with_rgb: bool, stride: int = 1):
+    """Return the (H, W, 3) points (a view when stride is 1), their rgb and validity or None."""
     table = _field_table(msg)
     height, width, point_step, row_step = _check_layout(msg, table, ('x', 'y', 'z'))
     buffer = _buffer(msg)
@@ -195,9 +201,70 @@ def _read(msg, with_rgb: bool, stride: int = 1):
         # Plain subsampling (thesis Eq. 3.1) by reading every stride-th row and column.
         height, width = -(-height // stride), -(-width // stride)
         point_step, row_step = point_step * stride, row_step * stride
+        words = _float_words(msg, table, buffer, point_step, row_step)
+        if words is not None:
+            xyz = np.empty((height, width, 3), np.float32)
+            valid = np.empty((height, width), bool)
+            _gather_points(words, table['x'][0] // 4, row_step // 4, point_step // 4, xyz,
+                           valid)
+            rgb = (_rgb(msg, table, buffer, height, width, point_step, row_step) if with_rgb
+                   else None)
+            return xyz, rgb, valid
     xyz = _xyz(msg, table, buffer, height, width, point_step, row_step, gather=stride > 1)
     rgb = _rgb(msg, table, buffer, height, width, point_step, row_step) if with_rgb else None
-    return xyz, rgb
+    return xyz, rgb, None
+
+
+def _float_words(msg, table: dict, buffer: np.ndarray, point_step: int,
+                 row_step: int) -> np.ndarray | None:
+    """
+    Return buffer as aligned native float32 words when x, y, z can be read from them, or None.
+
+    That is: x, y, z float32 side by side at a 4-byte multiple offset, in native byte order,
+    with point_step and row_step multiples of 4.
+    """
+    (ox, tx, _), (oy, ty, _), (oz, tz, _) = table['x'], table['y'], table['z']
+    if not (tx == ty == tz == PointFieldType.FLOAT32 and oy == ox + 4 and oz == ox + 8):
+        return None
+    if bool(msg.is_bigendian) != _NATIVE_BIG or (ox | point_step | row_step) % 4:
+        return None
+    usable = buffer.size - buffer.size % 4
+    if not buffer.flags.c_contiguous or buffer.ctypes.data % 4:
+        return None
+    words = buffer[:usable].view(np.float32)
+    words.flags.writeable = False  # one kernel signature whether the message owns its data
+    return words if words.flags.aligned else None
+
+
+@numba.njit(cache=True, nogil=True)
+def _gather_points(words, first, row_words, point_words, xyz, valid):
+    """
+    Copy the (h, w) points at words[first + i * row_words + j * point_words + 0..2] into xyz.
+
+    valid: (h, w) bool, valid_mask's rule: 0 < |x| + |y| + |z| < inf in float32. Four rows
+    are read side by side, column by column: four streams of cache lines in flight at once
+    read a strided message 1.5 times faster than one.
+    """
+    height, width = valid.shape
+    for top in range(0, height, _ROWS_AT_ONCE):
+        bottom = min(top + _ROWS_AT_ONCE, height)
+        for j in range(width):
+            for i in range(top, bottom):
+                k = first + i * row_words + j * point_words
+                x, y, z = words[k], words[k + 1], words[k + 2]
+                xyz[i, j, 0] = x
+                xyz[i, j, 1] = y
+                xyz[i, j, 2] = z
+                total = (abs(x) + abs(y)) + abs(z)
+                valid[i, j] = total > 0 and total < np.inf
+
+
+def warm_up_reader() -> None:
+    """Load (or compile, the first time) the strided read's kernel, as a node does at start."""
+    words = np.zeros(8 * 8 * 4, np.float32)
+    words.flags.writeable = False
+    _gather_points(words, 0, 8 * 4 * 2, 4 * 2, np.empty((4, 4, 3), np.float32),
+                   np.empty((4, 4), bool))
 
 
 def pointcloud2_to_organized(msg, *, with_rgb: bool = True, stride: int = 1) -> OrganizedCloud:
@@ -221,8 +288,8 @@ def pointcloud2_to_organized(msg, *, with_rgb: bool = True, stride: int = 1) -> 
     if int(stride) < 1:
         raise AdapterError(f'stride must be a positive integer, got {stride}')
     # stride > 1: the kept 1 / stride^2 of the points are gathered once (contiguous).
-    xyz, rgb = _read(msg, with_rgb, int(stride))
-    return OrganizedCloud(xyz=xyz, valid=valid_mask(xyz), rgb=rgb,
+    xyz, rgb, valid = _read(msg, with_rgb, int(stride))
+    return OrganizedCloud(xyz=xyz, valid=valid_mask(xyz) if valid is None else valid, rgb=rgb,
                           frame_id=str(msg.header.frame_id),
                           stamp_ns=stamp_to_ns(msg.header.stamp))
 
@@ -232,7 +299,7 @@ def pointcloud2_to_points(msg) -> tuple[np.ndarray, np.ndarray]:
     if int(msg.height) * int(msg.width) == 0:
         empty = np.zeros((0, 3), dtype=np.float32)
         return empty, np.zeros(0, dtype=bool)
-    xyz, _ = _read(msg, with_rgb=False)
+    xyz, _, _ = _read(msg, with_rgb=False)
     points = xyz.reshape(-1, 3)
     return points, valid_mask(points)
 

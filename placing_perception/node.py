@@ -27,7 +27,7 @@ from msg_adapters.errors import AdapterError
 from msg_adapters.executables import run_node
 from msg_adapters.markers import scene_markers
 from msg_adapters.parameters import declare_parameters
-from msg_adapters.pointcloud import pointcloud2_to_organized
+from msg_adapters.pointcloud import pointcloud2_to_organized, warm_up_reader
 from msg_adapters.scene import scene_to_msg
 import numpy as np
 from placing_common.cell import DEFAULT_CELL_FILE, load_cell
@@ -119,6 +119,7 @@ class PerceptionNode(Node):
         return None
 
     def _build_pipeline(self, values: dict, config=None) -> PerceptionPipeline:
+        warm_up_reader()  # the strided read's kernel, like the pipeline's own warm-up
         return PerceptionPipeline(config or perception_config(values, True), self.cell)
 
     def _subscribe(self, values: dict) -> None:

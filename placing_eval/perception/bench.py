@@ -36,7 +36,7 @@ import sys
 import time
 
 from msg_adapters.bags import POINTCLOUD2, raw_clouds
-from msg_adapters.pointcloud import pointcloud2_to_organized
+from msg_adapters.pointcloud import pointcloud2_to_organized, warm_up_reader
 import numpy as np
 from placing_eval.perception import numpy_reference as reference
 from placing_eval.perception.baseline_open3d import BASELINE_STAGES, BaselineOpen3D
@@ -108,6 +108,7 @@ def load_frames(bag: pathlib.Path, count: int) -> tuple[list, dict]:
     """
     frames, adapter = [], {'adapter': [], 'adapter_stride4': []}
     store = get_typestore(Stores.ROS2_JAZZY)
+    warm_up_reader()  # as perception_node does at start
     for raw, _ in raw_clouds(bag, limit=count):
         msg = store.deserialize_cdr(raw, POINTCLOUD2)
         tick = time.perf_counter_ns()

@@ -147,6 +147,41 @@ def test_stride_is_plain_subsampling(points):
     assert cloud.xyz.nbytes == points[::4, ::4].nbytes
 
 
+def _special_points(shape, seed):
+    """(H, W, 3) float32 points with NaN, inf, (0, 0, 0), -0 and tiny coordinates mixed in."""
+    rng = np.random.default_rng(seed)
+    xyz = rng.normal(size=shape).astype(np.float32)
+    special = np.array([0.0, -0.0, np.nan, np.inf, -np.inf, 1e-30, 3e38, 2.0], np.float32)
+    chosen = rng.random(shape) < 0.3
+    xyz[chosen] = rng.choice(special, size=int(chosen.sum()))
+    xyz[rng.random(shape[:2]) < 0.1] = 0.0
+    return xyz
+
+
+@pytest.mark.filterwarnings('ignore:overflow encountered')  # 3e38 + 3e38: invalid
+@pytest.mark.parametrize('stride', [2, 3, 4, 5])
+@pytest.mark.parametrize('layout', [
+    {'point_step': 20, 'rgb_offset': 16},  # realsense-ros: the compiled strided read
+    {'point_step': 16, 'row_pad': 8},  # padded rows, still the compiled read
+    {'point_step': 24, 'offsets': (4, 8, 12)},  # x not at 0, still the compiled read
+    {'point_step': 16, 'offsets': (2, 6, 10)},  # x not 4-byte aligned: numpy's read
+    {'point_step': 20, 'rgb_offset': 16, 'big_endian': True},  # byte-swapped: numpy's read
+])
+def test_stride_read_equals_full_read_subsampled(stride, layout):
+    xyz = _special_points((23, 37, 3), seed=stride)
+    rgb = np.random.default_rng(3).integers(0, 256, size=xyz.shape, dtype=np.uint8)
+    msg = hand_built(xyz, rgb=rgb if 'rgb_offset' in layout else None, **layout)
+    full = pointcloud2_to_organized(msg)
+    cloud = pointcloud2_to_organized(msg, stride=stride)
+    np.testing.assert_array_equal(cloud.xyz, full.xyz[::stride, ::stride])
+    np.testing.assert_array_equal(cloud.valid, full.valid[::stride, ::stride])
+    np.testing.assert_array_equal(cloud.valid, valid_mask(cloud.xyz))
+    if 'rgb_offset' in layout:
+        np.testing.assert_array_equal(cloud.rgb, rgb[::stride, ::stride])
+    assert cloud.xyz.flags.c_contiguous and cloud.xyz.dtype == np.float32
+    assert cloud.xyz.dtype.isnative
+
+
 def test_valid_mask_matches_its_definition():
     rng = np.random.default_rng(7)
     xyz = rng.normal(size=(2000, 3)).astype(np.float32)

@@ -14,7 +14,8 @@ SCRIPT = """
 import json
 import numba
 from msg_adapters.bags import POINTCLOUD2, raw_clouds
-from msg_adapters.pointcloud import pointcloud2_to_organized
+from msg_adapters import pointcloud as reader
+from msg_adapters.pointcloud import pointcloud2_to_organized, warm_up_reader
 from rosbags.typesys import get_typestore, Stores
 from placing_eval.perception.evaluate import truth_cell
 from placing_eval.sim.ground_truth import load
@@ -25,7 +26,7 @@ from placing_perception.parameters import perception_config
 
 def signatures():
     return {f'{module.__name__}.{name}': len(value.signatures)
-            for module in (decimation, hope, normals, obstacles, pipeline, regions,
+            for module in (decimation, hope, normals, obstacles, pipeline, reader, regions,
                            temporal_filter, transform)
             for name, value in vars(module).items()
             if isinstance(value, numba.core.registry.CPUDispatcher)}
@@ -35,6 +36,8 @@ store = get_typestore(Stores.ROS2_JAZZY)
 built, added = {}, {}
 for scene in ('semi_filled', 'clutter'):
     bag = '@BAGS@/' + scene
+    # As the node builds its pipeline: the read's kernel, then the pipeline's warm-up.
+    warm_up_reader()
     perception = pipeline.PerceptionPipeline(perception_config({}, True), truth_cell(load(bag)))
     built = signatures()
     for raw, _ in raw_clouds(bag, limit=3):
