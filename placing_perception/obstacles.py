@@ -103,8 +103,9 @@ class ObstacleConfig:
     raises nothing, as the points beyond the face (its square would block the floor before
     the face up to the wall's height), unless a 4-neighbour off the faces reaches within
     edge_step of its height (an object against the wall); 0: off [1]; face_depth: a face
-    point lies at most this far inside its face [m] (a slab as deep as the deepest of them
-    along the face keeps them covered).
+    point lies at most this far inside its face [m]; face_stretch: the faces are cut into
+    stretches this long [m], each with a slab as deep as its deepest face point and as high as
+    its highest (they stay covered; neighbouring equal slabs are one box).
     """
 
     inflation: float = 1.10
@@ -126,6 +127,7 @@ class ObstacleConfig:
     observed_share: float = 0.0
     face_sigmas: float = 3.0
     face_depth: float = 0.005
+    face_stretch: float = 0.02
 
     def __post_init__(self) -> None:
         object.__setattr__(self, 'quad_block', check_int('quad_block', self.quad_block, 1, 8))
@@ -158,6 +160,8 @@ class ObstacleConfig:
                            check_number('face_sigmas', self.face_sigmas, 0.0, 100.0))
         object.__setattr__(self, 'face_depth',
                            check_number('face_depth', self.face_depth, 0.0, 0.1))
+        object.__setattr__(self, 'face_stretch',
+                           check_number('face_stretch', self.face_stretch, 0.001, 10.0))
 
 
 @dataclass(frozen=True, eq=False)
@@ -1013,9 +1017,10 @@ def estimate_obstacles(planes, mask, container: Container | None = None,
                                            np.float32(config.edge_step)], np.float32), face])
         face_depth = (np.ascontiguousarray(depth, np.float32) if face[2] > 0
                       else np.zeros((1, 1), np.float32))
-        extents, full_block, smooth, heights, measured, observer, slabs = _block_extents(
+        slabs = _empty_slabs(face, half_x, half_y)
+        extents, full_block, smooth, heights, measured, observer = _block_extents(
             x, y, z, mask, cap_grid, plane_grid, surface, bounds, config.quad_block,
-            face_depth)
+            face_depth, slabs)
         blocks = extents.shape[1]
         _append_slabs(centers, sizes, slabs, container, config)
     if blocks:
@@ -1039,17 +1044,39 @@ def estimate_obstacles(planes, mask, container: Container | None = None,
 def _face_constants(config: ObstacleConfig, walls: bool, depth, noise, noise_ratio: float,
                     viewpoint) -> np.ndarray:
     """
-    Return (5,) float32: camera x, y, face_sigmas x ratio / sqrt(2), diff_per_z2, face_depth.
+    Return (6,) float32: camera x, y, face_sigmas x ratio / sqrt(2), diff_per_z2 and more.
 
-    The noise RMS at optical depth d is the last times d^2 times the third over face_sigmas;
-    all 0 (no face points) without walls, noise, depth or viewpoint.
+    The last two: face_depth, face_stretch. The noise RMS at optical depth d is the fourth
+    times d^2 times the third over face_sigmas; all 0 (no face points) without walls, noise,
+    depth or viewpoint.
     """
     if not (walls and noise is not None and depth is not None and viewpoint is not None
             and config.face_sigmas > 0 and noise.diff_per_z2 > 0):
-        return np.zeros(5, np.float32)
+        return np.zeros(6, np.float32)
     camera = np.asarray(viewpoint, np.float64).reshape(-1)
     return np.array([camera[0], camera[1], config.face_sigmas * noise_ratio / np.sqrt(2.0),
-                     noise.diff_per_z2, config.face_depth], np.float32)
+                     noise.diff_per_z2, config.face_depth, config.face_stretch], np.float32)
+
+
+def _empty_slabs(face: np.ndarray, half_x: float, half_y: float) -> np.ndarray:
+    """
+    Return (4, B, 2) float32 -inf: the slabs of each wall face's stretches, to be filled.
+
+    Per face +x, -x, +y, -y and stretch of face_stretch along it (from its -y or -x end) the
+    slab's depth and height, raised by the face points; B covers the longer face (1 without
+    face points).
+    """
+    if not face[2] > 0:
+        return np.full((4, 1, 2), -np.inf, np.float32)
+    longest = 2.0 * max(float(half_x), float(half_y))
+    return np.full((4, int(np.ceil(longest / float(face[5]))) + 1, 2), -np.inf, np.float32)
+
+
+@kernel
+def _stretch(along, half, length, count):
+    """Return the stretch of a face point at along [m] (float64; within 0 .. count - 1)."""
+    index = int(np.floor((np.float64(along) + np.float64(half)) / np.float64(length)))
+    return min(max(index, 0), count - 1)
 
 
 def _face_sides_numpy(planes, mask, depth, half_x, half_y, face) -> tuple:
@@ -1085,8 +1112,8 @@ def face_points_numpy(planes, mask, depth, half_x, half_y, face, step) -> tuple:
 
     planes: (3, H, W) float32 world points, capped (not lowered) [m]; half_x, half_y: the
     inner half extents [m] (float32); face: _face_constants; step: edge_step [m]. Also the
-    (4, 2) float32 face slabs (_lower_face_points'). The numpy version of _block_extents'
-    face points.
+    (4, B, 2) float32 face slabs (_empty_slabs, _lower_face_points'). The numpy version of
+    _block_extents' face points.
     """
     x, y, z = planes
     side, offset = _face_sides_numpy(planes, mask, depth, half_x, half_y, face)
@@ -1102,39 +1129,80 @@ def face_points_numpy(planes, mask, depth, half_x, half_y, face, step) -> tuple:
         near = (slice(max(dr, 0), height + min(dr, 0)), slice(max(dc, 0), width + min(dc, 0)))
         held[rows, cols] |= other[near] & (z[near] >= floor[rows, cols])
     lowered = on & ~held
-    slabs = np.full((4, 2), -np.inf, np.float32)
+    slabs = _empty_slabs(face, half_x, half_y)
+    count = slabs.shape[1]
     for k in range(4):
         chosen = lowered & (side == k + 1)
-        if chosen.any():
-            slabs[k] = offset[chosen].max(), z[chosen].max()
+        if not chosen.any():
+            continue
+        along, half = (y, half_y) if k < 2 else (x, half_x)
+        index = np.floor((along[chosen].astype(np.float64) + np.float64(half))
+                         / np.float64(face[5])).astype(np.int64)
+        index = np.clip(index, 0, count - 1)
+        np.maximum.at(slabs[k, :, 0], index, offset[chosen])
+        np.maximum.at(slabs[k, :, 1], index, z[chosen])
     return lowered, slabs
 
 
 def _append_slabs(centers: list, sizes: list, slabs: np.ndarray, container: Container | None,
                   config: ObstacleConfig) -> None:
     """
-    Append a box per wall face whose points were lowered: they stay covered.
+    Append boxes along the wall faces whose points were lowered: they stay covered.
 
-    The box reaches from the face the largest offset of those points inside it (plus
-    _GUARD) along the whole face, from the floor to their highest height rounded up to
-    height_step (slabs: (4, 2) per face +x, -x, +y, -y the offset and the height [m]).
+    slabs: (4, B, 2) per face +x, -x, +y, -y and stretch of face_stretch along it the largest
+    offset of those points inside the face and their highest height [m] (_empty_slabs). A
+    stretch's box reaches from the face that offset (plus _GUARD, rounded up to _SLAB_DEPTH)
+    over the stretch, from the floor to the height rounded up to height_step; neighbouring
+    stretches of the same depth and height are one box.
     """
-    if container is None or not np.isfinite(slabs[:, 0]).any():
+    if container is None or not np.isfinite(slabs[:, :, 0]).any():
         return
     half_x, half_y = (v / 2 for v in container.inner_size)
-    floor, step = config.floor_height, config.height_step
-    for k in np.flatnonzero(np.isfinite(slabs[:, 0])):
-        depth = float(slabs[k, 0]) + _GUARD
-        top = floor + max(np.ceil((float(slabs[k, 1]) + _GUARD - floor) / step), 1) * step
-        sign = 1.0 if k % 2 == 0 else -1.0
-        if k < 2:
-            center = [sign * (half_x - depth / 2), 0.0, (floor + top) / 2]
-            size = [depth, 2 * half_y, top - floor]
+    floor, step, length = config.floor_height, config.height_step, config.face_stretch
+    for k in range(4):
+        chosen = np.isfinite(slabs[k, :, 0])
+        if not chosen.any():
+            continue
+        depth = np.ceil((slabs[k, :, 0].astype(np.float64) + _GUARD) / _SLAB_DEPTH) * _SLAB_DEPTH
+        top = floor + np.maximum(np.ceil((slabs[k, :, 1].astype(np.float64) + _GUARD - floor)
+                                         / step), 1) * step
+        half_along = half_y if k < 2 else half_x
+        for first, last in _equal_runs(chosen, depth, top):
+            low = first * length - half_along - _GUARD
+            high = (last + 1) * length - half_along + _GUARD
+            centers.append(np.array([_slab_center(k, half_x, half_y, depth[first],
+                                                  (low + high) / 2, (floor + top[first]) / 2)]))
+            sizes.append(np.array([_slab_size(k, depth[first], high - low,
+                                              top[first] - floor)]))
+
+
+_SLAB_DEPTH = 0.0001  # [m] a stretch's slab depth is rounded up to this (fewer boxes)
+
+
+def _equal_runs(chosen: np.ndarray, depth: np.ndarray, top: np.ndarray) -> list:
+    """Return (first, last) of each run of chosen stretches with equal depth and top."""
+    runs = []
+    for index in np.flatnonzero(chosen):
+        if runs and runs[-1][1] == index - 1 and depth[index] == depth[runs[-1][0]] \
+                and top[index] == top[runs[-1][0]]:
+            runs[-1][1] = index
         else:
-            center = [0.0, sign * (half_y - depth / 2), (floor + top) / 2]
-            size = [2 * half_x, depth, top - floor]
-        centers.append(np.array([center]))
-        sizes.append(np.array([size]))
+            runs.append([index, index])
+    return runs
+
+
+def _slab_center(k: int, half_x: float, half_y: float, depth: float, along: float,
+                 z: float) -> list:
+    """Return the centre of face k's slab of depth depth [m] centred at along on its face."""
+    sign = 1.0 if k % 2 == 0 else -1.0
+    if k < 2:
+        return [sign * (half_x - depth / 2), along, z]
+    return [along, sign * (half_y - depth / 2), z]
+
+
+def _slab_size(k: int, depth: float, along: float, height: float) -> list:
+    """Return the edge lengths of face k's slab [m]."""
+    return [depth, along, height] if k < 2 else [along, depth, height]
 
 
 def _levels_compiled(x, y, z, measured, mask, cap, observer, surface, extents, full_block,
@@ -1184,7 +1252,7 @@ def _surface_height(height, limit, plane, px, py, surface, half_x, half_y, floor
 
 
 @kernel
-def _block_extents(x, y, z, mask, cap, plane, surface, bounds, block, depth):
+def _block_extents(x, y, z, mask, cap, plane, surface, bounds, block, depth, slabs):
     """
     Return the kept blocks of _quad_extents: (5, B) float32 inflated x0, x1, y0, y1 and top.
 
@@ -1196,7 +1264,7 @@ def _block_extents(x, y, z, mask, cap, plane, surface, bounds, block, depth):
     heights of _surface_height (valid pixels only) that the later passes use, and the same
     without the walls lowered (the bridged runs' ends: a grazing ray meets a wall where it is);
     and (H, W) bool: the pixel has a finite cap at or above its z (observed_cells_numpy's);
-    last the (4, 2) face slabs of _lower_face_points.
+    slabs: the (4, B, 2) face slabs of _empty_slabs, filled by _lower_face_points.
     """
     height, width = mask.shape
     rows = (max(height - 1, 1) + block - 1) // block
@@ -1218,7 +1286,6 @@ def _block_extents(x, y, z, mask, cap, plane, surface, bounds, block, depth):
                                                 surface, bounds[0], bounds[1], bounds[2])
                 measured[r, c] = _surface_height(z[r, c], limit, level, x[r, c], y[r, c],
                                                  surface, inf, inf, bounds[2])
-    slabs = np.full((4, 2), -np.inf, np.float32)
     if bounds[7] > 0:
         _lower_face_points(x, y, mask, depth, heights, measured, bounds, slabs)
     kept = 0
@@ -1246,7 +1313,7 @@ def _block_extents(x, y, z, mask, cap, plane, surface, bounds, block, depth):
             smooth[kept] = (top - bottom) <= bounds[4]
             kept += 1
     return (extents[:, :kept].copy(), full[:kept].copy(), smooth[:kept].copy(), heights,
-            measured, observer, slabs)
+            measured, observer)
 
 
 @kernel
@@ -1288,8 +1355,9 @@ def _lower_face_points(x, y, mask, depth, heights, measured, bounds, slabs):
     """
     Lower _face_points_numpy's points in heights to the floor bounds[2] (in place).
 
-    slabs: (4, 2) float32 per face 1-4 (_face_side) the largest offset inside it and the
-    highest measured height of its lowered points, raised in place (face_slabs_numpy's).
+    slabs: (4, B, 2) float32 per face 1-4 (_face_side) and stretch of bounds[10] along it
+    the largest offset inside it and the highest measured height of its lowered points,
+    raised in place (face_points_numpy's).
     """
     height, width = mask.shape
     on = np.zeros((height, width), np.bool_)
@@ -1316,8 +1384,12 @@ def _lower_face_points(x, y, mask, depth, heights, measured, bounds, slabs):
                 heights[r, c] = bounds[2]
             if not held:
                 k = side[r, c] - 1
-                slabs[k, 0] = max(slabs[k, 0], offset[r, c])
-                slabs[k, 1] = max(slabs[k, 1], measured[r, c])
+                if k < 2:
+                    b = _stretch(y[r, c], bounds[1], bounds[10], slabs.shape[1])
+                else:
+                    b = _stretch(x[r, c], bounds[0], bounds[10], slabs.shape[1])
+                slabs[k, b, 0] = max(slabs[k, b, 0], offset[r, c])
+                slabs[k, b, 1] = max(slabs[k, b, 1], measured[r, c])
 
 
 @kernel

@@ -102,7 +102,10 @@ SCHEMA = ParameterSchema('perception_node', [
                   'nothing, unless a neighbour off the faces reaches its height (0: off)', '',
                   0.0, 100.0),
     ParameterSpec('obstacles.face_depth', 0.005, 'a face point lies at most this far inside '
-                  'its face (a slab that deep along the face covers them)', 'm', 0.0, 0.1),
+                  'its face', 'm', 0.0, 0.1),
+    ParameterSpec('obstacles.face_stretch', 0.02, 'the wall faces are cut into stretches this '
+                  'long, each with a slab as deep and as high as its face points (they stay '
+                  'covered)', 'm', 0.001, 10.0),
     ParameterSpec('normals.window_radius', 2.5, 'integral-image window radius at 1 m',
                   'pixels', 0.5, 64.0),
     ParameterSpec('normals.depth_change_factor', 0.02, 'depth edge where a neighbour step '

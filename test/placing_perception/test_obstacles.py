@@ -212,3 +212,33 @@ def test_points_on_a_walls_face_do_not_block_the_floor_before_it(face_sigmas):
         else:
             blocked = points_inside_boxes(floor, centers, sizes, 0.0).mean()
             assert blocked == (1.0 if face_sigmas == 0.0 else 0.0)
+
+
+def test_wall_face_slabs_follow_their_stretch_of_the_face():
+    # face points 1 mm inside the +x face where y < 0, 3 mm where y >= 0, none beyond
+    # |y| = 0.06: each 2 cm stretch's slab is as deep as its own points, and the floor 1.5 mm
+    # before the face is blocked only along the stretches of the 3 mm points
+    from placing_perception.normals import NoiseEstimate
+    noise = NoiseEstimate(0.008, 1000, 0.006)
+    container = Container(inner_size=(0.61, 0.5))
+    config = ObstacleConfig(face_sigmas=3.0, face_stretch=0.02)
+    planes, mask, depth = _wall_scene(False)
+    face = planes[0] > 0.3
+    planes[0] = np.where(face & (planes[1] < 0), np.float32(0.304), planes[0])
+    results = [estimate(planes, mask, container, config, None, depth, noise, 1.0, None,
+                        np.array([0.0, 0.0, 1.0]))
+               for estimate in (estimate_obstacles, estimate_obstacles_numpy)]
+    assert np.array_equal(results[1].centers, results[0].centers)
+    assert np.array_equal(results[1].sizes, results[0].sizes)
+    centers, sizes = results[0].centers, results[0].sizes
+    points = np.stack([planes[i][mask] for i in range(3)], axis=1)
+    assert points_inside_boxes(points, centers, sizes, 0.0).all()
+
+    def blocked(y0: float, y1: float) -> np.ndarray:
+        ys = np.linspace(y0, y1, 9)
+        probe = np.column_stack([np.full(9, 0.3035), ys, np.full(9, 0.021)])
+        return points_inside_boxes(probe, centers, sizes, 0.0)
+
+    assert blocked(0.012, 0.048).all()
+    assert not blocked(-0.048, -0.012).any()
+    assert not blocked(0.1, 0.24).any() and not blocked(-0.24, -0.1).any()
