@@ -1163,46 +1163,31 @@ def _append_slabs(centers: list, sizes: list, slabs: np.ndarray, container: Cont
         chosen = np.isfinite(slabs[k, :, 0])
         if not chosen.any():
             continue
-        depth = np.ceil((slabs[k, :, 0].astype(np.float64) + _GUARD) / _SLAB_DEPTH) * _SLAB_DEPTH
-        top = floor + np.maximum(np.ceil((slabs[k, :, 1].astype(np.float64) + _GUARD - floor)
-                                         / step), 1) * step
+        depth = np.ceil((np.where(chosen, slabs[k, :, 0], 0.0).astype(np.float64) + _GUARD)
+                        / _SLAB_DEPTH) * _SLAB_DEPTH
+        top = floor + np.maximum(np.ceil((np.where(chosen, slabs[k, :, 1], floor)
+                                          .astype(np.float64) + _GUARD - floor) / step), 1) * step
+        joined = chosen[1:] & chosen[:-1] & (depth[1:] == depth[:-1]) & (top[1:] == top[:-1])
+        first = np.flatnonzero(chosen & ~np.r_[False, joined])
+        last = np.flatnonzero(chosen & ~np.r_[joined, False])
         half_along = half_y if k < 2 else half_x
-        for first, last in _equal_runs(chosen, depth, top):
-            low = first * length - half_along - _GUARD
-            high = (last + 1) * length - half_along + _GUARD
-            centers.append(np.array([_slab_center(k, half_x, half_y, depth[first],
-                                                  (low + high) / 2, (floor + top[first]) / 2)]))
-            sizes.append(np.array([_slab_size(k, depth[first], high - low,
-                                              top[first] - floor)]))
+        low = first * length - half_along - _GUARD
+        high = (last + 1) * length - half_along + _GUARD
+        depth, top = depth[first], top[first]
+        sign = 1.0 if k % 2 == 0 else -1.0
+        inner = sign * ((half_x if k < 2 else half_y) - depth / 2)
+        along = (low + high) / 2
+        across = (0, 1) if k < 2 else (1, 0)
+        center = np.empty((len(first), 3))
+        size = np.empty((len(first), 3))
+        center[:, across[0]], center[:, across[1]] = inner, along
+        size[:, across[0]], size[:, across[1]] = depth, high - low
+        center[:, 2], size[:, 2] = (floor + top) / 2, top - floor
+        centers.append(center)
+        sizes.append(size)
 
 
 _SLAB_DEPTH = 0.0001  # [m] a stretch's slab depth is rounded up to this (fewer boxes)
-
-
-def _equal_runs(chosen: np.ndarray, depth: np.ndarray, top: np.ndarray) -> list:
-    """Return (first, last) of each run of chosen stretches with equal depth and top."""
-    runs = []
-    for index in np.flatnonzero(chosen):
-        if runs and runs[-1][1] == index - 1 and depth[index] == depth[runs[-1][0]] \
-                and top[index] == top[runs[-1][0]]:
-            runs[-1][1] = index
-        else:
-            runs.append([index, index])
-    return runs
-
-
-def _slab_center(k: int, half_x: float, half_y: float, depth: float, along: float,
-                 z: float) -> list:
-    """Return the centre of face k's slab of depth depth [m] centred at along on its face."""
-    sign = 1.0 if k % 2 == 0 else -1.0
-    if k < 2:
-        return [sign * (half_x - depth / 2), along, z]
-    return [along, sign * (half_y - depth / 2), z]
-
-
-def _slab_size(k: int, depth: float, along: float, height: float) -> list:
-    """Return the edge lengths of face k's slab [m]."""
-    return [depth, along, height] if k < 2 else [along, depth, height]
 
 
 def _levels_compiled(x, y, z, measured, mask, cap, observer, surface, extents, full_block,
