@@ -1155,36 +1155,31 @@ def _append_slabs(centers: list, sizes: list, slabs: np.ndarray, container: Cont
     over the stretch, from the floor to the height rounded up to height_step; neighbouring
     stretches of the same depth and height are one box.
     """
-    if container is None or not np.isfinite(slabs[:, :, 0]).any():
+    chosen = np.isfinite(slabs[:, :, 0])
+    if container is None or not chosen.any():
         return
     half_x, half_y = (v / 2 for v in container.inner_size)
     floor, step, length = config.floor_height, config.height_step, config.face_stretch
-    for k in range(4):
-        chosen = np.isfinite(slabs[k, :, 0])
-        if not chosen.any():
-            continue
-        depth = np.ceil((np.where(chosen, slabs[k, :, 0], 0.0).astype(np.float64) + _GUARD)
-                        / _SLAB_DEPTH) * _SLAB_DEPTH
-        top = floor + np.maximum(np.ceil((np.where(chosen, slabs[k, :, 1], floor)
-                                          .astype(np.float64) + _GUARD - floor) / step), 1) * step
-        joined = chosen[1:] & chosen[:-1] & (depth[1:] == depth[:-1]) & (top[1:] == top[:-1])
-        first = np.flatnonzero(chosen & ~np.r_[False, joined])
-        last = np.flatnonzero(chosen & ~np.r_[joined, False])
-        half_along = half_y if k < 2 else half_x
-        low = first * length - half_along - _GUARD
-        high = (last + 1) * length - half_along + _GUARD
-        depth, top = depth[first], top[first]
-        sign = 1.0 if k % 2 == 0 else -1.0
-        inner = sign * ((half_x if k < 2 else half_y) - depth / 2)
-        along = (low + high) / 2
-        across = (0, 1) if k < 2 else (1, 0)
-        center = np.empty((len(first), 3))
-        size = np.empty((len(first), 3))
-        center[:, across[0]], center[:, across[1]] = inner, along
-        size[:, across[0]], size[:, across[1]] = depth, high - low
-        center[:, 2], size[:, 2] = (floor + top) / 2, top - floor
-        centers.append(center)
-        sizes.append(size)
+    depth = np.ceil((np.where(chosen, slabs[:, :, 0], 0.0).astype(np.float64) + _GUARD)
+                    / _SLAB_DEPTH) * _SLAB_DEPTH
+    top = floor + np.maximum(np.ceil((np.where(chosen, slabs[:, :, 1], floor).astype(np.float64)
+                                      + _GUARD - floor) / step), 1) * step
+    joined = (chosen[:, 1:] & chosen[:, :-1] & (depth[:, 1:] == depth[:, :-1])
+              & (top[:, 1:] == top[:, :-1]))
+    no = np.zeros((4, 1), bool)
+    face, first = np.nonzero(chosen & ~np.hstack([no, joined]))
+    last = np.nonzero(chosen & ~np.hstack([joined, no]))[1]
+    depth, top = depth[face, first], top[face, first]
+    across_x = face < 2
+    half_along = np.where(across_x, half_y, half_x)
+    low = first * length - half_along - _GUARD
+    high = (last + 1) * length - half_along + _GUARD
+    inner = np.where(face % 2 == 0, 1.0, -1.0) * (np.where(across_x, half_x, half_y) - depth / 2)
+    along = (low + high) / 2
+    centers.append(np.column_stack([np.where(across_x, inner, along),
+                                    np.where(across_x, along, inner), (floor + top) / 2]))
+    sizes.append(np.column_stack([np.where(across_x, depth, high - low),
+                                  np.where(across_x, high - low, depth), top - floor]))
 
 
 _SLAB_DEPTH = 0.0001  # [m] a stretch's slab depth is rounded up to this (fewer boxes)
