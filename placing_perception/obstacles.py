@@ -1153,33 +1153,61 @@ def _append_slabs(centers: list, sizes: list, slabs: np.ndarray, container: Cont
     offset of those points inside the face and their highest height [m] (_empty_slabs). A
     stretch's box reaches from the face that offset (plus _GUARD, rounded up to _SLAB_DEPTH)
     over the stretch, from the floor to the height rounded up to height_step; neighbouring
-    stretches of the same depth and height are one box.
+    stretches of the same depth and height are one box (_slab_boxes, compiled).
     """
-    chosen = np.isfinite(slabs[:, :, 0])
-    if container is None or not chosen.any():
+    if container is None or not np.isfinite(slabs[:, :, 0]).any():
         return
     half_x, half_y = (v / 2 for v in container.inner_size)
-    floor, step, length = config.floor_height, config.height_step, config.face_stretch
-    depth = np.ceil((np.where(chosen, slabs[:, :, 0], 0.0).astype(np.float64) + _GUARD)
-                    / _SLAB_DEPTH) * _SLAB_DEPTH
-    top = floor + np.maximum(np.ceil((np.where(chosen, slabs[:, :, 1], floor).astype(np.float64)
-                                      + _GUARD - floor) / step), 1) * step
-    joined = (chosen[:, 1:] & chosen[:, :-1] & (depth[:, 1:] == depth[:, :-1])
-              & (top[:, 1:] == top[:, :-1]))
-    no = np.zeros((4, 1), bool)
-    face, first = np.nonzero(chosen & ~np.hstack([no, joined]))
-    last = np.nonzero(chosen & ~np.hstack([joined, no]))[1]
-    depth, top = depth[face, first], top[face, first]
-    across_x = face < 2
-    half_along = np.where(across_x, half_y, half_x)
-    low = first * length - half_along - _GUARD
-    high = (last + 1) * length - half_along + _GUARD
-    inner = np.where(face % 2 == 0, 1.0, -1.0) * (np.where(across_x, half_x, half_y) - depth / 2)
-    along = (low + high) / 2
-    centers.append(np.column_stack([np.where(across_x, inner, along),
-                                    np.where(across_x, along, inner), (floor + top) / 2]))
-    sizes.append(np.column_stack([np.where(across_x, depth, high - low),
-                                  np.where(across_x, high - low, depth), top - floor]))
+    center, size = _slab_boxes(slabs, np.array([half_x, half_y, config.floor_height,
+                                                config.height_step, config.face_stretch,
+                                                _GUARD, _SLAB_DEPTH]))
+    centers.append(center)
+    sizes.append(size)
+
+
+@kernel
+def _slab_boxes(slabs, constants):
+    """
+    Return the (M, 3) centres and sizes of _append_slabs' boxes (float64).
+
+    constants: inner half x, half y, floor, height_step, face_stretch, _GUARD, _SLAB_DEPTH.
+    """
+    half_x, half_y, floor, step, length, guard, unit = (
+        constants[0], constants[1], constants[2], constants[3], constants[4], constants[5],
+        constants[6])
+    count = slabs.shape[1]
+    center = np.empty((4 * count, 3))
+    size = np.empty((4 * count, 3))
+    boxes = 0
+    for k in range(4):
+        b = 0
+        while b < count:
+            if not np.isfinite(slabs[k, b, 0]):
+                b += 1
+                continue
+            depth = np.ceil((np.float64(slabs[k, b, 0]) + guard) / unit) * unit
+            top = floor + max(np.ceil((np.float64(slabs[k, b, 1]) + guard - floor) / step),
+                              1.0) * step
+            last = b
+            while last + 1 < count and np.isfinite(slabs[k, last + 1, 0]):
+                after = np.ceil((np.float64(slabs[k, last + 1, 0]) + guard) / unit) * unit
+                above = floor + max(np.ceil((np.float64(slabs[k, last + 1, 1]) + guard - floor)
+                                            / step), 1.0) * step
+                if after != depth or above != top:
+                    break
+                last += 1
+            half_along = half_y if k < 2 else half_x
+            low = b * length - half_along - guard
+            high = (last + 1) * length - half_along + guard
+            sign = 1.0 if k % 2 == 0 else -1.0
+            inner = sign * ((half_x if k < 2 else half_y) - depth / 2)
+            across, along = (0, 1) if k < 2 else (1, 0)
+            center[boxes, across], center[boxes, along] = inner, (low + high) / 2
+            size[boxes, across], size[boxes, along] = depth, high - low
+            center[boxes, 2], size[boxes, 2] = (floor + top) / 2, top - floor
+            boxes += 1
+            b = last + 1
+    return center[:boxes].copy(), size[:boxes].copy()
 
 
 _SLAB_DEPTH = 0.0001  # [m] a stretch's slab depth is rounded up to this (fewer boxes)
