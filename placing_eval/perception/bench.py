@@ -19,14 +19,14 @@ like with like) and on the full cloud (`speedup_full_input`), and the share of t
 large regions that the baseline finds too is reported (`same_surfaces`: covered by the
 baseline's regions at their height, however it cuts them; placing_eval.perception.agreement),
 the share of the baseline's found by the pipeline (`same_surfaces_reverse`) and the one-to-one
-IoU matches (`same_segments`), so that the ratio compares methods that see the same surfaces. Prints per resolution the per-stage medians and
-90th percentiles of both, the median totals, the stride-4 message read and the first frame of a
-new pipeline after start (building the pipeline, which warms its compiled kernels up, is
-startup_ms); --compare-reference adds each compiled stage's time beside its numpy reference's,
-side by side on the same input. Then one JSON object per resolution, and last one JSON line
-with median_ms, read_ms_median, speedup, speedup_full_input, same_surfaces,
-same_surfaces_reverse (per resolution),
-first_frame_ms and startup_ms.
+IoU matches (`same_segments`), so that the ratio compares methods that see the same surfaces.
+Prints per resolution the per-stage medians and 90th percentiles of both, the median totals, the
+stride-4 message read and the first frame of a new pipeline after start (building the pipeline,
+which warms its compiled kernels up, is startup_ms); --compare-reference adds each compiled
+stage's time beside its numpy reference's, side by side on the same input. Then one JSON object
+per resolution, and last one JSON line with median_ms, read_ms_median, speedup,
+speedup_full_input, same_surfaces, same_surfaces_reverse (per resolution), first_frame_ms and
+startup_ms.
 """
 
 from __future__ import annotations
