@@ -57,7 +57,7 @@ from placing_perception.validation import check_int, check_number, organized_mas
 from scipy.ndimage import maximum_filter, uniform_filter
 
 __all__ = ['ObstacleConfig', 'ObstacleMap', 'quad_cuboids', 'estimate_obstacles',
-           'points_inside_boxes', 'region_caps', 'region_caps_and_noise']
+           'points_inside_boxes', 'region_caps', 'region_caps_and_noise', 'load_kernels']
 
 _GUARD = 1e-5  # [m] added to every extent before rasterising
 
@@ -1163,6 +1163,18 @@ def _append_slabs(centers: list, sizes: list, slabs: np.ndarray, container: Cont
                                                 _GUARD, _SLAB_DEPTH]))
     centers.append(center)
     sizes.append(size)
+
+
+def load_kernels() -> None:
+    """
+    Compile (or load from numba's cache) the kernels a warm-up frame leaves out.
+
+    The wall-face slabs are built only where points lie on a container wall's inner face,
+    which the pipeline's synthetic warm-up frame has none of.
+    """
+    slabs = np.full((4, 1, 2), -np.inf, np.float32)
+    slabs[0, 0] = 0.001, 0.1
+    _slab_boxes(slabs, np.array([0.3, 0.2, 0.0, 0.01, 0.02, _GUARD, _SLAB_DEPTH]))
 
 
 @kernel

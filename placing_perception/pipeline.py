@@ -28,6 +28,7 @@ from placing_perception.jit import kernel
 from placing_perception.normals import estimate_noise, estimate_normals, NormalConfig
 from placing_perception.obstacles import (estimate_obstacles, ObstacleConfig,
                                           region_caps_and_noise)
+from placing_perception.obstacles import load_kernels as load_obstacle_kernels
 from placing_perception.regions import (describe_regions, load_kernels, refine_labels,
                                         RegionFilterConfig)
 from placing_perception.temporal_filter import TemporalFilter, TemporalFilterConfig
@@ -157,6 +158,7 @@ class PerceptionPipeline:
     def warm_up(self) -> PerceptionResult:
         """Process two synthetic frames on a throwaway pipeline (this one keeps no state)."""
         load_kernels()
+        load_obstacle_kernels()
         spare = PerceptionPipeline(self.config, self.cell, warm_up=False)
         xyz = warm_up_frame(self.cell, np.random.default_rng(0))
         spare.process(xyz)
