@@ -199,19 +199,25 @@ def test_points_on_a_walls_face_do_not_block_the_floor_before_it(face_sigmas):
                                  [0.021]), axis=-1).reshape(-1, 3)
     for box in (False, True):
         planes, mask, depth = _wall_scene(box)
-        results = [estimate(planes, mask, container, config, None, depth, noise, 1.0, None,
-                            np.array([0.0, 0.0, 1.0]))
-                   for estimate in (estimate_obstacles, estimate_obstacles_numpy)]
-        assert np.array_equal(results[1].centers, results[0].centers)
-        assert np.array_equal(results[1].sizes, results[0].sizes)
-        centers, sizes = results[0].centers, results[0].sizes
-        points = np.stack([planes[i][mask] for i in range(3)], axis=1)
-        assert points_inside_boxes(points, centers, sizes, 0.0).all()
+        centers, sizes = _covering_boxes(planes, mask, depth, container, config, noise)
         if box:
             assert points_inside_boxes(top, centers, sizes, 0.0).all()
         else:
             blocked = points_inside_boxes(floor, centers, sizes, 0.0).mean()
             assert blocked == (1.0 if face_sigmas == 0.0 else 0.0)
+
+
+def _covering_boxes(planes, mask, depth, container, config, noise):
+    """Return the wall scene's boxes after checking both estimators agree and cover every point."""
+    results = [estimate(planes, mask, container, config, None, depth, noise, 1.0, None,
+                        np.array([0.0, 0.0, 1.0]))
+               for estimate in (estimate_obstacles, estimate_obstacles_numpy)]
+    assert np.array_equal(results[1].centers, results[0].centers)
+    assert np.array_equal(results[1].sizes, results[0].sizes)
+    centers, sizes = results[0].centers, results[0].sizes
+    points = np.stack([planes[i][mask] for i in range(3)], axis=1)
+    assert points_inside_boxes(points, centers, sizes, 0.0).all()
+    return centers, sizes
 
 
 def test_wall_face_slabs_follow_their_stretch_of_the_face():
@@ -225,14 +231,7 @@ def test_wall_face_slabs_follow_their_stretch_of_the_face():
     planes, mask, depth = _wall_scene(False)
     face = planes[0] > 0.3
     planes[0] = np.where(face & (planes[1] < 0), np.float32(0.304), planes[0])
-    results = [estimate(planes, mask, container, config, None, depth, noise, 1.0, None,
-                        np.array([0.0, 0.0, 1.0]))
-               for estimate in (estimate_obstacles, estimate_obstacles_numpy)]
-    assert np.array_equal(results[1].centers, results[0].centers)
-    assert np.array_equal(results[1].sizes, results[0].sizes)
-    centers, sizes = results[0].centers, results[0].sizes
-    points = np.stack([planes[i][mask] for i in range(3)], axis=1)
-    assert points_inside_boxes(points, centers, sizes, 0.0).all()
+    centers, sizes = _covering_boxes(planes, mask, depth, container, config, noise)
 
     def blocked(y0: float, y1: float) -> np.ndarray:
         ys = np.linspace(y0, y1, 9)
