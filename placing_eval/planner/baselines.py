@@ -11,7 +11,9 @@ it as a Searcher, `planner.with_searcher(random_searcher())` or
 
 For the motion, the retiming the planner had when issue 13 was filed (`stop_at_every_waypoint`:
 the arm stops at every transit waypoint, each piece on a cubic time scaling), so that a
-benchmark can time it on the same paths as today's.
+benchmark can time it on the same paths as today's, and `fastest_possible`: a lower bound on the
+duration of any retiming of a path within the same limits, which bounds the ratio any retiming
+can reach against the filing's.
 """
 
 from __future__ import annotations
@@ -30,7 +32,7 @@ from placing_planner.search_tree import Lattice, SearchTreeConfig
 from placing_planner.validation import check_int, check_number
 
 __all__ = ['GridConfig', 'run_random', 'run_grid', 'run_fine', 'random_searcher',
-           'grid_searcher', 'fine_searcher', 'stop_at_every_waypoint']
+           'grid_searcher', 'fine_searcher', 'stop_at_every_waypoint', 'fastest_possible']
 
 
 @dataclass(frozen=True)
@@ -207,3 +209,58 @@ def stop_at_every_waypoint(path: np.ndarray, descent_index: int, tool_positions:
     pieces.append(down)
     return float(sum(_cubic_scaling_duration(piece, velocity, acceleration, minimum)
                      for piece, minimum in zip(pieces, minimums)))
+
+
+def _from_rest(distance: np.ndarray, velocity: np.ndarray, acceleration: np.ndarray,
+               arrival: np.ndarray) -> np.ndarray:
+    """
+    Return (n,) the least time [s] to move each joint by distance (n,) [rad] from rest.
+
+    Within velocity [rad/s] and acceleration [rad/s^2], arriving at a speed of at most
+    arrival (n,) [rad/s] (0: at rest; at least velocity: free).
+    """
+    arrival = np.minimum(arrival, velocity)
+    # Only accelerating reaches at most this speed over the distance.
+    direct = np.sqrt(2.0 * acceleration * distance)
+    # Else accelerate to a peak, brake to the arrival speed, cruising at the limit if needed.
+    peak = np.minimum(np.sqrt(acceleration * distance + arrival ** 2 / 2.0), velocity)
+    ramps = (2.0 * peak ** 2 - arrival ** 2) / (2.0 * acceleration)
+    braked = (2.0 * peak - arrival) / acceleration + np.maximum(0.0, distance - ramps) / velocity
+    return np.where(direct <= arrival, direct / acceleration, braked)
+
+
+def fastest_possible(path: np.ndarray, descent_index: int, tool_positions: np.ndarray,
+                     velocity_limits: np.ndarray, config: MotionConfig) -> float:
+    """
+    Return a lower bound [s] on the duration of any retiming of a planned path.
+
+    path: (W, n) transit then descent [rad] (MotionResult.path), the descent from
+    descent_index on; tool_positions: (W, 3) the tool's along it [m]. Any time
+    parameterisation of this polyline from rest to rest within config.timing's scaled limits
+    moves every joint j by at least its total variation sum |dq_j| and keeps the tool within
+    descent_speed over the descent's last approach_height, where joint j then moves at most
+    descent_speed x |dq_j| / |dx| of that part's edges. So it lasts at least the longer of
+    (a) the slowest joint's rest-to-rest time over its total variation and (b) the slowest
+    joint's time from rest over its variation down to where the last approach_height begins,
+    arriving there that slowly, plus the tool's path over that height at descent_speed. A
+    spline that cuts the polyline's corners moves a little less than it.
+    """
+    path = np.asarray(path, dtype=np.float64)
+    timing = config.timing
+    limits = np.asarray(velocity_limits, dtype=np.float64)
+    velocity = limits * timing.velocity_scale
+    acceleration = (np.asarray(timing.acceleration_limits, dtype=np.float64)
+                    if timing.acceleration_limits else 4.0 * limits) * timing.acceleration_scale
+    tools = np.asarray(tool_positions, dtype=np.float64)
+    heights = tools[descent_index:, 2] - tools[-1, 2]
+    slow = descent_index + int(np.flatnonzero(heights <= config.approach_height + 1e-6)[0])
+    steps = np.abs(np.diff(path, axis=0))
+    tool_steps = np.linalg.norm(np.diff(tools, axis=0), axis=1)
+    zero = np.zeros(path.shape[1])
+    whole = float(np.max(_from_rest(steps.sum(axis=0), velocity, acceleration, zero)))
+    moving = slow + np.flatnonzero(tool_steps[slow:] > 1e-9)
+    arrival = (config.descent_speed * np.max(steps[moving] / tool_steps[moving, None], axis=0)
+               if len(moving) else velocity)
+    before = float(np.max(_from_rest(steps[:slow].sum(axis=0), velocity, acceleration,
+                                     arrival)))
+    return max(whole, before + float(tool_steps[slow:].sum()) / config.descent_speed)

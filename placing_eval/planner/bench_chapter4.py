@@ -29,7 +29,10 @@ Per experiment (placing_eval.planner.experiments) on the PERCEIVED scene of its 
 - the place motion's duration with the retiming the planner had when issue 13 was filed
   (baselines.stop_at_every_waypoint: a stop at every transit waypoint) on the very path each
   call returned, beside today's trajectory: motion_speedup_vs_filing is the median over the
-  calls of that duration / today's.
+  calls of that duration / today's; beside them the least any retiming within the same limits
+  can take on that path (baselines.fastest_possible): motion_speedup_bound, the median of the
+  filing's duration / that bound, is the largest such ratio any retiming of these paths could
+  show, motion_over_bound the median of today's duration / the bound.
 
 Timing figures are medians over the runs that found a placement; the last line printed is one
 JSON object with the headline figures and the per-pair ones.
@@ -51,7 +54,7 @@ import numpy as np
 from placing_common.cell import DEFAULT_CELL_FILE, load_cell
 from placing_common.place import PlaceRequest, PlaceStatus
 from placing_eval.planner import experiments as ex
-from placing_eval.planner.baselines import fine_searcher, random_searcher, \
+from placing_eval.planner.baselines import fastest_possible, fine_searcher, random_searcher, \
     stop_at_every_waypoint
 from placing_planner.object_model import top_grasp
 from placing_planner.placement import PlacementProblem
@@ -76,6 +79,12 @@ REFERENCE_VERSION = 3
 def _median(values) -> float:
     values = [v for v in values if v is not None and math.isfinite(v)]
     return float(statistics.median(values)) if values else float('nan')
+
+
+def _median_ratio(numerators: list, denominators: list) -> float | None:
+    """Return the median of numerators[i] / denominators[i] (2 decimals), None without any."""
+    ratios = [a / b for a, b in zip(numerators, denominators) if b > 0]
+    return round(_median(ratios), 2) if ratios else None
 
 
 def _ms(value: float) -> float | None:
@@ -157,15 +166,20 @@ class _MotionRecorder:
         return result
 
 
-def _filing_duration(planner: PlacementPlanner, motion) -> float:
-    """Return the duration [s] of the filing-time retiming along a MotionResult's path."""
+def _path_durations(planner: PlacementPlanner, motion) -> tuple[float, float]:
+    """
+    Return the durations [s] along a MotionResult's path: (filing-time retiming, bound).
+
+    The bound is the least any retiming within the same limits can take (fastest_possible).
+    """
     tools = np.array([planner.robot.tool_pose(q)[:3, 3] for q in motion.path])
-    return stop_at_every_waypoint(motion.path, motion.descent_index, tools,
-                                  planner.robot.velocity_limits, planner.config.motion)
+    arguments = (motion.path, motion.descent_index, tools, planner.robot.velocity_limits,
+                 planner.config.motion)
+    return stop_at_every_waypoint(*arguments), fastest_possible(*arguments)
 
 
 def _plan_recorded(planner: PlacementPlanner, scene, request, rng) -> tuple:
-    """Return (PlaceResult, duration of the filing-time retiming on its path or None)."""
+    """Return (PlaceResult, (filing-time duration, bound) [s] on its path or None)."""
     recorder = _MotionRecorder(planner.motion)
     planner.motion = recorder
     try:
@@ -174,7 +188,7 @@ def _plan_recorded(planner: PlacementPlanner, scene, request, rng) -> tuple:
         planner.motion = recorder._motion
     if result.status is not PlaceStatus.SUCCESS or recorder.last is None:
         return result, None
-    return result, _filing_duration(planner, recorder.last)
+    return result, _path_durations(planner, recorder.last)
 
 
 def run_pair(planner: PlacementPlanner, scene, entry, seeds: int, budget: float,
@@ -189,14 +203,15 @@ def run_pair(planner: PlacementPlanner, scene, entry, seeds: int, budget: float,
     fine_best = fine['objective']
     search_budget = budget - min(planner.config.motion_fraction * budget,
                                  planner.config.max_motion_time)
-    calls, filing, traces = [], [], {'mcts': [], 'random': []}
+    calls, filing, bounds, traces = [], [], [], {'mcts': [], 'random': []}
     searchers = {'mcts': None,
                  'random': random_searcher(planner.config.mcts.max_rollouts, tolerance)}
     for seed in range(seeds):
-        result, old = _plan_recorded(planner, scene, request, np.random.default_rng(seed))
+        result, durations = _plan_recorded(planner, scene, request, np.random.default_rng(seed))
         calls.append(result)
-        if old is not None:
-            filing.append(old)
+        if durations is not None:
+            filing.append(durations[0])
+            bounds.append(durations[1])
         for method in traces:
             outcome, _ = planner.search(scene, problem, np.random.default_rng(1000 + seed),
                                         time.perf_counter() + search_budget,
@@ -231,6 +246,7 @@ def run_pair(planner: PlacementPlanner, scene, entry, seeds: int, budget: float,
         'rollouts': [s.rollouts for s in stats],
         'motion_duration': [r.trajectory.duration for r in found],
         'motion_duration_filing': filing,
+        'motion_duration_bound': bounds,
         'limit_violations': sum(limit_violations(r.trajectory, planner.robot.velocity_limits,
                                                  timing) for r in found),
         'checks_per_s_exact': exact_rate, 'checks_per_s': staged_rate,
@@ -265,6 +281,8 @@ def _pair_row(name: str, p: dict, search_budget: float) -> tuple[str, dict]:
         if p['motion_duration'] else None,
         'motion_duration_filing_s': round(_median(p['motion_duration_filing']), 3)
         if p['motion_duration_filing'] else None,
+        'motion_duration_bound_s': round(_median(p['motion_duration_bound']), 3)
+        if p['motion_duration_bound'] else None,
         'limit_violations': p['limit_violations'],
         'checks_per_s_exact': round(p['checks_per_s_exact']),
         'checks_per_s': round(p['checks_per_s']),
@@ -295,7 +313,8 @@ def _pair_row(name: str, p: dict, search_budget: float) -> tuple[str, dict]:
             f'  call {cell(figures["call_ms"]):>6s}  ref z {cell(figures["reference_z"]):>6s} in '
             f'{p["reference_s"]:.1f} s  checks/s {figures["checks_per_s_exact"]} -> '
             f'{figures["checks_per_s"]}  traj {cell(figures["motion_duration_s"])} s '
-            f'(at filing {cell(figures["motion_duration_filing_s"])} s) '
+            f'(at filing {cell(figures["motion_duration_filing_s"])} s, '
+            f'bound {cell(figures["motion_duration_bound_s"])} s) '
             f'{",".join(p["statuses"])}')
     return line, figures
 
@@ -375,9 +394,14 @@ def main(argv=None) -> int:
                                      if pooled('motion_duration') else None),
         'motion_duration_filing_s_median': (round(_median(pooled('motion_duration_filing')), 3)
                                             if pooled('motion_duration_filing') else None),
-        'motion_speedup_vs_filing': (round(_median(
-            [a / b for a, b in zip(pooled('motion_duration_filing'), pooled('motion_duration'))
-             if b > 0]), 2) if pooled('motion_duration_filing') else None),
+        'motion_speedup_vs_filing': _median_ratio(pooled('motion_duration_filing'),
+                                                  pooled('motion_duration')),
+        'motion_duration_bound_s_median': (round(_median(pooled('motion_duration_bound')), 3)
+                                           if pooled('motion_duration_bound') else None),
+        'motion_speedup_bound': _median_ratio(pooled('motion_duration_filing'),
+                                              pooled('motion_duration_bound')),
+        'motion_over_bound': _median_ratio(pooled('motion_duration'),
+                                           pooled('motion_duration_bound')),
         'motion_ms_median': _ms(_median(pooled('motion'))),
         'call_ms_median': _ms(_median([t for p in raw.values() for t in p['call']])),
         'call_ms_max': _ms(max((t for p in raw.values() for t in p['call']), default=0.0)),
