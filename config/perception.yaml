@@ -82,7 +82,7 @@
       # a point whose ray meets a container wall's inner face within this many noise RMS beyond it lies on the face and raises nothing, unless a neighbour off the faces reaches its height (0: off) (0.0 .. 100.0)
       face_sigmas: 3.0
       # a face point lies at most this far inside its face [m] (0.0 .. 0.1)
-      face_depth: 0.005
+      face_depth: 0.02
       # the wall faces are cut into stretches this long, each with a slab as deep and as high as its face points (they stay covered) [m] (0.001 .. 10.0)
       face_stretch: 0.02
     normals:

@@ -102,10 +102,12 @@ class ObstacleConfig:
     the noise ratio) beyond the point lies on that face, which the wall's known box holds: it
     raises nothing, as the points beyond the face (its square would block the floor before
     the face up to the wall's height), unless a 4-neighbour off the faces reaches within
-    edge_step of its height (an object against the wall); 0: off [1]; face_depth: a face
-    point lies at most this far inside its face [m]; face_stretch: the faces are cut into
-    stretches this long [m], each with a slab as deep as its deepest face point and as high as
-    its highest (they stay covered; neighbouring equal slabs are one box).
+    edge_step of its height (an object against the wall); 0: off [1]; such a point, and a
+    point beyond a face, stands at the floor without own_slack (it marks its cells observed);
+    face_depth: a face point lies at most this far inside its face [m] (the noise test binds
+    first at the calibrated noise: 20 and 50 mm free the same floor); face_stretch: the faces
+    are cut into stretches this long [m], each with a slab as deep as its deepest face point
+    and as high as its highest (they stay covered; neighbouring equal slabs are one box).
     """
 
     inflation: float = 1.10
@@ -126,7 +128,7 @@ class ObstacleConfig:
     absorb_sigmas: float = 3.5
     observed_share: float = 0.0
     face_sigmas: float = 3.0
-    face_depth: float = 0.005
+    face_depth: float = 0.02
     face_stretch: float = 0.02
 
     def __post_init__(self) -> None:
@@ -1501,7 +1503,9 @@ def _own_cells(x, y, z, measured, mask, cap, observer, depth, has, options, cons
             if not mask[r, c]:
                 continue
             pz = z[r, c]
-            if not capped or np.isinf(cap[r, c]):
+            # a point lowered onto the floor for lying on a wall stands at the floor: the wall's
+            # box holds it, no slack
+            if (not capped or np.isinf(cap[r, c])) and not pz < measured[r, c]:
                 slack = constants[10]
                 if sigmas:
                     d = depth[r, c]
@@ -1652,6 +1656,7 @@ def estimate_obstacles_numpy(planes, mask, container: Container | None = None,
         planes = np.stack([planes[0], planes[1], raised])
     measured = planes
     slabs = None
+    on_wall = np.zeros(mask.shape, bool)
     if config.own_points and config.include_container and container is not None:
         # points beyond the container's inner faces lie on its walls, which are known boxes:
         # they raise nothing (kept as points: a hole would be bridged or filled)
@@ -1664,6 +1669,7 @@ def estimate_obstacles_numpy(planes, mask, container: Container | None = None,
                                                np.float32(config.edge_step))
             beyond |= lowered
         floor = np.float32(config.floor_height)
+        on_wall = beyond & (planes[2] > floor)
         planes = np.stack([planes[0], planes[1],
                            np.where(beyond, np.minimum(planes[2], floor), planes[2])])
     centers, sizes = [], []
@@ -1707,6 +1713,7 @@ def estimate_obstacles_numpy(planes, mask, container: Container | None = None,
                                                      / np.sqrt(2.0)) * noise.diff_rms(depth))
             if np.any(slack > 0):
                 free = np.isinf(cap) if cap is not None else np.ones(mask.shape, bool)
+                free &= ~on_wall
                 raised = np.stack([planes[0], planes[1],
                                    planes[2] + np.where(free, slack, np.float32(0.0))])
             bridged = _run_samples(measured, mask, cell, config.shadow_run, config.edge_step,

@@ -101,7 +101,7 @@ SCHEMA = ParameterSchema('perception_node', [
                   'inner face within this many noise RMS beyond it lies on the face and raises '
                   'nothing, unless a neighbour off the faces reaches its height (0: off)', '',
                   0.0, 100.0),
-    ParameterSpec('obstacles.face_depth', 0.005, 'a face point lies at most this far inside '
+    ParameterSpec('obstacles.face_depth', 0.02, 'a face point lies at most this far inside '
                   'its face', 'm', 0.0, 0.1),
     ParameterSpec('obstacles.face_stretch', 0.02, 'the wall faces are cut into stretches this '
                   'long, each with a slab as deep and as high as its face points (they stay '

@@ -241,3 +241,31 @@ def test_wall_face_slabs_follow_their_stretch_of_the_face():
     assert blocked(0.012, 0.048).all()
     assert not blocked(-0.048, -0.012).any()
     assert not blocked(0.1, 0.24).any() and not blocked(-0.24, -0.1).any()
+
+
+@pytest.mark.parametrize('face_sigmas', [0.0, 3.0])
+def test_points_lowered_onto_the_floor_take_no_slack(face_sigmas):
+    # a far noisy frame: a point outside every region is raised by two noise RMS, 3-4 cm here;
+    # the face points, lowered to the floor for lying on the wall, stand at the floor without
+    # it, so the floor region before the face stays free (with face_sigmas 0 they raise it)
+    from placing_perception.normals import NoiseEstimate
+    noise = NoiseEstimate(0.03, 1000, 0.006)
+    container = Container(inner_size=(0.61, 0.5))
+    config = ObstacleConfig(face_sigmas=face_sigmas)
+    planes, mask, depth = _wall_scene(False)
+    on_floor = planes[2] == 0
+    cap = np.where(on_floor, np.float32(0.005), np.float32(np.inf)).astype(np.float32)
+    plane = np.where(on_floor, np.float32(0.0), np.float32(np.nan)).astype(np.float32)
+    results = [estimate(planes, mask, container, config, cap, depth, noise, 1.0, plane,
+                        np.array([0.0, 0.0, 1.0]))
+               for estimate in (estimate_obstacles, estimate_obstacles_numpy)]
+    assert np.array_equal(results[1].centers, results[0].centers)
+    assert np.array_equal(results[1].sizes, results[0].sizes)
+    centers, sizes = results[0].centers, results[0].sizes
+    points = np.stack([planes[i][mask] for i in range(3)], axis=1)
+    points[:, 2] = np.minimum(points[:, 2], cap[mask])
+    assert points_inside_boxes(points, centers, sizes, 0.0).all()
+    floor = np.stack(np.meshgrid(np.linspace(0.291, 0.2995, 6), np.linspace(-0.05, 0.05, 9),
+                                 [0.021]), axis=-1).reshape(-1, 3)
+    blocked = points_inside_boxes(floor, centers, sizes, 0.0)
+    assert blocked.all() if face_sigmas == 0.0 else not blocked.any()
