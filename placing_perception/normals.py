@@ -35,7 +35,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from placing_perception.errors import InputShapeError
+from placing_perception.errors import ConfigError, InputShapeError
 from placing_perception.jit import kernel
 from placing_perception.validation import (check_int, check_number, organized_depth,
                                            organized_mask, organized_planes)
@@ -61,6 +61,19 @@ class NormalConfig:
     within one edge threshold of their mean depth is filled with their mean for the windows
     only (it gets no normal itself): isolated dropouts then no longer cut a (2r + 1)^2 hole
     into a surface's normals.
+    With a NoiseEstimate, a valid pixel that got no window normal (a neighbour without depth
+    or beyond a step) gets the normal of a plane fitted to its near pixels: the valid pixels
+    of its (2R + 1)^2 window, R = max(wanted radius, sparse_radius) [pixels], within the edge
+    threshold of its depth (the others count as missing, not as an edge). It needs at least
+    sparse_min_points of them [points] (0: off; else >= 4), spread across the viewing ray in
+    every direction by at least sparse_spread [1] of the variance of a full window's pixels
+    (R (R + 1) / 3 grid spacings^2: a strip narrower than a window, a corridor of floor
+    between two objects, gets no normal, as without this), and a residual RMS along the ray
+    (n - 3 degrees of freedom) of at most sparse_fit_sigmas point-noise RMS [1] (the
+    neighbour-difference RMS / sqrt 2): pixels of two heights or of a fold fit no plane. Such
+    a normal has radius 1 (the widest normal gate). A lace of points (a film that passes most
+    rays, seen through to what is below) then has normals, and a box's edge still gets none
+    that mixes two heights.
     """
 
     window_radius: float = 2.5
@@ -71,6 +84,10 @@ class NormalConfig:
     min_depth_change: float = 0.002
     edge_sigmas: float = 5.0
     fill_holes: bool = True
+    sparse_min_points: int = 6
+    sparse_radius: int = 2
+    sparse_spread: float = 0.75
+    sparse_fit_sigmas: float = 3.0
 
     def __post_init__(self) -> None:
         object.__setattr__(self, 'window_radius',
@@ -88,6 +105,18 @@ class NormalConfig:
         object.__setattr__(self, 'edge_sigmas',
                            check_number('edge_sigmas', self.edge_sigmas, 0.0, 100.0))
         object.__setattr__(self, 'fill_holes', bool(self.fill_holes))
+        object.__setattr__(self, 'sparse_min_points',
+                           check_int('sparse_min_points', self.sparse_min_points, 0, 1000))
+        if 0 < self.sparse_min_points < 4:
+            raise ConfigError('sparse_min_points must be 0 (off) or at least 4, got '
+                              f'{self.sparse_min_points!r}')
+        object.__setattr__(self, 'sparse_radius',
+                           check_int('sparse_radius', self.sparse_radius, 1, 64))
+        object.__setattr__(self, 'sparse_spread',
+                           check_number('sparse_spread', self.sparse_spread, 0.0, 1.0))
+        object.__setattr__(self, 'sparse_fit_sigmas',
+                           check_number('sparse_fit_sigmas', self.sparse_fit_sigmas, 0.0, 100.0,
+                                        low_open=True))
 
 
 @dataclass(frozen=True)
@@ -227,12 +256,24 @@ def estimate_normals(planes, mask, depth, viewpoint, config: NormalConfig | None
                  np.float32(config.min_depth_change), edge)
     radius = window_radius(filled_depth, edge, config)
     radius *= mask
-    if int(radius.max()) == 0:
+    sparse = config.sparse_min_points > 0 and noise is not None and noise.diff_per_z2 > 0
+    if int(radius.max()) == 0 and not sparse:
         return empty
     normals = np.empty((3,) + shape, np.float32)
     valid = np.empty(shape, bool)
     _window_normals(filled_planes, radius, viewpoint, normals, valid)
     radius *= valid
+    if sparse:
+        _sparse_normals(planes, depth, mask, np.float32(factor),
+                        np.float32(config.min_depth_change),
+                        np.float32(config.window_radius / config.reference_depth),
+                        config.depth_dependent,
+                        int(np.clip(round(config.window_radius), 1, config.max_radius)),
+                        config.sparse_radius, config.max_radius,
+                        config.sparse_min_points, np.float32(config.sparse_spread),
+                        np.float32(config.sparse_fit_sigmas),
+                        np.float32(noise.diff_per_z2), np.float32(noise.pitch), viewpoint,
+                        normals, valid, radius)
     return NormalField(normals, valid, radius)
 
 
@@ -549,3 +590,113 @@ def _oriented_cross(grad_u, grad_v, planes, radius, viewpoint, normals, valid, i
             normals[1, i, j] = ny * scale
             normals[2, i, j] = nz * scale
             valid[i, j] = True
+
+
+@kernel
+def _sparse_normals(planes, depth, mask, factor, min_change, scale, depth_dependent, size,
+                    least, max_radius, min_points, spread, fit_sigmas, diff_per_z2, pitch,
+                    viewpoint, normals, valid, radius):
+    """
+    Give valid pixels without a window normal the normal of a plane fit to their near pixels.
+
+    See NormalConfig.sparse_min_points. Near: the valid pixels of the pixel's (2R + 1)^2
+    window, R = max(wanted radius, least), whose optical depth is within the edge threshold
+    of its own. In the frame of the pixel's viewing ray (e1, e2 across it, d along it) the
+    offset along the ray is fitted as w = a u + b v + c by least squares, from the scatter
+    matrix of the near pixels' offsets from the pixel (one pass of sums); the normal is
+    d - a e1 - b e2, turned towards the viewpoint, and the pixel gets radius 1. A pixel is
+    skipped unless it has min_points near pixels, their smaller variance across the ray is at
+    least spread times a full window's and the fit's residual passes fit_sigmas.
+    """
+    height, width = mask.shape
+    for i in range(height):
+        for j in range(width):
+            if not mask[i, j] or valid[i, j]:
+                continue
+            centre = depth[i, j]
+            want = max(size, least)
+            if depth_dependent:
+                want = max(int(min(max(np.rint(centre * scale), np.float32(1)),
+                                   np.float32(max_radius))), least)
+            threshold = max(centre * centre * factor, min_change)
+            px, py, pz = planes[0, i, j], planes[1, i, j], planes[2, i, j]
+            dx = np.float64(px) - viewpoint[0]
+            dy = np.float64(py) - viewpoint[1]
+            dz = np.float64(pz) - viewpoint[2]
+            length = np.sqrt(dx * dx + dy * dy + dz * dz)
+            if length == 0:
+                continue
+            dx, dy, dz = dx / length, dy / length, dz / length
+            # e1: across the ray, from the coordinate axis least along it; e2 = d x e1
+            if abs(dx) <= abs(dy) and abs(dx) <= abs(dz):
+                ex, ey, ez = np.float64(0), dz, -dy
+            elif abs(dy) <= abs(dz):
+                ex, ey, ez = -dz, np.float64(0), dx
+            else:
+                ex, ey, ez = dy, -dx, np.float64(0)
+            norm = np.sqrt(ex * ex + ey * ey + ez * ez)
+            ex, ey, ez = ex / norm, ey / norm, ez / norm
+            fx, fy, fz = dy * ez - dz * ey, dz * ex - dx * ez, dx * ey - dy * ex
+            count = 0
+            sx = sy = sz = sxx = sxy = sxz = syy = syz = szz = np.float64(0)
+            for a in range(max(i - want, 0), min(i + want + 1, height)):
+                for b in range(max(j - want, 0), min(j + want + 1, width)):
+                    if not mask[a, b] or abs(depth[a, b] - centre) > threshold:
+                        continue
+                    qx = np.float64(planes[0, a, b] - px)
+                    qy = np.float64(planes[1, a, b] - py)
+                    qz = np.float64(planes[2, a, b] - pz)
+                    count += 1
+                    sx += qx
+                    sy += qy
+                    sz += qz
+                    sxx += qx * qx
+                    sxy += qx * qy
+                    sxz += qx * qz
+                    syy += qy * qy
+                    syz += qy * qz
+                    szz += qz * qz
+            if count < min_points:
+                continue
+            mx, my, mz = sx / count, sy / count, sz / count
+            cxx, cxy, cxz = sxx - sx * mx, sxy - sx * my, sxz - sx * mz
+            cyy, cyz, czz = syy - sy * my, syz - sy * mz, szz - sz * mz
+            # the scatter matrix C in the ray's frame: e^T C e, e^T C f, ...
+            cex = cxx * ex + cxy * ey + cxz * ez
+            cey = cxy * ex + cyy * ey + cyz * ez
+            cez = cxz * ex + cyz * ey + czz * ez
+            cfx = cxx * fx + cxy * fy + cxz * fz
+            cfy = cxy * fx + cyy * fy + cyz * fz
+            cfz = cxz * fx + cyz * fy + czz * fz
+            cdx = cxx * dx + cxy * dy + cxz * dz
+            cdy = cxy * dx + cyy * dy + cyz * dz
+            cdz = cxz * dx + cyz * dy + czz * dz
+            suu = ex * cex + ey * cey + ez * cez
+            suv = fx * cex + fy * cey + fz * cez
+            svv = fx * cfx + fy * cfy + fz * cfz
+            suw = dx * cex + dy * cey + dz * cez
+            svw = dx * cfx + dy * cfy + dz * cfz
+            sww = dx * cdx + dy * cdy + dz * cdz
+            spacing = np.float64(pitch) * centre
+            half = (suu + svv) / 2
+            det = suu * svv - suv * suv
+            smaller = half - np.sqrt(max(half * half - det, 0.0))
+            full = np.float64(want * (want + 1)) / 3
+            if smaller < count * np.float64(spread) * full * spacing * spacing or det <= 0:
+                continue
+            slope_u = (svv * suw - suv * svw) / det
+            slope_v = (suu * svw - suv * suw) / det
+            residual = sww - slope_u * suw - slope_v * svw
+            sigma = np.float64(fit_sigmas) * diff_per_z2 * centre * centre
+            if 2 * residual > (count - 3) * sigma * sigma:
+                continue
+            nx = dx - slope_u * ex - slope_v * fx
+            ny = dy - slope_u * ey - slope_v * fy
+            nz = dz - slope_u * ez - slope_v * fz
+            # d points away from the camera, so the normal turned towards it is -n
+            scale_n = -1.0 / np.sqrt(nx * nx + ny * ny + nz * nz)
+            normals[0, i, j] = nx * scale_n
+            normals[1, i, j] = ny * scale_n
+            normals[2, i, j] = nz * scale_n
+            valid[i, j] = True
+            radius[i, j] = want

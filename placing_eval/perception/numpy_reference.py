@@ -407,18 +407,114 @@ def estimate_normals(planes, mask, depth, viewpoint, config: NormalConfig | None
                         np.zeros(shape, np.uint8))
     if shape[0] < 3 or shape[1] < 3 or not mask.any():
         return empty
-    inside = mask
+    inside, measured, own_depth = mask, planes, depth
     if config.fill_holes:
         planes, depth, mask = _fill_holes(planes, depth, mask, config, noise)
     edge = depth_edges(depth, mask, config, noise)
     radius = window_radius(depth, edge, config)
     radius *= inside
-    if int(radius.max()) == 0:
+    sparse = config.sparse_min_points > 0 and noise is not None and noise.diff_per_z2 > 0
+    if int(radius.max()) == 0 and not sparse:
         return empty
     grad_u, grad_v = _window_gradients(planes, radius)
     normals, valid = _oriented_cross(grad_u, grad_v, planes, viewpoint, radius)
     radius *= valid
+    if sparse:
+        _sparse_normals(measured, own_depth, inside, viewpoint, config, noise, normals, valid,
+                        radius)
     return NormalField(normals, valid, radius)
+
+
+def _sparse_normals(planes, depth, mask, viewpoint, config: NormalConfig, noise: NoiseEstimate,
+                    normals, valid, radius) -> None:
+    """
+    Give the valid pixels without a window normal a plane fit's normal, in place.
+
+    See NormalConfig.sparse_min_points: the scatter sums over each pixel's near pixels, offset
+    by offset in the kernel's order, for all such pixels at once.
+    """
+    rows, cols = np.nonzero(mask & ~valid)
+    if len(rows) == 0:
+        return
+    height, width = mask.shape
+    f32, f64 = np.float32, np.float64
+    factor = f32(max(config.depth_change_factor, config.edge_sigmas * noise.diff_per_z2))
+    centre = depth[rows, cols]
+    size = int(np.clip(round(config.window_radius), 1, config.max_radius))
+    want = np.full(len(rows), max(size, config.sparse_radius), np.int64)
+    if config.depth_dependent:
+        scale = f32(config.window_radius / config.reference_depth)
+        wanted = np.minimum(np.maximum(np.rint(centre * scale), f32(1)), f32(config.max_radius))
+        want = np.maximum(wanted.astype(np.int64), config.sparse_radius)
+    threshold = np.maximum(centre * centre * factor, f32(config.min_depth_change))
+    own = planes[:, rows, cols]
+    d = own.astype(f64) - viewpoint[:, None].astype(f64)
+    length = np.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
+    fit = length > 0
+    dx, dy, dz = d / np.where(fit, length, 1.0)
+    zero = np.zeros(len(rows))
+    first = (np.abs(dx) <= np.abs(dy)) & (np.abs(dx) <= np.abs(dz))
+    second = ~first & (np.abs(dy) <= np.abs(dz))
+    ex, ey, ez = np.where(first, np.array([zero, dz, -dy]),
+                          np.where(second, np.array([-dz, zero, dx]), np.array([dy, -dx, zero])))
+    norm = np.sqrt(ex * ex + ey * ey + ez * ez)
+    ex, ey, ez = ex / norm, ey / norm, ez / norm
+    fx, fy, fz = dy * ez - dz * ey, dz * ex - dx * ez, dx * ey - dy * ex
+    count = np.zeros(len(rows), np.int64)
+    sums = np.zeros((9, len(rows)), f64)
+    top = int(want.max())
+    for di in range(-top, top + 1):
+        for dj in range(-top, top + 1):
+            a, b = rows + di, cols + dj
+            near = (abs(di) <= want) & (abs(dj) <= want)
+            near &= (a >= 0) & (a < height) & (b >= 0) & (b < width)
+            a, b = np.clip(a, 0, height - 1), np.clip(b, 0, width - 1)
+            near &= mask[a, b] & ~(np.abs(depth[a, b] - centre) > threshold)
+            qx, qy, qz = (planes[:, a, b] - own).astype(f64)
+            count += near
+            sums += np.where(near, np.array([qx, qy, qz, qx * qx, qx * qy, qx * qz, qy * qy,
+                                             qy * qz, qz * qz]), 0.0)
+    sx, sy, sz, sxx, sxy, sxz, syy, syz, szz = sums
+    fit &= count >= config.sparse_min_points
+    n = np.maximum(count, 1)
+    mx, my, mz = sx / n, sy / n, sz / n
+    cxx, cxy, cxz = sxx - sx * mx, sxy - sx * my, sxz - sx * mz
+    cyy, cyz, czz = syy - sy * my, syz - sy * mz, szz - sz * mz
+    cex = cxx * ex + cxy * ey + cxz * ez
+    cey = cxy * ex + cyy * ey + cyz * ez
+    cez = cxz * ex + cyz * ey + czz * ez
+    cfx = cxx * fx + cxy * fy + cxz * fz
+    cfy = cxy * fx + cyy * fy + cyz * fz
+    cfz = cxz * fx + cyz * fy + czz * fz
+    cdx = cxx * dx + cxy * dy + cxz * dz
+    cdy = cxy * dx + cyy * dy + cyz * dz
+    cdz = cxz * dx + cyz * dy + czz * dz
+    suu = ex * cex + ey * cey + ez * cez
+    suv = fx * cex + fy * cey + fz * cez
+    svv = fx * cfx + fy * cfy + fz * cfz
+    suw = dx * cex + dy * cey + dz * cez
+    svw = dx * cfx + dy * cfy + dz * cfz
+    sww = dx * cdx + dy * cdy + dz * cdz
+    spacing = f64(f32(noise.pitch)) * centre
+    half = (suu + svv) / 2
+    det = suu * svv - suv * suv
+    smaller = half - np.sqrt(np.maximum(half * half - det, 0.0))
+    full = (want * (want + 1)).astype(f64) / 3
+    fit &= ~(smaller < count * f64(f32(config.sparse_spread)) * full * spacing * spacing)
+    fit &= det > 0
+    det = np.where(fit, det, 1.0)
+    slope_u = (svv * suw - suv * svw) / det
+    slope_v = (suu * svw - suv * suw) / det
+    residual = sww - slope_u * suw - slope_v * svw
+    sigma = f64(f32(config.sparse_fit_sigmas)) * f32(noise.diff_per_z2) * centre * centre
+    fit &= ~(2 * residual > (count - 3) * sigma * sigma)
+    normal = np.array([dx - slope_u * ex - slope_v * fx, dy - slope_u * ey - slope_v * fy,
+                       dz - slope_u * ez - slope_v * fz])
+    scale_n = -1.0 / np.sqrt(normal[0] * normal[0] + normal[1] * normal[1]
+                             + normal[2] * normal[2])
+    normals[:, rows[fit], cols[fit]] = (normal * scale_n)[:, fit].astype(f32)
+    valid[rows[fit], cols[fit]] = True
+    radius[rows[fit], cols[fit]] = want[fit]
 
 
 def _normal_inputs(planes, mask, depth, viewpoint) -> tuple:

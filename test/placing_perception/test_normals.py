@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 from placing_perception.errors import ConfigError
-from placing_perception.normals import estimate_normals, NormalConfig
+from placing_perception.normals import estimate_normals, NoiseEstimate, NormalConfig
 import pytest
 from scipy.spatial.transform import Rotation
 
@@ -153,6 +153,69 @@ def test_isolated_dropouts_are_filled_for_the_windows_only():
     assert not field.valid[50, W // 2 - 1:W // 2 + 2].any()
 
 
+def level_plane(depth: float = 0.45):
+    """Return a plane facing the camera at depth [m]: (3, H, W) planes, (H, W) depth."""
+    points = camera_rays() * depth
+    return np.ascontiguousarray(points.transpose(2, 0, 1), dtype=np.float32), \
+        points[..., 2].astype(np.float32)
+
+
+def test_a_lace_of_points_gets_normals():
+    """40 % of a noisy plane seen, a fifth of that through to 0.3 m behind, the rest no depth."""
+    rng = np.random.default_rng(7)
+    rays = camera_rays()
+    seen = rng.random((H, W)) < 0.4
+    through = seen & (rng.random((H, W)) < 0.2)
+    depth = np.where(through, 0.75, 0.45) + rng.normal(0.0, 0.0005, (H, W))
+    points = rays * depth[..., None]
+    planes = np.ascontiguousarray(points.transpose(2, 0, 1), dtype=np.float32)
+    depth = np.where(seen, depth, 0).astype(np.float32)
+    # the plane's own noise (estimate_noise would also count the pairs across the lace)
+    noise = NoiseEstimate(0.0005 * np.sqrt(2) / 0.45 ** 2, 1000, np.pi / 4 / FOCAL)
+    on_plane = seen & ~through
+    on_plane[:4], on_plane[-4:], on_plane[:, :4], on_plane[:, -4:] = False, False, False, False
+    lace = estimate_normals(planes, seen, depth, np.zeros(3), NormalConfig(), noise)
+    blind = estimate_normals(planes, seen, depth, np.zeros(3),
+                             NormalConfig(sparse_min_points=0), noise)
+    assert blind.valid[on_plane].mean() < 0.1
+    assert lace.valid[on_plane].mean() > 0.5
+    facing = angle_to(lace.normals[:, lace.valid & on_plane], np.array([0.0, 0.0, -1.0])[:, None])
+    assert np.percentile(facing, 95) < 0.3
+    assert np.all(lace.radius[lace.valid & ~blind.valid] == 1)
+
+
+def test_sparse_normals_never_mix_two_heights():
+    """A 5 cm step with dropouts: more normals, every one exactly its own side's."""
+    rng = np.random.default_rng(3)
+    rays = camera_rays()
+    depth = np.where(np.arange(W)[None, :] < W // 2, 0.9, 0.85) * np.ones((H, 1))
+    points = rays * depth[..., None]
+    planes = np.ascontiguousarray(points.transpose(2, 0, 1), dtype=np.float32)
+    mask = rng.random((H, W)) > 0.1
+    depth = np.where(mask, depth, 0).astype(np.float32)
+    noise = NoiseEstimate(0.003, 1000, 1.0 / FOCAL)
+    field = estimate_normals(planes, mask, depth, np.zeros(3), NormalConfig(), noise)
+    blind = estimate_normals(planes, mask, depth, np.zeros(3),
+                             NormalConfig(sparse_min_points=0), noise)
+    assert field.valid.sum() > blind.valid.sum() + 100
+    assert np.array_equal(field.normals[:, blind.valid], blind.normals[:, blind.valid])
+    error = angle_to(field.normals[:, field.valid], np.array([0.0, 0.0, -1.0])[:, None])
+    assert error.max() < 1e-3
+
+
+def test_a_strip_narrower_than_a_window_gets_no_sparse_normal():
+    """Corridors of a plane 3 and 9 pixels wide between dropouts (R = 2 at 0.45 m)."""
+    planes, depth = level_plane()
+    mask = np.zeros((H, W), bool)
+    mask[10:80, 20:23] = True
+    mask[10:80, 60:69] = True
+    noise = NoiseEstimate(0.003, 1000, 1.0 / FOCAL)
+    field = estimate_normals(planes, mask, np.where(mask, depth, 0), np.zeros(3),
+                             NormalConfig(), noise)
+    assert not field.valid[:, 20:23].any()
+    assert field.valid[12:78, 62:67].all()
+
+
 def test_empty_and_config_errors():
     planes = np.zeros((3, 5, 5), np.float32)
     field = estimate_normals(planes, np.zeros((5, 5), bool), np.zeros((5, 5)), np.zeros(3))
@@ -161,3 +224,5 @@ def test_empty_and_config_errors():
         NormalConfig(window_radius=0)
     with pytest.raises(ConfigError):
         NormalConfig(depth_change_factor=0)
+    with pytest.raises(ConfigError):
+        NormalConfig(sparse_min_points=3)

@@ -171,12 +171,13 @@ def test_randomized_dev_scenes(index, size):
 
 
 def test_other_settings():
-    """8-connectivity, no hole filling, fixed windows, no quantisation, decimation 2."""
+    """8-connectivity, no hole filling, fixed and wider sparse windows, decimation 2 and more."""
     frames, cell = _thesis('clutter')
     default = PerceptionConfig()
     config = replace(default, decimation=replace(default.decimation, factor=2),
                      temporal=replace(default.temporal, quantize=False, persistence=8),
-                     normals=replace(default.normals, fill_holes=False, depth_dependent=False),
+                     normals=replace(default.normals, fill_holes=False, depth_dependent=False,
+                                     sparse_radius=3, sparse_spread=0.4),
                      hope=replace(default.hope, connectivity=8))
     assert _check_sequence(frames, cell, config) > 0
 
