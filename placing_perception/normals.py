@@ -71,9 +71,10 @@ class NormalConfig:
     between two objects, gets no normal, as without this), and a residual RMS along the ray
     (n - 3 degrees of freedom) of at most sparse_fit_sigmas point-noise RMS [1] (the
     neighbour-difference RMS / sqrt 2): pixels of two heights or of a fold fit no plane. Such
-    a normal has radius 1 (the widest normal gate). A lace of points (a film that passes most
-    rays, seen through to what is below) then has normals, and a box's edge still gets none
-    that mixes two heights.
+    a normal has radius R (HoPE's normal gate of the window its pixels span). A lace of points
+    (a film that passes most rays, seen through to what is below) then has normals, and a
+    box's edge still gets none that mixes two heights. Off by default: on the dev split it
+    adds must-not regions (see the README's perception accuracy).
     """
 
     window_radius: float = 2.5
@@ -84,7 +85,7 @@ class NormalConfig:
     min_depth_change: float = 0.002
     edge_sigmas: float = 5.0
     fill_holes: bool = True
-    sparse_min_points: int = 6
+    sparse_min_points: int = 0
     sparse_radius: int = 2
     sparse_spread: float = 0.75
     sparse_fit_sigmas: float = 3.0
@@ -604,7 +605,7 @@ def _sparse_normals(planes, depth, mask, factor, min_change, scale, depth_depend
     of its own. In the frame of the pixel's viewing ray (e1, e2 across it, d along it) the
     offset along the ray is fitted as w = a u + b v + c by least squares, from the scatter
     matrix of the near pixels' offsets from the pixel (one pass of sums); the normal is
-    d - a e1 - b e2, turned towards the viewpoint, and the pixel gets radius 1. A pixel is
+    d - a e1 - b e2, turned towards the viewpoint, and the pixel gets radius R. A pixel is
     skipped unless it has min_points near pixels, their smaller variance across the ray is at
     least spread times a full window's and the fit's residual passes fit_sigmas.
     """

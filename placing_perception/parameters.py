@@ -114,7 +114,7 @@ SCHEMA = ParameterSchema('perception_node', [
     ParameterSpec('normals.edge_sigmas', 5.0, 'a depth edge is at least this many noise RMS of '
                   'the frame', '', 0.0, 100.0),
     ParameterSpec('normals.fill_holes', True, 'fill isolated dropouts for the normal windows'),
-    ParameterSpec('normals.sparse_min_points', 6, 'a pixel without a window normal (a neighbour '
+    ParameterSpec('normals.sparse_min_points', 0, 'a pixel without a window normal (a neighbour '
                   'without depth or beyond a step) gets the normal of a plane fitted to at least '
                   'this many pixels of its window near its depth (0: off)', 'points', 0, 1000),
     ParameterSpec('hope.theta_max', 0.28, 'largest normal tilt of a horizontal point (99th '

@@ -153,6 +153,9 @@ def test_isolated_dropouts_are_filled_for_the_windows_only():
     assert not field.valid[50, W // 2 - 1:W // 2 + 2].any()
 
 
+SPARSE = NormalConfig(sparse_min_points=6)
+
+
 def level_plane(depth: float = 0.45):
     """Return a plane facing the camera at depth [m]: (3, H, W) planes, (H, W) depth."""
     points = camera_rays() * depth
@@ -174,14 +177,14 @@ def test_a_lace_of_points_gets_normals():
     noise = NoiseEstimate(0.0005 * np.sqrt(2) / 0.45 ** 2, 1000, np.pi / 4 / FOCAL)
     on_plane = seen & ~through
     on_plane[:4], on_plane[-4:], on_plane[:, :4], on_plane[:, -4:] = False, False, False, False
-    lace = estimate_normals(planes, seen, depth, np.zeros(3), NormalConfig(), noise)
-    blind = estimate_normals(planes, seen, depth, np.zeros(3),
-                             NormalConfig(sparse_min_points=0), noise)
+    lace = estimate_normals(planes, seen, depth, np.zeros(3), SPARSE, noise)
+    blind = estimate_normals(planes, seen, depth, np.zeros(3), NormalConfig(), noise)
     assert blind.valid[on_plane].mean() < 0.1
     assert lace.valid[on_plane].mean() > 0.5
     facing = angle_to(lace.normals[:, lace.valid & on_plane], np.array([0.0, 0.0, -1.0])[:, None])
     assert np.percentile(facing, 95) < 0.3
-    assert np.all(lace.radius[lace.valid & ~blind.valid] == 1)
+    # its radius is the sparse window's: R = max(rint(2.5 * 0.45), sparse_radius 2)
+    assert np.all(lace.radius[lace.valid & ~blind.valid] == 2)
 
 
 def test_sparse_normals_never_mix_two_heights():
@@ -194,9 +197,8 @@ def test_sparse_normals_never_mix_two_heights():
     mask = rng.random((H, W)) > 0.1
     depth = np.where(mask, depth, 0).astype(np.float32)
     noise = NoiseEstimate(0.003, 1000, 1.0 / FOCAL)
-    field = estimate_normals(planes, mask, depth, np.zeros(3), NormalConfig(), noise)
-    blind = estimate_normals(planes, mask, depth, np.zeros(3),
-                             NormalConfig(sparse_min_points=0), noise)
+    field = estimate_normals(planes, mask, depth, np.zeros(3), SPARSE, noise)
+    blind = estimate_normals(planes, mask, depth, np.zeros(3), NormalConfig(), noise)
     assert field.valid.sum() > blind.valid.sum() + 100
     assert np.array_equal(field.normals[:, blind.valid], blind.normals[:, blind.valid])
     error = angle_to(field.normals[:, field.valid], np.array([0.0, 0.0, -1.0])[:, None])
@@ -210,8 +212,7 @@ def test_a_strip_narrower_than_a_window_gets_no_sparse_normal():
     mask[10:80, 20:23] = True
     mask[10:80, 60:69] = True
     noise = NoiseEstimate(0.003, 1000, 1.0 / FOCAL)
-    field = estimate_normals(planes, mask, np.where(mask, depth, 0), np.zeros(3),
-                             NormalConfig(), noise)
+    field = estimate_normals(planes, mask, np.where(mask, depth, 0), np.zeros(3), SPARSE, noise)
     assert not field.valid[:, 20:23].any()
     assert field.valid[12:78, 62:67].all()
 

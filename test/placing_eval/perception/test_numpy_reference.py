@@ -177,8 +177,16 @@ def test_other_settings():
     config = replace(default, decimation=replace(default.decimation, factor=2),
                      temporal=replace(default.temporal, quantize=False, persistence=8),
                      normals=replace(default.normals, fill_holes=False, depth_dependent=False,
-                                     sparse_radius=3, sparse_spread=0.4),
+                                     sparse_min_points=5, sparse_radius=3, sparse_spread=0.4),
                      hope=replace(default.hope, connectivity=8))
+    assert _check_sequence(frames, cell, config) > 0
+
+
+def test_sparse_normals_on_the_bottle_packs():
+    """The plane fits of normals.sparse_min_points on the packs' lace of points."""
+    frames, cell = _thesis('water_bottles')
+    default = PerceptionConfig()
+    config = replace(default, normals=replace(default.normals, sparse_min_points=6))
     assert _check_sequence(frames, cell, config) > 0
 
 
