@@ -184,6 +184,19 @@ def _cubic_scaling_duration(waypoints: np.ndarray, velocity: np.ndarray,
     return max(duration, minimum)
 
 
+def _scaled_limits(velocity_limits: np.ndarray, config: MotionConfig) -> tuple:
+    """
+    Return the (n,) velocity [rad/s] and acceleration [rad/s^2] limits, scaled by config.timing.
+
+    Without acceleration limits in the config, 4 x the velocity limits [1/s].
+    """
+    timing = config.timing
+    limits = np.asarray(velocity_limits, dtype=np.float64)
+    acceleration = (np.asarray(timing.acceleration_limits, dtype=np.float64)
+                    if timing.acceleration_limits else 4.0 * limits)
+    return limits * timing.velocity_scale, acceleration * timing.acceleration_scale
+
+
 def stop_at_every_waypoint(path: np.ndarray, descent_index: int, tool_positions: np.ndarray,
                            velocity_limits: np.ndarray, config: MotionConfig) -> float:
     """
@@ -197,11 +210,7 @@ def stop_at_every_waypoint(path: np.ndarray, descent_index: int, tool_positions:
     retiming uses (no acceleration limits there: 4 x the velocity limits [1/s]).
     """
     path = np.asarray(path, dtype=np.float64)
-    timing = config.timing
-    limits = np.asarray(velocity_limits, dtype=np.float64)
-    velocity = limits * timing.velocity_scale
-    acceleration = (np.asarray(timing.acceleration_limits, dtype=np.float64)
-                    if timing.acceleration_limits else 4.0 * limits) * timing.acceleration_scale
+    velocity, acceleration = _scaled_limits(velocity_limits, config)
     over, down = path[:descent_index + 1], path[descent_index:]
     pieces = [np.array([a, b]) for a, b in zip(over[:-1], over[1:])]
     height = float(np.linalg.norm(tool_positions[descent_index] - tool_positions[-1]))
@@ -246,11 +255,7 @@ def fastest_possible(path: np.ndarray, descent_index: int, tool_positions: np.nd
     spline that cuts the polyline's corners moves a little less than it.
     """
     path = np.asarray(path, dtype=np.float64)
-    timing = config.timing
-    limits = np.asarray(velocity_limits, dtype=np.float64)
-    velocity = limits * timing.velocity_scale
-    acceleration = (np.asarray(timing.acceleration_limits, dtype=np.float64)
-                    if timing.acceleration_limits else 4.0 * limits) * timing.acceleration_scale
+    velocity, acceleration = _scaled_limits(velocity_limits, config)
     tools = np.asarray(tool_positions, dtype=np.float64)
     heights = tools[descent_index:, 2] - tools[-1, 2]
     slow = descent_index + int(np.flatnonzero(heights <= config.approach_height + 1e-6)[0])

@@ -207,15 +207,22 @@ def test_points_on_a_walls_face_do_not_block_the_floor_before_it(face_sigmas):
             assert blocked == (1.0 if face_sigmas == 0.0 else 0.0)
 
 
-def _covering_boxes(planes, mask, depth, container, config, noise):
-    """Return the wall scene's boxes after checking both estimators agree and cover every point."""
-    results = [estimate(planes, mask, container, config, None, depth, noise, 1.0, None,
+def _covering_boxes(planes, mask, depth, container, config, noise, cap=None, plane=None):
+    """
+    Return the wall scene's boxes after checking both estimators agree and cover every point.
+
+    cap, plane: the estimators' per-pixel height caps and support planes (None: none); a
+    point is covered up to its cap.
+    """
+    results = [estimate(planes, mask, container, config, cap, depth, noise, 1.0, plane,
                         np.array([0.0, 0.0, 1.0]))
                for estimate in (estimate_obstacles, estimate_obstacles_numpy)]
     assert np.array_equal(results[1].centers, results[0].centers)
     assert np.array_equal(results[1].sizes, results[0].sizes)
     centers, sizes = results[0].centers, results[0].sizes
     points = np.stack([planes[i][mask] for i in range(3)], axis=1)
+    if cap is not None:
+        points[:, 2] = np.minimum(points[:, 2], cap[mask])
     assert points_inside_boxes(points, centers, sizes, 0.0).all()
     return centers, sizes
 
@@ -256,15 +263,7 @@ def test_points_lowered_onto_the_floor_take_no_slack(face_sigmas):
     on_floor = planes[2] == 0
     cap = np.where(on_floor, np.float32(0.005), np.float32(np.inf)).astype(np.float32)
     plane = np.where(on_floor, np.float32(0.0), np.float32(np.nan)).astype(np.float32)
-    results = [estimate(planes, mask, container, config, cap, depth, noise, 1.0, plane,
-                        np.array([0.0, 0.0, 1.0]))
-               for estimate in (estimate_obstacles, estimate_obstacles_numpy)]
-    assert np.array_equal(results[1].centers, results[0].centers)
-    assert np.array_equal(results[1].sizes, results[0].sizes)
-    centers, sizes = results[0].centers, results[0].sizes
-    points = np.stack([planes[i][mask] for i in range(3)], axis=1)
-    points[:, 2] = np.minimum(points[:, 2], cap[mask])
-    assert points_inside_boxes(points, centers, sizes, 0.0).all()
+    centers, sizes = _covering_boxes(planes, mask, depth, container, config, noise, cap, plane)
     floor = np.stack(np.meshgrid(np.linspace(0.291, 0.2995, 6), np.linspace(-0.05, 0.05, 9),
                                  [0.021]), axis=-1).reshape(-1, 3)
     blocked = points_inside_boxes(floor, centers, sizes, 0.0)
