@@ -96,7 +96,7 @@
       edge_sigmas: 5.0
       # fill isolated dropouts for the normal windows
       fill_holes: true
-      # a pixel without a window normal (a neighbour without depth or beyond a step) gets the normal of a plane fitted to at least this many pixels of its window near its depth (0: off) [points] (0 .. 1000)
+      # a pixel without a window normal (a neighbour without depth or beyond a step) gets the normal of a plane fitted to at least this many pixels of its window near its depth (0: off, else at least 4) [points] (0 .. 1000)
       sparse_min_points: 0
     hope:
       # largest normal tilt of a horizontal point (99th percentile on a flat floor at 0.85 m; thesis set-up: 0.531) [rad] (0.0 .. 1.5707963)

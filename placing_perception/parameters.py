@@ -116,7 +116,8 @@ SCHEMA = ParameterSchema('perception_node', [
     ParameterSpec('normals.fill_holes', True, 'fill isolated dropouts for the normal windows'),
     ParameterSpec('normals.sparse_min_points', 0, 'a pixel without a window normal (a neighbour '
                   'without depth or beyond a step) gets the normal of a plane fitted to at least '
-                  'this many pixels of its window near its depth (0: off)', 'points', 0, 1000),
+                  'this many pixels of its window near its depth (0: off, else at least 4)',
+                  'points', 0, 1000),
     ParameterSpec('hope.theta_max', 0.28, 'largest normal tilt of a horizontal point (99th '
                   'percentile on a flat floor at 0.85 m; thesis set-up: 0.531)', 'rad', 0.0,
                   1.5707963),
