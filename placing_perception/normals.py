@@ -410,6 +410,14 @@ def _depth_edges(depth, valid, factor, min_change, edge):
 
 
 @kernel
+def _wanted_radius(depth, depth_dependent, scale, size, max_radius):
+    """Return a window's wanted radius [pixels]: rint(depth * scale) in 1..max_radius, or size."""
+    if not depth_dependent:
+        return size
+    return int(min(max(np.rint(depth * scale), np.float32(1)), np.float32(max_radius)))
+
+
+@kernel
 def _fitting_radius(edge, depth, depth_dependent, scale, size, max_radius, radius):
     """
     Write min(wanted, chessboard distance to the nearest edge pixel - 1) per pixel (uint8).
@@ -423,10 +431,7 @@ def _fitting_radius(edge, depth, depth_dependent, scale, size, max_radius, radiu
     reach = 1
     for i in range(height):
         for j in range(width):
-            want = size
-            if depth_dependent:
-                want = int(min(max(np.rint(depth[i, j] * scale), np.float32(1)),
-                               np.float32(max_radius)))
+            want = _wanted_radius(depth[i, j], depth_dependent, scale, size, max_radius)
             wanted[i, j] = want
             reach = max(reach, want + 1)
     across = np.empty((height, width), np.int32)
@@ -615,10 +620,7 @@ def _sparse_normals(planes, depth, mask, factor, min_change, scale, depth_depend
             if not mask[i, j] or valid[i, j]:
                 continue
             centre = depth[i, j]
-            want = max(size, least)
-            if depth_dependent:
-                want = max(int(min(max(np.rint(centre * scale), np.float32(1)),
-                                   np.float32(max_radius))), least)
+            want = max(_wanted_radius(centre, depth_dependent, scale, size, max_radius), least)
             threshold = max(centre * centre * factor, min_change)
             px, py, pz = planes[0, i, j], planes[1, i, j], planes[2, i, j]
             dx = np.float64(px) - viewpoint[0]
