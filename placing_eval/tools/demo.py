@@ -4,9 +4,10 @@
 The end-to-end demo: a recorded bag through perception_node and planner_node, then a place call.
 
 Starts perception_node and planner_node as processes, plays the bag with bag_player in a loop
-(stamps shifted each round) until a scene of the whole recording has arrived, whatever the
-machine's load, asks for a placement like a task executive, prints the answer, writes pictures
-(scene, placement, arm path) into a folder it names, and stops every process it started.
+(stamps shifted each round) until as many scenes as the recording has frames have arrived, the
+last of its last frame or later, whatever the machine's load, asks for a placement like a task
+executive, prints the answer, writes pictures (scene, placement, arm path) into a folder it
+names, and stops every process it started.
 """
 
 from __future__ import annotations
@@ -146,14 +147,16 @@ def run(args) -> int:
               processes)
         print(f'demo: nodes up after {time.monotonic() - started:.1f} s; playing {bag} in a loop')
         with BagSource(bag, [CAMERA_TOPIC]) as source:
-            last_recorded = source.end_ns
-        # Replay (stamps shifted each round) until a scene of the bag's last frame or later:
-        # the temporal filter has then seen the whole recording once, whatever the load.
+            last_recorded, frames = source.end_ns, source.count
+        # Replay (stamps shifted each round) until as many scenes as the bag has frames, the
+        # last of the bag's last frame or later: the temporal filter has then filtered at least
+        # a whole recording's worth of frames, whatever the load (a cold start may drop some).
         player = _start('bag_player', 'placing_tools.bag_player',
                         ['-p', f'bag:={bag}', '-p', 'loop:=true'], out, env)
         processes.append(player)
-        _wait('a scene of the whole recording',
-              lambda: scenes and stamp_to_ns(scenes[-1].header.stamp) >= last_recorded,
+        _wait(f'{frames} scenes, the last of the whole recording',
+              lambda: len(scenes) >= frames
+              and stamp_to_ns(scenes[-1].header.stamp) >= last_recorded,
               spin, 120.0, processes)
         _stop([player])
         processes.remove(player)
