@@ -1404,37 +1404,81 @@ def _on_label_edge(labels, r, c):
 
 
 @kernel
-def _near_pair_gaps(labels, gap, count):
-    """Return (P, 2) unique pairs of labels - 1 (a < b) within gap pixels, (P,) distances."""
+def _label_runs(labels):
+    """
+    Return the runs of one nonzero label along the rows of (H, W) labels.
+
+    (R,) int64 first and last column, (R,) int64 label of each run, in raster order, and
+    (H + 1,) int64 offsets: the runs of row r are rows[r]:rows[r + 1].
+    """
     height, width = labels.shape
-    size = count + 1
-    nearest = np.full(size * size, gap + 1, np.int64)
+    total = 0
     for r in range(height):
         for c in range(width):
-            a = labels[r, c]
-            if a <= 0 or not _on_label_edge(labels, r, c):
+            if labels[r, c] > 0 and (c == 0 or labels[r, c - 1] != labels[r, c]):
+                total += 1
+    first = np.empty(total, np.int64)
+    last = np.empty(total, np.int64)
+    label = np.empty(total, np.int64)
+    rows = np.zeros(height + 1, np.int64)
+    n = 0
+    for r in range(height):
+        rows[r] = n
+        for c in range(width):
+            value = labels[r, c]
+            if value <= 0:
                 continue
-            for rr in range(max(r - gap, 0), min(r + gap + 1, height)):
-                for cc in range(max(c - gap, 0), min(c + gap + 1, width)):
-                    b = labels[rr, cc]
-                    if b > a:
-                        key = a * size + b
-                        distance = max(abs(rr - r), abs(cc - c))
+            if c == 0 or labels[r, c - 1] != value:
+                first[n], label[n] = c, value
+                n += 1
+            last[n - 1] = c
+    rows[height] = n
+    return first, last, label, rows
+
+
+@kernel
+def _near_pair_gaps(labels, gap, count):
+    """
+    Return (P, 2) unique pairs of labels - 1 (a < b) within gap pixels, (P,) distances.
+
+    The distance of two labels is the smallest Chebyshev distance of their pixels: between
+    two runs of pixels (_label_runs) r rows apart it is the larger of r and the columns
+    between them, so the rows are compared run against run instead of pixel by pixel.
+    """
+    height = labels.shape[0]
+    size = count + 1
+    # gap <= 16 (RegionFilterConfig): the distances fit a byte, the table stays small
+    nearest = np.full(size * size, gap + 1, np.int8)
+    touched = np.empty(64, np.int64)
+    found = 0
+    first, last, label, rows = _label_runs(labels)
+    for r in range(height):
+        for other in range(max(r - gap, 0), min(r + gap + 1, height)):
+            rise = abs(other - r)
+            low = rows[other]
+            for i in range(rows[r], rows[r + 1]):
+                while low < rows[other + 1] and last[low] < first[i] - gap:
+                    low += 1
+                j = low
+                while j < rows[other + 1] and first[j] <= last[i] + gap:
+                    if label[j] > label[i]:
+                        key = label[i] * size + label[j]
+                        distance = max(rise, first[j] - last[i], first[i] - last[j])
+                        if nearest[key] > gap:
+                            if found == len(touched):
+                                touched = np.concatenate((touched, np.empty(found, np.int64)))
+                            touched[found] = key
+                            found += 1
                         if distance < nearest[key]:
                             nearest[key] = distance
-    found = 0
-    for key in range(size * size):
-        if nearest[key] <= gap:
-            found += 1
+                    j += 1
+    keys = np.sort(touched[:found])
     pairs = np.empty((found, 2), np.int64)
     distances = np.empty(found, np.int64)
-    row = 0
-    for key in range(size * size):
-        if nearest[key] <= gap:
-            pairs[row, 0] = key // size - 1
-            pairs[row, 1] = key % size - 1
-            distances[row] = nearest[key]
-            row += 1
+    for row in range(found):
+        pairs[row, 0] = keys[row] // size - 1
+        pairs[row, 1] = keys[row] % size - 1
+        distances[row] = nearest[keys[row]]
     return pairs, distances
 
 

@@ -394,6 +394,24 @@ def test_near_pairs_within_kernels_equal_numpy(labels_count):
     assert 0 < len(near) < len(pairs)
 
 
+def test_near_pair_gaps_of_blobs_equal_numpy():
+    # runs of many pixels (the run against run comparison), diagonal and same-row neighbours
+    rng = np.random.default_rng(21)
+    rows, cols = np.mgrid[:90, :120]
+    labels = np.zeros((90, 120), np.int32)
+    for label in range(1, 31):
+        r, c, radius = rng.integers(0, 90), rng.integers(0, 120), rng.integers(2, 12)
+        labels[(rows - r) ** 2 + (cols - c) ** 2 <= radius ** 2] = label
+    labels[rng.random(labels.shape) < 0.05] = 0
+    for gap in (1, 2, 4, 7):
+        pairs, distances = regions._near_pair_gaps(labels, gap, int(labels.max()))
+        np.testing.assert_array_equal(pairs, regions.near_pairs_numpy(labels, gap))
+        for distance in range(1, gap + 1):
+            np.testing.assert_array_equal(pairs[distances <= distance],
+                                          regions.near_pairs_numpy(labels, distance))
+        assert distances.min() >= 1
+
+
 def test_band_sides_kernel_equals_numpy():
     rng = np.random.default_rng(17)
     labels = np.zeros((40, 50), np.int32)
