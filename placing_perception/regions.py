@@ -1190,7 +1190,8 @@ def window_means_numpy(labels: np.ndarray, members: np.ndarray, residual: np.nda
     Return (N,) per member pixel the mean residual over its window and the window's count.
 
     labels: (H, W) int32; members: (N,) flat labelled pixels, residual: (N,) their values.
-    The window: (2 radius + 1)^2 pixels around the pixel, those of the pixel's own label.
+    The window: (2 radius + 1)^2 pixels around the pixel, those of the pixel's own label,
+    summed row by row (each row's part left to right, then the rows' parts top to bottom).
     The numpy version of _window_means (the same sums in the same order).
     """
     height, width = labels.shape
@@ -1200,44 +1201,74 @@ def window_means_numpy(labels: np.ndarray, members: np.ndarray, residual: np.nda
     total = np.zeros((height, width))
     count = np.zeros((height, width))
     for du in range(-radius, radius + 1):
+        part = np.zeros((height, width))
+        seen = np.zeros((height, width))
         for dv in range(-radius, radius + 1):
             rows = slice(max(du, 0), height + min(du, 0))
             cols = slice(max(dv, 0), width + min(dv, 0))
             here = (slice(max(-du, 0), height + min(-du, 0)),
                     slice(max(-dv, 0), width + min(-dv, 0)))
             same = (labels[rows, cols] == labels[here]) & (labels[here] > 0)
-            total[here] += np.where(same, values[rows, cols], 0.0)
-            count[here] += same
+            part[here] += np.where(same, values[rows, cols], 0.0)
+            seen[here] += same
+        total += part
+        count += seen
     total, count = total.ravel()[members], count.ravel()[members]
     return total / np.maximum(count, 1.0), count
 
 
 @kernel
 def _window_means(labels, members, residual, radius):
-    """Compute window_means_numpy, compiled."""
+    """
+    Compute window_means_numpy, compiled.
+
+    Each member's row part in its own row is shared by the members of the same label above and
+    below it; only where the pixel above or below holds another label is the part summed anew.
+    """
     height, width = labels.shape
     values = np.zeros(height * width, np.float64)
     for n in range(len(members)):
         values[members[n]] = residual[n]
+    part = np.empty(height * width, np.float64)
+    part_count = np.empty(height * width, np.float64)
+    row = np.empty(len(members), np.int64)
+    for n in range(len(members)):
+        r, c = members[n] // width, members[n] % width
+        row[n] = r
+        part[members[n]], part_count[members[n]] = _row_part(labels, values, r, c,
+                                                             labels[r, c], radius)
     mean = np.empty(len(members), np.float64)
     count = np.empty(len(members), np.float64)
     for n in range(len(members)):
-        r, c = members[n] // width, members[n] % width
+        r = row[n]
+        c = members[n] - r * width
         own = labels[r, c]
         total = 0.0
         seen = 0.0
-        for du in range(-radius, radius + 1):
-            rr = r + du
-            if rr < 0 or rr >= height:
-                continue
-            for dv in range(-radius, radius + 1):
-                cc = c + dv
-                if 0 <= cc < width and labels[rr, cc] == own:
-                    total += values[rr * width + cc]
-                    seen += 1.0
+        for rr in range(max(r - radius, 0), min(r + radius + 1, height)):
+            if labels[rr, c] == own:
+                total += part[rr * width + c]
+                seen += part_count[rr * width + c]
+            else:
+                other, other_count = _row_part(labels, values, rr, c, own, radius)
+                total += other
+                seen += other_count
         mean[n] = total / max(seen, 1.0)
         count[n] = seen
     return mean, count
+
+
+@kernel
+def _row_part(labels, values, r, c, own, radius):
+    """Return the sum of values and the count of pixels of label own in row r within radius."""
+    width = labels.shape[1]
+    total = 0.0
+    seen = 0.0
+    for cc in range(max(c - radius, 0), min(c + radius + 1, width)):
+        if labels[r, cc] == own:
+            total += values[r * width + cc]
+            seen += 1.0
+    return total, seen
 
 
 def _level_seed(z: np.ndarray, owner: np.ndarray, count: int, sigma: np.ndarray,
