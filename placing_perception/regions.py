@@ -1478,10 +1478,7 @@ def _near_pair_gaps(labels, gap, count):
     """
     height = labels.shape[0]
     size = count + 1
-    # gap <= 16 (RegionFilterConfig): the distances fit a byte, the table stays small
-    nearest = np.full(size * size, gap + 1, np.int8)
-    touched = np.empty(64, np.int64)
-    found = 0
+    nearest = np.full(size * size, gap + 1, np.int64)
     first, last, label, rows = _label_runs(labels)
     for r in range(height):
         for other in range(max(r - gap, 0), min(r + gap + 1, height)):
@@ -1490,26 +1487,28 @@ def _near_pair_gaps(labels, gap, count):
             for i in range(rows[r], rows[r + 1]):
                 while low < rows[other + 1] and last[low] < first[i] - gap:
                     low += 1
+                own = label[i]
                 j = low
                 while j < rows[other + 1] and first[j] <= last[i] + gap:
-                    if label[j] > label[i]:
-                        key = label[i] * size + label[j]
+                    if label[j] > own:
+                        key = own * size + label[j]
                         distance = max(rise, first[j] - last[i], first[i] - last[j])
-                        if nearest[key] > gap:
-                            if found == len(touched):
-                                touched = np.concatenate((touched, np.empty(found, np.int64)))
-                            touched[found] = key
-                            found += 1
                         if distance < nearest[key]:
                             nearest[key] = distance
                     j += 1
-    keys = np.sort(touched[:found])
+    found = 0
+    for key in range(size * size):
+        if nearest[key] <= gap:
+            found += 1
     pairs = np.empty((found, 2), np.int64)
     distances = np.empty(found, np.int64)
-    for row in range(found):
-        pairs[row, 0] = keys[row] // size - 1
-        pairs[row, 1] = keys[row] % size - 1
-        distances[row] = nearest[keys[row]]
+    row = 0
+    for key in range(size * size):
+        if nearest[key] <= gap:
+            pairs[row, 0] = key // size - 1
+            pairs[row, 1] = key % size - 1
+            distances[row] = nearest[key]
+            row += 1
     return pairs, distances
 
 
