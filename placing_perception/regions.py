@@ -1612,10 +1612,93 @@ def _group_median(values, owner, count):
 
 
 def _relabel(keep: np.ndarray, labels: np.ndarray) -> np.ndarray:
-    """Return the connected pieces (4-neighbours) of keep that join pixels of one old label."""
+    """
+    Return the connected pieces (4-neighbours) of keep that join pixels of one old label.
+
+    (H, W) int32, numbered 1..n in raster order of each piece's first pixel, 0 off keep.
+    """
+    if _NUMPY_ONLY:
+        return relabel_numpy(keep, labels)
+    return _relabel_runs(np.ascontiguousarray(keep, bool), np.ascontiguousarray(labels))
+
+
+def relabel_numpy(keep: np.ndarray, labels: np.ndarray) -> np.ndarray:
+    """Compute _relabel from the links between grid neighbours (the reference of the tests)."""
     join_u = keep[:, :-1] & keep[:, 1:] & (labels[:, :-1] == labels[:, 1:])
     join_v = keep[:-1] & keep[1:] & (labels[:-1] == labels[1:])
     return _components_4(keep, join_u, join_v).astype(np.int32)
+
+
+@kernel
+def _relabel_runs(keep, labels):
+    """
+    Compute _relabel on runs: stretches of a row's kept pixels of one old label.
+
+    Runs of neighbouring rows that overlap and share the old label are joined (union-find);
+    a piece's first run in raster order holds its first pixel.
+    """
+    height, width = keep.shape
+    total = 0
+    for r in range(height):
+        for c in range(width):
+            if keep[r, c] and (c == 0 or not keep[r, c - 1] or labels[r, c - 1] != labels[r, c]):
+                total += 1
+    first = np.empty(total, np.int64)
+    last = np.empty(total, np.int64)
+    rows = np.zeros(height + 1, np.int64)
+    n = 0
+    for r in range(height):
+        rows[r] = n
+        for c in range(width):
+            if not keep[r, c]:
+                continue
+            if c == 0 or not keep[r, c - 1] or labels[r, c - 1] != labels[r, c]:
+                first[n] = c
+                n += 1
+            last[n - 1] = c
+    rows[height] = n
+    parent = np.arange(total)
+    for r in range(1, height):
+        i, j = rows[r - 1], rows[r]
+        while i < rows[r] and j < rows[r + 1]:
+            if first[i] <= last[j] and first[j] <= last[i] \
+                    and labels[r - 1, first[i]] == labels[r, first[j]]:
+                _join_roots(parent, i, j)
+            if last[i] < last[j]:
+                i += 1
+            else:
+                j += 1
+    out = np.zeros((height, width), np.int32)
+    number = np.zeros(total, np.int32)
+    count = 0
+    for r in range(height):
+        for k in range(rows[r], rows[r + 1]):
+            root = _find_root(parent, k)
+            if number[root] == 0:
+                count += 1
+                number[root] = count
+            for c in range(first[k], last[k] + 1):
+                out[r, c] = number[root]
+    return out
+
+
+@kernel
+def _find_root(parent, node):
+    """Return node's root in the union-find forest, halving the path on the way."""
+    while parent[node] != node:
+        parent[node] = parent[parent[node]]
+        node = parent[node]
+    return node
+
+
+@kernel
+def _join_roots(parent, a, b):
+    """Merge the trees of a and b (the smaller root index becomes the root)."""
+    a, b = _find_root(parent, a), _find_root(parent, b)
+    if a < b:
+        parent[b] = a
+    elif b < a:
+        parent[a] = b
 
 
 def _normal_monomials() -> np.ndarray:

@@ -412,6 +412,19 @@ def test_near_pair_gaps_of_blobs_equal_numpy():
         assert distances.min() >= 1
 
 
+@pytest.mark.parametrize('seed', [0, 1, 2])
+def test_relabel_runs_equal_numpy(seed):
+    # pieces that touch only diagonally, touch another old label, or wind around holes
+    rng = np.random.default_rng(seed)
+    labels = rng.integers(1, 4, size=(50, 70)).repeat(3, axis=1)[:, :70].astype(np.int32)
+    labels[rng.random(labels.shape) < 0.05] = 0
+    keep = rng.random(labels.shape) < 0.7
+    keep[labels == 0] = False
+    relabelled = regions._relabel(keep, labels)
+    np.testing.assert_array_equal(relabelled, regions.relabel_numpy(keep, labels))
+    assert relabelled.max() > labels.max()
+
+
 def test_band_sides_kernel_equals_numpy():
     rng = np.random.default_rng(17)
     labels = np.zeros((40, 50), np.int32)
