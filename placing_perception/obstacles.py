@@ -1484,9 +1484,10 @@ def _own_cells(x, y, z, measured, mask, cap, observer, depth, has, options, cons
 
     From the valid points (raised by their slack when outside every region), the bridged runs
     (_run_samples, float64 segments, float32 points) and, with reach, the step edges
-    (edge_samples_numpy's float32 points) in one pass over the pixels: each pixel's points
-    (itself, the run that ends at it, its edges' samples) go to a scratch list and are raised
-    together.
+    (edge_samples_numpy's float32 points) in one pass over the pixels: each pixel raises its
+    own point, then the samples of the run that ends at it and of its edges (levels are
+    maxima: the order does not matter). The extra points' reach, the median reach, is found
+    when the first of them is.
     """
     reached, sigmas, longest, capped = options[1] != 0, options[2] != 0, options[5], \
         options[6] != 0
@@ -1494,9 +1495,9 @@ def _own_cells(x, y, z, measured, mask, cap, observer, depth, has, options, cons
     grid_x, grid_y = has.shape
     own = np.zeros((grid_x, grid_y), np.int32)
     height, width = mask.shape
-    fill = _median_reach(mask, depth, constants) if reached else constants[15]
+    fill = constants[15]
+    fill_known = not reached
     origin_x, origin_y, scale, step = constants[4], constants[5], constants[6], constants[14]
-    points = np.empty((4, 64), np.float32)  # x, y, z, half edge of one pixel's points
     for r in range(height):
         last = -1
         for c in range(width):
@@ -1512,58 +1513,27 @@ def _own_cells(x, y, z, measured, mask, cap, observer, depth, has, options, cons
                     slack = max(slack, constants[11] * (constants[12] * d * d))
                 pz = pz + slack
             reach = constants[13] * depth[r, c] + constants[7] if reached else fill
-            points[0, 0], points[1, 0], points[2, 0], points[3, 0] = x[r, c], y[r, c], pz, reach
-            count = 1
+            px, py = x[r, c], y[r, c]
+            i = int(np.floor((px - origin_x) * scale))
+            j = int(np.floor((py - origin_y) * scale))
+            if 0 <= i < grid_x and 0 <= j < grid_y:
+                has[i, j] = True
+                if observing and observer[r, c]:
+                    _mark_square(has, px, py, reach * constants[16], origin_x, origin_y, scale)
+                level = _point_level(pz, constants)
+                if reached:
+                    _raise_square(own, px, py, reach, level, origin_x, origin_y, scale)
+                else:
+                    own[i, j] = max(own[i, j], level)
             if longest >= 1 and last >= 0 and 1 < c - last <= longest + 1 \
                     and (measured[r, c] - measured[r, last] > step
                          or z[r, c] - z[r, last] > step):
-                sx, sy, sz = np.float64(x[r, last]), np.float64(y[r, last]), \
-                    np.float64(measured[r, last])
-                ex, ey, ez = np.float64(x[r, c]), np.float64(y[r, c]), \
-                    np.float64(measured[r, c])
-                steps = np.int64(np.ceil(np.hypot(ex - sx, ey - sy) / (0.25 * cell))) + 1
-                if count + steps + 8 > points.shape[1]:
-                    points = np.empty((4, count + steps + 8), np.float32)
-                    points[0, 0], points[1, 0], points[2, 0], points[3, 0] = x[r, c], y[r, c], \
-                        pz, reach
-                for k in range(steps):
-                    share = k / max(steps - 1, 1)
-                    points[0, count] = np.float32(sx + (ex - sx) * share)
-                    points[1, count] = np.float32(sy + (ey - sy) * share)
-                    points[2, count] = np.float32(sz + (ez - sz) * share)
-                    points[3, count] = fill
-                    count += 1
+                if not fill_known:
+                    fill, fill_known = _median_reach(mask, depth, constants), True
+                _raise_run(own, has, x, y, measured, r, last, c, fill, reached, constants, cell)
             last = c
-            if reached:  # the step edges down to the 4 neighbours, in this order
-                zc = z[r, c]
-                if r + 1 < height and mask[r + 1, c] and zc - z[r + 1, c] > step:
-                    count = _edge_points(points, count, x, y, z, r, c, r + 1, c, reach, fill)
-                if r > 0 and mask[r - 1, c] and zc - z[r - 1, c] > step:
-                    count = _edge_points(points, count, x, y, z, r, c, r - 1, c, reach, fill)
-                if c + 1 < width and mask[r, c + 1] and zc - z[r, c + 1] > step:
-                    count = _edge_points(points, count, x, y, z, r, c, r, c + 1, reach, fill)
-                if c > 0 and mask[r, c - 1] and zc - z[r, c - 1] > step:
-                    count = _edge_points(points, count, x, y, z, r, c, r, c - 1, reach, fill)
-            for s in range(count):
-                px, py, half = points[0, s], points[1, s], points[3, s]
-                i = int(np.floor((px - origin_x) * scale))
-                j = int(np.floor((py - origin_y) * scale))
-                if i < 0 or i >= grid_x or j < 0 or j >= grid_y:
-                    continue
-                has[i, j] = True
-                if s == 0 and observing and observer[r, c]:
-                    _mark_square(has, px, py, half * constants[16], origin_x, origin_y, scale)
-                level = np.int32(max(int(np.ceil((points[2, s] + constants[7] - constants[8])
-                                                 * constants[9])), 0))
-                if not reached:
-                    own[i, j] = max(own[i, j], level)
-                    continue
-                a0, a1, b0, b1 = _square_cells(px, py, half, origin_x, origin_y, scale,
-                                               grid_x, grid_y)
-                for a in range(a0, a1 + 1):
-                    for b in range(b0, b1 + 1):
-                        own[a, b] = max(own[a, b], level)
     if reached:
+        _raise_edges(own, has, x, y, z, mask, depth, fill, fill_known, constants)
         return own
     grown = np.zeros((grid_x, grid_y), np.int32)  # scipy's 3 x 3 maximum_filter, zeros outside
     for a in range(grid_x):
@@ -1575,19 +1545,80 @@ def _own_cells(x, y, z, measured, mask, cap, observer, depth, has, options, cons
 
 
 @kernel
-def _edge_points(points, count, x, y, z, r, c, rr, cc, reach, fill):
-    """Append the two samples of the step edge from (r, c) towards (rr, cc); return the count."""
+def _point_level(pz, constants):
+    """Return the merge grid level of a point at height pz [m] (at least 0, int32)."""
+    return np.int32(max(int(np.ceil((pz + constants[7] - constants[8]) * constants[9])), 0))
+
+
+@kernel
+def _raise_point(own, has, px, py, pz, half, reached, constants):
+    """Raise own by an extra point (a run's or an edge's sample) and mark its cell in has."""
+    grid_x, grid_y = has.shape
+    origin_x, origin_y, scale = constants[4], constants[5], constants[6]
+    i = int(np.floor((px - origin_x) * scale))
+    j = int(np.floor((py - origin_y) * scale))
+    if i < 0 or i >= grid_x or j < 0 or j >= grid_y:
+        return
+    has[i, j] = True
+    level = _point_level(pz, constants)
+    if reached:
+        _raise_square(own, px, py, half, level, origin_x, origin_y, scale)
+    else:
+        own[i, j] = max(own[i, j], level)
+
+
+@kernel
+def _raise_run(own, has, x, y, measured, r, last, c, fill, reached, constants, cell):
+    """Raise own by the samples of the bridged run from (r, last) to (r, c) (_run_samples')."""
+    sx, sy, sz = np.float64(x[r, last]), np.float64(y[r, last]), np.float64(measured[r, last])
+    ex, ey, ez = np.float64(x[r, c]), np.float64(y[r, c]), np.float64(measured[r, c])
+    steps = np.int64(np.ceil(np.hypot(ex - sx, ey - sy) / (0.25 * cell))) + 1
+    for k in range(steps):
+        share = k / max(steps - 1, 1)
+        _raise_point(own, has, np.float32(sx + (ex - sx) * share),
+                     np.float32(sy + (ey - sy) * share), np.float32(sz + (ez - sz) * share),
+                     fill, reached, constants)
+
+
+@kernel
+def _raise_edges(own, has, x, y, z, mask, depth, fill, fill_known, constants):
+    """
+    Raise own by the step edges: from each valid pixel down to its valid 4-neighbours.
+
+    Every pair of neighbours is looked at once (a - b > step is b - a < -step exactly); the
+    median reach fill is found at the first edge unless fill_known.
+    """
+    height, width = mask.shape
+    step = constants[14]
+    for r in range(height):
+        for c in range(width):
+            if not mask[r, c]:
+                continue
+            for rr, cc in ((r + 1, c), (r, c + 1)):
+                if rr >= height or cc >= width or not mask[rr, cc]:
+                    continue
+                drop = z[r, c] - z[rr, cc]
+                if not (drop > step or drop < -step):
+                    continue
+                if not fill_known:
+                    fill, fill_known = _median_reach(mask, depth, constants), True
+                if drop > step:
+                    _raise_edge(own, has, x, y, z, depth, r, c, rr, cc, fill, constants)
+                else:
+                    _raise_edge(own, has, x, y, z, depth, rr, cc, r, c, fill, constants)
+
+
+@kernel
+def _raise_edge(own, has, x, y, z, depth, r, c, rr, cc, fill, constants):
+    """Raise own by the two samples of the step edge from (r, c) towards (rr, cc)."""
+    reach = constants[13] * depth[r, c] + constants[7]
     dx, dy = x[rr, cc] - x[r, c], y[rr, cc] - y[r, c]
     toward = min(np.float32(1.0), reach / max(
         np.float32(np.sqrt(dx * dx + dy * dy)), np.float32(1e-6)))
     for k in range(2):
         share = np.float32(0.5) if k == 0 else np.float32(1.0)
-        points[0, count] = x[r, c] + share * toward * dx
-        points[1, count] = y[r, c] + share * toward * dy
-        points[2, count] = z[r, c]
-        points[3, count] = fill
-        count += 1
-    return count
+        _raise_point(own, has, x[r, c] + share * toward * dx, y[r, c] + share * toward * dy,
+                     z[r, c], fill, True, constants)
 
 
 @kernel
@@ -1598,6 +1629,27 @@ def _mark_square(has, px, py, half, origin_x, origin_y, scale):
     for a in range(a0, a1 + 1):
         for b in range(b0, b1 + 1):
             has[a, b] = True
+
+
+@kernel
+def _raise_square(own, px, py, half, level, origin_x, origin_y, scale):
+    """
+    Raise own to level over the cells of the square of half edge half about (px, py).
+
+    A square within one cell per axis (a point's square at the usual reach) touches at most
+    2 x 2 cells: their four maxima go without loops (a cell met twice takes the same level).
+    """
+    grid_x, grid_y = own.shape
+    a0, a1, b0, b1 = _square_cells(px, py, half, origin_x, origin_y, scale, grid_x, grid_y)
+    if a1 - a0 <= 1 and b1 - b0 <= 1:
+        own[a0, b0] = max(own[a0, b0], level)
+        own[a0, b1] = max(own[a0, b1], level)
+        own[a1, b0] = max(own[a1, b0], level)
+        own[a1, b1] = max(own[a1, b1], level)
+        return
+    for a in range(a0, a1 + 1):
+        for b in range(b0, b1 + 1):
+            own[a, b] = max(own[a, b], level)
 
 
 @kernel
