@@ -1664,18 +1664,60 @@ def _square_cells(px, py, half, origin_x, origin_y, scale, grid_x, grid_y):
 
 @kernel
 def _median_reach(mask, depth, constants):
-    """Return np.median of the valid pixels' reach pitch x depth + guard (float32)."""
+    """
+    Return np.median of the valid pixels' reach pitch x depth + guard (float32).
+
+    Selected by the reaches' bit patterns (ordered as the values, for positive floats): a
+    histogram of their leading bits finds the bins of the middle ranks, and only the values in
+    those are sorted; numpy's (numba's) median where a reach is not a positive finite float.
+    """
     height, width = mask.shape
     values = np.empty(height * width, np.float32)
     n = 0
+    positive = True
     for r in range(height):
         for c in range(width):
             if mask[r, c]:
-                values[n] = constants[13] * depth[r, c] + constants[7]
+                value = constants[13] * depth[r, c] + constants[7]
+                values[n] = value
+                positive = positive and value > 0 and value < np.inf
                 n += 1
     if n == 0:
         return constants[15]
-    return np.float32(np.median(values[:n]))
+    if not positive:
+        return np.float32(np.median(values[:n]))
+    keys = values[:n].view(np.int32) >> _MEDIAN_SHIFT
+    first, last = keys.min(), keys.max()
+    if last - first >= _MEDIAN_BINS:
+        return np.float32(np.median(values[:n]))
+    counts = np.zeros(last - first + 1, np.int64)
+    for m in range(n):
+        counts[keys[m] - first] += 1
+    half = n >> 1
+    low_rank = half - 1 if n % 2 == 0 else half
+    low_bin = high_bin = -1
+    before = below = 0
+    for b in range(len(counts)):
+        if low_bin < 0 and before + counts[b] > low_rank:
+            low_bin, below = b, before
+        if before + counts[b] > half:
+            high_bin = b
+            break
+        before += counts[b]
+    chosen = np.empty(before + counts[high_bin] - below, np.float32)
+    k = 0
+    for m in range(n):
+        if low_bin <= keys[m] - first <= high_bin:
+            chosen[k] = values[m]
+            k += 1
+    chosen.sort()
+    if n % 2 == 1:
+        return chosen[half - below]
+    return np.float32((chosen[half - 1 - below] + chosen[half - below]) / 2)
+
+
+_MEDIAN_SHIFT = 15  # _median_reach's bins: float32 bit patterns without their 15 lowest bits
+_MEDIAN_BINS = 1 << 16
 
 
 def estimate_obstacles_numpy(planes, mask, container: Container | None = None,
