@@ -1379,39 +1379,45 @@ def _lower_face_points(x, y, mask, depth, heights, measured, bounds, slabs):
 
     slabs: (4, B, 2) float32 per face 1-4 (_face_side) and stretch of bounds[10] along it
     the largest offset inside it and the highest measured height of its lowered points,
-    raised in place (face_points_numpy's).
+    raised in place (face_points_numpy's). Only the points within bounds[9] (face_depth)
+    of a face can lie on it: the others skip _face_side.
     """
     height, width = mask.shape
-    on = np.zeros((height, width), np.bool_)
-    other = np.zeros((height, width), np.bool_)
-    side = np.zeros((height, width), np.int64)
-    offset = np.zeros((height, width), np.float32)
+    # per pixel: 0 not a point inside the walls, 1 a point off the faces, 2-5 on face 1-4
+    state = np.zeros((height, width), np.int8)
+    rows = np.empty(height * width, np.int64)
+    cols = np.empty(height * width, np.int64)
+    offset = np.empty(height * width, np.float32)
+    found = 0
     for r in range(height):
         for c in range(width):
-            if mask[r, c] and abs(x[r, c]) <= bounds[0] and abs(y[r, c]) <= bounds[1]:
-                side[r, c], offset[r, c] = _face_side(x[r, c], y[r, c], depth[r, c], bounds)
-                on[r, c] = side[r, c] > 0
-                other[r, c] = not on[r, c]
-    for r in range(height):
-        for c in range(width):
-            if not on[r, c]:
+            if not (mask[r, c] and abs(x[r, c]) <= bounds[0] and abs(y[r, c]) <= bounds[1]):
                 continue
-            low = measured[r, c] - bounds[4]
-            held = False
-            for rr, cc in ((r + 1, c), (r - 1, c), (r, c + 1), (r, c - 1)):
-                if 0 <= rr < height and 0 <= cc < width and other[rr, cc] \
-                        and measured[rr, cc] >= low:
-                    held = True
-            if not held and bounds[2] < heights[r, c]:
-                heights[r, c] = bounds[2]
-            if not held:
-                k = side[r, c] - 1
-                if k < 2:
-                    b = _stretch(y[r, c], bounds[1], bounds[10], slabs.shape[1])
-                else:
-                    b = _stretch(x[r, c], bounds[0], bounds[10], slabs.shape[1])
-                slabs[k, b, 0] = max(slabs[k, b, 0], offset[r, c])
-                slabs[k, b, 1] = max(slabs[k, b, 1], measured[r, c])
+            state[r, c] = 1
+            if bounds[0] - abs(x[r, c]) > bounds[9] and bounds[1] - abs(y[r, c]) > bounds[9]:
+                continue
+            on, off = _face_side(x[r, c], y[r, c], depth[r, c], bounds)
+            if on > 0:
+                state[r, c] = on + 1
+                rows[found], cols[found], offset[found] = r, c, off
+                found += 1
+    for m in range(found):
+        r, c = rows[m], cols[m]
+        low = measured[r, c] - bounds[4]
+        if (r + 1 < height and state[r + 1, c] == 1 and measured[r + 1, c] >= low) \
+                or (r > 0 and state[r - 1, c] == 1 and measured[r - 1, c] >= low) \
+                or (c + 1 < width and state[r, c + 1] == 1 and measured[r, c + 1] >= low) \
+                or (c > 0 and state[r, c - 1] == 1 and measured[r, c - 1] >= low):
+            continue
+        if bounds[2] < heights[r, c]:
+            heights[r, c] = bounds[2]
+        k = state[r, c] - 2
+        if k < 2:
+            b = _stretch(y[r, c], bounds[1], bounds[10], slabs.shape[1])
+        else:
+            b = _stretch(x[r, c], bounds[0], bounds[10], slabs.shape[1])
+        slabs[k, b, 0] = max(slabs[k, b, 0], offset[m])
+        slabs[k, b, 1] = max(slabs[k, b, 1], measured[r, c])
 
 
 @kernel
