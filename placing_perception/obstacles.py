@@ -47,6 +47,7 @@ clearance of at least height_step above the support.
 from __future__ import annotations
 
 from dataclasses import dataclass
+import functools
 
 import numpy as np
 from placing_common.cell import Container
@@ -587,15 +588,34 @@ def _absorb_near(owner, mask, x, y, z, coefs, spread, offsets, sigmas):
 
     The nearest owned pixel (offsets in order) of every valid unowned pixel is found on the
     owner as it was, then the pixels within sigmas x spread of that owner's plane join it.
+    Only pixels with an owned pixel in the square that holds the offsets are searched: a
+    running count of the owned pixels per column over the square's rows, summed along the row.
     """
     height, width = mask.shape
+    radius = 0
+    for m in range(offsets.shape[0]):
+        radius = max(radius, abs(offsets[m, 0]), abs(offsets[m, 1]))
     chosen = np.empty(height * width, np.int64)
     nearest = np.empty(height * width, np.int64)
+    column = np.zeros(width, np.int64)  # owned pixels of rows r - radius .. r + radius
+    line = np.zeros(width + 1, np.int64)  # their running sum along the row
+    for rr in range(min(radius, height)):
+        for c in range(width):
+            column[c] += owner[rr * width + c] > 0
     found = 0
     for r in range(height):
+        enter, leave = r + radius, r - radius - 1
+        for c in range(width):
+            if enter < height:
+                column[c] += owner[enter * width + c] > 0
+            if leave >= 0:
+                column[c] -= owner[leave * width + c] > 0
+            line[c + 1] = line[c] + column[c]
         for c in range(width):
             p = r * width + c
             if not mask[r, c] or owner[p] != 0:
+                continue
+            if line[min(c + radius + 1, width)] == line[max(c - radius, 0)]:
                 continue
             for m in range(offsets.shape[0]):
                 rr, cc = r + offsets[m, 0], c + offsets[m, 1]
@@ -930,14 +950,21 @@ def _owned_residuals(owner, x, y, z, coefs):
     return residual, who
 
 
+@functools.lru_cache(maxsize=None)
 def _window_offsets(radius: int) -> np.ndarray:
-    """Return (M, 2) int64 offsets (du, dv) within radius, nearest first (then du, dv)."""
+    """
+    Return (M, 2) int64 offsets (du, dv) within radius, nearest first (then du, dv).
+
+    One read-only array per radius (every frame asks for the same).
+    """
     span = np.arange(-radius, radius + 1)
     du, dv = (a.ravel() for a in np.meshgrid(span, span, indexing='ij'))
     keep = (du * du + dv * dv <= radius * radius) & ((du != 0) | (dv != 0))
     du, dv = du[keep], dv[keep]
     order = np.lexsort((dv, du, du * du + dv * dv))
-    return np.ascontiguousarray(np.stack([du[order], dv[order]], axis=1), np.int64)
+    offsets = np.ascontiguousarray(np.stack([du[order], dv[order]], axis=1), np.int64)
+    offsets.flags.writeable = False
+    return offsets
 
 
 def nearest_owner_numpy(owner: np.ndarray, mask: np.ndarray, offsets: np.ndarray) -> np.ndarray:
