@@ -486,6 +486,61 @@ def _runs_to_boxes(levels: np.ndarray) -> tuple[np.ndarray, ...]:
     return row_of[first], row_of[last], col_of[first], end_col[first], run_level[first]
 
 
+@kernel
+def _merge_runs(levels):
+    """
+    Compute _runs_to_boxes, compiled: the same boxes in the same order.
+
+    The runs' order of its lexsort (first column, last column, level, row) is that of one
+    int64 key per run, which is unique (a row holds one run per first column).
+    """
+    rows, cols = levels.shape
+    count = 0
+    for r in range(rows):
+        for c in range(cols):
+            if levels[r, c] > 0 and (c == 0 or levels[r, c] != levels[r, c - 1]):
+                count += 1
+    row_of = np.empty(count, np.int64)
+    col_of = np.empty(count, np.int64)
+    end_col = np.empty(count, np.int64)
+    run_level = np.empty(count, np.int64)
+    n = 0
+    top = 0
+    for r in range(rows):
+        c = 0
+        while c < cols:
+            end = c
+            while end + 1 < cols and levels[r, end + 1] == levels[r, c]:
+                end += 1
+            if levels[r, c] > 0:
+                row_of[n], col_of[n], end_col[n], run_level[n] = r, c, end, levels[r, c]
+                top = max(top, run_level[n])
+                n += 1
+            c = end + 1
+    key = ((col_of * cols + end_col) * (top + 1) + run_level) * rows + row_of
+    order = np.argsort(key)
+    starts = np.empty(count, np.bool_)
+    for m in range(count):
+        q, p = order[m], order[m - 1]
+        starts[m] = m == 0 or col_of[q] != col_of[p] or end_col[q] != end_col[p] \
+            or run_level[q] != run_level[p] or row_of[q] != row_of[p] + 1
+    boxes = np.count_nonzero(starts)
+    first_i = np.empty(boxes, np.int64)
+    last_i = np.empty(boxes, np.int64)
+    first_j = np.empty(boxes, np.int64)
+    last_j = np.empty(boxes, np.int64)
+    box_level = np.empty(boxes, np.int64)
+    b = -1
+    for m in range(count):
+        q = order[m]
+        if starts[m]:
+            b += 1
+            first_i[b], first_j[b], last_j[b] = row_of[q], col_of[q], end_col[q]
+            box_level[b] = run_level[q]
+        last_i[b] = row_of[q]
+    return first_i, last_i, first_j, last_j, box_level
+
+
 def region_caps(planes, mask, regions, point_index=None, depth=None, noise=None,
                 config: ObstacleConfig | None = None, smoothing: int = 5) -> np.ndarray:
     """Return the (H, W) float32 caps of region_caps_and_noise (its first value)."""
@@ -1152,7 +1207,7 @@ def estimate_obstacles(planes, mask, container: Container | None = None,
                                   depth, noise, noise_ratio)
         origin_x -= grow * cell
         origin_y -= grow * cell
-        low, high = _level_boxes(levels, origin_x, origin_y, cell, config)
+        low, high = _level_boxes(levels, origin_x, origin_y, cell, config, _merge_runs)
         centers.append((low + high) / 2)
         sizes.append(high - low)
         merged = len(low)
@@ -1973,9 +2028,13 @@ def estimate_obstacles_numpy(planes, mask, container: Container | None = None,
 
 
 def _level_boxes(levels, origin_x: float, origin_y: float, cell: float,
-                 config: ObstacleConfig) -> tuple[np.ndarray, np.ndarray]:
-    """Return the (M, 3) low and high corners [m, world] of the cuboids of a level grid."""
-    first_i, last_i, first_j, last_j, box_level = _runs_to_boxes(levels)
+                 config: ObstacleConfig, merge=_runs_to_boxes) -> tuple[np.ndarray, np.ndarray]:
+    """
+    Return the (M, 3) low and high corners [m, world] of the cuboids of a level grid.
+
+    merge: _runs_to_boxes (numpy) or _merge_runs (compiled, the same boxes).
+    """
+    first_i, last_i, first_j, last_j, box_level = merge(levels)
     low = np.stack([origin_x + first_i * cell, origin_y + first_j * cell,
                     np.full(len(first_i), config.floor_height)], axis=1)
     high = np.stack([origin_x + (last_i + 1) * cell, origin_y + (last_j + 1) * cell,
