@@ -1426,19 +1426,21 @@ def _levels_compiled(x, y, z, measured, mask, cap, observer, surface, extents, f
 
 
 @kernel
-def _surface_height(height, limit, plane, px, py, surface, half_x, half_y, floor):
+def _surface_height(height, limit, plane, px, py, capped, planed, walls, half_x, half_y,
+                    floor):
     """
     Return a pixel's height as estimate_obstacles_numpy raises and lowers it (float32).
 
-    Capped at its cap limit (surface[0]), at its cap where its plane height is finite
-    (surface[1]), at the floor beyond the container's inner half extents (surface[2]).
+    Capped at its cap limit (capped), at its cap where its plane height is finite (planed),
+    at the floor beyond the container's inner half extents (walls); the flags are scalars
+    (an array passed to a per-pixel helper costs more than the helper's work).
     """
-    if surface[0]:
+    if capped:
         if limit < height:
             height = limit
-        if surface[1] and np.isfinite(plane):
+        if planed and np.isfinite(plane):
             height = limit
-    if surface[2] and (abs(px) > half_x or abs(py) > half_y):
+    if walls and (abs(px) > half_x or abs(py) > half_y):
         if floor < height:
             height = floor
     return height
@@ -1469,16 +1471,18 @@ def _block_extents(x, y, z, mask, cap, plane, surface, bounds, block, depth, sla
     measured = np.empty((height, width), np.float32)
     observer = np.zeros((height, width), np.bool_)
     inf = np.float32(np.inf)
+    capped, planed, walls = surface[0], surface[1], surface[2]
     for r in range(height):
         for c in range(width):
             if mask[r, c]:
-                observer[r, c] = surface[0] and np.isfinite(cap[r, c]) and z[r, c] <= cap[r, c]
-                limit = cap[r, c] if surface[0] else inf
-                level = plane[r, c] if surface[1] else inf
+                observer[r, c] = capped and np.isfinite(cap[r, c]) and z[r, c] <= cap[r, c]
+                limit = cap[r, c] if capped else inf
+                level = plane[r, c] if planed else inf
                 heights[r, c] = _surface_height(z[r, c], limit, level, x[r, c], y[r, c],
-                                                surface, bounds[0], bounds[1], bounds[2])
+                                                capped, planed, walls, bounds[0], bounds[1],
+                                                bounds[2])
                 measured[r, c] = _surface_height(z[r, c], limit, level, x[r, c], y[r, c],
-                                                 surface, inf, inf, bounds[2])
+                                                 capped, planed, walls, inf, inf, bounds[2])
     if bounds[7] > 0:
         _lower_face_points(x, y, mask, depth, heights, measured, bounds, slabs)
     kept = 0
@@ -1675,6 +1679,9 @@ def _own_cells(x, y, z, measured, mask, cap, observer, depth, has, options, cons
     fill = constants[15]
     fill_known = not reached
     origin_x, origin_y, scale, step = constants[4], constants[5], constants[6], constants[14]
+    guard, floor, per_step = constants[7], constants[8], constants[9]
+    slack_floor, slack_sigmas, per_z2 = constants[10], constants[11], constants[12]
+    pitch, share = constants[13], constants[16]
     for r in range(height):
         last = -1
         for c in range(width):
@@ -1684,24 +1691,32 @@ def _own_cells(x, y, z, measured, mask, cap, observer, depth, has, options, cons
             # a point lowered onto the floor for lying on a wall stands at the floor: the wall's
             # box holds it, no slack
             if (not capped or np.isinf(cap[r, c])) and not pz < measured[r, c]:
-                slack = constants[10]
+                slack = slack_floor
                 if sigmas:
                     d = depth[r, c]
-                    slack = max(slack, constants[11] * (constants[12] * d * d))
+                    slack = max(slack, slack_sigmas * (per_z2 * d * d))
                 pz = pz + slack
-            reach = constants[13] * depth[r, c] + constants[7] if reached else fill
+            reach = pitch * depth[r, c] + guard if reached else fill
             px, py = x[r, c], y[r, c]
             i = int(np.floor((px - origin_x) * scale))
             j = int(np.floor((py - origin_y) * scale))
             if 0 <= i < grid_x and 0 <= j < grid_y:
                 has[i, j] = True
                 if observing and observer[r, c]:
-                    _mark_square(has, px, py, reach * constants[16], origin_x, origin_y, scale)
-                level = _point_level(pz, constants)
-                if reached:
-                    _raise_square(own, px, py, reach, level, origin_x, origin_y, scale)
-                else:
+                    _mark_square(has, px, py, reach * share, origin_x, origin_y, scale)
+                level = _point_level(pz, guard, floor, per_step)
+                # _raise_square by hand: a per-pixel helper taking an array costs more
+                a0, a1, b0, b1 = _square_cells(px, py, reach, origin_x, origin_y, scale, grid_x,
+                                               grid_y)
+                if not reached:
                     own[i, j] = max(own[i, j], level)
+                elif a1 - a0 <= 1 and b1 - b0 <= 1:
+                    own[a0, b0] = max(own[a0, b0], level)
+                    own[a0, b1] = max(own[a0, b1], level)
+                    own[a1, b0] = max(own[a1, b0], level)
+                    own[a1, b1] = max(own[a1, b1], level)
+                else:
+                    _raise_square(own, px, py, reach, level, origin_x, origin_y, scale)
             if longest >= 1 and last >= 0 and 1 < c - last <= longest + 1 \
                     and (measured[r, c] - measured[r, last] > step
                          or z[r, c] - z[r, last] > step):
@@ -1722,9 +1737,9 @@ def _own_cells(x, y, z, measured, mask, cap, observer, depth, has, options, cons
 
 
 @kernel
-def _point_level(pz, constants):
+def _point_level(pz, guard, floor, per_step):
     """Return the merge grid level of a point at height pz [m] (at least 0, int32)."""
-    return np.int32(max(int(np.ceil((pz + constants[7] - constants[8]) * constants[9])), 0))
+    return np.int32(max(int(np.ceil((pz + guard - floor) * per_step)), 0))
 
 
 @kernel
@@ -1737,7 +1752,7 @@ def _raise_point(own, has, px, py, pz, half, reached, constants):
     if i < 0 or i >= grid_x or j < 0 or j >= grid_y:
         return
     has[i, j] = True
-    level = _point_level(pz, constants)
+    level = _point_level(pz, constants[7], constants[8], constants[9])
     if reached:
         _raise_square(own, px, py, half, level, origin_x, origin_y, scale)
     else:
