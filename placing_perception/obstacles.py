@@ -52,7 +52,8 @@ import functools
 import numpy as np
 from placing_common.cell import Container
 from placing_perception.jit import kernel
-from placing_perception.regions import _label_sums, group_median_numpy
+from placing_perception.regions import (_group_median_deviation, _label_sums, _median_by_owner,
+                                        group_median_numpy)
 from placing_perception.validation import check_int, check_number, organized_mask, organized_planes
 from scipy.ndimage import maximum_filter, uniform_filter
 
@@ -588,7 +589,7 @@ def region_caps_and_noise(planes, mask, regions, depth=None, noise=None,
     coefs = _solve_planes(n, su, sv, sw, suu, suv, svv, suw, svw, origin)
     residual, owned = _owned_residuals(owner, x, y, z, coefs)
     spread = np.zeros(count + 1)
-    spread[1:] = 1.4826 * _group_medians(residual, owned - 1, count, False)[0]
+    spread[1:] = 1.4826 * _median_by_owner(residual, owned - 1, count)
     if config.absorb_pixels >= 1:
         _absorb_near(owner, mask, x, y, z, coefs, spread,
                      _window_offsets(int(config.absorb_pixels)), float(config.absorb_sigmas))
@@ -602,8 +603,8 @@ def region_caps_and_noise(planes, mask, regions, depth=None, noise=None,
     noisy = noise is not None and depth is not None
     bound = np.zeros(0)
     if noisy:
-        middle, deviation = _group_medians(np.ascontiguousarray(local, np.float64),
-                                           (who - 1).astype(np.int64), count, True)
+        middle, deviation = _group_median_deviation(np.ascontiguousarray(local, np.float64),
+                                                    (who - 1).astype(np.int64), count)
         bound = np.zeros(count + 1)
         bound[1:] = 1.4826 * deviation
     depth_flat = (np.ascontiguousarray(depth, np.float32).ravel() if noisy
@@ -684,96 +685,6 @@ def _absorb_near(owner, mask, x, y, z, coefs, spread, offsets, sigmas):
                     break
     for m in range(found):
         owner[chosen[m]] = nearest[m]
-
-
-@kernel
-def _group_medians(values, owner, count, deviations):
-    """
-    Return per owner 0..count - 1 numba's np.median of its float64 values (0 when none).
-
-    Also, when deviations, the median of their absolute deviations from it (else zeros):
-    regions' _group_median and _group_median_deviation, selected by _select_median.
-    """
-    starts = np.zeros(count + 1, np.int64)
-    for n in range(len(owner)):
-        starts[owner[n] + 1] += 1
-    for k in range(count):
-        starts[k + 1] += starts[k]
-    fill = starts[:-1].copy()
-    grouped = np.empty(len(values), np.float64)
-    for n in range(len(values)):
-        grouped[fill[owner[n]]] = values[n]
-        fill[owner[n]] += 1
-    middle = np.zeros(count, np.float64)
-    spread = np.zeros(count, np.float64)
-    for k in range(count):
-        if starts[k + 1] > starts[k]:
-            part = grouped[starts[k]:starts[k + 1]]
-            middle[k] = _select_median(part)
-            if deviations:
-                spread[k] = _select_median(np.abs(part - middle[k]))
-    return middle, spread
-
-
-@kernel
-def _select_median(part):
-    """
-    Return numba's np.median of the float64 values part (not empty), exactly.
-
-    Finite float64 values order as their bit patterns made monotonic (negative ones with the
-    value bits flipped): a histogram of _SELECT_BINS bins over the patterns' range finds the
-    bins of the middle ranks, the values outside them are dropped, and so on until few are
-    left to sort. np.median itself for few values or a value that is not finite.
-    """
-    n = len(part)
-    if n < _SELECT_FEW:
-        return np.median(part)
-    values = part.copy()
-    keys = part.view(np.int64).copy()
-    for m in range(n):
-        if not np.isfinite(part[m]):
-            return np.median(part)
-        if keys[m] < 0:
-            keys[m] ^= 0x7FFFFFFFFFFFFFFF
-    half = n >> 1
-    low_rank = half - 1 if n % 2 == 0 else half
-    high_rank = half
-    left = n
-    while left > _SELECT_FEW:
-        first, last = keys[:left].min(), keys[:left].max()
-        if first == last:
-            break
-        shift = 1  # from 1: the shifted patterns' differences fit in int64
-        while (last >> shift) - (first >> shift) >= _SELECT_BINS:
-            shift += 1
-        base = first >> shift
-        counts = np.zeros((last >> shift) - base + 1, np.int64)
-        for m in range(left):
-            counts[(keys[m] >> shift) - base] += 1
-        low_bin = high_bin = -1
-        before = below = 0
-        for b in range(len(counts)):
-            if low_bin < 0 and before + counts[b] > low_rank:
-                low_bin, below = b, before
-            if before + counts[b] > high_rank:
-                high_bin = b
-                break
-            before += counts[b]
-        kept = 0
-        for m in range(left):
-            b = (keys[m] >> shift) - base
-            if low_bin <= b <= high_bin:
-                keys[kept], values[kept] = keys[m], values[m]
-                kept += 1
-        left, low_rank, high_rank = kept, low_rank - below, high_rank - below
-    chosen = np.sort(values[:left])
-    if n % 2 == 1:
-        return chosen[low_rank]
-    return (chosen[low_rank] + chosen[high_rank]) / 2
-
-
-_SELECT_FEW = 64  # _select_median leaves fewer values to np.median
-_SELECT_BINS = 4096
 
 
 @kernel

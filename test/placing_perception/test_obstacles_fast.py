@@ -11,7 +11,7 @@ import numpy as np
 from placing_eval.perception.bench import load_frames
 from placing_eval.perception.evaluate import REPO_ROOT, SCENES, truth_cell
 from placing_eval.sim.ground_truth import load
-from placing_perception import obstacles, pipeline, regions
+from placing_perception import obstacles, pipeline
 from placing_perception.pipeline import PerceptionPipeline
 import pytest
 
@@ -64,38 +64,6 @@ def test_obstacle_stage_equals_numpy_on_thesis_bags(name, monkeypatch):
         assert got.block_count == reference.block_count
         np.testing.assert_array_equal(got.centers, reference.centers)
         np.testing.assert_array_equal(got.sizes, reference.sizes)
-
-
-def _grouped_values(rng: np.random.Generator, kind: int, size: int) -> np.ndarray:
-    if kind == 0:
-        return rng.normal(size=size)
-    if kind == 1:  # residuals: non-negative, over many binades
-        return np.abs(rng.normal(size=size)) * 10.0 ** rng.uniform(-9, -2, size)
-    if kind == 2:  # ties and both zeros
-        return rng.choice([-1.0, -0.0, 0.0, 2.5, 1e-300], size)
-    if kind == 3:
-        return rng.standard_cauchy(size) * 1e200
-    values = rng.normal(size=size)
-    values[rng.random(size) < 0.01] = np.nan
-    return values
-
-
-@pytest.mark.parametrize('kind', range(5))
-def test_group_medians_equal_regions_medians(kind):
-    rng = np.random.default_rng(40 + kind)
-    for size in (0, 1, 63, 64, 65, 2000, 30001):
-        values = _grouped_values(rng, kind, size)
-        owner = rng.integers(0, 6, size)
-        owner[: size // 2] = 2  # one large group
-        middle, deviation = obstacles._group_medians(values, owner, 7, True)
-        want = regions._group_median_deviation(values, owner, 7)
-        np.testing.assert_array_equal(middle, want[0])
-        np.testing.assert_array_equal(deviation, want[1])
-        np.testing.assert_array_equal(obstacles._group_medians(values, owner, 7, False)[0],
-                                      regions._group_median(values, owner, 7))
-        if kind < 4 and size:
-            np.testing.assert_array_equal(middle, regions.group_median_numpy(values, owner, 7))
-    assert deviation[2] > 0 or kind in (2, 4)
 
 
 def test_median_reach_equals_numpy_median():
