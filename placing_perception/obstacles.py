@@ -1398,12 +1398,17 @@ def _block_extents(x, y, z, mask, cap, plane, surface, bounds, block, depth, sla
         _lower_face_points(x, y, mask, depth, heights, measured, bounds, slabs)
     kept = 0
     for row in range(rows):
+        first_r = row * block
+        end_r = min(first_r + block + 1, height)
         for col in range(cols):
+            first_c = col * block
+            end_c = min(first_c + block + 1, width)
             x0, x1, y0, y1, top, bottom = inf, -inf, inf, -inf, -inf, inf
-            seen, whole = False, True
-            for r in range(row * block, row * block + block + 1):
-                for c in range(col * block, col * block + block + 1):
-                    if r >= height or c >= width or not mask[r, c]:
+            seen = False
+            whole = end_r - first_r == block + 1 and end_c - first_c == block + 1
+            for r in range(first_r, end_r):
+                for c in range(first_c, end_c):
+                    if not mask[r, c]:
                         whole = False
                         continue
                     seen = True
@@ -1425,16 +1430,16 @@ def _block_extents(x, y, z, mask, cap, plane, surface, bounds, block, depth, sla
 
 
 @kernel
-def _face_side(px, py, d, bounds):
+def _face_side(px, py, d, half_x, half_y, camera_x, camera_y, sigmas, per_z2, deepest):
     """
     Return the face a point inside the walls lies on (_face_points_numpy) and its offset.
 
     1, 2: the +x and -x faces, 3, 4: the +y and -y faces, 0: none; on two, the nearer (x when
-    equal).
+    equal). The arguments after d: _block_extents' bounds[0], [1], [5:10].
     """
-    noise = bounds[7] * (bounds[8] * d * d)
-    side_x, offset_x = _axis_face(px, bounds[0], bounds[5], d, noise, bounds[9])
-    side_y, offset_y = _axis_face(py, bounds[1], bounds[6], d, noise, bounds[9])
+    noise = sigmas * (per_z2 * d * d)
+    side_x, offset_x = _axis_face(px, half_x, camera_x, d, noise, deepest)
+    side_y, offset_y = _axis_face(py, half_y, camera_y, d, noise, deepest)
     if side_x > 0 and (side_y == 0 or offset_x <= offset_y):
         return side_x, offset_x
     if side_y > 0:
@@ -1482,7 +1487,8 @@ def _lower_face_points(x, y, mask, depth, heights, measured, bounds, slabs):
             state[r, c] = 1
             if bounds[0] - abs(x[r, c]) > bounds[9] and bounds[1] - abs(y[r, c]) > bounds[9]:
                 continue
-            on, off = _face_side(x[r, c], y[r, c], depth[r, c], bounds)
+            on, off = _face_side(x[r, c], y[r, c], depth[r, c], bounds[0], bounds[1], bounds[5],
+                                 bounds[6], bounds[7], bounds[8], bounds[9])
             if on > 0:
                 state[r, c] = on + 1
                 rows[found], cols[found], offset[found] = r, c, off
