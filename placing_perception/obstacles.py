@@ -47,6 +47,7 @@ clearance of at least height_step above the support.
 from __future__ import annotations
 
 from dataclasses import dataclass
+import functools
 
 import numpy as np
 from placing_common.cell import Container
@@ -486,6 +487,61 @@ def _runs_to_boxes(levels: np.ndarray) -> tuple[np.ndarray, ...]:
     return row_of[first], row_of[last], col_of[first], end_col[first], run_level[first]
 
 
+@kernel
+def _merge_runs(levels):
+    """
+    Compute _runs_to_boxes, compiled: the same boxes in the same order.
+
+    The runs' order of its lexsort (first column, last column, level, row) is that of one
+    int64 key per run, which is unique (a row holds one run per first column).
+    """
+    rows, cols = levels.shape
+    count = 0
+    for r in range(rows):
+        for c in range(cols):
+            if levels[r, c] > 0 and (c == 0 or levels[r, c] != levels[r, c - 1]):
+                count += 1
+    row_of = np.empty(count, np.int64)
+    col_of = np.empty(count, np.int64)
+    end_col = np.empty(count, np.int64)
+    run_level = np.empty(count, np.int64)
+    n = 0
+    top = 0
+    for r in range(rows):
+        c = 0
+        while c < cols:
+            end = c
+            while end + 1 < cols and levels[r, end + 1] == levels[r, c]:
+                end += 1
+            if levels[r, c] > 0:
+                row_of[n], col_of[n], end_col[n], run_level[n] = r, c, end, levels[r, c]
+                top = max(top, run_level[n])
+                n += 1
+            c = end + 1
+    key = ((col_of * cols + end_col) * (top + 1) + run_level) * rows + row_of
+    order = np.argsort(key)
+    starts = np.empty(count, np.bool_)
+    for m in range(count):
+        q, p = order[m], order[m - 1]
+        starts[m] = m == 0 or col_of[q] != col_of[p] or end_col[q] != end_col[p] \
+            or run_level[q] != run_level[p] or row_of[q] != row_of[p] + 1
+    boxes = np.count_nonzero(starts)
+    first_i = np.empty(boxes, np.int64)
+    last_i = np.empty(boxes, np.int64)
+    first_j = np.empty(boxes, np.int64)
+    last_j = np.empty(boxes, np.int64)
+    box_level = np.empty(boxes, np.int64)
+    b = -1
+    for m in range(count):
+        q = order[m]
+        if starts[m]:
+            b += 1
+            first_i[b], first_j[b], last_j[b] = row_of[q], col_of[q], end_col[q]
+            box_level[b] = run_level[q]
+        last_i[b] = row_of[q]
+    return first_i, last_i, first_j, last_j, box_level
+
+
 def region_caps(planes, mask, regions, point_index=None, depth=None, noise=None,
                 config: ObstacleConfig | None = None, smoothing: int = 5) -> np.ndarray:
     """Return the (H, W) float32 caps of region_caps_and_noise (its first value)."""
@@ -587,15 +643,34 @@ def _absorb_near(owner, mask, x, y, z, coefs, spread, offsets, sigmas):
 
     The nearest owned pixel (offsets in order) of every valid unowned pixel is found on the
     owner as it was, then the pixels within sigmas x spread of that owner's plane join it.
+    Only pixels with an owned pixel in the square that holds the offsets are searched: a
+    running count of the owned pixels per column over the square's rows, summed along the row.
     """
     height, width = mask.shape
+    radius = 0
+    for m in range(offsets.shape[0]):
+        radius = max(radius, abs(offsets[m, 0]), abs(offsets[m, 1]))
     chosen = np.empty(height * width, np.int64)
     nearest = np.empty(height * width, np.int64)
+    column = np.zeros(width, np.int64)  # owned pixels of rows r - radius .. r + radius
+    line = np.zeros(width + 1, np.int64)  # their running sum along the row
+    for rr in range(min(radius, height)):
+        for c in range(width):
+            column[c] += owner[rr * width + c] > 0
     found = 0
     for r in range(height):
+        enter, leave = r + radius, r - radius - 1
+        for c in range(width):
+            if enter < height:
+                column[c] += owner[enter * width + c] > 0
+            if leave >= 0:
+                column[c] -= owner[leave * width + c] > 0
+            line[c + 1] = line[c] + column[c]
         for c in range(width):
             p = r * width + c
             if not mask[r, c] or owner[p] != 0:
+                continue
+            if line[min(c + radius + 1, width)] == line[max(c - radius, 0)]:
                 continue
             for m in range(offsets.shape[0]):
                 rr, cc = r + offsets[m, 0], c + offsets[m, 1]
@@ -930,14 +1005,21 @@ def _owned_residuals(owner, x, y, z, coefs):
     return residual, who
 
 
+@functools.lru_cache(maxsize=None)
 def _window_offsets(radius: int) -> np.ndarray:
-    """Return (M, 2) int64 offsets (du, dv) within radius, nearest first (then du, dv)."""
+    """
+    Return (M, 2) int64 offsets (du, dv) within radius, nearest first (then du, dv).
+
+    One read-only array per radius (every frame asks for the same).
+    """
     span = np.arange(-radius, radius + 1)
     du, dv = (a.ravel() for a in np.meshgrid(span, span, indexing='ij'))
     keep = (du * du + dv * dv <= radius * radius) & ((du != 0) | (dv != 0))
     du, dv = du[keep], dv[keep]
     order = np.lexsort((dv, du, du * du + dv * dv))
-    return np.ascontiguousarray(np.stack([du[order], dv[order]], axis=1), np.int64)
+    offsets = np.ascontiguousarray(np.stack([du[order], dv[order]], axis=1), np.int64)
+    offsets.flags.writeable = False
+    return offsets
 
 
 def nearest_owner_numpy(owner: np.ndarray, mask: np.ndarray, offsets: np.ndarray) -> np.ndarray:
@@ -1036,7 +1118,7 @@ def estimate_obstacles(planes, mask, container: Container | None = None,
                                   depth, noise, noise_ratio)
         origin_x -= grow * cell
         origin_y -= grow * cell
-        low, high = _level_boxes(levels, origin_x, origin_y, cell, config)
+        low, high = _level_boxes(levels, origin_x, origin_y, cell, config, _merge_runs)
         centers.append((low + high) / 2)
         sizes.append(high - low)
         merged = len(low)
@@ -1255,19 +1337,21 @@ def _levels_compiled(x, y, z, measured, mask, cap, observer, surface, extents, f
 
 
 @kernel
-def _surface_height(height, limit, plane, px, py, surface, half_x, half_y, floor):
+def _surface_height(height, limit, plane, px, py, capped, planed, walls, half_x, half_y,
+                    floor):
     """
     Return a pixel's height as estimate_obstacles_numpy raises and lowers it (float32).
 
-    Capped at its cap limit (surface[0]), at its cap where its plane height is finite
-    (surface[1]), at the floor beyond the container's inner half extents (surface[2]).
+    Capped at its cap limit (capped), at its cap where its plane height is finite (planed),
+    at the floor beyond the container's inner half extents (walls); the flags are scalars
+    (an array passed to a per-pixel helper costs more than the helper's work).
     """
-    if surface[0]:
+    if capped:
         if limit < height:
             height = limit
-        if surface[1] and np.isfinite(plane):
+        if planed and np.isfinite(plane):
             height = limit
-    if surface[2] and (abs(px) > half_x or abs(py) > half_y):
+    if walls and (abs(px) > half_x or abs(py) > half_y):
         if floor < height:
             height = floor
     return height
@@ -1298,26 +1382,33 @@ def _block_extents(x, y, z, mask, cap, plane, surface, bounds, block, depth, sla
     measured = np.empty((height, width), np.float32)
     observer = np.zeros((height, width), np.bool_)
     inf = np.float32(np.inf)
+    capped, planed, walls = surface[0], surface[1], surface[2]
     for r in range(height):
         for c in range(width):
             if mask[r, c]:
-                observer[r, c] = surface[0] and np.isfinite(cap[r, c]) and z[r, c] <= cap[r, c]
-                limit = cap[r, c] if surface[0] else inf
-                level = plane[r, c] if surface[1] else inf
+                observer[r, c] = capped and np.isfinite(cap[r, c]) and z[r, c] <= cap[r, c]
+                limit = cap[r, c] if capped else inf
+                level = plane[r, c] if planed else inf
                 heights[r, c] = _surface_height(z[r, c], limit, level, x[r, c], y[r, c],
-                                                surface, bounds[0], bounds[1], bounds[2])
+                                                capped, planed, walls, bounds[0], bounds[1],
+                                                bounds[2])
                 measured[r, c] = _surface_height(z[r, c], limit, level, x[r, c], y[r, c],
-                                                 surface, inf, inf, bounds[2])
+                                                 capped, planed, walls, inf, inf, bounds[2])
     if bounds[7] > 0:
         _lower_face_points(x, y, mask, depth, heights, measured, bounds, slabs)
     kept = 0
     for row in range(rows):
+        first_r = row * block
+        end_r = min(first_r + block + 1, height)
         for col in range(cols):
+            first_c = col * block
+            end_c = min(first_c + block + 1, width)
             x0, x1, y0, y1, top, bottom = inf, -inf, inf, -inf, -inf, inf
-            seen, whole = False, True
-            for r in range(row * block, row * block + block + 1):
-                for c in range(col * block, col * block + block + 1):
-                    if r >= height or c >= width or not mask[r, c]:
+            seen = False
+            whole = end_r - first_r == block + 1 and end_c - first_c == block + 1
+            for r in range(first_r, end_r):
+                for c in range(first_c, end_c):
+                    if not mask[r, c]:
                         whole = False
                         continue
                     seen = True
@@ -1339,16 +1430,16 @@ def _block_extents(x, y, z, mask, cap, plane, surface, bounds, block, depth, sla
 
 
 @kernel
-def _face_side(px, py, d, bounds):
+def _face_side(px, py, d, half_x, half_y, camera_x, camera_y, sigmas, per_z2, deepest):
     """
     Return the face a point inside the walls lies on (_face_points_numpy) and its offset.
 
     1, 2: the +x and -x faces, 3, 4: the +y and -y faces, 0: none; on two, the nearer (x when
-    equal).
+    equal). The arguments after d: _block_extents' bounds[0], [1], [5:10].
     """
-    noise = bounds[7] * (bounds[8] * d * d)
-    side_x, offset_x = _axis_face(px, bounds[0], bounds[5], d, noise, bounds[9])
-    side_y, offset_y = _axis_face(py, bounds[1], bounds[6], d, noise, bounds[9])
+    noise = sigmas * (per_z2 * d * d)
+    side_x, offset_x = _axis_face(px, half_x, camera_x, d, noise, deepest)
+    side_y, offset_y = _axis_face(py, half_y, camera_y, d, noise, deepest)
     if side_x > 0 and (side_y == 0 or offset_x <= offset_y):
         return side_x, offset_x
     if side_y > 0:
@@ -1379,39 +1470,46 @@ def _lower_face_points(x, y, mask, depth, heights, measured, bounds, slabs):
 
     slabs: (4, B, 2) float32 per face 1-4 (_face_side) and stretch of bounds[10] along it
     the largest offset inside it and the highest measured height of its lowered points,
-    raised in place (face_points_numpy's).
+    raised in place (face_points_numpy's). Only the points within bounds[9] (face_depth)
+    of a face can lie on it: the others skip _face_side.
     """
     height, width = mask.shape
-    on = np.zeros((height, width), np.bool_)
-    other = np.zeros((height, width), np.bool_)
-    side = np.zeros((height, width), np.int64)
-    offset = np.zeros((height, width), np.float32)
+    # per pixel: 0 not a point inside the walls, 1 a point off the faces, 2-5 on face 1-4
+    state = np.zeros((height, width), np.int8)
+    rows = np.empty(height * width, np.int64)
+    cols = np.empty(height * width, np.int64)
+    offset = np.empty(height * width, np.float32)
+    found = 0
     for r in range(height):
         for c in range(width):
-            if mask[r, c] and abs(x[r, c]) <= bounds[0] and abs(y[r, c]) <= bounds[1]:
-                side[r, c], offset[r, c] = _face_side(x[r, c], y[r, c], depth[r, c], bounds)
-                on[r, c] = side[r, c] > 0
-                other[r, c] = not on[r, c]
-    for r in range(height):
-        for c in range(width):
-            if not on[r, c]:
+            if not (mask[r, c] and abs(x[r, c]) <= bounds[0] and abs(y[r, c]) <= bounds[1]):
                 continue
-            low = measured[r, c] - bounds[4]
-            held = False
-            for rr, cc in ((r + 1, c), (r - 1, c), (r, c + 1), (r, c - 1)):
-                if 0 <= rr < height and 0 <= cc < width and other[rr, cc] \
-                        and measured[rr, cc] >= low:
-                    held = True
-            if not held and bounds[2] < heights[r, c]:
-                heights[r, c] = bounds[2]
-            if not held:
-                k = side[r, c] - 1
-                if k < 2:
-                    b = _stretch(y[r, c], bounds[1], bounds[10], slabs.shape[1])
-                else:
-                    b = _stretch(x[r, c], bounds[0], bounds[10], slabs.shape[1])
-                slabs[k, b, 0] = max(slabs[k, b, 0], offset[r, c])
-                slabs[k, b, 1] = max(slabs[k, b, 1], measured[r, c])
+            state[r, c] = 1
+            if bounds[0] - abs(x[r, c]) > bounds[9] and bounds[1] - abs(y[r, c]) > bounds[9]:
+                continue
+            on, off = _face_side(x[r, c], y[r, c], depth[r, c], bounds[0], bounds[1], bounds[5],
+                                 bounds[6], bounds[7], bounds[8], bounds[9])
+            if on > 0:
+                state[r, c] = on + 1
+                rows[found], cols[found], offset[found] = r, c, off
+                found += 1
+    for m in range(found):
+        r, c = rows[m], cols[m]
+        low = measured[r, c] - bounds[4]
+        if (r + 1 < height and state[r + 1, c] == 1 and measured[r + 1, c] >= low) \
+                or (r > 0 and state[r - 1, c] == 1 and measured[r - 1, c] >= low) \
+                or (c + 1 < width and state[r, c + 1] == 1 and measured[r, c + 1] >= low) \
+                or (c > 0 and state[r, c - 1] == 1 and measured[r, c - 1] >= low):
+            continue
+        if bounds[2] < heights[r, c]:
+            heights[r, c] = bounds[2]
+        k = state[r, c] - 2
+        if k < 2:
+            b = _stretch(y[r, c], bounds[1], bounds[10], slabs.shape[1])
+        else:
+            b = _stretch(x[r, c], bounds[0], bounds[10], slabs.shape[1])
+        slabs[k, b, 0] = max(slabs[k, b, 0], offset[m])
+        slabs[k, b, 1] = max(slabs[k, b, 1], measured[r, c])
 
 
 @kernel
@@ -1484,9 +1582,10 @@ def _own_cells(x, y, z, measured, mask, cap, observer, depth, has, options, cons
 
     From the valid points (raised by their slack when outside every region), the bridged runs
     (_run_samples, float64 segments, float32 points) and, with reach, the step edges
-    (edge_samples_numpy's float32 points) in one pass over the pixels: each pixel's points
-    (itself, the run that ends at it, its edges' samples) go to a scratch list and are raised
-    together.
+    (edge_samples_numpy's float32 points) in one pass over the pixels: each pixel raises its
+    own point, then the samples of the run that ends at it and of its edges (levels are
+    maxima: the order does not matter). The extra points' reach, the median reach, is found
+    when the first of them is.
     """
     reached, sigmas, longest, capped = options[1] != 0, options[2] != 0, options[5], \
         options[6] != 0
@@ -1494,9 +1593,12 @@ def _own_cells(x, y, z, measured, mask, cap, observer, depth, has, options, cons
     grid_x, grid_y = has.shape
     own = np.zeros((grid_x, grid_y), np.int32)
     height, width = mask.shape
-    fill = _median_reach(mask, depth, constants) if reached else constants[15]
+    fill = constants[15]
+    fill_known = not reached
     origin_x, origin_y, scale, step = constants[4], constants[5], constants[6], constants[14]
-    points = np.empty((4, 64), np.float32)  # x, y, z, half edge of one pixel's points
+    guard, floor, per_step = constants[7], constants[8], constants[9]
+    slack_floor, slack_sigmas, per_z2 = constants[10], constants[11], constants[12]
+    pitch, share = constants[13], constants[16]
     for r in range(height):
         last = -1
         for c in range(width):
@@ -1506,64 +1608,41 @@ def _own_cells(x, y, z, measured, mask, cap, observer, depth, has, options, cons
             # a point lowered onto the floor for lying on a wall stands at the floor: the wall's
             # box holds it, no slack
             if (not capped or np.isinf(cap[r, c])) and not pz < measured[r, c]:
-                slack = constants[10]
+                slack = slack_floor
                 if sigmas:
                     d = depth[r, c]
-                    slack = max(slack, constants[11] * (constants[12] * d * d))
+                    slack = max(slack, slack_sigmas * (per_z2 * d * d))
                 pz = pz + slack
-            reach = constants[13] * depth[r, c] + constants[7] if reached else fill
-            points[0, 0], points[1, 0], points[2, 0], points[3, 0] = x[r, c], y[r, c], pz, reach
-            count = 1
+            reach = pitch * depth[r, c] + guard if reached else fill
+            px, py = x[r, c], y[r, c]
+            i = int(np.floor((px - origin_x) * scale))
+            j = int(np.floor((py - origin_y) * scale))
+            if 0 <= i < grid_x and 0 <= j < grid_y:
+                has[i, j] = True
+                if observing and observer[r, c]:
+                    _mark_square(has, px, py, reach * share, origin_x, origin_y, scale)
+                level = _point_level(pz, guard, floor, per_step)
+                # _raise_square by hand: a per-pixel helper taking an array costs more
+                a0, a1, b0, b1 = _square_cells(px, py, reach, origin_x, origin_y, scale, grid_x,
+                                               grid_y)
+                if not reached:
+                    own[i, j] = max(own[i, j], level)
+                elif a1 - a0 <= 1 and b1 - b0 <= 1:
+                    own[a0, b0] = max(own[a0, b0], level)
+                    own[a0, b1] = max(own[a0, b1], level)
+                    own[a1, b0] = max(own[a1, b0], level)
+                    own[a1, b1] = max(own[a1, b1], level)
+                else:
+                    _raise_square(own, px, py, reach, level, origin_x, origin_y, scale)
             if longest >= 1 and last >= 0 and 1 < c - last <= longest + 1 \
                     and (measured[r, c] - measured[r, last] > step
                          or z[r, c] - z[r, last] > step):
-                sx, sy, sz = np.float64(x[r, last]), np.float64(y[r, last]), \
-                    np.float64(measured[r, last])
-                ex, ey, ez = np.float64(x[r, c]), np.float64(y[r, c]), \
-                    np.float64(measured[r, c])
-                steps = np.int64(np.ceil(np.hypot(ex - sx, ey - sy) / (0.25 * cell))) + 1
-                if count + steps + 8 > points.shape[1]:
-                    points = np.empty((4, count + steps + 8), np.float32)
-                    points[0, 0], points[1, 0], points[2, 0], points[3, 0] = x[r, c], y[r, c], \
-                        pz, reach
-                for k in range(steps):
-                    share = k / max(steps - 1, 1)
-                    points[0, count] = np.float32(sx + (ex - sx) * share)
-                    points[1, count] = np.float32(sy + (ey - sy) * share)
-                    points[2, count] = np.float32(sz + (ez - sz) * share)
-                    points[3, count] = fill
-                    count += 1
+                if not fill_known:
+                    fill, fill_known = _median_reach(mask, depth, constants), True
+                _raise_run(own, has, x, y, measured, r, last, c, fill, reached, constants, cell)
             last = c
-            if reached:  # the step edges down to the 4 neighbours, in this order
-                zc = z[r, c]
-                if r + 1 < height and mask[r + 1, c] and zc - z[r + 1, c] > step:
-                    count = _edge_points(points, count, x, y, z, r, c, r + 1, c, reach, fill)
-                if r > 0 and mask[r - 1, c] and zc - z[r - 1, c] > step:
-                    count = _edge_points(points, count, x, y, z, r, c, r - 1, c, reach, fill)
-                if c + 1 < width and mask[r, c + 1] and zc - z[r, c + 1] > step:
-                    count = _edge_points(points, count, x, y, z, r, c, r, c + 1, reach, fill)
-                if c > 0 and mask[r, c - 1] and zc - z[r, c - 1] > step:
-                    count = _edge_points(points, count, x, y, z, r, c, r, c - 1, reach, fill)
-            for s in range(count):
-                px, py, half = points[0, s], points[1, s], points[3, s]
-                i = int(np.floor((px - origin_x) * scale))
-                j = int(np.floor((py - origin_y) * scale))
-                if i < 0 or i >= grid_x or j < 0 or j >= grid_y:
-                    continue
-                has[i, j] = True
-                if s == 0 and observing and observer[r, c]:
-                    _mark_square(has, px, py, half * constants[16], origin_x, origin_y, scale)
-                level = np.int32(max(int(np.ceil((points[2, s] + constants[7] - constants[8])
-                                                 * constants[9])), 0))
-                if not reached:
-                    own[i, j] = max(own[i, j], level)
-                    continue
-                a0, a1, b0, b1 = _square_cells(px, py, half, origin_x, origin_y, scale,
-                                               grid_x, grid_y)
-                for a in range(a0, a1 + 1):
-                    for b in range(b0, b1 + 1):
-                        own[a, b] = max(own[a, b], level)
     if reached:
+        _raise_edges(own, has, x, y, z, mask, depth, fill, fill_known, constants)
         return own
     grown = np.zeros((grid_x, grid_y), np.int32)  # scipy's 3 x 3 maximum_filter, zeros outside
     for a in range(grid_x):
@@ -1575,19 +1654,80 @@ def _own_cells(x, y, z, measured, mask, cap, observer, depth, has, options, cons
 
 
 @kernel
-def _edge_points(points, count, x, y, z, r, c, rr, cc, reach, fill):
-    """Append the two samples of the step edge from (r, c) towards (rr, cc); return the count."""
+def _point_level(pz, guard, floor, per_step):
+    """Return the merge grid level of a point at height pz [m] (at least 0, int32)."""
+    return np.int32(max(int(np.ceil((pz + guard - floor) * per_step)), 0))
+
+
+@kernel
+def _raise_point(own, has, px, py, pz, half, reached, constants):
+    """Raise own by an extra point (a run's or an edge's sample) and mark its cell in has."""
+    grid_x, grid_y = has.shape
+    origin_x, origin_y, scale = constants[4], constants[5], constants[6]
+    i = int(np.floor((px - origin_x) * scale))
+    j = int(np.floor((py - origin_y) * scale))
+    if i < 0 or i >= grid_x or j < 0 or j >= grid_y:
+        return
+    has[i, j] = True
+    level = _point_level(pz, constants[7], constants[8], constants[9])
+    if reached:
+        _raise_square(own, px, py, half, level, origin_x, origin_y, scale)
+    else:
+        own[i, j] = max(own[i, j], level)
+
+
+@kernel
+def _raise_run(own, has, x, y, measured, r, last, c, fill, reached, constants, cell):
+    """Raise own by the samples of the bridged run from (r, last) to (r, c) (_run_samples')."""
+    sx, sy, sz = np.float64(x[r, last]), np.float64(y[r, last]), np.float64(measured[r, last])
+    ex, ey, ez = np.float64(x[r, c]), np.float64(y[r, c]), np.float64(measured[r, c])
+    steps = np.int64(np.ceil(np.hypot(ex - sx, ey - sy) / (0.25 * cell))) + 1
+    for k in range(steps):
+        share = k / max(steps - 1, 1)
+        _raise_point(own, has, np.float32(sx + (ex - sx) * share),
+                     np.float32(sy + (ey - sy) * share), np.float32(sz + (ez - sz) * share),
+                     fill, reached, constants)
+
+
+@kernel
+def _raise_edges(own, has, x, y, z, mask, depth, fill, fill_known, constants):
+    """
+    Raise own by the step edges: from each valid pixel down to its valid 4-neighbours.
+
+    Every pair of neighbours is looked at once (a - b > step is b - a < -step exactly); the
+    median reach fill is found at the first edge unless fill_known.
+    """
+    height, width = mask.shape
+    step = constants[14]
+    for r in range(height):
+        for c in range(width):
+            if not mask[r, c]:
+                continue
+            for rr, cc in ((r + 1, c), (r, c + 1)):
+                if rr >= height or cc >= width or not mask[rr, cc]:
+                    continue
+                drop = z[r, c] - z[rr, cc]
+                if not (drop > step or drop < -step):
+                    continue
+                if not fill_known:
+                    fill, fill_known = _median_reach(mask, depth, constants), True
+                if drop > step:
+                    _raise_edge(own, has, x, y, z, depth, r, c, rr, cc, fill, constants)
+                else:
+                    _raise_edge(own, has, x, y, z, depth, rr, cc, r, c, fill, constants)
+
+
+@kernel
+def _raise_edge(own, has, x, y, z, depth, r, c, rr, cc, fill, constants):
+    """Raise own by the two samples of the step edge from (r, c) towards (rr, cc)."""
+    reach = constants[13] * depth[r, c] + constants[7]
     dx, dy = x[rr, cc] - x[r, c], y[rr, cc] - y[r, c]
     toward = min(np.float32(1.0), reach / max(
         np.float32(np.sqrt(dx * dx + dy * dy)), np.float32(1e-6)))
     for k in range(2):
         share = np.float32(0.5) if k == 0 else np.float32(1.0)
-        points[0, count] = x[r, c] + share * toward * dx
-        points[1, count] = y[r, c] + share * toward * dy
-        points[2, count] = z[r, c]
-        points[3, count] = fill
-        count += 1
-    return count
+        _raise_point(own, has, x[r, c] + share * toward * dx, y[r, c] + share * toward * dy,
+                     z[r, c], fill, True, constants)
 
 
 @kernel
@@ -1598,6 +1738,27 @@ def _mark_square(has, px, py, half, origin_x, origin_y, scale):
     for a in range(a0, a1 + 1):
         for b in range(b0, b1 + 1):
             has[a, b] = True
+
+
+@kernel
+def _raise_square(own, px, py, half, level, origin_x, origin_y, scale):
+    """
+    Raise own to level over the cells of the square of half edge half about (px, py).
+
+    A square within one cell per axis (a point's square at the usual reach) touches at most
+    2 x 2 cells: their four maxima go without loops (a cell met twice takes the same level).
+    """
+    grid_x, grid_y = own.shape
+    a0, a1, b0, b1 = _square_cells(px, py, half, origin_x, origin_y, scale, grid_x, grid_y)
+    if a1 - a0 <= 1 and b1 - b0 <= 1:
+        own[a0, b0] = max(own[a0, b0], level)
+        own[a0, b1] = max(own[a0, b1], level)
+        own[a1, b0] = max(own[a1, b0], level)
+        own[a1, b1] = max(own[a1, b1], level)
+        return
+    for a in range(a0, a1 + 1):
+        for b in range(b0, b1 + 1):
+            own[a, b] = max(own[a, b], level)
 
 
 @kernel
@@ -1612,18 +1773,60 @@ def _square_cells(px, py, half, origin_x, origin_y, scale, grid_x, grid_y):
 
 @kernel
 def _median_reach(mask, depth, constants):
-    """Return np.median of the valid pixels' reach pitch x depth + guard (float32)."""
+    """
+    Return np.median of the valid pixels' reach pitch x depth + guard (float32).
+
+    Selected by the reaches' bit patterns (ordered as the values, for positive floats): a
+    histogram of their leading bits finds the bins of the middle ranks, and only the values in
+    those are sorted; numpy's (numba's) median where a reach is not a positive finite float.
+    """
     height, width = mask.shape
     values = np.empty(height * width, np.float32)
     n = 0
+    positive = True
     for r in range(height):
         for c in range(width):
             if mask[r, c]:
-                values[n] = constants[13] * depth[r, c] + constants[7]
+                value = constants[13] * depth[r, c] + constants[7]
+                values[n] = value
+                positive = positive and value > 0 and value < np.inf
                 n += 1
     if n == 0:
         return constants[15]
-    return np.float32(np.median(values[:n]))
+    if not positive:
+        return np.float32(np.median(values[:n]))
+    keys = values[:n].view(np.int32) >> _MEDIAN_SHIFT
+    first, last = keys.min(), keys.max()
+    if last - first >= _MEDIAN_BINS:
+        return np.float32(np.median(values[:n]))
+    counts = np.zeros(last - first + 1, np.int64)
+    for m in range(n):
+        counts[keys[m] - first] += 1
+    half = n >> 1
+    low_rank = half - 1 if n % 2 == 0 else half
+    low_bin = high_bin = -1
+    before = below = 0
+    for b in range(len(counts)):
+        if low_bin < 0 and before + counts[b] > low_rank:
+            low_bin, below = b, before
+        if before + counts[b] > half:
+            high_bin = b
+            break
+        before += counts[b]
+    chosen = np.empty(before + counts[high_bin] - below, np.float32)
+    k = 0
+    for m in range(n):
+        if low_bin <= keys[m] - first <= high_bin:
+            chosen[k] = values[m]
+            k += 1
+    chosen.sort()
+    if n % 2 == 1:
+        return chosen[half - below]
+    return np.float32((chosen[half - 1 - below] + chosen[half - below]) / 2)
+
+
+_MEDIAN_SHIFT = 15  # _median_reach's bins: float32 bit patterns without their 15 lowest bits
+_MEDIAN_BINS = 1 << 16
 
 
 def estimate_obstacles_numpy(planes, mask, container: Container | None = None,
@@ -1757,9 +1960,13 @@ def estimate_obstacles_numpy(planes, mask, container: Container | None = None,
 
 
 def _level_boxes(levels, origin_x: float, origin_y: float, cell: float,
-                 config: ObstacleConfig) -> tuple[np.ndarray, np.ndarray]:
-    """Return the (M, 3) low and high corners [m, world] of the cuboids of a level grid."""
-    first_i, last_i, first_j, last_j, box_level = _runs_to_boxes(levels)
+                 config: ObstacleConfig, merge=_runs_to_boxes) -> tuple[np.ndarray, np.ndarray]:
+    """
+    Return the (M, 3) low and high corners [m, world] of the cuboids of a level grid.
+
+    merge: _runs_to_boxes (numpy) or _merge_runs (compiled, the same boxes).
+    """
+    first_i, last_i, first_j, last_j, box_level = merge(levels)
     low = np.stack([origin_x + first_i * cell, origin_y + first_j * cell,
                     np.full(len(first_i), config.floor_height)], axis=1)
     high = np.stack([origin_x + (last_i + 1) * cell, origin_y + (last_j + 1) * cell,
