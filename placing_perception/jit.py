@@ -6,8 +6,7 @@ The one compiler setting for perception's compiled kernels (numba).
 Every kernel is compiled with `kernel`: nopython mode, the GIL released (the node's other
 callbacks keep running), inlined into the kernels that call it (numba's IR inlining: a call
 that passes arrays to a kernel compiled on its own costs reference counting on every call,
-several times the work of a per-pixel helper; `kernel(inline=False)` keeps a helper apart
-where that measured quicker), and cached on disk, so a restarted node loads
+several times the work of a per-pixel helper), and cached on disk, so a restarted node loads
 machine code instead of compiling it. numba keeps the cache beside the module when that folder
 is writable, else in the user's cache folder; the environment variable NUMBA_CACHE_DIR moves
 it. numba checks a cached kernel against its own source file's time stamp only: a kernel calls
@@ -21,16 +20,6 @@ import numba
 __all__ = ['kernel']
 
 
-def kernel(function=None, *, inline: bool = True):
-    """
-    Return `function` compiled with the perception setting (see the module docstring).
-
-    As @kernel or @kernel(inline=False): the latter compiles a helper as a function of its own
-    that its callers call, for a loop that LLVM optimizes worse inside a large caller (a
-    measured exception: regions._gather_middle).
-    """
-    def compile_kernel(function):
-        return numba.njit(cache=True, nogil=True,
-                          inline='always' if inline else 'never')(function)
-
-    return compile_kernel if function is None else compile_kernel(function)
+def kernel(function):
+    """Return `function` compiled with the perception setting (see the module docstring)."""
+    return numba.njit(cache=True, nogil=True, inline='always')(function)

@@ -522,7 +522,7 @@ def _plane_offset_medians(flat, coords, mean, slope_x, slope_y, count):
     out = np.zeros(count, np.float64)
     for k in range(count):
         if starts[k + 1] > starts[k]:
-            out[k] = _median(grouped[starts[k]:starts[k + 1]])
+            out[k] = np.median(grouped[starts[k]:starts[k + 1]])
     return out
 
 
@@ -1143,7 +1143,7 @@ def _trim_cut(members, owner, seed, coords, normal, mean, sigma, count, trim_min
     spread = np.zeros(count, np.float64)
     for k in range(count):
         if starts[k + 1] > starts[k]:
-            spread[k] = 1.4826 * _median(grouped[starts[k]:starts[k + 1]])
+            spread[k] = 1.4826 * np.median(grouped[starts[k]:starts[k + 1]])
     keep = np.zeros(size, np.bool_)
     for n in range(total):
         cut = _nan_maximum(trim_min, trim_sigmas * _nan_maximum(np.float64(sigma[n]),
@@ -1342,89 +1342,6 @@ def _grouped(values, owner, count):
     return starts, grouped
 
 
-_RADIX_MIN = 4096  # [values] from this many a median is found by a counting pass first
-_RADIX_BUCKETS = 1 << 16  # the counting pass's buckets over the range of the values
-
-
-@kernel
-def _median(values):
-    """
-    Return np.median of a contiguous 1-D float64 array (NaN when it holds one).
-
-    From _RADIX_MIN values on, one pass counts the values in _RADIX_BUCKETS buckets of an
-    order-preserving integer key over their range, and only those in the buckets of the
-    middle ranks are selected among (np.partition); fewer values go to np.median (numba's,
-    which does not look for NaN). The middle values, and so the median, are np.median's.
-    """
-    n = len(values)
-    for i in range(n):
-        if values[i] != values[i]:
-            return np.nan
-    if n < _RADIX_MIN:
-        return np.median(values)
-    bits = values.view(np.uint64)
-    low_key = high_key = _order_key(bits[0])
-    for i in range(n):
-        key = _order_key(bits[i])
-        low_key, high_key = min(low_key, key), max(high_key, key)
-    shift = np.uint64(0)
-    while (high_key - low_key) >> shift >= np.uint64(_RADIX_BUCKETS):
-        shift += np.uint64(1)
-    counts = np.zeros(_RADIX_BUCKETS, np.int64)
-    for i in range(n):
-        counts[np.int64((_order_key(bits[i]) - low_key) >> shift)] += 1
-    low_rank, high_rank = (n - 1) // 2, n // 2
-    below = 0
-    bucket = 0
-    while below + counts[bucket] <= low_rank:
-        below += counts[bucket]
-        bucket += 1
-    first = bucket
-    before = low_rank - below
-    while below + counts[bucket] <= high_rank:
-        below += counts[bucket]
-        bucket += 1
-    taken = np.empty(_count_below(counts, first, bucket + 1), np.float64)
-    _gather_middle(values, low_key, shift, first, bucket, taken)
-    part = np.partition(taken, before)
-    low = part[before]
-    if n % 2:
-        return low
-    high = part[before + 1:].min()
-    return (low + high) / 2
-
-
-@kernel(inline=False)
-def _gather_middle(values, low_key, shift, first, last, taken):
-    """
-    Write into taken, in order, the float64 values whose key buckets lie in first..last.
-
-    A function of its own: inlined into _median the same loop ran 2.4x slower.
-    """
-    bits = values.view(np.uint64)
-    m = 0
-    for i in range(len(values)):
-        if first <= np.int64((_order_key(bits[i]) - low_key) >> shift) <= last:
-            taken[m] = values[i]
-            m += 1
-
-
-@kernel
-def _order_key(bits):
-    """Return a uint64 key of a float64's bits that sorts as the floats do (-0 before +0)."""
-    sign = np.uint64(1) << np.uint64(63)
-    return ~bits if bits & sign else bits | sign
-
-
-@kernel
-def _count_below(counts, start, stop):
-    """Return the sum of counts[start:stop]."""
-    total = 0
-    for b in range(start, stop):
-        total += counts[b]
-    return total
-
-
 @kernel
 def _group_median_deviation(values, owner, count):
     """Compute group_median_deviation_numpy, compiled (the values grouped once)."""
@@ -1434,8 +1351,8 @@ def _group_median_deviation(values, owner, count):
     for k in range(count):
         if starts[k + 1] > starts[k]:
             part = grouped[starts[k]:starts[k + 1]]
-            middle[k] = _median(part)
-            deviation[k] = _median(np.abs(part - middle[k]))
+            middle[k] = np.median(part)
+            deviation[k] = np.median(np.abs(part - middle[k]))
     return middle, deviation
 
 
@@ -1690,7 +1607,7 @@ def _group_median(values, owner, count):
     out = np.zeros(count, np.float64)
     for k in range(count):
         if starts[k + 1] > starts[k]:
-            out[k] = _median(grouped[starts[k]:starts[k + 1]])
+            out[k] = np.median(grouped[starts[k]:starts[k + 1]])
     return out
 
 

@@ -86,20 +86,6 @@ def test_group_median_kernel_equals_numpy():
                                regions.group_median_numpy(values, owner, 40))
 
 
-@pytest.mark.parametrize('size', [100, 4096, 4097, 40_001])
-def test_median_kernel_equals_numpy(size):
-    rng = np.random.default_rng(size)
-    for values in (rng.normal(size=size), np.abs(rng.normal(0.0, 1e-3, size)),
-                   np.round(rng.normal(size=size), 1), np.full(size, 0.25),
-                   np.where(rng.random(size) < 0.5, -0.0, 0.0), rng.integers(-2, 3, size) * 1.0,
-                   np.concatenate([np.full(size // 2, 1.0), np.full(size - size // 2, 2.0)]),
-                   0.4 + rng.normal(0.0, 0.002, size).astype(np.float32).astype(np.float64)):
-        assert regions._median(values) == np.median(values)
-    values = rng.normal(size=size)
-    values[size // 3] = np.nan
-    assert np.isnan(regions._median(values))
-
-
 def test_near_pairs_kernel_equals_numpy():
     rng = np.random.default_rng(5)
     labels = rng.integers(0, 6, size=(40, 50)).astype(np.int32)
