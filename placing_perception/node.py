@@ -148,6 +148,9 @@ class PerceptionNode(Node):
             self._count_skipped(info.get('publication_sequence_number'))
             self._process(raw, self._pipeline, steps)
         except Exception as err:  # noqa: B902 - a frame must never stop the node
+            if isinstance(err.__cause__, KeyboardInterrupt):
+                # Ctrl-C while a compiled kernel ran: numba returns it as a SystemError
+                raise err.__cause__ from None
             if self.context.ok():
                 self._reject('internal', f'unexpected {type(err).__name__}: {err}')
             # else the node is shutting down (Ctrl-C) while a frame was in flight: nothing lost

@@ -193,3 +193,24 @@ def test_stale_clouds_are_dropped_when_max_age_is_set(ros_context, capfd):
         assert 'stale cloud' in capfd.readouterr().err
     finally:
         graph.close()
+
+
+def test_ctrl_c_inside_a_kernel_stops_the_node_and_is_no_fault(ros_context, capfd):
+    # Ctrl-C while a compiled kernel runs comes back from numba as a SystemError whose cause
+    # is the KeyboardInterrupt: the node must stop as on any Ctrl-C, not log an internal fault
+    graph = GRAPH.Graph(ros_context)
+    try:
+        def interrupted(*args, **kwargs):
+            try:
+                raise KeyboardInterrupt
+            except KeyboardInterrupt as stop:
+                raise SystemError('returned a result with an exception set') from stop
+
+        graph.node._pipeline.process = interrupted
+        raw = GRAPH.raw_frames('toolbox')[0]
+        with pytest.raises(KeyboardInterrupt):
+            graph.node._on_cloud(raw, {})
+        assert 'unexpected' not in capfd.readouterr().err
+        assert graph.node.counters.rejected == 0
+    finally:
+        graph.close()
