@@ -38,6 +38,7 @@ __all__ = ['main']
 
 REPO = data_root()
 CAMERA_TOPIC = '/camera/camera/depth/color/points'
+START_TIMEOUT = 300.0  # [s] for a node to come up: a first start compiles every kernel
 
 
 def _start(name: str, module: str, arguments: list, log_folder: pathlib.Path, env: dict):
@@ -141,10 +142,12 @@ def run(args) -> int:
         processes.append(_start('planner_node', 'placing_planner.node',
                                 _planner_arguments(args.rollouts, out), out, env))
         client = PlaceClient(node)
+        print('demo: waiting for the nodes (the first start after an install compiles their '
+              'kernels: a minute or two on 2 cores; later starts take seconds)')
         _wait('perception_node to subscribe', lambda: node.count_subscribers(CAMERA_TOPIC) > 0,
-              spin, 60.0, processes)
-        _wait('planner_node to offer ~/place', client.client.service_is_ready, spin, 60.0,
-              processes)
+              spin, START_TIMEOUT, processes)
+        _wait('planner_node to offer ~/place', client.client.service_is_ready, spin,
+              START_TIMEOUT, processes)
         print(f'demo: nodes up after {time.monotonic() - started:.1f} s; playing {bag} in a loop')
         with BagSource(bag, [CAMERA_TOPIC]) as source:
             last_recorded, frames = source.end_ns, source.count
