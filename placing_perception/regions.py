@@ -1638,31 +1638,19 @@ def _relabel_runs(keep, labels):
     a piece's first run in raster order holds its first pixel.
     """
     height, width = keep.shape
-    total = 0
+    # the old label + 1 on kept pixels, 0 elsewhere: runs of one value are the runs wanted
+    shifted = np.zeros((height, width), np.int64)
     for r in range(height):
         for c in range(width):
-            if keep[r, c] and (c == 0 or not keep[r, c - 1] or labels[r, c - 1] != labels[r, c]):
-                total += 1
-    first = np.empty(total, np.int64)
-    last = np.empty(total, np.int64)
-    rows = np.zeros(height + 1, np.int64)
-    n = 0
-    for r in range(height):
-        rows[r] = n
-        for c in range(width):
-            if not keep[r, c]:
-                continue
-            if c == 0 or not keep[r, c - 1] or labels[r, c - 1] != labels[r, c]:
-                first[n] = c
-                n += 1
-            last[n - 1] = c
-    rows[height] = n
+            if keep[r, c]:
+                shifted[r, c] = labels[r, c] + 1
+    first, last, label, rows = _label_runs(shifted)
+    total = len(first)
     parent = np.arange(total)
     for r in range(1, height):
         i, j = rows[r - 1], rows[r]
         while i < rows[r] and j < rows[r + 1]:
-            if first[i] <= last[j] and first[j] <= last[i] \
-                    and labels[r - 1, first[i]] == labels[r, first[j]]:
+            if first[i] <= last[j] and first[j] <= last[i] and label[i] == label[j]:
                 _join_roots(parent, i, j)
             if last[i] < last[j]:
                 i += 1
