@@ -51,8 +51,9 @@ from placing_planner.validation import check_int, check_number
 
 __all__ = ['MctsConfig', 'relaxation_reward', 'run_mcts']
 
-# Survivors of a rollout's cheap tests refined at a time (PlacementEvaluator.refine) [1].
-_REFINE_CHUNK = 8
+# Survivors of the cheap tests refined first (PlacementEvaluator.refine), twice as many each
+# time after that [1]: most survivors pass, and only one is checked exactly.
+_REFINE_CHUNK = 1
 
 
 @dataclass(frozen=True)
@@ -173,7 +174,7 @@ def _sweep_step(lattice: Lattice, evaluator: PlacementEvaluator, recorder: Recor
     Screen the next chunk of open cells, check one survivor exactly; return its evaluation.
 
     The cheap tests screen the whole chunk at once; the refined support tests run on its
-    survivors as they come up, a few at first, twice as many each time after that (so that a
+    survivors as they come up, one at first, twice as many each time after that (so that a
     survivor near the front is checked exactly without refining the whole chunk first).
     chunk: [cells per screen, configured size, whether a survivor of the current chunk passed
     the refined tests, survivors refined next]; the size is doubled (up to 16 times the
@@ -256,16 +257,17 @@ def _batch_rollout(space: SearchSpace, node: SearchNode, evaluator: PlacementEva
         states = lattice.states(region, xs[survivors], ys[survivors], yaws[survivors])
         fresh = states != Lattice.REFUTED
         survivors = np.concatenate([survivors[fresh], survivors[~fresh]])
-    # The refined support tests on the survivors in that order, a few at a time, until one
-    # passes: only it is checked exactly.
-    i = -1
-    for start in range(0, len(survivors), _REFINE_CHUNK):
-        chunk = survivors[start:start + _REFINE_CHUNK]
+    # The refined support tests on the survivors in that order, one, then twice as many each
+    # time, until one passes: only it is checked exactly.
+    i, start, size = -1, 0, _REFINE_CHUNK
+    while start < len(survivors):
+        chunk = survivors[start:start + size]
         codes[chunk] = evaluator.refine(region, xs[chunk], ys[chunk], yaws[chunk])
         passed = chunk[codes[chunk] == 0]
         if len(passed):
             i = int(passed[0])
             break
+        start, size = start + size, 2 * size
     if i < 0:
         recorder.record_screened(codes)
         last = count - 1

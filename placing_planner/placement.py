@@ -413,13 +413,17 @@ class PlacementEvaluator:
 
     def _raster_bounds(self, region_index: int) -> tuple[np.ndarray, np.ndarray]:
         ids = np.asarray(self.regions[region_index].point_indices, dtype=np.int64)
-        xy = self.support.points[ids, :2] if len(ids) and len(self.support.points) > \
-            ids.max() else np.zeros((0, 2))
+        xy = self.support.points.take(ids, axis=0) if len(ids) and len(
+            self.support.points) > ids.max() else np.zeros((0, 3))
         reach = float(np.max(np.linalg.norm(self.problem.model.hull[:, :2], axis=1))) + \
             self.support.config.radius + 0.02
         if not len(xy):
             return np.zeros(2), np.zeros(2)
-        return xy.min(axis=0) - reach, xy.max(axis=0) + reach
+        # take and column by column: numpy 2.2's fancy rows and axis-0 reductions of (M, 3)
+        # are about ten times slower.
+        low = np.array([xy[:, 0].min(), xy[:, 1].min()])
+        high = np.array([xy[:, 0].max(), xy[:, 1].max()])
+        return low - reach, high + reach
 
     def _mask(self, region_index: int, level: int = 0) -> SupportMask:
         """

@@ -153,7 +153,7 @@ class SearchSpace:
 
     def _coords(self, region: int, ids: np.ndarray) -> np.ndarray:
         """Return (2, M) the points' coordinates along the region's axes (rows contiguous)."""
-        return self._axes[region] @ self.points[ids, :2].T
+        return self._axes[region] @ self.points.take(ids, axis=0)[:, :2].T
 
     def _quadrants(self, region: int, path: tuple) -> list:
         """Return the non-empty (quadrant, cell) splits of the cell at (region, path)."""

@@ -252,8 +252,8 @@ class SupportMask:
         reach = int(np.ceil((config.radius + np.sqrt(2.0) * step) / step))
         bins = _band_bins(checker.points, height - band, height + rise + band, self.low, step,
                           reach, self.shape[0] + 2 * reach, self.shape[1] + 2 * reach)
-        counts = _disk_sums(bins, reach, config.radius + np.sqrt(2.0) * step + 1e-12, step)
-        self.mask = counts >= config.min_points - 0.5
+        self.mask = _disk_mask(bins, reach, config.radius + np.sqrt(2.0) * step + 1e-12, step,
+                               config.min_points)
 
     def may_pass(self, points_xy: np.ndarray) -> np.ndarray:
         """
@@ -270,7 +270,7 @@ class SupportMask:
 
 def load_kernels() -> None:
     """Load the compiled kernels (from numba's cache, else compile them) before a search."""
-    _span_sums(np.zeros((3, 3), dtype=np.int64), 1, np.zeros(3, dtype=np.int64))
+    _span_mask(np.zeros((3, 3), dtype=np.int64), 1, np.zeros(3, dtype=np.int64), 1)
     _band_bins(np.zeros((1, 3)), 0.0, 1.0, np.zeros(2), 1.0, 0, 1, 1)
     _cell_levels(np.zeros((1, 3)), 0.0, 1.0, np.zeros(2), 1.0, 1, 1, 1)
 
@@ -320,16 +320,16 @@ def _band_bins(points, low_z, high_z, low, step, reach, rows, cols):
     return bins
 
 
-def _disk_sums(bins: np.ndarray, reach: int, radius: float, step: float) -> np.ndarray:
+def _disk_mask(bins: np.ndarray, reach: int, radius: float, step: float, need: int
+               ) -> np.ndarray:
     """
-    Return the sums of bins (H + 2 reach, W + 2 reach) over a disk about each inner cell.
+    Return (H, W) bool: whether bins (H + 2 reach, W + 2 reach) sum to need over a disk.
 
-    The disk holds the offsets (di, dj) within radius [m] (cells step [m] apart), |di|, |dj|
-    <= reach; the result is (H, W) int64, cell (i, j) summing about bins[i + reach, j +
-    reach]. Row by row with prefix sums: each row of the disk is one span of columns.
+    The disk about inner cell (i, j) (bins[i + reach, j + reach]) holds the offsets (di, dj)
+    within radius [m] (cells step [m] apart), |di|, |dj| <= reach.
     """
     halves = np.array(_disk_halves(int(reach), float(radius), float(step)), dtype=np.int64)
-    return _span_sums(np.ascontiguousarray(bins, dtype=np.int64), reach, halves)
+    return _span_mask(np.ascontiguousarray(bins, dtype=np.int64), reach, halves, int(need))
 
 
 @functools.lru_cache(maxsize=64)
@@ -342,28 +342,40 @@ def _disk_halves(reach: int, radius: float, step: float) -> tuple:
 
 
 @numba.njit(cache=True, nogil=True)
-def _span_sums(bins, reach, halves):
+def _span_mask(bins, reach, halves, need):
     """
-    Return (H, W) the sums of bins over the spans halves[di + reach] about each inner cell.
+    Return (H, W) whether bins' sum over the spans halves[di + reach] about a cell reaches need.
 
     Row di (-reach..reach) of cell (i, j)'s disk spans the columns j + reach +- halves[di +
-    reach] of bins row i + reach + di (-1: no span); one prefix sum per row.
+    reach] of bins row i + reach + di (-1: no span). A cell whose square of side 2 reach + 1
+    (a summed-area table) holds fewer than need is False at once; else the rows are summed
+    from the middle outwards (row prefix sums) until they reach need.
     """
     rows, cols = bins.shape[0] - 2 * reach, bins.shape[1] - 2 * reach
     prefix = np.zeros((bins.shape[0], bins.shape[1] + 1), dtype=np.int64)
+    area = np.zeros((bins.shape[0] + 1, bins.shape[1] + 1), dtype=np.int64)
     for i in range(bins.shape[0]):
         for j in range(bins.shape[1]):
             prefix[i, j + 1] = prefix[i, j] + bins[i, j]
-    counts = np.zeros((rows, cols), dtype=np.int64)
-    for d in range(halves.shape[0]):
-        half = halves[d]
-        if half < 0:
-            continue
-        for i in range(rows):
-            row = i + d
-            for j in range(cols):
-                counts[i, j] += prefix[row, reach + half + 1 + j] - prefix[row, reach - half + j]
-    return counts
+            area[i + 1, j + 1] = area[i, j + 1] + prefix[i, j + 1]
+    side = 2 * reach + 1
+    out = np.zeros((rows, cols), dtype=np.bool_)
+    for i in range(rows):
+        for j in range(cols):
+            if (area[i + side, j + side] - area[i, j + side] - area[i + side, j]
+                    + area[i, j]) < need:
+                continue
+            count = 0
+            for k in range(2 * reach + 1):
+                d = reach + (k + 1) // 2 if k % 2 else reach - k // 2
+                half = halves[d]
+                if half < 0:
+                    continue
+                count += prefix[i + d, reach + half + 1 + j] - prefix[i + d, reach - half + j]
+                if count >= need:
+                    out[i, j] = True
+                    break
+    return out
 
 
 class LevelRaster:

@@ -3,7 +3,7 @@
 """Support check on hand-built clouds: full support, overhangs, the centre of mass."""
 
 import numpy as np
-from placing_planner.support import _disk_sums, edge_points, LevelRaster, SupportChecker, \
+from placing_planner.support import _disk_mask, edge_points, LevelRaster, SupportChecker, \
     SupportConfig, SupportMask
 import pytest
 from scipy.signal import convolve2d
@@ -166,16 +166,25 @@ def test_the_level_raster_never_bounds_the_release_above_it():
     assert rose > 0
 
 
-@pytest.mark.parametrize('reach, radius, step', [(5, 0.015 + 2 ** 0.5 * 0.005, 0.005),
-                                                 (3, 0.012, 0.004), (1, 0.1, 0.01)])
-def test_the_disk_sums_equal_a_convolution_with_the_disk(reach, radius, step):
-    rng = np.random.default_rng(reach)
-    bins = rng.poisson(0.7, (40 + 2 * reach, 31 + 2 * reach))
+def disk_sums(bins, reach, radius, step):
+    """Return the sums of bins over the disk about each inner cell, by a convolution."""
     offsets = np.arange(-reach, reach + 1)
     disk = (np.hypot(*np.meshgrid(offsets, offsets, indexing='ij')) * step
             <= radius).astype(np.int64)
-    expected = convolve2d(bins, disk, mode='same')[reach:-reach, reach:-reach]
-    np.testing.assert_array_equal(_disk_sums(bins, reach, radius, step), expected)
+    return convolve2d(bins, disk, mode='same')[reach:-reach, reach:-reach]
+
+
+@pytest.mark.parametrize('reach, radius, step', [(5, 0.015 + 2 ** 0.5 * 0.005, 0.005),
+                                                 (3, 0.012, 0.004), (1, 0.1, 0.01)])
+@pytest.mark.parametrize('need', [1, 3, 7])
+def test_the_disk_mask_equals_a_convolution_with_the_disk(reach, radius, step, need):
+    rng = np.random.default_rng(reach)
+    bins = rng.poisson(0.7, (40 + 2 * reach, 31 + 2 * reach))
+    bins[:12] = 0                                    # empty squares and sparse rims too
+    bins[12:20:3, ::4] = 1
+    expected = disk_sums(bins, reach, radius, step) >= need
+    assert 0 < expected.sum() < expected.size
+    np.testing.assert_array_equal(_disk_mask(bins, reach, radius, step, need), expected)
 
 
 def test_the_mask_counts_the_band_as_numpy_does():
@@ -194,7 +203,7 @@ def test_the_mask_counts_the_band_as_numpy_does():
     keep = np.all((index >= 0) & (index < np.array(padded)), axis=1)
     bins = np.bincount(index[keep, 0] * padded[1] + index[keep, 1],
                        minlength=padded[0] * padded[1]).reshape(padded)
-    counts = _disk_sums(bins, reach, config.radius + np.sqrt(2.0) * step + 1e-12, step)
+    counts = disk_sums(bins, reach, config.radius + np.sqrt(2.0) * step + 1e-12, step)
     expected = counts >= config.min_points - 0.5
     assert 0 < expected.sum() < expected.size          # both kinds of cell
     np.testing.assert_array_equal(mask.mask, expected)
