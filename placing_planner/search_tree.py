@@ -314,6 +314,44 @@ def _cell_keys(x: np.ndarray, y: np.ndarray, step: float) -> np.ndarray:
     return i * _KEY_SPAN + j
 
 
+def _unique_cell_keys(x: np.ndarray, y: np.ndarray, step: float) -> np.ndarray:
+    """
+    Return the sorted distinct keys of the cells holding N points x, y [m] (np.unique's).
+
+    By a pass over a dense grid of the points' cells where it is at most 8 N cells (a region
+    is compact), else by sorting.
+    """
+    i = np.rint(x / step).astype(np.int64)
+    j = np.rint(y / step).astype(np.int64)
+    if not len(i):
+        return np.zeros(0, dtype=np.int64)
+    rows = int(i.max() - i.min()) + 1
+    cols = int(j.max() - j.min()) + 1
+    if rows * cols > 8 * len(i) + 64:
+        return np.unique((i + _KEY_OFFSET) * _KEY_SPAN + j + _KEY_OFFSET)
+    return _dense_cell_keys(i, j, int(i.min()), int(j.min()), rows, cols, _KEY_OFFSET,
+                            _KEY_SPAN)
+
+
+@numba.njit(cache=True, nogil=True)
+def _dense_cell_keys(i, j, i0, j0, rows, cols, offset, span):
+    """Return the sorted distinct keys of the cells (i, j) (N,) in the grid from (i0, j0)."""
+    seen = np.zeros((rows, cols), dtype=np.bool_)
+    count = 0
+    for k in range(i.shape[0]):
+        if not seen[i[k] - i0, j[k] - j0]:
+            seen[i[k] - i0, j[k] - j0] = True
+            count += 1
+    out = np.empty(count, dtype=np.int64)
+    n = 0
+    for a in range(rows):
+        for b in range(cols):
+            if seen[a, b]:
+                out[n] = (a + i0 + offset) * span + b + j0 + offset
+                n += 1
+    return out
+
+
 def _key_cells(keys: np.ndarray) -> np.ndarray:
     """Return (N, 2) int64 grid cells (i, j) of keys (N,)."""
     return np.column_stack([keys // _KEY_SPAN - _KEY_OFFSET, keys % _KEY_SPAN - _KEY_OFFSET])
@@ -322,6 +360,8 @@ def _key_cells(keys: np.ndarray) -> np.ndarray:
 def load_kernels() -> None:
     """Load the compiled kernels (from numba's cache, else compile them) before a search."""
     _shuffle_forward(np.arange(2), 0, np.ones(1, dtype=np.int64))
+    _dense_cell_keys(np.zeros(1, dtype=np.int64), np.zeros(1, dtype=np.int64), 0, 0, 1, 1,
+                     _KEY_OFFSET, _KEY_SPAN)
 
 
 @numba.njit(cache=True, nogil=True)
@@ -356,7 +396,7 @@ class Lattice:
         self._keys, self._centres, offsets = [], [], [0]
         for region in regions:
             ids = np.asarray(region.point_indices, dtype=np.int64)
-            keys = np.unique(_cell_keys(points[ids, 0], points[ids, 1], self.step))
+            keys = _unique_cell_keys(points[ids, 0], points[ids, 1], self.step)
             self._keys.append(keys)
             self._centres.append(_key_cells(keys) * self.step)
             offsets.append(offsets[-1] + len(keys) * self.yaws)

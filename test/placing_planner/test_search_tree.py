@@ -6,7 +6,9 @@ import math
 
 import numpy as np
 from placing_common.scene import Region
-from placing_planner.search_tree import Lattice, SearchSpace, SearchTreeConfig
+from placing_planner.search_tree import _cell_keys, _unique_cell_keys, Lattice, SearchSpace, \
+    SearchTreeConfig
+import pytest
 
 
 def tilted_region(rng, count=2000, angle=0.5):
@@ -134,3 +136,15 @@ def test_the_sweep_visits_every_open_cell_once_in_a_uniformly_random_order():
               for k in range(2000)]
     counts = np.bincount(np.asarray(firsts) * 10 // size, minlength=10)
     assert np.sum((counts - 200.0) ** 2 / 200.0) < 27.9
+
+
+@pytest.mark.parametrize('spread', [0.05, 0.4, 30.0])
+def test_the_lattice_cells_are_numpys_distinct_cell_keys(spread):
+    # Compact regions go through the dense grid, a sparse spread-out one through sorting;
+    # both give np.unique's keys, negative cells and cells on a rounding tie included.
+    rng = np.random.default_rng(int(spread * 10))
+    x = rng.uniform(-spread, spread / 2, 3000)
+    y = rng.uniform(-spread / 3, spread, 3000)
+    x[:20] = np.arange(20) * 0.01 + 0.005               # halfway between two cells
+    expected = np.unique(_cell_keys(x, y, 0.01))
+    np.testing.assert_array_equal(_unique_cell_keys(x, y, 0.01), expected)
