@@ -26,10 +26,11 @@ Additions to Haustein et al.:
   one) is scaled by sqrt(R p) with p the region's share of the support points, so that many
   tiny regions do not dilute the tree;
 - a sweep that refutes the search space cell by cell (search_tree.Lattice): every iteration
-  also screens the next `sweep_chunk` open cells (the regions take turns, lowest first in each
-  round, so that a large infeasible low region does not hold back the others; regions pruned
-  by the objective bound drop out, and once a feasible placement is known so do those that
-  could beat it by less than sweep_gain) and checks one survivor exactly. Every check marks its
+  also screens the next `sweep_chunk` open cells, or more chunks while they have no survivors
+  (the regions take turns, lowest first in each round, so that a large infeasible low region
+  does not hold back the others; regions pruned by the objective bound drop out, and once a
+  feasible placement is known so do those that could beat it by less than sweep_gain) and
+  checks one survivor exactly. Every check marks its
   cell; when no cell is left open the search is exhausted and NO_PLACEMENT is proven at that
   resolution (the rollouts' own samples never refute a cell, so the sweep alone decides what
   is refuted).
@@ -54,6 +55,9 @@ __all__ = ['MctsConfig', 'relaxation_reward', 'run_mcts']
 # Survivors of the cheap tests refined first (PlacementEvaluator.refine), twice as many each
 # time after that [1]: most survivors pass, and only one is checked exactly.
 _REFINE_CHUNK = 1
+# A sweep step screens chunks (the regions taking turns) until one has survivors, at most this
+# many times the configured chunk in cells [1].
+_SWEEP_CELLS = 16
 
 
 @dataclass(frozen=True)
@@ -171,9 +175,12 @@ def _sweep_step(lattice: Lattice, evaluator: PlacementEvaluator, recorder: Recor
                 pending: list, chunk: list, rng: np.random.Generator,
                 retried: set, skip=frozenset()) -> Evaluation | None:
     """
-    Screen the next chunk of open cells, check one survivor exactly; return its evaluation.
+    Screen the next chunks of open cells, check one survivor exactly; return its evaluation.
 
-    The cheap tests screen the whole chunk at once; the refined support tests run on its
+    Chunks are screened (the regions taking turns) until one has survivors of the cheap
+    tests or _SWEEP_CELLS times the configured size has been screened, so that barren low
+    regions do not cost an iteration (and a rollout) each. The cheap tests screen a whole
+    chunk at once; the refined support tests run on its
     survivors as they come up, one at first, twice as many each time after that (so that a
     survivor near the front is checked exactly without refining the whole chunk first).
     chunk: [cells per screen, configured size, whether a survivor of the current chunk passed
@@ -182,13 +189,15 @@ def _sweep_step(lattice: Lattice, evaluator: PlacementEvaluator, recorder: Recor
     one with one. A cell whose IK failed other than by being out of reach is checked a second
     time before it is refuted (retried: the cells checked twice).
     """
-    if not pending:
+    screened = 0
+    while not pending and screened < _SWEEP_CELLS * chunk[1]:
         chunk[0] = chunk[1] if chunk[2] else min(16 * chunk[1], 2 * chunk[0])
         chunk[2] = False
         region, cells, xs, ys, yaws = lattice.next_open(chunk[0], skip)
         if region < 0:
             return None
         codes = evaluator.screen(region, xs, ys, yaws, refine=False)
+        screened += len(cells)
         recorder.record_screened(codes[codes > 0])
         lattice.refute(cells[codes > 0])
         keep = np.flatnonzero(codes == 0)
