@@ -5,8 +5,9 @@
 import time
 
 import numpy as np
+from placing_common.cell import Container
 from placing_common.geometry import Pose
-from placing_eval.planner.synthetic import platform_scene
+from placing_eval.planner.synthetic import box_scene, platform_scene, SceneBox
 from placing_planner.mcts import MctsConfig, relaxation_reward
 from placing_planner.object_model import box_object, top_grasp
 from placing_planner.placement import Evaluation, PlacementProblem
@@ -68,3 +69,20 @@ def test_the_default_config_is_haustein_s():
     assert config.tree.yaw_splits == 4
     assert (config.mcts.arm_weight, config.mcts.object_weight,
             config.mcts.stability_weight, config.mcts.objective_weight) == (0.25,) * 4
+
+
+def test_the_first_sweep_step_passes_over_a_barren_low_region(planner):
+    # A 6 cm strip at 0.10 m, too narrow to carry the box, beside a platform at 0.25 m. The
+    # sweep takes the lowest region first; its first step screens past the strip's chunk to the
+    # platform's and checks a survivor there exactly, so one iteration makes an exact check (one
+    # chunk a step would spend it on the strip, and the rollout also opens the strip first:
+    # every cheap test fails there). With more iterations the platform's placement is found.
+    sx, sy = Container().inner_size
+    scene = box_scene((SceneBox(-sx / 2 + 0.03, 0.0, (0.06, sy, 0.10)),
+                       SceneBox(0.03, 0.0, (sx - 0.06, sy, 0.25))))
+    assert sorted(round(float(r.height), 3) for r in scene.regions) == [0.1, 0.25]
+    for seed in range(3):
+        assert search(planner, scene, seed, max_rollouts=1).exact >= 1
+        outcome = search(planner, scene, seed, max_rollouts=50)
+        assert outcome.best is not None
+        assert abs(scene.regions[outcome.best.evaluation.region_index].height - 0.25) < 1e-6
