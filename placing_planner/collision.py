@@ -412,9 +412,10 @@ class CollisionWorld:
         self.base_T_world = np.linalg.inv(robot.world_T_base)
         rotation = self.base_T_world[:3, :3]
         local = centres @ rotation.T + self.base_T_world[:3, 3]
+        # The sizes as Python floats (the same values): fcl.Box takes them faster than numpy's.
         self._environment_objects = [
             fcl.CollisionObject(fcl.Box(*size), fcl.Transform(rotation, centre))
-            for centre, size in zip(local, sizes)]
+            for centre, size in zip(local, sizes.tolist())]
         self._environment = fcl.DynamicAABBTreeCollisionManager()
         if self._environment_objects:
             self._environment.registerObjects(self._environment_objects)
