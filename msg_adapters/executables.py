@@ -10,6 +10,7 @@ two in a row: the first stops spinning, a second one during the clean-up must no
 
 from __future__ import annotations
 
+import gc
 import signal
 import sys
 from typing import Callable
@@ -34,6 +35,10 @@ def run_node(make_node: Callable, spin: Callable, errors: tuple = (), args=None)
     node, code = None, 0
     try:
         node = make_node()
+        # The start-up's objects (rclpy, numba, models: about 270,000) move to the permanent
+        # generation, so that the collector's full passes while spinning skip them (they took
+        # about 7 % of perception_node's thread at 30 Hz).
+        gc.freeze()
         spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
