@@ -33,6 +33,7 @@ from placing_planner.object_model import ObjectModel
 from placing_planner.objective import Objective
 from placing_planner.robot import IkConfig, RobotModel, tool_down_matrix
 from placing_planner.support import edge_points, LevelRaster, SupportChecker, SupportMask
+from placing_planner.support_batch import xy_bounds
 from placing_planner.validation import check_number
 
 __all__ = ['PlacementConfig', 'PlacementProblem', 'Evaluation', 'PlacementEvaluator',
@@ -413,16 +414,14 @@ class PlacementEvaluator:
 
     def _raster_bounds(self, region_index: int) -> tuple[np.ndarray, np.ndarray]:
         ids = np.asarray(self.regions[region_index].point_indices, dtype=np.int64)
+        # take: numpy 2.2's fancy indexing of rows is several times slower
         xy = self.support.points.take(ids, axis=0) if len(ids) and len(
             self.support.points) > ids.max() else np.zeros((0, 3))
         reach = float(np.max(np.linalg.norm(self.problem.model.hull[:, :2], axis=1))) + \
             self.support.config.radius + 0.02
         if not len(xy):
             return np.zeros(2), np.zeros(2)
-        # take and column by column: numpy 2.2's fancy rows and axis-0 reductions of (M, 3)
-        # are about ten times slower.
-        low = np.array([xy[:, 0].min(), xy[:, 1].min()])
-        high = np.array([xy[:, 0].max(), xy[:, 1].max()])
+        low, high = xy_bounds(xy)
         return low - reach, high + reach
 
     def _mask(self, region_index: int, level: int = 0) -> SupportMask:

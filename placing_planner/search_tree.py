@@ -328,7 +328,7 @@ def _unique_cell_keys(x: np.ndarray, y: np.ndarray, step: float) -> np.ndarray:
     rows = int(i.max() - i.min()) + 1
     cols = int(j.max() - j.min()) + 1
     if rows * cols > 8 * len(i) + 64:
-        return np.unique((i + _KEY_OFFSET) * _KEY_SPAN + j + _KEY_OFFSET)
+        return np.unique(_cell_keys(x, y, step))
     return _dense_cell_keys(i, j, int(i.min()), int(j.min()), rows, cols, _KEY_OFFSET,
                             _KEY_SPAN)
 

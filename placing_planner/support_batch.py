@@ -24,9 +24,22 @@ import math
 import numba
 import numpy as np
 
-__all__ = ['BatchSupport', 'SLACK', 'load_kernels']
+__all__ = ['BatchSupport', 'SLACK', 'load_kernels', 'xy_bounds']
 
 SLACK = 1e-9  # [m] see the module docstring
+
+
+def xy_bounds(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """
+    Return the (2,) lowest and highest x, y of points (P, >= 2) [m]; zeros for no points.
+
+    Column by column: numpy 2.2's axis-0 reduction of a (P, 2) or (P, 3) array is about ten
+    times slower.
+    """
+    if not len(points):
+        return np.zeros(2), np.zeros(2)
+    return (np.array([points[:, 0].min(), points[:, 1].min()]),
+            np.array([points[:, 0].max(), points[:, 1].max()]))
 
 
 class BatchSupport:
@@ -45,11 +58,8 @@ class BatchSupport:
         self.min_points = int(min_points)
         self.edge_spacing = float(edge_spacing)
         self.vertex_band = float(vertex_band)
-        # Column by column: numpy 2.2's axis-0 reduction of (P, 2) is about ten times slower.
-        self.low = np.array([points[:, 0].min(), points[:, 1].min()]) if len(points) else \
-            np.zeros(2)
-        span = np.array([points[:, 0].max(), points[:, 1].max()]) - self.low if len(points) \
-            else np.zeros(2)
+        self.low, high = xy_bounds(points)
+        span = high - self.low
         self.shape = tuple(int(v) for v in np.floor(span / self.radius).astype(np.int64) + 1)
         self.points, self.starts = _bucket(points, self.low, self.radius, self.shape[0],
                                            self.shape[1])
