@@ -71,6 +71,8 @@
       own_slack: 0.005
       # ... or this many noise RMS, whichever is larger (0.0 .. 100.0)
       own_slack_sigmas: 2.0
+      # a point outside every region also reaches farther out by its noise slack times its ray's horizontal share (the depth noise moves it along its ray)
+      ray_slack: true
       # runs of at most this many pixels without depth along a row are bridged by the segment between their ends [pixels] (0 .. 256)
       shadow_run: 16
       # points outside every region this close to one may join it [pixels] (0 .. 16)

@@ -33,7 +33,9 @@ step; short runs without depth left of an occluder (the stereo shadow, along a g
 filled under the segment from the occluder's edge to the first point both imagers see (on a
 wall: at its measured height); points beyond the container's inner faces raise nothing (its
 walls are known boxes); a point outside every region is raised by own_slack_sigmas times the
-noise RMS, scaled by the frame's noise ratio (region_caps_and_noise). Both functions run as a
+noise RMS, scaled by the frame's noise ratio (region_caps_and_noise), and its square reaches
+that noise slack times its ray's horizontal share farther out (the depth noise moves a point
+along its ray, which beside the camera runs partly across the floor). Both functions run as a
 few compiled passes over the grid (placing_perception.jit) without full-grid numpy
 temporaries; their numpy versions
 (region_caps_and_noise_numpy, estimate_obstacles_numpy) are kept as the reference that the
@@ -108,7 +110,12 @@ class ObstacleConfig:
     face_depth: a face point lies at most this far inside its face [m] (the noise test binds
     first at the calibrated noise: 20 and 50 mm free the same floor); face_stretch: the faces
     are cut into stretches this long [m], each with a slab as deep as its deepest face point
-    and as high as its highest (they stay covered; neighbouring equal slabs are one box).
+    and as high as its highest (they stay covered; neighbouring equal slabs are one box);
+    ray_slack: with the frame's noise and the camera's position, the square of a point
+    outside every region reaches own_slack_sigmas noise RMS (scaled by the noise ratio) times
+    the horizontal share of its unit ray farther out: the depth noise moves a point along its
+    ray (on dev at 848x480 this covered 22 of the 39 truth points left out at object rims, for
+    1 point more in 100 of blocked free floor).
     """
 
     inflation: float = 1.10
@@ -131,6 +138,7 @@ class ObstacleConfig:
     face_sigmas: float = 3.0
     face_depth: float = 0.02
     face_stretch: float = 0.02
+    ray_slack: bool = True
 
     def __post_init__(self) -> None:
         object.__setattr__(self, 'quad_block', check_int('quad_block', self.quad_block, 1, 8))
@@ -148,6 +156,7 @@ class ObstacleConfig:
                            check_number('region_margin', self.region_margin, 0.0, 0.5))
         object.__setattr__(self, 'fill_unobserved_only', bool(self.fill_unobserved_only))
         object.__setattr__(self, 'own_points', bool(self.own_points))
+        object.__setattr__(self, 'ray_slack', bool(self.ray_slack))
         object.__setattr__(self, 'edge_step', check_number('edge_step', self.edge_step, 0.0, 1.0))
         object.__setattr__(self, 'own_slack', check_number('own_slack', self.own_slack, 0.0, 0.5))
         object.__setattr__(self, 'absorb_pixels',
@@ -290,7 +299,7 @@ def _run_samples(planes, mask, cell: float, longest: int, min_step: float,
 
 
 def own_levels_numpy(planes, mask, origin_x: float, origin_y: float, cell: float,
-                     grid_x: int, grid_y: int, config, extra=None, reach=None
+                     grid_x: int, grid_y: int, config, extra=None, reach=None, across=None
                      ) -> tuple[np.ndarray, np.ndarray]:
     """
     Return the (GX, GY) highest level of the points in each cell and which cells hold one.
@@ -298,7 +307,8 @@ def own_levels_numpy(planes, mask, origin_x: float, origin_y: float, cell: float
     extra: optional (3, S) further points (the bridged runs); reach: None (a point's level
     reaches the 8 neighbouring cells) or the (H, W) half edge of the square a point stands for
     [m] (one grid spacing at its depth: the surface between it and its neighbours), the extra
-    points taking the median reach.
+    points taking the median reach; across: None or (H, W) how much farther the points' own
+    squares reach [m] (_ray_slack_numpy).
     """
     x, y, z = (planes[i][mask] for i in range(3))
     half = None if reach is None else reach[mask]
@@ -307,6 +317,8 @@ def own_levels_numpy(planes, mask, origin_x: float, origin_y: float, cell: float
         if half is not None:
             fill = np.median(half) if len(half) else np.float32(cell)
             half = np.concatenate([half, np.full(extra.shape[1], fill, np.float32)])
+    if half is not None and across is not None:
+        half[:np.count_nonzero(mask)] += across[mask]
     scale = np.float32(1.0 / cell)
     i = np.floor((x - np.float32(origin_x)) * scale).astype(np.int64)
     j = np.floor((y - np.float32(origin_y)) * scale).astype(np.int64)
@@ -333,6 +345,22 @@ def own_levels_numpy(planes, mask, origin_x: float, origin_y: float, cell: float
     np.clip(j1, 0, grid_y - 1, out=j1)
     own = rasterise_numpy(i0, i1, j0, j1, level, grid_x, grid_y)
     return own, has.reshape(grid_x, grid_y)
+
+
+def _ray_slack_numpy(planes, free, viewpoint, noisy) -> np.ndarray:
+    """
+    Return (H, W) float32: how much farther out a free point's square reaches [m].
+
+    planes: (3, H, W) world points [m]; free: (H, W) bool, points outside every region and
+    off the walls (the others get 0); viewpoint: (3,) camera origin [m]; noisy: (H, W) the
+    slack from the noise [m]. The depth noise moves a point along its ray: the slack's
+    horizontal part is the slack times the ray's horizontal share.
+    """
+    camera = np.asarray(viewpoint, np.float32).reshape(3)
+    dx, dy, dz = (planes[k] - camera[k] for k in range(3))
+    across = np.sqrt(dx * dx + dy * dy)
+    share = across / np.maximum(np.sqrt(dx * dx + dy * dy + dz * dz), np.float32(1e-6))
+    return np.where(free, np.asarray(noisy, np.float32) * share, np.float32(0.0))
 
 
 def observed_cells_numpy(planes, mask, reach, share: float, origin_x: float, origin_y: float,
@@ -1115,7 +1143,7 @@ def estimate_obstacles(planes, mask, container: Container | None = None,
         grow = int(np.ceil(config.shadow_margin / cell - 1e-9))
         levels = _levels_compiled(x, y, heights, measured, mask, cap_grid, observer, surface,
                                   extents, full_block, smooth, origin_x, origin_y, grow, config,
-                                  depth, noise, noise_ratio)
+                                  depth, noise, noise_ratio, viewpoint)
         origin_x -= grow * cell
         origin_y -= grow * cell
         low, high = _level_boxes(levels, origin_x, origin_y, cell, config, _merge_runs)
@@ -1311,7 +1339,8 @@ _SLAB_DEPTH = 0.0001  # [m] a stretch's slab depth is rounded up to this (fewer 
 
 def _levels_compiled(x, y, z, measured, mask, cap, observer, surface, extents, full_block,
                      smooth, origin_x: float, origin_y: float, grow: int,
-                     config: ObstacleConfig, depth, noise, noise_ratio: float) -> np.ndarray:
+                     config: ObstacleConfig, depth, noise, noise_ratio: float,
+                     viewpoint=None) -> np.ndarray:
     """Return the (GX + 2 grow, GY + 2 grow) int32 merge grid of estimate_obstacles_numpy."""
     cell = config.cell_size
     reached = noise is not None and depth is not None and noise.pitch > 0
@@ -1319,8 +1348,11 @@ def _levels_compiled(x, y, z, measured, mask, cap, observer, surface, extents, f
               and config.own_slack_sigmas > 0)
     depth_grid = (np.ascontiguousarray(depth, np.float32) if reached or sigmas
                   else np.zeros((1, 1), np.float32))
+    along_ray = config.ray_slack and viewpoint is not None
     options = np.array([config.own_points, reached, sigmas, config.fill_unobserved_only,
-                        grow, config.shadow_run, surface[0]], np.int64)
+                        grow, config.shadow_run, surface[0], along_ray], np.int64)
+    camera = (np.asarray(viewpoint, np.float32).reshape(3) if along_ray
+              else np.zeros(3, np.float32))
     constants = np.array([
         np.float32(origin_x + _GUARD), np.float32(origin_x - _GUARD),
         np.float32(origin_y + _GUARD), np.float32(origin_y - _GUARD),
@@ -1330,8 +1362,8 @@ def _levels_compiled(x, y, z, measured, mask, cap, observer, surface, extents, f
         np.float32(config.own_slack_sigmas * noise_ratio / np.sqrt(2.0)) if sigmas else 0.0,
         np.float32(noise.diff_per_z2) if noise is not None else 0.0,
         np.float32(noise.pitch) if noise is not None else 0.0,
-        np.float32(config.edge_step), np.float32(cell), np.float32(config.observed_share)],
-        np.float32)
+        np.float32(config.edge_step), np.float32(cell), np.float32(config.observed_share),
+        camera[0], camera[1], camera[2]], np.float32)
     return _cell_levels(x, y, z, measured, mask, cap, observer, depth_grid, extents,
                         full_block, smooth, options, constants, float(cell))
 
@@ -1589,6 +1621,7 @@ def _own_cells(x, y, z, measured, mask, cap, observer, depth, has, options, cons
     """
     reached, sigmas, longest, capped = options[1] != 0, options[2] != 0, options[5], \
         options[6] != 0
+    along_ray = options[7] != 0
     observing = reached and capped and constants[16] > 0
     grid_x, grid_y = has.shape
     own = np.zeros((grid_x, grid_y), np.int32)
@@ -1607,14 +1640,18 @@ def _own_cells(x, y, z, measured, mask, cap, observer, depth, has, options, cons
             pz = z[r, c]
             # a point lowered onto the floor for lying on a wall stands at the floor: the wall's
             # box holds it, no slack
+            px, py = x[r, c], y[r, c]
+            reach = pitch * depth[r, c] + guard if reached else fill
+            square = reach
             if (not capped or np.isinf(cap[r, c])) and not pz < measured[r, c]:
                 slack = slack_floor
                 if sigmas:
                     d = depth[r, c]
-                    slack = max(slack, slack_sigmas * (per_z2 * d * d))
+                    noisy = slack_sigmas * (per_z2 * d * d)
+                    slack = max(slack, noisy)
+                    if along_ray and reached:
+                        square = reach + noisy * _horizontal_share(px, py, pz, constants)
                 pz = pz + slack
-            reach = pitch * depth[r, c] + guard if reached else fill
-            px, py = x[r, c], y[r, c]
             i = int(np.floor((px - origin_x) * scale))
             j = int(np.floor((py - origin_y) * scale))
             if 0 <= i < grid_x and 0 <= j < grid_y:
@@ -1623,7 +1660,7 @@ def _own_cells(x, y, z, measured, mask, cap, observer, depth, has, options, cons
                     _mark_square(has, px, py, reach * share, origin_x, origin_y, scale)
                 level = _point_level(pz, guard, floor, per_step)
                 # _raise_square by hand: a per-pixel helper taking an array costs more
-                a0, a1, b0, b1 = _square_cells(px, py, reach, origin_x, origin_y, scale, grid_x,
+                a0, a1, b0, b1 = _square_cells(px, py, square, origin_x, origin_y, scale, grid_x,
                                                grid_y)
                 if not reached:
                     own[i, j] = max(own[i, j], level)
@@ -1633,7 +1670,7 @@ def _own_cells(x, y, z, measured, mask, cap, observer, depth, has, options, cons
                     own[a1, b0] = max(own[a1, b0], level)
                     own[a1, b1] = max(own[a1, b1], level)
                 else:
-                    _raise_square(own, px, py, reach, level, origin_x, origin_y, scale)
+                    _raise_square(own, px, py, square, level, origin_x, origin_y, scale)
             if longest >= 1 and last >= 0 and 1 < c - last <= longest + 1 \
                     and (measured[r, c] - measured[r, last] > step
                          or z[r, c] - z[r, last] > step):
@@ -1657,6 +1694,14 @@ def _own_cells(x, y, z, measured, mask, cap, observer, depth, has, options, cons
 def _point_level(pz, guard, floor, per_step):
     """Return the merge grid level of a point at height pz [m] (at least 0, int32)."""
     return np.int32(max(int(np.ceil((pz + guard - floor) * per_step)), 0))
+
+
+@kernel
+def _horizontal_share(px, py, pz, constants):
+    """Return the horizontal part of the unit ray from the viewpoint (constants 17..19)."""
+    dx, dy, dz = px - constants[17], py - constants[18], pz - constants[19]
+    across = np.float32(np.sqrt(dx * dx + dy * dy))
+    return across / max(np.float32(np.sqrt(dx * dx + dy * dy + dz * dz)), np.float32(1e-6))
 
 
 @kernel
@@ -1914,20 +1959,24 @@ def estimate_obstacles_numpy(planes, mask, container: Container | None = None,
             if noise is not None and depth is not None and config.own_slack_sigmas > 0:
                 slack = np.maximum(slack, np.float32(config.own_slack_sigmas * noise_ratio
                                                      / np.sqrt(2.0)) * noise.diff_rms(depth))
+            free = np.isinf(cap) if cap is not None else np.ones(mask.shape, bool)
+            free &= ~on_wall
             if np.any(slack > 0):
-                free = np.isinf(cap) if cap is not None else np.ones(mask.shape, bool)
-                free &= ~on_wall
                 raised = np.stack([planes[0], planes[1],
                                    planes[2] + np.where(free, slack, np.float32(0.0))])
             bridged = _run_samples(measured, mask, cell, config.shadow_run, config.edge_step,
                                    planes[2])
-            reach = None
+            reach = across = None
             if noise is not None and depth is not None and noise.pitch > 0:
                 reach = np.float32(noise.pitch) * np.asarray(depth, np.float32) + guard
                 bridged = np.concatenate(
                     [bridged, edge_samples_numpy(planes, mask, reach, config.edge_step)], axis=1)
+                if config.ray_slack and viewpoint is not None and config.own_slack_sigmas > 0:
+                    across = _ray_slack_numpy(planes, free, viewpoint, np.float32(
+                        config.own_slack_sigmas * noise_ratio / np.sqrt(2.0)) * noise.diff_rms(
+                        depth))
             own, has_own = own_levels_numpy(raised, mask, origin_x, origin_y, cell, grid_x,
-                                            grid_y, config, bridged, reach)
+                                            grid_y, config, bridged, reach, across)
             if reach is not None and cap is not None and config.observed_share > 0:
                 has_own |= observed_cells_numpy(planes, below_cap & np.isfinite(cap), reach,
                                                 config.observed_share, origin_x, origin_y,

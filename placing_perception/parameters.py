@@ -88,6 +88,9 @@ SCHEMA = ParameterSchema('perception_node', [
                   'this much above itself', 'm', 0.0, 0.5),
     ParameterSpec('obstacles.own_slack_sigmas', 2.0, '... or this many noise RMS, whichever is '
                   'larger', '', 0.0, 100.0),
+    ParameterSpec('obstacles.ray_slack', True, 'a point outside every region also reaches '
+                  "farther out by its noise slack times its ray's horizontal share (the depth "
+                  'noise moves it along its ray)'),
     ParameterSpec('obstacles.shadow_run', 16, 'runs of at most this many pixels without depth '
                   'along a row are bridged by the segment between their ends', 'pixels', 0, 256),
     ParameterSpec('obstacles.absorb_pixels', 2, 'points outside every region this close to one '

@@ -268,3 +268,46 @@ def test_points_lowered_onto_the_floor_take_no_slack(face_sigmas):
                                  [0.021]), axis=-1).reshape(-1, 3)
     blocked = points_inside_boxes(floor, centers, sizes, 0.0)
     assert blocked.all() if face_sigmas == 0.0 else not blocked.any()
+
+
+def _point_beside_floor(x: float):
+    """
+    Return planes, mask, depth: points 0.05 m up about x, no depth, the floor.
+
+    Three columns of points about x, a column without depth (no step edge), a floor column.
+    """
+    planes = np.zeros((3, 3, 5), np.float32)
+    planes[0] = np.array([x - 0.001, x, x + 0.001, 0.35, 0.355], np.float32)
+    planes[1] = np.array([-0.001, 0.0, 0.001], np.float32)[:, None]
+    planes[2, :, :3] = 0.05
+    mask = np.ones((3, 5), bool)
+    mask[:, 3] = False
+    return planes, mask, np.full((3, 5), 0.95, np.float32)
+
+
+@pytest.mark.parametrize('estimate', [estimate_obstacles, estimate_obstacles_numpy])
+def test_the_noise_along_a_ray_widens_a_free_points_square(estimate):
+    # the depth noise moves a point along its ray: seen from 1 m above the origin, the points
+    # at x = 0.34 m may lie their slack times the ray's horizontal share (about a third)
+    # farther out, in the floor's cell beyond x = 0.35 that their squares of one grid spacing
+    # just miss; under the camera the squares stay one grid spacing
+    from placing_perception.normals import NoiseEstimate
+    noise = NoiseEstimate(0.004, 1000, 0.005)
+    reach = 0.005 * 0.95
+    slack = 2.0 / np.sqrt(2.0) * 0.004 * 0.95 ** 2
+    share = 0.34 / np.hypot(0.34, 0.95)
+    x = 0.35 - 0.001 - reach - 0.5 * slack * share
+    camera = {True: np.array([0.0, 0.0, 1.0]), False: np.array([0.35, 0.0, 1.0])}
+    beyond = np.array([[0.355, 0.0, 0.04]])
+    covered = {}
+    for ray_slack in (False, True):
+        config = ObstacleConfig(ray_slack=ray_slack, shadow_margin=0.0, own_slack=0.0,
+                                shadow_run=0)
+        for aside in (True, False):
+            planes, mask, depth = _point_beside_floor(x)
+            result = estimate(planes, mask, None, config, None, depth, noise, 1.0, None,
+                              camera[aside])
+            covered[ray_slack, aside] = bool(points_inside_boxes(beyond, result.centers,
+                                                                 result.sizes, 0.0)[0])
+    assert covered == {(False, True): False, (True, True): True, (False, False): False,
+                       (True, False): False}
