@@ -1638,11 +1638,11 @@ def _own_cells(x, y, z, measured, mask, cap, observer, depth, has, options, cons
             if not mask[r, c]:
                 continue
             pz = z[r, c]
-            # a point lowered onto the floor for lying on a wall stands at the floor: the wall's
-            # box holds it, no slack
             px, py = x[r, c], y[r, c]
             reach = pitch * depth[r, c] + guard if reached else fill
-            square = reach
+            square = reach  # the point's own square; the extra samples keep the plain reach
+            # a point lowered onto the floor for lying on a wall stands at the floor: the wall's
+            # box holds it, no slack
             if (not capped or np.isinf(cap[r, c])) and not pz < measured[r, c]:
                 slack = slack_floor
                 if sigmas:
