@@ -1956,9 +1956,11 @@ def estimate_obstacles_numpy(planes, mask, container: Container | None = None,
         if config.own_points:
             raised = planes
             slack = np.float32(config.own_slack)
+            noisy = None  # the slack from the noise [m], (H, W)
             if noise is not None and depth is not None and config.own_slack_sigmas > 0:
-                slack = np.maximum(slack, np.float32(config.own_slack_sigmas * noise_ratio
-                                                     / np.sqrt(2.0)) * noise.diff_rms(depth))
+                noisy = np.float32(config.own_slack_sigmas * noise_ratio
+                                   / np.sqrt(2.0)) * noise.diff_rms(depth)
+                slack = np.maximum(slack, noisy)
             free = np.isinf(cap) if cap is not None else np.ones(mask.shape, bool)
             free &= ~on_wall
             if np.any(slack > 0):
@@ -1971,10 +1973,8 @@ def estimate_obstacles_numpy(planes, mask, container: Container | None = None,
                 reach = np.float32(noise.pitch) * np.asarray(depth, np.float32) + guard
                 bridged = np.concatenate(
                     [bridged, edge_samples_numpy(planes, mask, reach, config.edge_step)], axis=1)
-                if config.ray_slack and viewpoint is not None and config.own_slack_sigmas > 0:
-                    across = _ray_slack_numpy(planes, free, viewpoint, np.float32(
-                        config.own_slack_sigmas * noise_ratio / np.sqrt(2.0)) * noise.diff_rms(
-                        depth))
+                if config.ray_slack and viewpoint is not None and noisy is not None:
+                    across = _ray_slack_numpy(planes, free, viewpoint, noisy)
             own, has_own = own_levels_numpy(raised, mask, origin_x, origin_y, cell, grid_x,
                                             grid_y, config, bridged, reach, across)
             if reach is not None and cap is not None and config.observed_share > 0:
