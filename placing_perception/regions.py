@@ -78,8 +78,6 @@ from placing_perception.jit import kernel
 from placing_perception.normals import NoiseEstimate
 from placing_perception.validation import check_number, organized_planes
 from scipy import ndimage
-from scipy.spatial import ConvexHull
-from scipy.spatial import QhullError
 
 __all__ = ['RegionFilterConfig', 'RegionCandidate', 'describe_regions', 'load_kernels',
            'refine_labels']
@@ -1892,19 +1890,16 @@ def describe_regions(planes, labels, point_index, config: RegionFilterConfig | N
         if not reason and outside[k] > 0.5:
             reason = 'outside'
         hull = outline_xy = None
+        area = 0.0 if reason == 'degenerate' else float('nan')
         if not reason:
             hull, outline_xy = outlines.hull(k)
-            reason = 'outline' if hull is None else ''
-        if reason:
-            area = 0.0 if reason in ('degenerate', 'outline') else float('nan')
-        else:
-            area = float(hull.volume)
-            reason = 'area' if area < config.min_area else ''
+            area = _polygon_area(outline_xy[hull]) if hull is not None else 0.0
+            reason = ('outline' if not area > 0 else 'area' if area < config.min_area else '')
         candidates.append(RegionCandidate(area=area, accepted=not reason, reason=reason,
                                           **common))
         if not reason:
             members = stats.members[stats.bounds[k]:stats.bounds[k + 1]]
-            regions.append(stats.region(k, len(regions), area, outline_xy[hull.vertices],
+            regions.append(stats.region(k, len(regions), area, outline_xy[hull],
                                         flat_index[members].astype(np.uint32)))
     return tuple(regions), tuple(candidates)
 
@@ -2126,12 +2121,60 @@ class _Outlines:
         self.xy = planes[:2].reshape(2, -1)[:, rim].T.astype(np.float64)
 
     def hull(self, k: int) -> tuple:
-        """Return (ConvexHull or None, (M, 2) boundary points [m]) of label k + 1."""
+        """
+        Return the convex outline of label k + 1: ((V,) hull rows or None, (M, 2) points [m]).
+
+        The rows index the label's boundary points, counter-clockwise (_convex_hull); None when
+        the hull has no area.
+        """
         outline_xy = self.xy[self.bounds[k]:self.bounds[k + 1]]
-        try:
-            return ConvexHull(outline_xy), outline_xy
-        except (QhullError, ValueError):
-            return None, outline_xy
+        rows = _convex_hull(np.ascontiguousarray(outline_xy))
+        return (rows if len(rows) else None), outline_xy
+
+
+def _polygon_area(polygon: np.ndarray) -> float:
+    """Return the area [m^2] of a simple polygon (V, 2) given counter-clockwise [m]."""
+    x, y = polygon[:, 0], polygon[:, 1]
+    return float(0.5 * (np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y)))
+
+
+@kernel
+def _turn(points, a, b, c):
+    """Return the cross product of b - a and c - a of rows a, b, c of points (M, 2)."""
+    return ((points[b, 0] - points[a, 0]) * (points[c, 1] - points[a, 1])
+            - (points[b, 1] - points[a, 1]) * (points[c, 0] - points[a, 0]))
+
+
+@kernel
+def _convex_hull(points):
+    """
+    Return the (V,) int64 rows of points (M, 2) on their convex hull, counter-clockwise.
+
+    Andrew's monotone chain: from the lowest x (the lowest y among equal x), points on an edge
+    left out; empty when fewer than three rows span a positive area.
+    """
+    count = points.shape[0]
+    if count < 3:
+        return np.empty(0, np.int64)
+    order = np.argsort(points[:, 1], kind='mergesort')
+    order = order[np.argsort(points[order, 0], kind='mergesort')]
+    chain = np.empty(2 * count, np.int64)
+    size = 0
+    for t in range(count):
+        while size >= 2 and _turn(points, chain[size - 2], chain[size - 1], order[t]) <= 0:
+            size -= 1
+        chain[size] = order[t]
+        size += 1
+    lower = size + 1
+    for t in range(count - 2, -1, -1):
+        while size >= lower and _turn(points, chain[size - 2], chain[size - 1], order[t]) <= 0:
+            size -= 1
+        chain[size] = order[t]
+        size += 1
+    size -= 1  # the chain ends where it began
+    if size < 3:
+        return np.empty(0, np.int64)
+    return chain[:size].copy()
 
 
 def surround_numpy(labels, depth, planes, members, bounds, mean, slope_x, slope_y, gate, rise,

@@ -18,6 +18,7 @@ from placing_perception.normals import NoiseEstimate
 from placing_perception.pipeline import PerceptionPipeline
 import pytest
 from scipy.ndimage import uniform_filter
+from scipy.spatial import ConvexHull
 
 
 def _scene_result(index: int, numpy_only: bool, monkeypatch):
@@ -445,3 +446,26 @@ def test_band_sides_kernel_equals_numpy():
         # twelve columns part regions 1 and 2: a band only within 6 or more pixels of both
         assert (compiled[0].sum() > 0) == (gap == 8)
         assert compiled[0, :3].min() > 0 or gap == 2
+
+
+@pytest.mark.parametrize('seed', range(6))
+def test_convex_hull_matches_qhull(seed):
+    rng = np.random.default_rng(seed)
+    count = int(rng.integers(3, 400))
+    points = rng.uniform(-0.2, 0.2, (count, 2))
+    points[::7] = np.round(points[::7], 2)  # some on a grid: ties in x, collinear triples
+    points = np.vstack([points, points[:5]])  # and duplicates
+    rows = regions._convex_hull(np.ascontiguousarray(points))
+    oracle = ConvexHull(points)
+    assert regions._polygon_area(points[rows]) == pytest.approx(oracle.volume, rel=1e-12)
+    assert {tuple(p) for p in points[rows]} == {tuple(p) for p in points[oracle.vertices]}
+    ring = np.vstack([points[rows], points[rows[:2]]])
+    a, b = ring[1:-1] - ring[:-2], ring[2:] - ring[1:-1]
+    turns = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
+    assert np.all(turns > 0)  # counter-clockwise, no point on an edge
+
+
+def test_convex_hull_without_area_is_empty():
+    line = np.column_stack([np.linspace(0, 1, 9), np.linspace(0, 2, 9)])
+    assert len(regions._convex_hull(line)) == 0
+    assert len(regions._convex_hull(np.ascontiguousarray(line[:2]))) == 0
