@@ -81,8 +81,8 @@ __all__ = ['EvaluationConfig', 'Grid', 'SurfacePiece', 'RegionVerdict', 'SceneSc
            'bag_clouds', 'surface_pieces', 'region_footprint', 'truth_obstacle_points',
            'score_scene', 'evaluate_bag', 'summarise', 'evaluate_realdata', 'apply_overrides',
            'truth_cell', 'main', 'REPO_ROOT', 'SCENES', 'EXPECTED_TEXT', 'strict_figures',
-           'pool_figures', 'evaluate_random', 'plane_coverage', 'realdata_coverage',
-           'thesis_strict', 'JSON_KEYS', 'FREE_HEIGHT']
+           'pool_figures', 'evaluate_random', 'plane_coverage', 'piece_coverage',
+           'realdata_coverage', 'thesis_strict', 'JSON_KEYS', 'FREE_HEIGHT']
 
 REPO_ROOT = data_root()
 SCENES = ('toolbox', 'cans', 'pet_food', 'water_bottles', 'boxes', 'semi_filled', 'clutter')
@@ -895,7 +895,9 @@ def _print_side_by_side(rows: dict, real: dict) -> None:
               f'{_fmt(r["free_blocked"], ".1%"):>12}')
     print(f'real: PCL table covered {real["pcl_table_coverage"]:.1%} by one region '
           f'({real["pcl_table_inliers"]} plane inliers), TUM desk top '
-          f'{real["tum_desk_coverage"]:.1%} ({real["tum_desk_inliers"]})')
+          f'{real["tum_desk_coverage"]:.1%} ({real["tum_desk_inliers"]}; its largest piece, '
+          f'one desk of two: {real["tum_desk_piece_coverage"]:.1%} of '
+          f'{real["tum_desk_piece_inliers"]})')
     print('recall: expected pieces (solid, >= 8 cm disk, >= 8 x 19 cm) matched at IoU >= 0.5 and '
           '|dh| <= 2 cm; prec: regions matching a piece of any truth surface (lids and soft tops '
           'included) at IoU >= 0.5, |dh| <= 2 cm; frag: median regions per found piece; '
@@ -996,7 +998,9 @@ def main(argv=None) -> int:
         'thesis_precision_strict': rows['thesis (7 bags)']['precision_strict'],
         'pcl_table_coverage': real['pcl_table_coverage'],
         'tum_desk_coverage': real['tum_desk_coverage']}
-    print(json.dumps({key: figures[key] for key in JSON_KEYS}))
+    last = {key: figures[key] for key in JSON_KEYS}
+    last['tum_desk_piece_coverage'] = real['tum_desk_piece_coverage']
+    print(json.dumps(last))
     return 0
 
 
@@ -1133,23 +1137,55 @@ def evaluate_random(config: PerceptionConfig, split: str = 'test', count: int = 
     return out
 
 
+def _plane_inliers(result, low: float, high: float, seed: int = 1) -> np.ndarray:
+    """Return the support-point rows of the RANSAC plane (1 cm) of world z in (low, high)."""
+    points = result.scene.support_points.astype(np.float64)
+    chosen = np.flatnonzero((points[:, 2] > low) & (points[:, 2] < high))
+    if len(chosen) < 3:
+        return np.zeros(0, np.int64)
+    cloud = open3d.geometry.PointCloud(open3d.utility.Vector3dVector(points[chosen]))
+    open3d.utility.random.seed(seed)
+    _, inliers = cloud.segment_plane(0.01, 3, 1000)
+    return chosen[np.asarray(inliers)]
+
+
+def _best_share(result, rows: np.ndarray) -> float:
+    """Return the largest share of rows (support-point indices) that one region holds."""
+    if not len(rows):
+        return 0.0
+    return max((float(np.isin(rows, r.point_indices).mean()) for r in result.scene.regions),
+               default=0.0)
+
+
 def plane_coverage(result, low: float, high: float, seed: int = 1) -> tuple[float, int]:
     """
     Return the share of a plane's inliers that its best region holds, and the inlier count.
 
     The plane: Open3D RANSAC (1 cm) on the frame's points with world z in (low, high) [m].
     """
-    points = result.scene.support_points.astype(np.float64)
-    chosen = np.flatnonzero((points[:, 2] > low) & (points[:, 2] < high))
-    if len(chosen) < 3:
+    inliers = _plane_inliers(result, low, high, seed)
+    return _best_share(result, inliers), len(inliers)
+
+
+def piece_coverage(result, low: float, high: float, gap: float = 0.02, seed: int = 1
+                   ) -> tuple[float, int]:
+    """
+    Return plane_coverage of the largest connected piece of the plane's inliers, and its size.
+
+    Pieces: Open3D DBSCAN of the inliers with gap [m] (10 points each at least); two surfaces
+    of one height that do not touch, such as two desks, are two pieces.
+    """
+    inliers = _plane_inliers(result, low, high, seed)
+    if not len(inliers):
         return 0.0, 0
-    cloud = open3d.geometry.PointCloud(open3d.utility.Vector3dVector(points[chosen]))
-    open3d.utility.random.seed(seed)
-    _, inliers = cloud.segment_plane(0.01, 3, 1000)
-    inliers = chosen[np.asarray(inliers)]
-    best = max((float(np.isin(inliers, r.point_indices).mean()) for r in result.scene.regions),
-               default=0.0)
-    return best, len(inliers)
+    points = result.scene.support_points.astype(np.float64)[inliers]
+    cloud = open3d.geometry.PointCloud(open3d.utility.Vector3dVector(points))
+    labels = np.asarray(cloud.cluster_dbscan(gap, 10))
+    if not np.any(labels >= 0):
+        return 0.0, 0
+    largest = np.bincount(labels[labels >= 0]).argmax()
+    piece = inliers[labels == largest]
+    return _best_share(result, piece), len(piece)
 
 
 def realdata_coverage(config: PerceptionConfig | None = None, root=None) -> dict:
@@ -1161,13 +1197,15 @@ def realdata_coverage(config: PerceptionConfig | None = None, root=None) -> dict
                                 Cell(container=big, camera_pose=tum.world_T_optical)).process(
         tum.xyz, tum.valid)
     tum_share, tum_count = plane_coverage(result, 0.5, 1.0)
+    piece_share, piece_count = piece_coverage(result, 0.5, 1.0)
     pcl = load_pcl_table(root)
     pose, _, _ = level_pose(pcl.xyz, pcl.valid, np.random.default_rng(0))
     result = PerceptionPipeline(_real_config(config, 3.0), Cell(container=big, camera_pose=pose)
                                 ).process(pcl.xyz, pcl.valid)
     pcl_share, pcl_count = plane_coverage(result, -0.05, 0.05)
     return {'pcl_table_coverage': pcl_share, 'pcl_table_inliers': pcl_count,
-            'tum_desk_coverage': tum_share, 'tum_desk_inliers': tum_count}
+            'tum_desk_coverage': tum_share, 'tum_desk_inliers': tum_count,
+            'tum_desk_piece_coverage': piece_share, 'tum_desk_piece_inliers': piece_count}
 
 
 if __name__ == '__main__':

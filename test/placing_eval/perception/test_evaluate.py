@@ -182,3 +182,20 @@ def test_strict_figures_of_a_randomized_scene():
         assert 0 <= item['uncovered'] <= item['truth_points']
     assert pool_figures([])['recall'] is None
     assert len(JSON_KEYS) == 12 and 'test2x_recall' in JSON_KEYS
+
+
+def test_piece_coverage_takes_the_largest_of_two_surfaces_of_one_height():
+    from types import SimpleNamespace
+
+    from placing_eval.perception.evaluate import piece_coverage, plane_coverage
+    grid = np.mgrid[0:40, 0:30].reshape(2, -1).T * 0.01
+    near = np.column_stack([grid, np.full(len(grid), 0.75)])
+    # a second desk 10 cm beyond, 3 mm higher, half as deep: one RANSAC plane holds both
+    far = near[: len(near) // 2] + [0.0, 0.40, 0.003]
+    points = np.vstack([near, far]).astype(np.float32)
+    region = SimpleNamespace(point_indices=np.arange(len(near)))
+    result = SimpleNamespace(scene=SimpleNamespace(support_points=points, regions=[region]))
+    share, count = plane_coverage(result, 0.5, 1.0)
+    assert count == len(points) and share == pytest.approx(len(near) / len(points))
+    share, count = piece_coverage(result, 0.5, 1.0)
+    assert count == len(near) and share == pytest.approx(1.0)
