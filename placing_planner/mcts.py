@@ -201,6 +201,11 @@ def _sweep_step(lattice: Lattice, evaluator: PlacementEvaluator, recorder: Recor
         recorder.record_screened(codes[codes > 0])
         lattice.refute(cells[codes > 0])
         keep = np.flatnonzero(codes == 0)
+        if len(keep) > 1:
+            # the survivors beside the lowest obstacles first: the quickest to check exactly
+            # and the likeliest to be free (a stable order: the lattice's among equals)
+            tops = evaluator.tops_nearby(region, xs[keep], ys[keep], yaws[keep])
+            keep = keep[np.argsort(tops, kind='stable')]
         pending.extend([region, int(cells[i]), float(xs[i]), float(ys[i]), float(yaws[i]),
                         False] for i in keep[::-1])
         chunk[3] = _REFINE_CHUNK

@@ -394,6 +394,7 @@ class PlacementEvaluator:
                                    >= support.config.radius]
         self._levels = {}
         self._region_bounds = {}
+        self._tall_tops = {}
         world.attach(problem.full_shape, problem.tool_T_object)
         heights = [r.height for r in self.regions]
         lowest = (min(heights) if heights else 0.0) + problem.config.release_clearance
@@ -525,6 +526,39 @@ class PlacementEvaluator:
                                                  self.problem.config.contact_tolerance)
             codes[alive[~supported]] = 2
         return codes
+
+    def tops_nearby(self, region_index: int, x: np.ndarray, y: np.ndarray, yaw: np.ndarray,
+                    margin: float = 0.03) -> np.ndarray:
+        """
+        Return (N,) the highest obstacle top [m] within margin [m] of N footprints' boxes.
+
+        x, y, yaw: (N,) placements on region region_index [m, rad]; only the cuboids standing
+        above the region count (the region's height where none does). A placement beside a tall
+        obstacle needs a long straight descent, checked state by state, and more often hits it.
+        """
+        x, y, yaw = (np.asarray(v, dtype=np.float64).reshape(-1) for v in (x, y, yaw))
+        height = self.regions[region_index].height
+        tops = self._tall_tops.get(region_index)
+        if tops is None:
+            centres, sizes = self.world.obstacle_centers, self.world.obstacle_sizes
+            top = centres[:, 2] + sizes[:, 2] / 2
+            keep = top > height
+            tops = self._tall_tops[region_index] = (
+                centres[keep, :2] - sizes[keep, :2] / 2, centres[keep, :2] + sizes[keep, :2] / 2,
+                top[keep])
+        low, high, top = tops
+        out = np.full(len(x), height)
+        if not len(top) or not len(x):
+            return out
+        face = self.problem.face_local0
+        cos, sin = np.cos(yaw)[:, None], np.sin(yaw)[:, None]
+        reach_x = np.abs(face[:, 0] * cos - face[:, 1] * sin).max(axis=1) + margin
+        reach_y = np.abs(face[:, 0] * sin + face[:, 1] * cos).max(axis=1) + margin
+        meets = ((low[None, :, 0] < (x + reach_x)[:, None])
+                 & (high[None, :, 0] > (x - reach_x)[:, None])
+                 & (low[None, :, 1] < (y + reach_y)[:, None])
+                 & (high[None, :, 1] > (y - reach_y)[:, None]))
+        return np.maximum(out, np.where(meets, top[None], -np.inf).max(axis=1))
 
     def screened_evaluation(self, region_index: int, x: float, y: float, yaw: float,
                             code: int) -> Evaluation:

@@ -157,3 +157,41 @@ def test_a_box_on_the_crest_of_a_curved_surface_is_not_supported(planner):
     assert results['flat'].stable, results['flat'].reason
     assert not results['crest'].stable
     assert 'support points within' in results['crest'].reason, results['crest'].reason
+
+
+def _tops_reference(evaluator, region_index, x, y, yaw, margin=0.03):
+    """Return tops_nearby's values by a loop over the placements and the cuboids."""
+    world, height = evaluator.world, evaluator.regions[region_index].height
+    out = []
+    for xi, yi, yawi in zip(x, y, yaw):
+        c, s = math.cos(yawi), math.sin(yawi)
+        face = evaluator.problem.face_local0 @ np.array([[c, s], [-s, c]])
+        low, high = face.min(axis=0) + [xi, yi] - margin, face.max(axis=0) + [xi, yi] + margin
+        best = height
+        for centre, size in zip(world.obstacle_centers, world.obstacle_sizes):
+            top = centre[2] + size[2] / 2
+            if (top > height and np.all(centre[:2] - size[:2] / 2 < high)
+                    and np.all(centre[:2] + size[:2] / 2 > low)):
+                best = max(best, top)
+        out.append(best)
+    return np.array(out)
+
+
+def test_tops_nearby_is_the_highest_cuboid_beside_each_footprint(planner):
+    scene = two_box_scene()
+    evaluator = _evaluator(planner, scene, 'box_26x20')
+    rng = np.random.default_rng(3)
+    for region_index in range(len(scene.regions)):
+        x, y, yaw = rng.uniform(-0.3, 0.3, 40), rng.uniform(-0.4, 0.4, 40), rng.uniform(-3, 3, 40)
+        np.testing.assert_allclose(evaluator.tops_nearby(region_index, x, y, yaw),
+                                   _tops_reference(evaluator, region_index, x, y, yaw))
+    low = min(range(len(scene.regions)), key=lambda k: abs(scene.regions[k].height - 0.1))
+    # on the 0.10 m box, turned so that its long side runs along y: in the middle nothing
+    # above the box is within the margin, 5 cm towards the 0.20 m box that box is; not turned,
+    # the object reaches that box and the wall
+    turned = math.pi / 2
+    middle, beside, straight = evaluator.tops_nearby(low, [0.15, 0.10, 0.15], [-0.2] * 3,
+                                                     [turned, turned, 0.0])
+    assert middle == pytest.approx(0.1) and beside == pytest.approx(0.2)
+    assert straight == pytest.approx(0.45)
+    assert evaluator.tops_nearby(low, [], [], []).shape == (0,)
