@@ -92,7 +92,10 @@ def test_the_planner_reaches_a_box_without_spinning_the_wrist(turning_planners):
     scene = four_box_scene()
     model = turning.catalog['box_26x16']
     grasp = top_grasp(model)
-    request = PlaceRequest(object_name='box_26x16', grasp=grasp, time_budget=2.0)
+    # A budget whose motion share (30 %) the transits never reach: seed 3's takes 0.6-0.8 s of
+    # RRTConnect's seeded iterations, and a deadline that cuts it on a loaded machine makes the
+    # planner fall back to another candidate.
+    request = PlaceRequest(object_name='box_26x16', grasp=grasp, time_budget=10.0)
     durations = {False: [], True: []}
     spins = {False: [], True: []}
     for seed in (1, 3):
