@@ -30,7 +30,8 @@ Additions to Haustein et al.:
   (the regions take turns, lowest first in each round, so that a large infeasible low region
   does not hold back the others; regions pruned by the objective bound drop out, and once a
   feasible placement is known so do those that could beat it by less than sweep_gain) and
-  checks one survivor exactly. Every check marks its
+  checks one survivor exactly, those beside the lowest obstacles first (the shortest descents
+  to check, the likeliest to be free; PlacementEvaluator.tops_nearby). Every check marks its
   cell; when no cell is left open the search is exhausted and NO_PLACEMENT is proven at that
   resolution (the rollouts' own samples never refute a cell, so the sweep alone decides what
   is refuted).
