@@ -39,7 +39,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from visualization_msgs.msg import MarkerArray
 
-__all__ = ['PlannerNode', 'main']
+__all__ = ['PlannerNode', 'spin', 'main']
 
 
 class PlannerNode(Node):
@@ -155,15 +155,23 @@ class PlannerNode(Node):
         return result_to_msg(result)
 
 
-def main(args=None) -> int:
-    """Run the node on a multi-threaded executor until Ctrl-C or shutdown."""
-    def spin(node):
-        executor = MultiThreadedExecutor(num_threads=node.values['planners'] + 8)
-        executor.add_node(node)
+def spin(node: PlannerNode) -> None:
+    """Spin node on a multi-threaded executor until its context shuts down."""
+    executor = MultiThreadedExecutor(num_threads=node.values['planners'] + 8,
+                                     context=node.context)
+    executor.add_node(node)
+    try:
         # spin() can miss a shutdown that lands while it waits; a bounded wait cannot.
         while node.context.ok():
             executor.spin_once(timeout_sec=0.1)
+    finally:
+        # Also when a signal interrupts spin_once: its wait, left suspended, holds the node's
+        # handle, and destroy_node would wait for it forever.
         executor.shutdown(timeout_sec=1.0)
+
+
+def main(args=None) -> int:
+    """Run the node on a multi-threaded executor until Ctrl-C or shutdown."""
     return run_node(PlannerNode, spin, (PlannerError, ValueError), args)
 
 
