@@ -344,7 +344,9 @@ class PlacementEvaluator:
 
     regions: the scene's regions (tuple of Region); seed: IK seed configuration (n,) [rad];
     approach: None, or a callable (q (n,), world_T_object (4, 4), rng) -> ((W, n) descent or
-    None, reason) run on placements that pass every other check (see PlacementConfig).
+    None, reason) run on placements that pass every other check (see PlacementConfig);
+    approach_margin: how far from a footprint the descent's clearance looks for obstacles [m]
+    (MotionConfig.approach_margin, which the planner passes; tops_nearby's default margin).
     """
 
     SCREEN_REASONS = ('out of reach', 'no support', 'obstacle')
@@ -352,9 +354,10 @@ class PlacementEvaluator:
     def __init__(self, robot: RobotModel, world: CollisionWorld, support: SupportChecker,
                  problem: PlacementProblem, objective: Objective, regions: tuple,
                  ik_config: IkConfig = IkConfig(), seed: np.ndarray | None = None,
-                 approach=None) -> None:
+                 approach=None, approach_margin: float = 0.0) -> None:
         """Initialise; see the class docstring."""
         self.robot = robot
+        self.approach_margin = float(approach_margin)
         self.world = world
         self.support = support
         self.problem = problem
@@ -528,15 +531,18 @@ class PlacementEvaluator:
         return codes
 
     def tops_nearby(self, region_index: int, x: np.ndarray, y: np.ndarray, yaw: np.ndarray,
-                    margin: float = 0.03) -> np.ndarray:
+                    margin: float | None = None) -> np.ndarray:
         """
         Return (N,) the highest obstacle top [m] within margin [m] of N footprints' boxes.
+
+        margin: None for approach_margin.
 
         x, y, yaw: (N,) placements on region region_index [m, rad]; only the cuboids standing
         above the region count (the region's height where none does). A placement beside a tall
         obstacle needs a long straight descent, checked state by state, and more often hits it.
         """
         x, y, yaw = (np.asarray(v, dtype=np.float64).reshape(-1) for v in (x, y, yaw))
+        margin = self.approach_margin if margin is None else float(margin)
         height = self.regions[region_index].height
         tops = self._tall_tops.get(region_index)
         if tops is None:

@@ -454,7 +454,8 @@ class PlacementPlanner:
         ik_config = self._ik_config()
         evaluator = PlacementEvaluator(self.robot, data.world, data.support, problem, objective,
                                        scene.regions, ik_config,
-                                       approach=self._approach(data.world, problem, ik_config))
+                                       approach=self._approach(data.world, problem, ik_config),
+                                       approach_margin=self.config.motion.approach_margin)
         searcher = searcher or self.searcher
         if searcher is not None:
             return searcher(scene, evaluator, deadline, rng, wanted, began), evaluator

@@ -183,7 +183,7 @@ def test_tops_nearby_is_the_highest_cuboid_beside_each_footprint(planner):
     rng = np.random.default_rng(3)
     for region_index in range(len(scene.regions)):
         x, y, yaw = rng.uniform(-0.3, 0.3, 40), rng.uniform(-0.4, 0.4, 40), rng.uniform(-3, 3, 40)
-        np.testing.assert_allclose(evaluator.tops_nearby(region_index, x, y, yaw),
+        np.testing.assert_allclose(evaluator.tops_nearby(region_index, x, y, yaw, 0.03),
                                    _tops_reference(evaluator, region_index, x, y, yaw))
     low = min(range(len(scene.regions)), key=lambda k: abs(scene.regions[k].height - 0.1))
     # on the 0.10 m box, turned so that its long side runs along y: in the middle nothing
@@ -191,7 +191,7 @@ def test_tops_nearby_is_the_highest_cuboid_beside_each_footprint(planner):
     # the object reaches that box and the wall
     turned = math.pi / 2
     middle, beside, straight = evaluator.tops_nearby(low, [0.15, 0.10, 0.15], [-0.2] * 3,
-                                                     [turned, turned, 0.0])
+                                                     [turned, turned, 0.0], 0.03)
     assert middle == pytest.approx(0.1) and beside == pytest.approx(0.2)
     assert straight == pytest.approx(0.45)
     assert evaluator.tops_nearby(low, [], [], []).shape == (0,)
