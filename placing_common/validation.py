@@ -6,7 +6,9 @@ from __future__ import annotations
 
 import math
 
-__all__ = ['check_number', 'check_int']
+import numpy as np
+
+__all__ = ['check_number', 'check_int', 'check_flag']
 
 
 def check_number(name: str, value, low: float = -math.inf, high: float = math.inf,
@@ -47,3 +49,14 @@ def check_int(name: str, value, low: int, high: int | None = None, *,
         bound = f'[{low}, {high}]' if high is not None else f'>= {low}'
         raise error(f'{name} must be in {bound}, got {value!r}')
     return number
+
+
+def check_flag(name: str, value, *, error: type[Exception] = ValueError) -> bool:
+    """
+    Return value as a bool, or raise error unless it is True or False (numpy's too).
+
+    Text such as 'False' is refused rather than read as true, as bool() would.
+    """
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    raise error(f'{name} must be true or false, got {value!r}')

@@ -34,7 +34,7 @@ import numpy as np
 from placing_perception.errors import ConfigError, InputShapeError
 from placing_perception.jit import kernel
 from placing_perception.normals import NoiseEstimate, NormalField
-from placing_perception.validation import check_int, check_number, organized_planes
+from placing_perception.validation import check_flag, check_int, check_number, organized_planes
 
 __all__ = ['HopeConfig', 'HopeResult', 'grow_regions', 'adaptive_gates']
 
@@ -85,7 +85,8 @@ class HopeConfig:
         object.__setattr__(self, 'theta_cap',
                            check_number('theta_cap', self.theta_cap, 0.0, math.pi / 2))
         object.__setattr__(self, 'dz_cap', check_number('dz_cap', self.dz_cap, 0.0, 1.0))
-        object.__setattr__(self, 'noise_adaptive', bool(self.noise_adaptive))
+        object.__setattr__(self, 'noise_adaptive',
+                           check_flag('noise_adaptive', self.noise_adaptive))
         object.__setattr__(self, 'attach_steps', check_int('attach_steps', self.attach_steps,
                                                            0, 16))
         if self.connectivity not in (4, 8):

@@ -37,7 +37,7 @@ from dataclasses import dataclass
 import numpy as np
 from placing_perception.errors import ConfigError, InputShapeError
 from placing_perception.jit import kernel
-from placing_perception.validation import (check_int, check_number, organized_depth,
+from placing_perception.validation import (check_flag, check_int, check_number, organized_depth,
                                            organized_mask, organized_planes)
 
 __all__ = ['NormalConfig', 'NormalField', 'estimate_normals', 'depth_edges', 'window_radius',
@@ -96,7 +96,8 @@ class NormalConfig:
         object.__setattr__(self, 'reference_depth',
                            check_number('reference_depth', self.reference_depth, 0.0, 100.0,
                                         low_open=True))
-        object.__setattr__(self, 'depth_dependent', bool(self.depth_dependent))
+        object.__setattr__(self, 'depth_dependent',
+                           check_flag('depth_dependent', self.depth_dependent))
         object.__setattr__(self, 'max_radius', check_int('max_radius', self.max_radius, 1, 64))
         object.__setattr__(self, 'depth_change_factor',
                            check_number('depth_change_factor', self.depth_change_factor, 0.0,
@@ -105,7 +106,7 @@ class NormalConfig:
                            check_number('min_depth_change', self.min_depth_change, 0.0, 1.0))
         object.__setattr__(self, 'edge_sigmas',
                            check_number('edge_sigmas', self.edge_sigmas, 0.0, 100.0))
-        object.__setattr__(self, 'fill_holes', bool(self.fill_holes))
+        object.__setattr__(self, 'fill_holes', check_flag('fill_holes', self.fill_holes))
         object.__setattr__(self, 'sparse_min_points',
                            check_int('sparse_min_points', self.sparse_min_points, 0, 1000))
         if 0 < self.sparse_min_points < 4:

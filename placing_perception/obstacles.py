@@ -56,7 +56,8 @@ from placing_common.cell import Container
 from placing_perception.jit import kernel
 from placing_perception.regions import (_group_median_deviation, _label_sums, _median_by_owner,
                                         group_median_numpy)
-from placing_perception.validation import check_int, check_number, organized_mask, organized_planes
+from placing_perception.validation import (check_flag, check_int, check_number, organized_mask,
+                                           organized_planes)
 from scipy.ndimage import maximum_filter, uniform_filter
 
 __all__ = ['ObstacleConfig', 'ObstacleMap', 'quad_cuboids', 'estimate_obstacles',
@@ -149,14 +150,16 @@ class ObstacleConfig:
                            check_number('height_step', self.height_step, 0.0001, 1.0))
         object.__setattr__(self, 'floor_height',
                            check_number('floor_height', self.floor_height, -10.0, 10.0))
-        object.__setattr__(self, 'include_container', bool(self.include_container))
+        object.__setattr__(self, 'include_container',
+                           check_flag('include_container', self.include_container))
         object.__setattr__(self, 'shadow_margin',
                            check_number('shadow_margin', self.shadow_margin, 0.0, 0.5))
         object.__setattr__(self, 'region_margin',
                            check_number('region_margin', self.region_margin, 0.0, 0.5))
-        object.__setattr__(self, 'fill_unobserved_only', bool(self.fill_unobserved_only))
-        object.__setattr__(self, 'own_points', bool(self.own_points))
-        object.__setattr__(self, 'ray_slack', bool(self.ray_slack))
+        object.__setattr__(self, 'fill_unobserved_only',
+                           check_flag('fill_unobserved_only', self.fill_unobserved_only))
+        object.__setattr__(self, 'own_points', check_flag('own_points', self.own_points))
+        object.__setattr__(self, 'ray_slack', check_flag('ray_slack', self.ray_slack))
         object.__setattr__(self, 'edge_step', check_number('edge_step', self.edge_step, 0.0, 1.0))
         object.__setattr__(self, 'own_slack', check_number('own_slack', self.own_slack, 0.0, 0.5))
         object.__setattr__(self, 'absorb_pixels',

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from placing_perception.jit import kernel
-from placing_perception.validation import (check_int, check_number, organized_depth,
+from placing_perception.validation import (check_flag, check_int, check_number, organized_depth,
                                            organized_mask, organized_planes, organized_xyz)
 
 __all__ = ['TemporalFilterConfig', 'TemporalFilter', 'persistence_table']
@@ -68,8 +68,8 @@ class TemporalFilterConfig:
         object.__setattr__(self, 'persistence', check_int('persistence', self.persistence, 0, 8))
         object.__setattr__(self, 'depth_unit',
                            check_number('depth_unit', self.depth_unit, 0.0, 1.0, low_open=True))
-        object.__setattr__(self, 'quantize', bool(self.quantize))
-        object.__setattr__(self, 'enabled', bool(self.enabled))
+        object.__setattr__(self, 'quantize', check_flag('quantize', self.quantize))
+        object.__setattr__(self, 'enabled', check_flag('enabled', self.enabled))
 
 
 def persistence_table(persistence: int) -> np.ndarray:

@@ -10,8 +10,8 @@ import numpy as np
 import placing_common.validation as common
 from placing_perception.errors import ConfigError, InputShapeError
 
-__all__ = ['check_number', 'check_int', 'organized_xyz', 'organized_planes', 'organized_mask',
-           'organized_depth']
+__all__ = ['check_number', 'check_int', 'check_flag', 'organized_xyz', 'organized_planes',
+           'organized_mask', 'organized_depth']
 
 
 def check_number(name: str, value, low: float = -math.inf, high: float = math.inf,
@@ -23,6 +23,11 @@ def check_number(name: str, value, low: float = -math.inf, high: float = math.in
 def check_int(name: str, value, low: int, high: int | None = None) -> int:
     """Return value as an int, or raise ConfigError unless integral and low <= value <= high."""
     return common.check_int(name, value, low, high, error=ConfigError)
+
+
+def check_flag(name: str, value) -> bool:
+    """Return value as a bool, or raise ConfigError unless it is True or False."""
+    return common.check_flag(name, value, error=ConfigError)
 
 
 def organized_xyz(xyz, name: str = 'xyz') -> np.ndarray:

@@ -49,7 +49,7 @@ from placing_planner.errors import ConfigError
 from placing_planner.outcome import Recorder, SearchOutcome
 from placing_planner.placement import Evaluation, PlacementEvaluator
 from placing_planner.search_tree import Lattice, sample_many, SearchNode, SearchSpace
-from placing_planner.validation import check_int, check_number
+from placing_planner.validation import check_flag, check_int, check_number
 
 __all__ = ['MctsConfig', 'relaxation_reward', 'run_mcts']
 
@@ -113,15 +113,16 @@ class MctsConfig:
             'improvement_tolerance', self.improvement_tolerance, 0.0, 1.0))
         object.__setattr__(self, 'max_rollouts',
                            check_int('max_rollouts', self.max_rollouts, 0))
-        object.__setattr__(self, 'stop_at_bound', bool(self.stop_at_bound))
-        object.__setattr__(self, 'prune_regions', bool(self.prune_regions))
-        object.__setattr__(self, 'regions_by_bound', bool(self.regions_by_bound))
+        object.__setattr__(self, 'stop_at_bound', check_flag('stop_at_bound', self.stop_at_bound))
+        object.__setattr__(self, 'prune_regions', check_flag('prune_regions', self.prune_regions))
+        object.__setattr__(self, 'regions_by_bound',
+                           check_flag('regions_by_bound', self.regions_by_bound))
         object.__setattr__(self, 'batch', check_int('batch', self.batch, 1, 4096))
         object.__setattr__(self, 'max_batch', check_int('max_batch', self.max_batch, 1, 65536))
         object.__setattr__(self, 'sweep_chunk', check_int('sweep_chunk', self.sweep_chunk, 0))
         object.__setattr__(self, 'sweep_gain', check_number('sweep_gain', self.sweep_gain, 0.0,
                                                             10.0))
-        object.__setattr__(self, 'area_prior', bool(self.area_prior))
+        object.__setattr__(self, 'area_prior', check_flag('area_prior', self.area_prior))
 
 
 def relaxation_reward(evaluation: Evaluation, improved: bool, config: MctsConfig) -> float:

@@ -40,7 +40,7 @@ from placing_planner.errors import ConfigError, InputError
 from placing_planner.robot import IkConfig, RobotModel
 from placing_planner.timing import corner_stops, segment_spline, time_parameterise, \
     TimingConfig
-from placing_planner.validation import check_int, check_number
+from placing_planner.validation import check_flag, check_int, check_number
 
 __all__ = ['MotionConfig', 'MotionResult', 'MotionPlanner', 'check_path', 'interpolate_path',
            'blend_corner', 'seed_ompl']
@@ -146,8 +146,8 @@ class MotionConfig:
         object.__setattr__(self, 'range', check_number('range', self.range, 0.0, 10.0))
         object.__setattr__(self, 'seeded_iterations', check_int(
             'seeded_iterations', self.seeded_iterations, 1, 10 ** 7))
-        object.__setattr__(self, 'blend', bool(self.blend))
-        object.__setattr__(self, 'wrist_turns', bool(self.wrist_turns))
+        object.__setattr__(self, 'blend', check_flag('blend', self.blend))
+        object.__setattr__(self, 'wrist_turns', check_flag('wrist_turns', self.wrist_turns))
         object.__setattr__(self, 'blend_tolerance', check_number(
             'blend_tolerance', self.blend_tolerance, 0.0, 0.05))
         for name in ('approach_clearance', 'approach_margin', 'retry_lift', 'retime_reserve'):

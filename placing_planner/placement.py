@@ -34,7 +34,7 @@ from placing_planner.objective import Objective
 from placing_planner.robot import IkConfig, RobotModel, tool_down_matrix
 from placing_planner.support import edge_points, LevelRaster, SupportChecker, SupportMask
 from placing_planner.support_batch import xy_bounds
-from placing_planner.validation import check_number
+from placing_planner.validation import check_flag, check_number
 
 __all__ = ['PlacementConfig', 'PlacementProblem', 'Evaluation', 'PlacementEvaluator',
            'LEVEL_STEP']
@@ -81,8 +81,9 @@ class PlacementConfig:
             'object_margin', self.object_margin, 0.0, 0.05))
         object.__setattr__(self, 'max_face_tilt', check_number(
             'max_face_tilt', self.max_face_tilt, 0.0, 0.5))
-        object.__setattr__(self, 'screen', bool(self.screen))
-        object.__setattr__(self, 'check_approach', bool(self.check_approach))
+        object.__setattr__(self, 'screen', check_flag('screen', self.screen))
+        object.__setattr__(self, 'check_approach',
+                           check_flag('check_approach', self.check_approach))
 
 
 def _placer(yaw: np.ndarray, faces: np.ndarray):

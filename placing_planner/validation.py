@@ -11,7 +11,7 @@ import typing
 import placing_common.validation as common
 from placing_planner.errors import ConfigError
 
-__all__ = ['check_number', 'check_int', 'check_vector', 'config_from_mapping']
+__all__ = ['check_number', 'check_int', 'check_flag', 'check_vector', 'config_from_mapping']
 
 
 def check_number(name: str, value, low: float = -math.inf, high: float = math.inf,
@@ -23,6 +23,11 @@ def check_number(name: str, value, low: float = -math.inf, high: float = math.in
 def check_int(name: str, value, low: int, high: int | None = None) -> int:
     """Return value as an int, or raise ConfigError unless integral and low <= value <= high."""
     return common.check_int(name, value, low, high, error=ConfigError)
+
+
+def check_flag(name: str, value) -> bool:
+    """Return value as a bool, or raise ConfigError unless it is True or False."""
+    return common.check_flag(name, value, error=ConfigError)
 
 
 def check_vector(name: str, values, size: int | None = None, finite: bool = True) -> tuple:

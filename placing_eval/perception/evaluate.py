@@ -630,7 +630,8 @@ def apply_overrides(config, settings) -> object:
     """
     Return a copy of a (nested) frozen config with 'a.b=value' settings applied.
 
-    Values are parsed as JSON where possible (numbers, true / false), else kept as text.
+    Values are parsed as JSON where possible (numbers, true / false), True / False as flags,
+    else kept as text (a flag or a number given as other text is refused by the config).
     """
     for setting in settings or ():
         path, sep, text = str(setting).partition('=')
@@ -639,7 +640,7 @@ def apply_overrides(config, settings) -> object:
         try:
             value = json.loads(text)
         except json.JSONDecodeError:
-            value = text
+            value = {'True': True, 'False': False}.get(text.strip(), text)
         config = _replace_path(config, path.strip().split('.'), value, setting)
     return config
 

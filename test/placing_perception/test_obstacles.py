@@ -311,3 +311,10 @@ def test_the_noise_along_a_ray_widens_a_free_points_square(estimate):
                                                                  result.sizes, 0.0)[0])
     assert covered == {(False, True): False, (True, True): True, (False, False): False,
                        (True, False): False}
+
+
+def test_a_flag_given_as_text_is_refused():
+    # bool('False') is True: the text must not switch the slack on
+    assert ObstacleConfig(ray_slack=False).ray_slack is False
+    with pytest.raises(ConfigError, match="ray_slack must be true or false, got 'False'"):
+        ObstacleConfig(ray_slack='False')

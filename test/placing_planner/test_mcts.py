@@ -8,11 +8,13 @@ import numpy as np
 from placing_common.cell import Container
 from placing_common.geometry import Pose
 from placing_eval.planner.synthetic import box_scene, platform_scene, SceneBox
+from placing_planner.errors import ConfigError
 from placing_planner.mcts import MctsConfig, relaxation_reward
 from placing_planner.object_model import box_object, top_grasp
 from placing_planner.placement import Evaluation, PlacementProblem
 from placing_planner.planner import PlannerConfig
 from placing_planner.robot import IkConfig
+import pytest
 
 
 def search(planner, scene, seed, size=(0.20, 0.12, 0.08), **mcts):
@@ -69,6 +71,12 @@ def test_the_default_config_is_haustein_s():
     assert config.tree.yaw_splits == 4
     assert (config.mcts.arm_weight, config.mcts.object_weight,
             config.mcts.stability_weight, config.mcts.objective_weight) == (0.25,) * 4
+
+
+def test_a_flag_given_as_text_is_refused():
+    assert MctsConfig(area_prior=False).area_prior is False
+    with pytest.raises(ConfigError, match="area_prior must be true or false, got 'no'"):
+        MctsConfig(area_prior='no')
 
 
 def test_the_first_sweep_step_passes_over_a_barren_low_region(planner):

@@ -83,6 +83,11 @@ def test_apply_overrides():
         apply_overrides(PerceptionConfig(), ['hope.dz_max=-1'])
     with pytest.raises(ConfigError):
         EvaluationConfig(iou_threshold=0.0)
+    # a flag written the Python way is that flag, not the truthy text 'False'
+    assert apply_overrides(PerceptionConfig(), ['obstacles.ray_slack=False']).obstacles.ray_slack \
+        is False
+    with pytest.raises(ConfigError, match='ray_slack must be true or false'):
+        apply_overrides(PerceptionConfig(), ['obstacles.ray_slack=off'])
 
 
 @pytest.fixture(scope='module')
