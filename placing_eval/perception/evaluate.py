@@ -75,6 +75,9 @@ from placing_perception.transform import WorkingVolumeConfig
 from placing_perception.validation import check_number
 from scipy import ndimage
 from scipy.spatial import cKDTree, ConvexHull
+import shapely
+from shapely.geometry import Polygon
+from shapely.ops import unary_union
 
 __all__ = ['EvaluationConfig', 'Grid', 'SurfacePiece', 'RegionVerdict', 'SceneScore',
            'TruthPoints', 'polygon_mask', 'footprint_mask', 'mask_iou', 'polygon_iou',
@@ -894,6 +897,13 @@ def _print_side_by_side(rows: dict, real: dict) -> None:
               f'{_fmt(r["precision_strict"], ".3f"):>6} {_fmt(r["fragments_median"], "g"):>5} '
               f'{r["must_not"]:>8} {r["uncovered_points"]:>6}/{r["truth_points"]:<7} '
               f'{_fmt(r["free_blocked"], ".1%"):>12}')
+    for name, r in rows.items():
+        if r['free_blocked'] is not None:
+            open_floor = (r['free_blocked'] - r['free_blocked_beside_objects']
+                          - r['free_blocked_beside_walls'])
+            print(f'{name:<18} free floor blocked: {r["free_blocked_beside_objects"]:.1%} within '
+                  f'{BESIDE * 100:g} cm of an object, {r["free_blocked_beside_walls"]:.1%} of a '
+                  f'wall, {open_floor:.1%} farther from both')
     print(f'real: PCL table covered {real["pcl_table_coverage"]:.1%} by one region '
           f'({real["pcl_table_inliers"]} plane inliers), TUM desk top '
           f'{real["tum_desk_coverage"]:.1%} ({real["tum_desk_inliers"]}; its largest piece, '
@@ -1053,15 +1063,38 @@ def strict_figures(score: SceneScore, scene: Scene, truth, grid_cell: float = 0.
     probe = np.column_stack([grid.x0 + (cells[:, 0] + 0.5) * grid.cell,
                              grid.y0 + (cells[:, 1] + 0.5) * grid.cell,
                              np.full(len(cells), FREE_HEIGHT + 1e-4)])
-    blocked = int(np.count_nonzero(points_inside_boxes(probe, scene.obstacle_centers,
-                                                       scene.obstacle_sizes, 0.0)))
+    under = points_inside_boxes(probe, scene.obstacle_centers, scene.obstacle_sizes, 0.0)
+    blocked = int(np.count_nonzero(under))
+    beside_object, beside_wall = _beside(probe[:, :2], hulls.values(), truth.container)
     verdicts = [r.verdict for r in score.regions]
     del by_name
     return {'expected': len(score.expected), 'found': len(score.matched),
             'regions': len(verdicts), 'strict': verdicts.count('match'),
             'fragments': fragments, 'must_not': on_bad, 'uncovered': score.uncovered_points,
             'truth_points': score.truth_points, 'free_cells': len(cells),
-            'blocked_cells': blocked}
+            'blocked_cells': blocked,
+            'blocked_beside_objects': int(np.count_nonzero(under & beside_object)),
+            'blocked_beside_walls': int(np.count_nonzero(under & beside_wall & ~beside_object))}
+
+
+BESIDE = 0.03  # [m] free floor this near an object's outline or a wall is beside it
+
+
+def _beside(xy: np.ndarray, hulls, container) -> tuple[np.ndarray, np.ndarray]:
+    """
+    Return which floor points lie beside an object and which beside a wall, (N,) bool each.
+
+    xy: (N, 2) world points [m]; beside an object: within BESIDE of its outline (its convex
+    hull seen from above); beside a wall: within BESIDE of the container's inner faces.
+    """
+    outlines = [Polygon(entry[1]) for entry in hulls]
+    points = shapely.points(xy)
+    near_object = np.zeros(len(xy), bool)
+    if outlines:
+        near_object = shapely.distance(unary_union(outlines), points) <= BESIDE
+    half = np.asarray(container.inner_size, np.float64)[:2] / 2
+    near_wall = np.min(half - np.abs(xy), axis=1) <= BESIDE
+    return near_object, near_wall
 
 
 def pool_figures(items) -> dict:
@@ -1080,6 +1113,10 @@ def pool_figures(items) -> dict:
         'uncovered_points': sum(i['uncovered'] for i in items),
         'truth_points': sum(i['truth_points'] for i in items),
         'free_blocked': sum(i['blocked_cells'] for i in items) / free if free else None,
+        'free_blocked_beside_objects': (sum(i['blocked_beside_objects'] for i in items) / free
+                                        if free else None),
+        'free_blocked_beside_walls': (sum(i['blocked_beside_walls'] for i in items) / free
+                                      if free else None),
         'expected_pieces': expected, 'regions': regions}
 
 

@@ -184,9 +184,28 @@ def test_strict_figures_of_a_randomized_scene():
         assert 0 <= item['found'] <= item['expected'] and 0 <= item['strict'] <= item['regions']
         assert all(f >= 1 for f in item['fragments'])
         assert 0 <= item['blocked_cells'] <= item['free_cells'] and item['free_cells'] > 0
+        assert item['blocked_beside_objects'] + item['blocked_beside_walls'] \
+            <= item['blocked_cells']
         assert 0 <= item['uncovered'] <= item['truth_points']
     assert pool_figures([])['recall'] is None
     assert len(JSON_KEYS) == 12 and 'test2x_recall' in JSON_KEYS
+
+
+def test_beside_sorts_floor_points_by_what_is_near():
+    from types import SimpleNamespace
+
+    from placing_eval.perception.evaluate import _beside
+    square = np.array([[-0.05, -0.05], [0.05, -0.05], [0.05, 0.05], [-0.05, 0.05]])
+    hulls = [(None, square, 0.0, 0.1)]
+    container = SimpleNamespace(inner_size=(0.6, 0.8, 0.5))
+    xy = np.array([[0.07, 0.0],    # 2 cm from the object
+                   [0.09, 0.0],    # 4 cm from it, in the open
+                   [0.28, 0.0],    # 2 cm from the wall at x = 0.3
+                   [0.0, 0.36],    # 4 cm from the wall at y = 0.4
+                   [0.0, 0.38]])   # 2 cm from it
+    near_object, near_wall = _beside(xy, hulls, container)
+    assert near_object.tolist() == [True, False, False, False, False]
+    assert near_wall.tolist() == [False, False, True, False, True]
 
 
 def test_piece_coverage_takes_the_largest_of_two_surfaces_of_one_height():
