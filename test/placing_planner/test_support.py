@@ -323,3 +323,37 @@ def test_the_release_level_is_the_one_a_ball_query_finds():
         assert checker.release_height(face, 0.1, 0.02) == expected
         raised += expected > 0.1
     assert raised > 50
+
+
+def _lying_cylinder(radius, length, rng, step=0.006, noise=0.0015):
+    """Return points on the upper half of a cylinder lying along x on the floor, plus floor."""
+    arc = np.arange(-np.pi / 2, np.pi / 2 + 1e-9, step / radius)
+    xs = np.arange(-length / 2, length / 2 + 1e-9, step)
+    x, angle = (a.ravel() for a in np.meshgrid(xs, arc))
+    shell = np.column_stack([x, radius * np.sin(angle), radius + radius * np.cos(angle)])
+    floor = grid(-0.2, 0.2, -0.2, 0.2, 0.0)
+    floor = floor[np.abs(floor[:, 1]) > radius]
+    points = np.vstack([shell, floor])
+    return points + rng.normal(0.0, noise, points.shape)
+
+
+@pytest.mark.parametrize('radius', [0.03, 0.05])
+def test_nothing_rests_on_the_crest_of_a_lying_can(radius):
+    # The randomized scenes' lying cans (radius 3-5 cm) can come out as a region along their
+    # crest; the smallest catalogued object (8 x 19 cm) must find no support on one anywhere,
+    # while the same search over a flat top at that height finds it.
+    rng = np.random.default_rng(7)
+    crest = 2 * radius
+    flat = np.vstack([grid(-0.11, 0.11, -0.05, 0.05, crest), grid(-0.2, 0.2, 0.06, 0.2, 0.0)])
+    for points, expect in ((_lying_cylinder(radius, 0.22, rng), False),
+                           (flat + rng.normal(0.0, 0.0015, flat.shape), True)):
+        checker = SupportChecker(points.astype(np.float32))
+        passed = 0
+        for cx in np.arange(-0.05, 0.0501, 0.01):
+            for cy in np.arange(-0.02, 0.0201, 0.005):
+                for yaw in np.linspace(0.0, np.pi, 8, endpoint=False):
+                    c, s = np.cos(yaw), np.sin(yaw)
+                    corners = footprint(0.0, 0.0, 0.19, 0.08, crest)[:, :2] @ [[c, s], [-s, c]]
+                    face = np.column_stack([corners + [cx, cy], np.full(4, crest)])
+                    passed += checker.check(face, [cx, cy, crest + 0.025], crest).stable
+        assert (passed > 0) is expect, passed
