@@ -58,6 +58,12 @@ def run_node(make_node: Callable, spin: Callable, errors: tuple = (), args=None)
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
+        # What start-up froze is freed before the interpreter's teardown: bindings that count
+        # their instances (OMPL's nanobind) would otherwise report the cycles among them as
+        # leaks on stderr.
+        del node
+        gc.unfreeze()
+        gc.collect()
     return code
 
 

@@ -26,6 +26,8 @@ WAYS = {'SIGINT': (signal.SIGINT,), 'SIGTERM': (signal.SIGTERM,),
 
 def _check(code, output, seconds):
     assert 'Traceback' not in output, output
+    # nanobind (OMPL's bindings) reports instances still alive at the interpreter's teardown
+    assert 'leaked' not in output, output
     assert code == 0, output
     assert seconds < 2.0, f'took {seconds:.2f} s to stop'
 
