@@ -91,7 +91,11 @@ def start_and_stop(module: str, signals: tuple, domain: int, arguments: list = (
 
 
 def run(count: int, bag: pathlib.Path, domain: int) -> dict:
-    """Return {'executable signal': {'runs', 'tracebacks', 'nonzero', 'slow', 'max_s'}}."""
+    """
+    Return {'executable signal': {'runs', 'tracebacks', 'leaks', 'nonzero', 'slow', 'max_s'}}.
+
+    leaks: stops whose output holds a leak report (nanobind's, of OMPL's bindings).
+    """
     ways = {'SIGINT': (signal.SIGINT,), 'SIGTERM': (signal.SIGTERM,),
             'SIGINTx2': (signal.SIGINT, signal.SIGINT)}
     figures = {}
@@ -104,12 +108,14 @@ def run(count: int, bag: pathlib.Path, domain: int) -> dict:
             # perception_node runs beside the feeding player; the others on their own.
             run_domain = domain + 1 if module == 'placing_perception.node' else domain
             for way, signals in ways.items():
-                row = {'runs': 0, 'tracebacks': 0, 'nonzero': 0, 'slow': 0, 'max_s': 0.0}
+                row = {'runs': 0, 'tracebacks': 0, 'leaks': 0, 'nonzero': 0, 'slow': 0,
+                       'max_s': 0.0}
                 for _ in range(count):
                     code, output, seconds = start_and_stop(module, signals, run_domain,
                                                            arguments)
                     row['runs'] += 1
                     row['tracebacks'] += 'Traceback' in output
+                    row['leaks'] += 'leaked' in output
                     row['nonzero'] += code != 0
                     row['slow'] += seconds > STOP_LIMIT
                     row['max_s'] = max(row['max_s'], round(seconds, 3))
@@ -129,9 +135,10 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     domain = int(os.environ.get('ROS_DOMAIN_ID', random.randint(1, 99)))
     figures = run(args.count, args.bag, min(domain, 99))
-    bad = sum(r['tracebacks'] + r['nonzero'] + r['slow'] for r in figures.values())
+    bad = sum(r['tracebacks'] + r['leaks'] + r['nonzero'] + r['slow'] for r in figures.values())
     print(json.dumps({'stops': sum(r['runs'] for r in figures.values()),
                       'tracebacks': sum(r['tracebacks'] for r in figures.values()),
+                      'leak_reports': sum(r['leaks'] for r in figures.values()),
                       'nonzero_exits': sum(r['nonzero'] for r in figures.values()),
                       'slower_than_2s': sum(r['slow'] for r in figures.values()),
                       'max_stop_s': max(r['max_s'] for r in figures.values())}))
