@@ -536,11 +536,10 @@ class PlacementEvaluator:
         """
         Return (N,) the highest obstacle top [m] within margin [m] of N footprints' boxes.
 
-        margin: None for approach_margin.
-
-        x, y, yaw: (N,) placements on region region_index [m, rad]; only the cuboids standing
-        above the region count (the region's height where none does). A placement beside a tall
-        obstacle needs a long straight descent, checked state by state, and more often hits it.
+        x, y, yaw: (N,) placements on region region_index [m, rad]; margin: None for
+        approach_margin. Only the cuboids standing above the region count (the region's height
+        where none does). A placement beside a tall obstacle needs a long straight descent,
+        checked state by state, and more often hits it.
         """
         x, y, yaw = (np.asarray(v, dtype=np.float64).reshape(-1) for v in (x, y, yaw))
         margin = self.approach_margin if margin is None else float(margin)

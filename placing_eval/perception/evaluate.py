@@ -1103,6 +1103,10 @@ def pool_figures(items) -> dict:
     regions = sum(i['regions'] for i in items)
     fragments = [f for i in items for f in i['fragments']]
     free = sum(i['free_cells'] for i in items)
+
+    def free_share(key: str):
+        return sum(i[key] for i in items) / free if free else None
+
     return {
         'scenes': len(items),
         'recall': sum(i['found'] for i in items) / expected if expected else None,
@@ -1112,11 +1116,9 @@ def pool_figures(items) -> dict:
         'must_not': sum(i['must_not'] for i in items),
         'uncovered_points': sum(i['uncovered'] for i in items),
         'truth_points': sum(i['truth_points'] for i in items),
-        'free_blocked': sum(i['blocked_cells'] for i in items) / free if free else None,
-        'free_blocked_beside_objects': (sum(i['blocked_beside_objects'] for i in items) / free
-                                        if free else None),
-        'free_blocked_beside_walls': (sum(i['blocked_beside_walls'] for i in items) / free
-                                      if free else None),
+        'free_blocked': free_share('blocked_cells'),
+        'free_blocked_beside_objects': free_share('blocked_beside_objects'),
+        'free_blocked_beside_walls': free_share('blocked_beside_walls'),
         'expected_pieces': expected, 'regions': regions}
 
 
