@@ -183,7 +183,8 @@ def valid_mask(xyz: np.ndarray) -> np.ndarray:
     xyz = np.asarray(xyz)
     if xyz.dtype not in _ONES:
         xyz = xyz.astype(np.float64)
-    total = np.abs(xyz).reshape(-1, 3) @ _ONES[xyz.dtype]
+    with np.errstate(over='ignore', invalid='ignore'):  # the overflow is the test
+        total = np.abs(xyz).reshape(-1, 3) @ _ONES[xyz.dtype]
     return ((total > 0) & (total < np.inf)).reshape(xyz.shape[:-1])
 
 

@@ -2,6 +2,8 @@
 # Licensed under the Apache License, Version 2.0.
 """PointCloud2 <-> numpy on clouds built independently of the adapter's own writer."""
 
+import warnings
+
 from msg_adapters.errors import CloudFieldError, CloudLayoutError, UnorganizedCloudError
 from msg_adapters.factories import RosbagsFactory
 from msg_adapters.pointcloud import (organized_to_pointcloud2, pointcloud2_to_organized,
@@ -191,6 +193,13 @@ def test_valid_mask_matches_its_definition():
     np.testing.assert_array_equal(valid_mask(xyz), expected)
     np.testing.assert_array_equal(valid_mask(xyz.astype(np.float64)), expected)
     np.testing.assert_array_equal(valid_mask(xyz.reshape(40, 50, 3)), expected.reshape(40, 50))
+
+
+def test_valid_mask_refuses_huge_coordinates_without_a_warning():
+    xyz = np.array([[3e38, 3e38, 3e38], [1.0, 2.0, 3.0], [np.inf, 0.0, 1.0]], np.float32)
+    with warnings.catch_warnings():
+        warnings.simplefilter('error')
+        np.testing.assert_array_equal(valid_mask(xyz), [False, True, False])
 
 
 def test_unorganized_cloud_is_refused_with_advice(points):
