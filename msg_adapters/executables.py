@@ -10,15 +10,17 @@ two in a row: the first stops spinning, a second one during the clean-up must no
 
 from __future__ import annotations
 
+import atexit
 import gc
+import os
 import signal
 import sys
-from typing import Callable
+from typing import Callable, NoReturn
 
 import rclpy
 from rclpy.executors import ExternalShutdownException
 
-__all__ = ['run_node', 'EXIT_BAD_INPUT']
+__all__ = ['run_node', 'exit_process', 'EXIT_BAD_INPUT']
 
 EXIT_BAD_INPUT = 1
 
@@ -29,7 +31,8 @@ def run_node(make_node: Callable, spin: Callable, errors: tuple = (), args=None)
 
     make_node() builds the node (after rclpy.init); spin(node) runs it until it is done or the
     context shuts down. An exception of a type in errors is printed on stderr as
-    '<node>: <message>' and gives EXIT_BAD_INPUT; SIGINT and SIGTERM give 0.
+    '<node>: <message>' and gives EXIT_BAD_INPUT; SIGINT and SIGTERM give 0. On the way out
+    the node is destroyed, the ROS log file closed and the context released.
     """
     rclpy.init(args=args)
     node, code = None, 0
@@ -57,7 +60,9 @@ def run_node(make_node: Callable, spin: Callable, errors: tuple = (), args=None)
         _ignore_further_stops()
         if node is not None:
             node.destroy_node()
+        context = rclpy.get_default_context()
         rclpy.try_shutdown()
+        _release(context)
         # What start-up froze is freed before the interpreter's teardown: bindings that count
         # their instances (OMPL's nanobind) would otherwise report the cycles among them as
         # leaks on stderr.
@@ -65,6 +70,38 @@ def run_node(make_node: Callable, spin: Callable, errors: tuple = (), args=None)
         gc.unfreeze()
         gc.collect()
     return code
+
+
+def exit_process(code: int) -> NoReturn:
+    """
+    End the process with code now, without the interpreter's teardown.
+
+    For an executable's main, after run_node, which has destroyed the node, closed the ROS log
+    file and released the context. What the interpreter would still do is free the start-up's
+    objects (about 300,000: rclpy, numba, OMPL, Pinocchio) and unload their modules: 0.6-0.75 s
+    of CPU for planner_node on an idle 2-core machine, 2.6 s once on a loaded one, while ros2
+    launch waits for the process. The atexit handlers run and the standard streams are flushed
+    first.
+    """
+    atexit._run_exitfuncs()
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):  # a closed or broken pipe: nothing left to say there
+            pass
+    os._exit(code)
+
+
+def _release(context) -> None:
+    """
+    Finish the context's logging (the ROS log file is written out) and release the context.
+
+    After a SIGINT, rclpy's signal handler has shut the context down already, so try_shutdown
+    skips its logging's end and only the interpreter's teardown would close the log file.
+    """
+    with context._lock:  # rclpy's own step of Context.shutdown, which needs the lock
+        context._logging_fini()
+    context.destroy()
 
 
 def _ignore_further_stops() -> None:

@@ -18,9 +18,10 @@ import queue
 import sys
 import threading
 import time
+from typing import NoReturn
 
 from msg_adapters.errors import AdapterError
-from msg_adapters.executables import run_node
+from msg_adapters.executables import exit_process, run_node
 from msg_adapters.markers import footprint_markers
 from msg_adapters.parameters import declare_parameters
 from msg_adapters.place import msg_to_request, result_to_msg
@@ -170,9 +171,9 @@ def spin(node: PlannerNode) -> None:
         executor.shutdown(timeout_sec=1.0)
 
 
-def main(args=None) -> int:
-    """Run the node on a multi-threaded executor until Ctrl-C or shutdown."""
-    return run_node(PlannerNode, spin, (PlannerError, ValueError), args)
+def main(args=None) -> NoReturn:
+    """Run the node on a multi-threaded executor until Ctrl-C or shutdown; end the process."""
+    exit_process(run_node(PlannerNode, spin, (PlannerError, ValueError), args))
 
 
 if __name__ == '__main__':

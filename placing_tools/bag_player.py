@@ -21,11 +21,12 @@ from __future__ import annotations
 import importlib
 import sys
 import time
+from typing import NoReturn
 
 from msg_adapters.bags import BagReadError, BagSource
 from msg_adapters.cdr import header_stamp_ns, with_header_stamp
 from msg_adapters.errors import AdapterError
-from msg_adapters.executables import run_node
+from msg_adapters.executables import exit_process, run_node
 from msg_adapters.parameters import declare_parameters
 from placing_common.parameters import ParameterSchema, ParameterSpec
 import rclpy
@@ -205,10 +206,11 @@ class BagPlayer(Node):
         super().destroy_node()
 
 
-def main(args=None) -> int:
-    """Play the bag until its end (or forever with loop:=true); return the exit code."""
-    return run_node(BagPlayer, lambda node: rclpy.spin_until_future_complete(node, node.finished),
-                    (BagPlayerError,), args)
+def main(args=None) -> NoReturn:
+    """Play the bag until its end (or forever with loop:=true); end with the exit code."""
+    exit_process(run_node(
+        BagPlayer, lambda node: rclpy.spin_until_future_complete(node, node.finished),
+        (BagPlayerError,), args))
 
 
 if __name__ == '__main__':

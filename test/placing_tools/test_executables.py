@@ -57,6 +57,18 @@ def test_perception_node_stops_cleanly_while_clouds_arrive(way, ros_domain):
     assert player.returncode == 0
 
 
+@pytest.mark.parametrize('module', ['placing_planner.node', 'placing_perception.node'])
+def test_a_stopped_node_has_written_its_ros_log(module, ros_domain, tmp_path, monkeypatch):
+    # the process ends without the interpreter's teardown (exit_process), which would otherwise
+    # be what closes the ROS log file after a SIGINT
+    monkeypatch.setenv('ROS_LOG_DIR', str(tmp_path))
+    ready = {'placing_planner.node': 'serving', 'placing_perception.node': 'listening on'}[module]
+    _check(*start_and_stop(module, (signal.SIGINT,), ros_domain, ready=ready))
+    logs = list(tmp_path.glob('*.log'))
+    assert len(logs) == 1, logs
+    assert ready in logs[0].read_text(encoding='utf-8'), logs[0].read_text()
+
+
 def _player(arguments: list, domain: int) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, '-m', 'placing_tools.bag_player', '--ros-args',
                            *arguments], capture_output=True, text=True, timeout=60,
