@@ -20,22 +20,24 @@ from typing import Callable, NoReturn
 import rclpy
 from rclpy.executors import ExternalShutdownException
 
-__all__ = ['run_node', 'exit_process', 'EXIT_BAD_INPUT']
+__all__ = ['run_node', 'EXIT_BAD_INPUT']
 
 EXIT_BAD_INPUT = 1
 
 
-def run_node(make_node: Callable, spin: Callable, errors: tuple = (), args=None) -> int:
+def run_node(make_node: Callable, spin: Callable, errors: tuple = (), args=None) -> NoReturn:
     """
-    Run one node until shutdown; return the process exit code.
+    Run one node until shutdown, then end the process with its exit code.
 
     make_node() builds the node (after rclpy.init); spin(node) runs it until it is done or the
     context shuts down. An exception of a type in errors is printed on stderr as
     '<node>: <message>' and gives EXIT_BAD_INPUT; SIGINT and SIGTERM give 0. On the way out
-    the node is destroyed, the ROS log file closed and the context released.
+    the node is destroyed, the ROS log file closed and the context released; then the process
+    ends without the interpreter's teardown (_end_process). Any other exception goes on with
+    its traceback through the interpreter's normal exit.
     """
     rclpy.init(args=args)
-    node, code = None, 0
+    node, code, faulted = None, 0, False
     try:
         node = make_node()
         # The start-up's objects (rclpy, numba, models: about 270,000) move to the permanent
@@ -55,6 +57,7 @@ def run_node(make_node: Callable, spin: Callable, errors: tuple = (), args=None)
             print(f'{name}: {err}', file=sys.stderr)
             code = EXIT_BAD_INPUT
         else:
+            faulted = True
             raise
     finally:
         _ignore_further_stops()
@@ -63,25 +66,24 @@ def run_node(make_node: Callable, spin: Callable, errors: tuple = (), args=None)
         context = rclpy.get_default_context()
         rclpy.try_shutdown()
         _release(context)
-        # What start-up froze is freed before the interpreter's teardown: bindings that count
-        # their instances (OMPL's nanobind) would otherwise report the cycles among them as
-        # leaks on stderr.
         del node
-        gc.unfreeze()
-        gc.collect()
-    return code
+        if faulted:
+            # What start-up froze is freed before the interpreter's teardown: bindings that
+            # count their instances (OMPL's nanobind) would otherwise report the cycles among
+            # them as leaks on stderr.
+            gc.unfreeze()
+            gc.collect()
+    _end_process(code)
 
 
-def exit_process(code: int) -> NoReturn:
+def _end_process(code: int) -> NoReturn:
     """
     End the process with code now, without the interpreter's teardown.
 
-    For an executable's main, after run_node, which has destroyed the node, closed the ROS log
-    file and released the context. What the interpreter would still do is free the start-up's
-    objects (about 300,000: rclpy, numba, OMPL, Pinocchio) and unload their modules: 0.6-0.75 s
-    of CPU for planner_node on an idle 2-core machine, 2.6 s once on a loaded one, while ros2
-    launch waits for the process. The atexit handlers run and the standard streams are flushed
-    first.
+    What the interpreter would still do after run_node is free the start-up's objects (about
+    300,000: rclpy, numba, OMPL, Pinocchio) and unload their modules: 0.6-0.75 s of CPU for
+    planner_node on an idle 2-core machine, 2.6 s once on a loaded one, while ros2 launch
+    waits for the process. The atexit handlers run and the standard streams are flushed first.
     """
     atexit._run_exitfuncs()
     for stream in (sys.stdout, sys.stderr):

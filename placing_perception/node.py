@@ -25,7 +25,7 @@ from typing import NoReturn
 
 from msg_adapters.cdr import pointcloud2_from_cdr
 from msg_adapters.errors import AdapterError
-from msg_adapters.executables import exit_process, run_node
+from msg_adapters.executables import run_node
 from msg_adapters.markers import scene_markers
 from msg_adapters.parameters import declare_parameters
 from msg_adapters.pointcloud import pointcloud2_to_organized, warm_up_reader
@@ -335,7 +335,7 @@ class _StepTimer:
 
 def main(args=None) -> NoReturn:
     """Run the node until Ctrl-C or shutdown; end the process with its exit code."""
-    exit_process(run_node(PerceptionNode, rclpy.spin, (PerceptionError, ValueError), args))
+    run_node(PerceptionNode, rclpy.spin, (PerceptionError, ValueError), args)
 
 
 if __name__ == '__main__':

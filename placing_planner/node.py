@@ -21,7 +21,7 @@ import time
 from typing import NoReturn
 
 from msg_adapters.errors import AdapterError
-from msg_adapters.executables import exit_process, run_node
+from msg_adapters.executables import run_node
 from msg_adapters.markers import footprint_markers
 from msg_adapters.parameters import declare_parameters
 from msg_adapters.place import msg_to_request, result_to_msg
@@ -173,7 +173,7 @@ def spin(node: PlannerNode) -> None:
 
 def main(args=None) -> NoReturn:
     """Run the node on a multi-threaded executor until Ctrl-C or shutdown; end the process."""
-    exit_process(run_node(PlannerNode, spin, (PlannerError, ValueError), args))
+    run_node(PlannerNode, spin, (PlannerError, ValueError), args)
 
 
 if __name__ == '__main__':

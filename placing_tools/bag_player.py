@@ -26,7 +26,7 @@ from typing import NoReturn
 from msg_adapters.bags import BagReadError, BagSource
 from msg_adapters.cdr import header_stamp_ns, with_header_stamp
 from msg_adapters.errors import AdapterError
-from msg_adapters.executables import exit_process, run_node
+from msg_adapters.executables import run_node
 from msg_adapters.parameters import declare_parameters
 from placing_common.parameters import ParameterSchema, ParameterSpec
 import rclpy
@@ -208,9 +208,8 @@ class BagPlayer(Node):
 
 def main(args=None) -> NoReturn:
     """Play the bag until its end (or forever with loop:=true); end with the exit code."""
-    exit_process(run_node(
-        BagPlayer, lambda node: rclpy.spin_until_future_complete(node, node.finished),
-        (BagPlayerError,), args))
+    run_node(BagPlayer, lambda node: rclpy.spin_until_future_complete(node, node.finished),
+             (BagPlayerError,), args)
 
 
 if __name__ == '__main__':

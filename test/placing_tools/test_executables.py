@@ -59,7 +59,7 @@ def test_perception_node_stops_cleanly_while_clouds_arrive(way, ros_domain):
 
 @pytest.mark.parametrize('module', ['placing_planner.node', 'placing_perception.node'])
 def test_a_stopped_node_has_written_its_ros_log(module, ros_domain, tmp_path, monkeypatch):
-    # the process ends without the interpreter's teardown (exit_process), which would otherwise
+    # the process ends without the interpreter's teardown (run_node), which would otherwise
     # be what closes the ROS log file after a SIGINT
     monkeypatch.setenv('ROS_LOG_DIR', str(tmp_path))
     ready = {'placing_planner.node': 'serving', 'placing_perception.node': 'listening on'}[module]
