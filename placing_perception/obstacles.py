@@ -54,8 +54,9 @@ import functools
 import numpy as np
 from placing_common.cell import Container
 from placing_perception.jit import kernel
-from placing_perception.regions import (_group_median_deviation, _label_sums, _median_by_owner,
-                                        group_median_numpy)
+from placing_perception.regions.labels import _label_sums
+from placing_perception.regions.trim import (_group_median_deviation, _median_by_owner,
+                                             group_median_numpy)
 from placing_perception.validation import (check_flag, check_int, check_number, organized_mask,
                                            organized_planes)
 from scipy.ndimage import maximum_filter, uniform_filter

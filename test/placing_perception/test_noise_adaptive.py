@@ -5,10 +5,10 @@
 from __future__ import annotations
 
 import numpy as np
-from placing_perception import regions
 from placing_perception.hope import adaptive_gates, HopeConfig
 from placing_perception.normals import estimate_noise, NoiseEstimate
-from placing_perception.regions import describe_regions, refine_labels, RegionFilterConfig
+from placing_perception.regions import describe_regions, refine_labels, RegionFilterConfig, switch
+from placing_perception.regions.shape import _on_tilted_neighbour, _RegionStats
 import pytest
 
 SPACING = 0.006
@@ -119,8 +119,8 @@ def test_a_level_piece_on_a_tilted_neighbours_plane_is_part_of_the_ramp(lift, on
     labels[:20] = 2  # its large piece, rejected as tilted
     labels[20:26, 20:30] = 1  # a small piece beside it: on its plane, or a box 3 cm above
     planes[2][labels == 1] += lift
-    stats = regions._RegionStats(planes, labels, 2)
-    found = regions._on_tilted_neighbour(labels, stats, ['', 'tilt'], RegionFilterConfig())
+    stats = _RegionStats(planes, labels, 2)
+    found = _on_tilted_neighbour(labels, stats, ['', 'tilt'], RegionFilterConfig())
     assert found.tolist() == [on_ramp, False]
 
 
@@ -182,7 +182,7 @@ def _pieces(refined):
 @pytest.mark.parametrize('rise', [0.05, 0.3])
 def test_a_plane_parted_by_an_object_standing_on_it_is_one_region(rise, numpy_only, monkeypatch):
     # a box 5 cm or 30 cm tall standing on the plane hides it across the whole image height
-    monkeypatch.setattr(regions, '_NUMPY_ONLY', numpy_only)
+    monkeypatch.setattr(switch, 'NUMPY_ONLY', numpy_only)
     left, right = _pieces(_halves_across(slice(None), rise, 8))
     assert left == right
     left, right = _pieces(_halves_across(slice(None), rise, 0))

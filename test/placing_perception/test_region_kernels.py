@@ -13,16 +13,34 @@ from placing_eval.sim.camera import CameraModel
 from placing_eval.sim.ground_truth import load
 from placing_eval.sim.noise import calibrated_config
 from placing_eval.sim.random_scenes import random_scene, render_sequence, scene_cell
-from placing_perception import obstacles, regions
+from placing_perception import obstacles
 from placing_perception.normals import NoiseEstimate
 from placing_perception.pipeline import PerceptionPipeline
+from placing_perception.regions import switch
+from placing_perception.regions.config import RegionFilterConfig
+from placing_perception.regions.describe import _convex_hull, _polygon_area
+from placing_perception.regions.labels import (_boundary, _drop_small, _label_planes,
+                                               _near_pair_gaps, _near_pairs, _near_pairs_within,
+                                               _PAIR_TABLE, _relabel, _sort_by_label,
+                                               _sum_by_label, drop_small_numpy,
+                                               label_planes_numpy, near_pairs_numpy, relabel_numpy)
+from placing_perception.regions.merge import (_band_counts, _band_sides, _held_shares,
+                                              _plane_offset_medians, band_counts_numpy,
+                                              band_sides_numpy, held_shares_numpy,
+                                              plane_offset_medians_numpy)
+from placing_perception.regions.shape import _bending_sums, bending_sums_numpy
+from placing_perception.regions.trim import (_group_median_deviation, _level_seed,
+                                             _median_by_owner, _trim_cut, _trim_members,
+                                             _window_means, group_median_deviation_numpy,
+                                             group_median_numpy, trim_cut_numpy,
+                                             trim_members_numpy, window_means_numpy)
 import pytest
 from scipy.ndimage import uniform_filter
 from scipy.spatial import ConvexHull
 
 
 def _scene_result(index: int, numpy_only: bool, monkeypatch):
-    monkeypatch.setattr(regions, '_NUMPY_ONLY', numpy_only)
+    monkeypatch.setattr(switch, 'NUMPY_ONLY', numpy_only)
     monkeypatch.setattr(obstacles, '_NUMPY_ONLY', numpy_only)
     scene = random_scene('test', index)
     _, frames = render_sequence(scene, CameraModel(848, 480), calibrated_config(1.0), 2)
@@ -49,7 +67,7 @@ def test_pipeline_with_kernels_equals_numpy_on_test_scenes(index, monkeypatch):
 
 
 def _thesis_results(name: str, numpy_only: bool, monkeypatch) -> list:
-    monkeypatch.setattr(regions, '_NUMPY_ONLY', numpy_only)
+    monkeypatch.setattr(switch, 'NUMPY_ONLY', numpy_only)
     monkeypatch.setattr(obstacles, '_NUMPY_ONLY', numpy_only)
     bag = pathlib.Path(REPO_ROOT) / 'bags' / name
     frames, _ = load_frames(bag, 3)
@@ -83,8 +101,8 @@ def test_group_median_kernel_equals_numpy():
     rng = np.random.default_rng(4)
     values = rng.normal(size=5000)
     owner = rng.integers(0, 37, size=5000)
-    np.testing.assert_allclose(regions._median_by_owner(values, owner, 40),
-                               regions.group_median_numpy(values, owner, 40))
+    np.testing.assert_allclose(_median_by_owner(values, owner, 40),
+                               group_median_numpy(values, owner, 40))
 
 
 def test_near_pairs_kernel_equals_numpy():
@@ -92,8 +110,8 @@ def test_near_pairs_kernel_equals_numpy():
     labels = rng.integers(0, 6, size=(40, 50)).astype(np.int32)
     labels[rng.random(labels.shape) < 0.5] = 0
     for gap in (1, 3):
-        np.testing.assert_array_equal(regions._near_pairs(labels, gap),
-                                      regions.near_pairs_numpy(labels, gap))
+        np.testing.assert_array_equal(_near_pairs(labels, gap),
+                                      near_pairs_numpy(labels, gap))
 
 
 def test_absorb_kernel_joins_as_numpy():
@@ -144,8 +162,8 @@ def _random_planes_and_labels(seed: int, count: int):
 
 def test_label_planes_kernel_equals_numpy():
     planes, labels = _random_planes_and_labels(9, 12)
-    compiled = regions._label_planes(planes, labels, 12)
-    reference = regions.label_planes_numpy(planes, labels, 12)
+    compiled = _label_planes(planes, labels, 12)
+    reference = label_planes_numpy(planes, labels, 12)
     np.testing.assert_array_equal(compiled[0], reference[0])
     for a, b in zip(compiled[1:], reference[1:]):
         np.testing.assert_allclose(a, b, rtol=0, atol=1e-12)
@@ -155,10 +173,10 @@ def test_plane_offset_medians_kernel_equals_numpy():
     planes, labels = _random_planes_and_labels(17, 12)
     coords = planes.reshape(3, -1)
     flat = labels.ravel().astype(np.int64)
-    _, mean, normal = regions._label_planes(planes, labels, 12)
+    _, mean, normal = _label_planes(planes, labels, 12)
     slope_x, slope_y = -normal[:, 0] / normal[:, 2], -normal[:, 1] / normal[:, 2]
-    compiled = regions._plane_offset_medians(flat, coords, mean, slope_x, slope_y, 12)
-    reference = regions.plane_offset_medians_numpy(flat, coords, mean, slope_x, slope_y, 12)
+    compiled = _plane_offset_medians(flat, coords, mean, slope_x, slope_y, 12)
+    reference = plane_offset_medians_numpy(flat, coords, mean, slope_x, slope_y, 12)
     assert compiled[-1] == 0.0 and compiled[:-1].min() > 0
     np.testing.assert_array_equal(compiled, reference)
 
@@ -169,17 +187,17 @@ def test_trim_kernels_equal_numpy():
     depth = rng.uniform(0.5, 1.5, labels.size).astype(np.float32)
     coords = planes.reshape(3, -1)
     diff, root = np.float32(0.004), np.float32(np.sqrt(2.0))
-    compiled = regions._trim_members(labels.ravel(), depth, coords, diff, root)
-    reference = regions.trim_members_numpy(labels.ravel(), depth, coords, diff, root)
+    compiled = _trim_members(labels.ravel(), depth, coords, diff, root)
+    reference = trim_members_numpy(labels.ravel(), depth, coords, diff, root)
     for a, b in zip(compiled, reference):
         assert a.dtype == b.dtype
         np.testing.assert_array_equal(a, b)
     members, owner, sigma, _ = reference
     seed = rng.random(len(members)) < 0.7
-    _, mean, normal = regions._label_planes(planes, labels, 10)
+    _, mean, normal = _label_planes(planes, labels, 10)
     arguments = (members, owner, seed, coords, normal, mean, sigma, 10, 0.004, 3.0, labels.size)
-    compiled = regions._trim_cut(*arguments)
-    reference = regions.trim_cut_numpy(*arguments)
+    compiled = _trim_cut(*arguments)
+    reference = trim_cut_numpy(*arguments)
     assert 0 < reference[2].sum() < len(members)
     for a, b in zip(compiled, reference):
         np.testing.assert_array_equal(a, b)
@@ -190,9 +208,9 @@ def test_sort_by_label_kernel_equals_stable_argsort(monkeypatch):
     labels = rng.integers(0, 14, size=3000)  # 0 and 13 lie outside 1..12
     labels[labels == 5] = 4  # a label without positions
     positions = rng.permutation(10 * len(labels))[:len(labels)]
-    compiled = regions._sort_by_label(positions, labels, 12)
-    monkeypatch.setattr(regions, '_NUMPY_ONLY', True)
-    reference = regions._sort_by_label(positions, labels, 12)
+    compiled = _sort_by_label(positions, labels, 12)
+    monkeypatch.setattr(switch, 'NUMPY_ONLY', True)
+    reference = _sort_by_label(positions, labels, 12)
     for a, b in zip(compiled, reference):
         assert a.dtype == b.dtype
         np.testing.assert_array_equal(a, b)
@@ -201,9 +219,9 @@ def test_sort_by_label_kernel_equals_stable_argsort(monkeypatch):
 def test_boundary_kernel_equals_numpy(monkeypatch):
     _, labels = _random_planes_and_labels(20, 4)
     labels[10:30, 20:50] = 2  # a region with an inside
-    compiled = regions._boundary(labels)
-    monkeypatch.setattr(regions, '_NUMPY_ONLY', True)
-    reference = regions._boundary(labels)
+    compiled = _boundary(labels)
+    monkeypatch.setattr(switch, 'NUMPY_ONLY', True)
+    reference = _boundary(labels)
     assert 0 < reference.sum() < (labels > 0).sum()
     np.testing.assert_array_equal(compiled, reference)
 
@@ -213,10 +231,10 @@ def test_level_seed_kernel_equals_numpy(monkeypatch):
     owner = rng.integers(0, 6, 4000).astype(np.int32)
     z = (0.1 * owner + rng.standard_t(2, 4000) * 0.003).astype(np.float32)
     sigma = rng.uniform(0.0005, 0.002, 4000).astype(np.float32)
-    config = regions.RegionFilterConfig()
-    compiled = regions._level_seed(z, owner, 7, sigma, config)
-    monkeypatch.setattr(regions, '_NUMPY_ONLY', True)
-    reference = regions._level_seed(z, owner, 7, sigma, config)
+    config = RegionFilterConfig()
+    compiled = _level_seed(z, owner, 7, sigma, config)
+    monkeypatch.setattr(switch, 'NUMPY_ONLY', True)
+    reference = _level_seed(z, owner, 7, sigma, config)
     assert 0 < reference.sum() < len(z)
     np.testing.assert_array_equal(compiled, reference)
 
@@ -255,7 +273,7 @@ def test_sum_by_label_kernel_equals_bincount():
     planes, labels = _random_planes_and_labels(13, 8)
     weights = planes[2]
     np.testing.assert_array_equal(
-        regions._sum_by_label(labels.ravel(), weights, 8),
+        _sum_by_label(labels.ravel(), weights, 8),
         np.bincount(labels.ravel(), weights=weights.ravel().astype(np.float64),
                     minlength=9)[1:])
 
@@ -267,9 +285,9 @@ def test_bending_sums_kernel_equals_numpy():
     coords = rng.normal(size=(3, bounds[-1])) * 0.05 + 0.5
     mean = np.array([coords[:, a:b].mean(axis=1) if b > a else np.zeros(3)
                      for a, b in zip(bounds[:-1], bounds[1:])])
-    reference = regions.bending_sums_numpy(coords, mean, bounds, sizes.astype(np.float64))
+    reference = bending_sums_numpy(coords, mean, bounds, sizes.astype(np.float64))
     # the numpy sums are pairwise, the kernel's sequential: equal to rounding
-    np.testing.assert_allclose(regions._bending_sums(coords, mean, bounds), reference,
+    np.testing.assert_allclose(_bending_sums(coords, mean, bounds), reference,
                                rtol=1e-9, atol=1e-15)
 
 
@@ -278,8 +296,8 @@ def test_drop_small_kernel_equals_numpy():
     labels = rng.integers(0, 30, size=(40, 50)).astype(np.int32)
     labels[labels > 20] = rng.integers(21, 400, size=int(np.sum(labels > 20)))
     compiled, reference = labels.copy(), labels.copy()
-    regions._drop_small(compiled, 60)
-    regions.drop_small_numpy(reference, 60)
+    _drop_small(compiled, 60)
+    drop_small_numpy(reference, 60)
     assert 0 < np.count_nonzero(reference) < np.count_nonzero(labels)
     np.testing.assert_array_equal(compiled, reference)
 
@@ -329,8 +347,8 @@ def test_window_means_kernel_equals_numpy():
     members = np.flatnonzero(labels.ravel()).astype(np.int64)
     residual = rng.normal(size=len(members))
     for radius in (1, 2):
-        compiled = regions._window_means(labels, members, residual, radius)
-        reference = regions.window_means_numpy(labels, members, residual, radius)
+        compiled = _window_means(labels, members, residual, radius)
+        reference = window_means_numpy(labels, members, residual, radius)
         for a, b in zip(compiled, reference):
             np.testing.assert_array_equal(a, b)
     assert compiled[1].max() > 1.0 and compiled[1].min() >= 1.0
@@ -348,8 +366,8 @@ def test_held_shares_kernel_equals_numpy():
     gate = np.full(count, 0.01)
     small, large = np.array([0, 1, 2, 4]), np.array([3, 5, 4, 1])
     arguments = (members, bounds, coords, mean, slope_x, slope_y, gate, small, large)
-    compiled = regions._held_shares(*arguments)
-    np.testing.assert_array_equal(compiled, regions.held_shares_numpy(*arguments))
+    compiled = _held_shares(*arguments)
+    np.testing.assert_array_equal(compiled, held_shares_numpy(*arguments))
     assert 0.0 < compiled.min() and compiled.max() < 1.0
 
 
@@ -357,8 +375,8 @@ def test_group_median_deviation_kernel_equals_numpy():
     rng = np.random.default_rng(14)
     values = rng.normal(size=3000)
     owner = rng.integers(0, 20, size=3000)
-    compiled = regions._group_median_deviation(values, owner, 23)
-    reference = regions.group_median_deviation_numpy(values, owner, 23)
+    compiled = _group_median_deviation(values, owner, 23)
+    reference = group_median_deviation_numpy(values, owner, 23)
     for a, b in zip(compiled, reference):
         np.testing.assert_array_equal(a, b)
     assert compiled[1][:20].min() > 0.3
@@ -377,20 +395,20 @@ def test_band_counts_kernel_equals_numpy():
     first, second = np.array([1, 1, 2]), np.array([2, 3, 3])
     for gap in (1, 4):
         arguments = (labels, mask, coords, mean, slope_x, slope_y, gate, first, second, gap)
-        compiled = regions._band_counts(*arguments)
-        np.testing.assert_array_equal(compiled, regions.band_counts_numpy(*arguments))
+        compiled = _band_counts(*arguments)
+        np.testing.assert_array_equal(compiled, band_counts_numpy(*arguments))
         assert (compiled[0].min() > 0) == (gap == 4)
 
 
-@pytest.mark.parametrize('labels_count', [6, regions._PAIR_TABLE + 50])
+@pytest.mark.parametrize('labels_count', [6, _PAIR_TABLE + 50])
 def test_near_pairs_within_kernels_equal_numpy(labels_count):
     rng = np.random.default_rng(16)
     labels = rng.integers(0, labels_count, size=(60, 80)).astype(np.int32)
     labels[rng.random(labels.shape) < 0.6] = 0
     labels[0, 0] = labels_count  # the table or the list, whichever the count takes
-    pairs, close = regions._near_pairs_within(labels, 4, 1)
-    np.testing.assert_array_equal(pairs, regions.near_pairs_numpy(labels, 4))
-    near = regions.near_pairs_numpy(labels, 1)
+    pairs, close = _near_pairs_within(labels, 4, 1)
+    np.testing.assert_array_equal(pairs, near_pairs_numpy(labels, 4))
+    near = near_pairs_numpy(labels, 1)
     np.testing.assert_array_equal(pairs[close], near)
     assert 0 < len(near) < len(pairs)
 
@@ -405,11 +423,11 @@ def test_near_pair_gaps_of_blobs_equal_numpy():
         labels[(rows - r) ** 2 + (cols - c) ** 2 <= radius ** 2] = label
     labels[rng.random(labels.shape) < 0.05] = 0
     for gap in (1, 2, 4, 7):
-        pairs, distances = regions._near_pair_gaps(labels, gap, int(labels.max()))
-        np.testing.assert_array_equal(pairs, regions.near_pairs_numpy(labels, gap))
+        pairs, distances = _near_pair_gaps(labels, gap, int(labels.max()))
+        np.testing.assert_array_equal(pairs, near_pairs_numpy(labels, gap))
         for distance in range(1, gap + 1):
             np.testing.assert_array_equal(pairs[distances <= distance],
-                                          regions.near_pairs_numpy(labels, distance))
+                                          near_pairs_numpy(labels, distance))
         assert distances.min() >= 1
 
 
@@ -421,8 +439,8 @@ def test_relabel_runs_equal_numpy(seed):
     labels[rng.random(labels.shape) < 0.05] = 0
     keep = rng.random(labels.shape) < 0.7
     keep[labels == 0] = False
-    relabelled = regions._relabel(keep, labels)
-    np.testing.assert_array_equal(relabelled, regions.relabel_numpy(keep, labels))
+    relabelled = _relabel(keep, labels)
+    np.testing.assert_array_equal(relabelled, relabel_numpy(keep, labels))
     assert relabelled.max() > labels.max()
 
 
@@ -441,8 +459,8 @@ def test_band_sides_kernel_equals_numpy():
     for gap in (2, 8):
         arguments = (labels, mask, coords, mean, slope_x, slope_y, gate, side, first, second,
                      gap)
-        compiled = regions._band_sides(*arguments)
-        np.testing.assert_array_equal(compiled, regions.band_sides_numpy(*arguments))
+        compiled = _band_sides(*arguments)
+        np.testing.assert_array_equal(compiled, band_sides_numpy(*arguments))
         # twelve columns part regions 1 and 2: a band only within 6 or more pixels of both
         assert (compiled[0].sum() > 0) == (gap == 8)
         assert compiled[0, :3].min() > 0 or gap == 2
@@ -455,9 +473,9 @@ def test_convex_hull_matches_qhull(seed):
     points = rng.uniform(-0.2, 0.2, (count, 2))
     points[::7] = np.round(points[::7], 2)  # some on a grid: ties in x, collinear triples
     points = np.vstack([points, points[:5]])  # and duplicates
-    rows = regions._convex_hull(np.ascontiguousarray(points))
+    rows = _convex_hull(np.ascontiguousarray(points))
     oracle = ConvexHull(points)
-    assert regions._polygon_area(points[rows]) == pytest.approx(oracle.volume, rel=1e-12)
+    assert _polygon_area(points[rows]) == pytest.approx(oracle.volume, rel=1e-12)
     assert {tuple(p) for p in points[rows]} == {tuple(p) for p in points[oracle.vertices]}
     ring = np.vstack([points[rows], points[rows[:2]]])
     a, b = ring[1:-1] - ring[:-2], ring[2:] - ring[1:-1]
@@ -467,5 +485,5 @@ def test_convex_hull_matches_qhull(seed):
 
 def test_convex_hull_without_area_is_empty():
     line = np.column_stack([np.linspace(0, 1, 9), np.linspace(0, 2, 9)])
-    assert len(regions._convex_hull(line)) == 0
-    assert len(regions._convex_hull(np.ascontiguousarray(line[:2]))) == 0
+    assert len(_convex_hull(line)) == 0
+    assert len(_convex_hull(np.ascontiguousarray(line[:2]))) == 0

@@ -6,9 +6,8 @@ from __future__ import annotations
 
 import numpy as np
 from placing_eval.sim.noise import noisy_top_down
-from placing_perception import regions
 from placing_perception.normals import estimate_noise
-from placing_perception.regions import describe_regions, RegionFilterConfig
+from placing_perception.regions import describe_regions, RegionFilterConfig, switch
 import pytest
 
 CAMERA_HEIGHT = 0.45  # [m] above the floor, looking straight down
@@ -83,7 +82,7 @@ def test_arch_kernel_equals_numpy(monkeypatch):
     labels[:2, 20:25] = 3  # a third one under 12 points: no error
     config = RegionFilterConfig(**ONLY_ARCH)
     _, compiled = describe_regions(planes, labels, index, config, noise, depth)
-    monkeypatch.setattr(regions, '_NUMPY_ONLY', True)
+    monkeypatch.setattr(switch, 'NUMPY_ONLY', True)
     _, reference = describe_regions(planes, labels, index, config, noise, depth)
     arch = np.array([[c.arch, c.arch_error] for c in compiled])
     np.testing.assert_allclose(arch, [[c.arch, c.arch_error] for c in reference], rtol=1e-9,

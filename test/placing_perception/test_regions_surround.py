@@ -6,9 +6,9 @@ from __future__ import annotations
 
 import numpy as np
 from placing_eval.sim.noise import noisy_top_down
-from placing_perception import regions
 from placing_perception.normals import estimate_noise
-from placing_perception.regions import describe_regions, RegionFilterConfig
+from placing_perception.regions import describe_regions, RegionFilterConfig, switch
+from placing_perception.regions.shape import _RegionStats, _surround, surround_numpy
 import pytest
 from scipy.ndimage import distance_transform_cdt
 
@@ -114,18 +114,18 @@ def test_surround_kernel_equals_numpy(monkeypatch):
     labels[:, :12] = 2  # a second label: a piece of the floor
     labels[depth == 0] = 0
     count = int(labels.max())
-    stats = regions._RegionStats(planes, labels, count)
+    stats = _RegionStats(planes, labels, count)
     nz = stats.normal[:, 2]
     arguments = (labels, depth, planes, stats.members.astype(np.int64),
                  stats.bounds.astype(np.int64), stats.mean, -stats.normal[:, 0] / nz,
                  -stats.normal[:, 1] / nz, np.full(count, 0.004), 1.0, noise.pitch,
                  np.ones(count, bool), 6)
-    compiled = regions._surround(*arguments)
-    reference = regions.surround_numpy(*arguments)
+    compiled = _surround(*arguments)
+    reference = surround_numpy(*arguments)
     np.testing.assert_array_equal(compiled[:, :3], reference[:, :3])
     np.testing.assert_allclose(compiled[:, 3], reference[:, 3], rtol=1e-9, atol=1e-12)
     assert compiled[0, 1] > 0.8 * compiled[0, 0] > 0
-    monkeypatch.setattr(regions, '_NUMPY_ONLY', True)
+    monkeypatch.setattr(switch, 'NUMPY_ONLY', True)
     assert _verdict('ball').reason == 'rounded'
 
 

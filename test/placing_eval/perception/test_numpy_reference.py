@@ -191,7 +191,7 @@ def test_sparse_normals_on_the_bottle_packs():
 
 
 def test_components_4():
-    """The labelling the region filter uses (regions.py) numbers components as ndimage."""
+    """The labelling the region filter uses (placing_perception.regions) numbers as ndimage."""
     rng = np.random.default_rng(7)
     for density in (0.3, 0.6, 0.9):
         points = rng.random((60, 80)) < density
