@@ -7,7 +7,7 @@ These are the vectorised numpy versions of decimation (subsampling), the tempora
 camera -> world with the crop, the noise estimate, the integral-image normals, HoPE region
 growing and the obstacle map (its region caps and its boxes) that placing_perception ran before
 its stages became numba kernels (placing_perception.jit); the obstacle map's stay in
-placing_perception.obstacles (its _NUMPY_ONLY switch runs the pipeline on them) and are named
+placing_perception.obstacles (its switch.NUMPY_ONLY runs the pipeline on them) and are named
 here. They are not used at run time; test/placing_eval/perception/
 test_numpy_reference.py checks that the kernels give the same results on the thesis scenes and
 on randomized scenes. Same signatures and outputs as the placing_perception functions of the
@@ -25,7 +25,8 @@ from placing_perception.decimation import decimate_xyz, DecimationConfig
 from placing_perception.errors import InputShapeError
 from placing_perception.hope import HopeConfig, HopeResult
 from placing_perception.normals import NoiseEstimate, NormalConfig, NormalField
-from placing_perception.obstacles import estimate_obstacles_numpy, region_caps_and_noise_numpy
+from placing_perception.obstacles.caps import region_caps_and_noise_numpy
+from placing_perception.obstacles.reference import estimate_obstacles_numpy
 from placing_perception.temporal_filter import persistence_table, TemporalFilterConfig
 from placing_perception.transform import WorkingVolumeConfig, WorldCloud
 from placing_perception.validation import (organized_depth, organized_mask, organized_planes,

@@ -8,9 +8,9 @@ import numpy as np
 from placing_common.cell import Cell, Container
 from placing_eval.sim.synthetic import add_depth_noise, CameraModel, cluttered_scene, render
 from placing_perception.errors import ConfigError
-from placing_perception.obstacles import (estimate_obstacles, estimate_obstacles_numpy,
-                                          ObstacleConfig, points_inside_boxes, quad_cuboids,
-                                          region_caps)
+from placing_perception.obstacles import (estimate_obstacles, ObstacleConfig, points_inside_boxes,
+                                          quad_cuboids, region_caps)
+from placing_perception.obstacles.reference import estimate_obstacles_numpy
 from placing_perception.transform import to_world
 import pytest
 

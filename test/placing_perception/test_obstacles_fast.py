@@ -12,6 +12,10 @@ from placing_eval.perception.bench import load_frames
 from placing_eval.perception.evaluate import REPO_ROOT, SCENES, truth_cell
 from placing_eval.sim.ground_truth import load
 from placing_perception import obstacles, pipeline
+from placing_perception.obstacles.boxes import _merge_runs, _runs_to_boxes
+from placing_perception.obstacles.caps import region_caps_and_noise_numpy
+from placing_perception.obstacles.cells import _median_reach
+from placing_perception.obstacles.reference import estimate_obstacles_numpy
 from placing_perception.pipeline import PerceptionPipeline
 import pytest
 
@@ -51,15 +55,15 @@ def test_obstacle_stage_equals_numpy_on_thesis_bags(name, monkeypatch):
         varied = dataclasses.replace(config, **change)
         cap, ratio, plane = obstacles.region_caps_and_noise(planes, mask, found, depth, noise,
                                                             varied)
-        want = obstacles.region_caps_and_noise_numpy(planes, mask, found, depth, noise, varied)
+        want = region_caps_and_noise_numpy(planes, mask, found, depth, noise, varied)
         np.testing.assert_array_equal(cap, want[0])
         assert ratio == want[1]
         np.testing.assert_array_equal(plane, want[2])
         assert np.isfinite(cap).sum() > mask.sum() / 4
         got = obstacles.estimate_obstacles(planes, mask, container, varied, cap, depth, noise,
                                            ratio, plane, viewpoint)
-        reference = obstacles.estimate_obstacles_numpy(planes, mask, container, varied, cap,
-                                                       depth, noise, ratio, plane, viewpoint)
+        reference = estimate_obstacles_numpy(planes, mask, container, varied, cap,
+                                             depth, noise, ratio, plane, viewpoint)
         assert got.merged_count == reference.merged_count > 0
         assert got.block_count == reference.block_count
         np.testing.assert_array_equal(got.centers, reference.centers)
@@ -79,7 +83,7 @@ def test_median_reach_equals_numpy_median():
         constants[13] = rng.uniform(0.001, 0.01)
         reach = constants[13] * depth[mask] + constants[7]
         want = np.median(reach) if reach.size else constants[15]
-        assert obstacles._median_reach(mask, depth, constants) == np.float32(want)
+        assert _median_reach(mask, depth, constants) == np.float32(want)
 
 
 def test_merged_runs_equal_numpy_runs():
@@ -90,8 +94,8 @@ def test_merged_runs_equal_numpy_runs():
         if trial % 2:  # blocks of equal levels: runs stack over rows
             small = levels[:max(1, shape[0] // 4), :max(1, shape[1] // 4)]
             levels = np.repeat(np.repeat(small, 4, axis=0), 4, axis=1)
-        for got, want in zip(obstacles._merge_runs(levels), obstacles._runs_to_boxes(levels)):
+        for got, want in zip(_merge_runs(levels), _runs_to_boxes(levels)):
             np.testing.assert_array_equal(got, want)
     block = np.zeros((8, 9), np.int32)
     block[2:6, 1:4] = 3
-    assert len(obstacles._merge_runs(block)[0]) == 1
+    assert len(_merge_runs(block)[0]) == 1

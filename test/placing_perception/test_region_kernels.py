@@ -15,8 +15,15 @@ from placing_eval.sim.noise import calibrated_config
 from placing_eval.sim.random_scenes import random_scene, render_sequence, scene_cell
 from placing_perception import obstacles
 from placing_perception.normals import NoiseEstimate
+from placing_perception.obstacles import switch as obstacle_switch
+from placing_perception.obstacles.caps import (_absorb_near, _absorb_numpy, _owned_residuals,
+                                               _plane_fits, _window_offsets,
+                                               owned_residuals_numpy, plane_fits_numpy,
+                                               plane_heights_numpy)
+from placing_perception.obstacles.caps import _window_means as cap_window_means
+from placing_perception.obstacles.reference import estimate_obstacles_numpy
 from placing_perception.pipeline import PerceptionPipeline
-from placing_perception.regions import switch
+from placing_perception.regions import switch as region_switch
 from placing_perception.regions.config import RegionFilterConfig
 from placing_perception.regions.describe import _convex_hull, _polygon_area
 from placing_perception.regions.labels import (_boundary, _drop_small, _label_planes,
@@ -40,8 +47,8 @@ from scipy.spatial import ConvexHull
 
 
 def _scene_result(index: int, numpy_only: bool, monkeypatch):
-    monkeypatch.setattr(switch, 'NUMPY_ONLY', numpy_only)
-    monkeypatch.setattr(obstacles, '_NUMPY_ONLY', numpy_only)
+    monkeypatch.setattr(region_switch, 'NUMPY_ONLY', numpy_only)
+    monkeypatch.setattr(obstacle_switch, 'NUMPY_ONLY', numpy_only)
     scene = random_scene('test', index)
     _, frames = render_sequence(scene, CameraModel(848, 480), calibrated_config(1.0), 2)
     pipeline = PerceptionPipeline(cell=scene_cell(scene))
@@ -67,8 +74,8 @@ def test_pipeline_with_kernels_equals_numpy_on_test_scenes(index, monkeypatch):
 
 
 def _thesis_results(name: str, numpy_only: bool, monkeypatch) -> list:
-    monkeypatch.setattr(switch, 'NUMPY_ONLY', numpy_only)
-    monkeypatch.setattr(obstacles, '_NUMPY_ONLY', numpy_only)
+    monkeypatch.setattr(region_switch, 'NUMPY_ONLY', numpy_only)
+    monkeypatch.setattr(obstacle_switch, 'NUMPY_ONLY', numpy_only)
     bag = pathlib.Path(REPO_ROOT) / 'bags' / name
     frames, _ = load_frames(bag, 3)
     pipeline = PerceptionPipeline(cell=truth_cell(load(bag)))
@@ -122,13 +129,13 @@ def test_absorb_kernel_joins_as_numpy():
     labels[~mask] = 0
     x, y, z = (planes[i].ravel() for i in range(3))
     owner = labels.ravel().astype(np.int64)
-    coefs = obstacles.plane_fits_numpy(owner, x, y, z, 5)
+    coefs = plane_fits_numpy(owner, x, y, z, 5)
     config = obstacles.ObstacleConfig(absorb_sigmas=0.8)
     reference = owner.copy()
-    spread = obstacles._absorb_numpy(reference, mask, x, y, z, coefs, config)
+    spread = _absorb_numpy(reference, mask, x, y, z, coefs, config)
     compiled = owner.copy()
-    obstacles._absorb_near(compiled, mask, x, y, z, coefs, spread, obstacles._window_offsets(2),
-                           config.absorb_sigmas)
+    _absorb_near(compiled, mask, x, y, z, coefs, spread, _window_offsets(2),
+                 config.absorb_sigmas)
     assert 0 < np.count_nonzero(reference != owner) < np.count_nonzero((owner == 0) & mask.ravel())
     np.testing.assert_array_equal(compiled, reference)
 
@@ -139,13 +146,13 @@ def test_window_means_kernel_equals_uniform_filter(size):
     labels[:, 30:] = 0
     x, y, z = (planes[i].ravel() for i in range(3))
     owner = labels.ravel().astype(np.int64)
-    coefs = obstacles.plane_fits_numpy(owner, x, y, z, 4)
-    plane, residual = obstacles.plane_heights_numpy(owner, x, y, z, coefs)
+    coefs = plane_fits_numpy(owner, x, y, z, 4)
+    plane, residual = plane_heights_numpy(owner, x, y, z, coefs)
     total = uniform_filter(residual.reshape(labels.shape), size, mode='constant').ravel()
     count = uniform_filter((owner > 0).astype(np.float64).reshape(labels.shape), size,
                            mode='constant').ravel()
-    pixel, heights, local, window = obstacles._window_means(owner.reshape(labels.shape), x, y, z,
-                                                            coefs, size)
+    pixel, heights, local, window = cap_window_means(owner.reshape(labels.shape), x, y, z,
+                                                     coefs, size)
     np.testing.assert_array_equal(pixel, np.flatnonzero(owner))
     np.testing.assert_array_equal(heights, plane[pixel])
     np.testing.assert_array_equal(window, count[pixel])
@@ -209,7 +216,7 @@ def test_sort_by_label_kernel_equals_stable_argsort(monkeypatch):
     labels[labels == 5] = 4  # a label without positions
     positions = rng.permutation(10 * len(labels))[:len(labels)]
     compiled = _sort_by_label(positions, labels, 12)
-    monkeypatch.setattr(switch, 'NUMPY_ONLY', True)
+    monkeypatch.setattr(region_switch, 'NUMPY_ONLY', True)
     reference = _sort_by_label(positions, labels, 12)
     for a, b in zip(compiled, reference):
         assert a.dtype == b.dtype
@@ -220,7 +227,7 @@ def test_boundary_kernel_equals_numpy(monkeypatch):
     _, labels = _random_planes_and_labels(20, 4)
     labels[10:30, 20:50] = 2  # a region with an inside
     compiled = _boundary(labels)
-    monkeypatch.setattr(switch, 'NUMPY_ONLY', True)
+    monkeypatch.setattr(region_switch, 'NUMPY_ONLY', True)
     reference = _boundary(labels)
     assert 0 < reference.sum() < (labels > 0).sum()
     np.testing.assert_array_equal(compiled, reference)
@@ -233,7 +240,7 @@ def test_level_seed_kernel_equals_numpy(monkeypatch):
     sigma = rng.uniform(0.0005, 0.002, 4000).astype(np.float32)
     config = RegionFilterConfig()
     compiled = _level_seed(z, owner, 7, sigma, config)
-    monkeypatch.setattr(switch, 'NUMPY_ONLY', True)
+    monkeypatch.setattr(region_switch, 'NUMPY_ONLY', True)
     reference = _level_seed(z, owner, 7, sigma, config)
     assert 0 < reference.sum() < len(z)
     np.testing.assert_array_equal(compiled, reference)
@@ -245,14 +252,14 @@ def test_plane_fits_kernel_equals_numpy():
     x, y, z = (planes[i].ravel().astype(np.float64) for i in range(3))
     owner = labels.ravel().astype(np.int64)
     owner[owner == 3] = np.where(np.arange(np.sum(owner == 3)) < 2, 3, 0)  # a 2-point owner
-    reference = obstacles.plane_fits_numpy(owner, x, y, z, 9)
-    np.testing.assert_allclose(obstacles._plane_fits(owner, x, y, z, 9), reference,
+    reference = plane_fits_numpy(owner, x, y, z, 9)
+    np.testing.assert_allclose(_plane_fits(owner, x, y, z, 9), reference,
                                rtol=0, atol=1e-12)
     # float32 coordinates (the pipeline's) give the float64 ones' planes
     x, y, z = (planes[i].ravel() for i in range(3))
-    np.testing.assert_allclose(obstacles._plane_fits(owner, x, y, z, 9), reference,
+    np.testing.assert_allclose(_plane_fits(owner, x, y, z, 9), reference,
                                rtol=0, atol=1e-12)
-    np.testing.assert_allclose(obstacles.plane_fits_numpy(owner, x, y, z, 9), reference,
+    np.testing.assert_allclose(plane_fits_numpy(owner, x, y, z, 9), reference,
                                rtol=0, atol=1e-12)
 
 
@@ -262,9 +269,9 @@ def test_residual_kernel_equals_numpy():
     labels[5, 5] = 0
     x, y, z = (planes[i].ravel() for i in range(3))
     owner = labels.ravel().astype(np.int64)
-    coefs = obstacles.plane_fits_numpy(owner, x, y, z, 7)
-    compiled = obstacles._owned_residuals(owner, x, y, z, coefs)
-    for a, b in zip(compiled, obstacles.owned_residuals_numpy(owner, x, y, z, coefs)):
+    coefs = plane_fits_numpy(owner, x, y, z, 7)
+    compiled = _owned_residuals(owner, x, y, z, coefs)
+    for a, b in zip(compiled, owned_residuals_numpy(owner, x, y, z, coefs)):
         assert a.shape == b.shape
         np.testing.assert_allclose(a, b, rtol=0, atol=1e-12)
 
@@ -333,7 +340,7 @@ def test_compiled_obstacles_equal_numpy(options):
                           (container, config, None, depth, noise),
                           (None, config, cap, None, None, 1.0, plane), (container, config)):
             compiled = obstacles.estimate_obstacles(planes, mask, *arguments)
-            reference = obstacles.estimate_obstacles_numpy(planes, mask, *arguments)
+            reference = estimate_obstacles_numpy(planes, mask, *arguments)
             assert reference.merged_count > 0
             assert compiled.block_count == reference.block_count
             assert compiled.merged_count == reference.merged_count

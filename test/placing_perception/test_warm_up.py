@@ -11,7 +11,10 @@ REPO = pathlib.Path(__file__).resolve().parents[2]
 
 # In a fresh interpreter: kernels compiled by earlier tests in this process would hide a gap.
 SCRIPT = """
+import importlib
 import json
+import pkgutil
+
 import numba
 from msg_adapters.bags import POINTCLOUD2, raw_clouds
 from msg_adapters import pointcloud as reader
@@ -19,17 +22,20 @@ from msg_adapters.pointcloud import pointcloud2_to_organized, warm_up_reader
 from rosbags.typesys import get_typestore, Stores
 from placing_eval.perception.evaluate import truth_cell
 from placing_eval.sim.ground_truth import load
-from placing_perception import (decimation, hope, normals, obstacles, pipeline, regions,
-                                temporal_filter, transform)
+import placing_perception
+from placing_perception import pipeline
 from placing_perception.parameters import perception_config
+
+# every module of placing_perception (the node's too), so that a new module's kernels count
+MODULES = [reader] + [importlib.import_module(info.name) for info in pkgutil.walk_packages(
+    placing_perception.__path__, 'placing_perception.')]
 
 
 def signatures():
     return {f'{module.__name__}.{name}': len(value.signatures)
-            for module in (decimation, hope, normals, obstacles, pipeline, reader, regions,
-                           temporal_filter, transform)
-            for name, value in vars(module).items()
-            if isinstance(value, numba.core.registry.CPUDispatcher)}
+            for module in MODULES for name, value in vars(module).items()
+            if isinstance(value, numba.core.registry.CPUDispatcher)
+            and value.py_func.__module__ == module.__name__}
 
 
 store = get_typestore(Stores.ROS2_JAZZY)
