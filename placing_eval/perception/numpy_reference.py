@@ -756,7 +756,7 @@ def bounding_window(cloud: WorldCloud) -> tuple[slice, slice]:
     return slice(rows[0], rows[-1] + 1), slice(cols[0], cols[-1] + 1)
 
 
-# ---- placing_perception/obstacles.py ----
+# ---- placing_perception/obstacles (its numpy twins) ----
 
 
 region_caps_and_noise = region_caps_and_noise_numpy
