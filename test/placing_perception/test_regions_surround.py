@@ -131,14 +131,14 @@ def test_surround_kernel_equals_numpy(monkeypatch):
 
 def _must_not_regions(result, truth, scene) -> tuple[list, list]:
     """Split the scene's regions into those on a must-not object and the others (as scored)."""
-    from placing_eval.perception import evaluate
+    from placing_eval.perception.truth_pieces import _object_hulls, _points_on
 
-    hulls = {entry[0].name: entry for entry in evaluate._object_hulls(truth)}
+    hulls = {entry[0].name: entry for entry in _object_hulls(truth)}
     points = result.scene.support_points.astype(np.float64)
     bad, good = [], []
     for region in result.scene.regions:
         on = [name for name in scene.must_not
-              if evaluate._points_on(hulls[name], points[region.point_indices]).mean() >= 0.2]
+              if _points_on(hulls[name], points[region.point_indices]).mean() >= 0.2]
         (bad if on else good).append(region)
     return bad, good
 

@@ -8,12 +8,14 @@ import pathlib
 
 import numpy as np
 from placing_common.scene import Scene
-from placing_eval.perception.evaluate import (apply_overrides, evaluate_bag, evaluate_realdata,
-                                              EvaluationConfig, Grid, mask_iou, polygon_iou,
-                                              polygon_mask, region_footprint, score_scene,
-                                              truth_obstacle_points)
+from placing_eval.perception.evaluate import apply_overrides, evaluate_bag
 from placing_eval.perception.realdata import (level_pose, load_pcl_table, load_tum_desk,
                                               read_organized_pcd, REALDATA_DIR)
+from placing_eval.perception.realdata_scores import evaluate_realdata
+from placing_eval.perception.scoring import score_scene
+from placing_eval.perception.truth_pieces import (EvaluationConfig, Grid, mask_iou, polygon_iou,
+                                                  polygon_mask, region_footprint,
+                                                  truth_obstacle_points)
 from placing_perception.errors import ConfigError, PerceptionError
 from placing_perception.pipeline import PerceptionConfig
 import pytest
@@ -174,7 +176,9 @@ def test_realdata_evaluation_finds_the_table_and_the_desk():
 
 
 def test_strict_figures_of_a_randomized_scene():
-    from placing_eval.perception.evaluate import evaluate_random, JSON_KEYS, pool_figures
+    from placing_eval.perception.evaluate import JSON_KEYS
+    from placing_eval.perception.random_split import evaluate_random
+    from placing_eval.perception.scoring import pool_figures
 
     results = evaluate_random(PerceptionConfig(), 'dev', 1, 424, 240, (1.0, 2.0), frames=1)
     assert set(results) == {1.0, 2.0}
@@ -194,7 +198,7 @@ def test_strict_figures_of_a_randomized_scene():
 def test_beside_sorts_floor_points_by_what_is_near():
     from types import SimpleNamespace
 
-    from placing_eval.perception.evaluate import _beside
+    from placing_eval.perception.scoring import _beside
     square = np.array([[-0.05, -0.05], [0.05, -0.05], [0.05, 0.05], [-0.05, 0.05]])
     hulls = [(None, square, 0.0, 0.1)]
     container = SimpleNamespace(inner_size=(0.6, 0.8, 0.5))
@@ -211,7 +215,7 @@ def test_beside_sorts_floor_points_by_what_is_near():
 def test_piece_coverage_takes_the_largest_of_two_surfaces_of_one_height():
     from types import SimpleNamespace
 
-    from placing_eval.perception.evaluate import piece_coverage, plane_coverage
+    from placing_eval.perception.realdata_scores import piece_coverage, plane_coverage
     grid = np.mgrid[0:40, 0:30].reshape(2, -1).T * 0.01
     near = np.column_stack([grid, np.full(len(grid), 0.75)])
     # a second desk 10 cm beyond, 3 mm higher, half as deep: one RANSAC plane holds both
