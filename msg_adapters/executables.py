@@ -32,9 +32,10 @@ def run_node(make_node: Callable, spin: Callable, errors: tuple = (), args=None)
     make_node() builds the node (after rclpy.init); spin(node) runs it until it is done or the
     context shuts down. An exception of a type in errors is printed on stderr as
     '<node>: <message>' and gives EXIT_BAD_INPUT; SIGINT and SIGTERM give 0. On the way out
-    the node is destroyed, the ROS log file closed and the context released; then the process
-    ends without the interpreter's teardown (_end_process). Any other exception goes on with
-    its traceback through the interpreter's normal exit.
+    the node is destroyed (one whose construction failed is collected), the ROS log file closed
+    and the context released; then the process ends without the interpreter's teardown
+    (_end_process). Any other exception goes on with its traceback through the interpreter's
+    normal exit.
     """
     rclpy.init(args=args)
     node, code, faulted = None, 0, False
@@ -63,6 +64,11 @@ def run_node(make_node: Callable, spin: Callable, errors: tuple = (), args=None)
         _ignore_further_stops()
         if node is not None:
             node.destroy_node()
+        else:
+            # make_node() raised after rclpy had made its node: that half-built node is
+            # garbage now; collecting it destroys its rcl node before the context goes, else
+            # Fast DDS's shared-memory files of the process stay behind in /dev/shm.
+            gc.collect()
         context = rclpy.get_default_context()
         rclpy.try_shutdown()
         _release(context)

@@ -91,6 +91,43 @@ def test_bag_player_fails_loudly_on_a_bag_it_cannot_play(tmp_path, ros_domain):
         assert words not in result.stdout
 
 
+HALF_BUILT = """
+import atexit
+import weakref
+
+from msg_adapters.executables import run_node
+from rclpy.node import Node
+
+made = []
+
+
+class Failing(Node):
+
+    def __init__(self):
+        super().__init__('failing_node')
+        made.append(weakref.ref(self))
+        self.create_timer(1.0, self.tick)  # node -> timer -> bound method -> node: a cycle
+        raise ValueError('bad cell file')
+
+    def tick(self):
+        pass
+
+
+atexit.register(lambda: print('collected' if made[0]() is None else 'alive', flush=True))
+run_node(Failing, lambda node: None, (ValueError,))
+"""
+
+
+def test_a_node_that_fails_while_built_is_destroyed_before_the_exit(ros_domain):
+    # Its rcl node holds the process's DDS participant; left alive at the fast exit, Fast DDS's
+    # shared-memory files stay behind in /dev/shm.
+    result = subprocess.run([sys.executable, '-c', HALF_BUILT], capture_output=True, text=True,
+                            timeout=120, env=process_env(ros_domain))
+    assert result.returncode == 1, result.stderr
+    assert 'bad cell file' in result.stderr, result.stderr
+    assert result.stdout.strip().splitlines()[-1] == 'collected', result.stdout
+
+
 def test_a_node_refuses_a_cell_file_with_a_typo(tmp_path, ros_domain):
     cell = tmp_path / 'cell.yaml'
     cell.write_text('camera:\n  postion: [0.0, 0.0, 1.0]\n')
