@@ -77,3 +77,18 @@ def software_depth_camera():
     yield make
     for camera in cameras:
         camera.close()
+
+
+@pytest.fixture
+def random_planes_and_labels():
+    """Return make(seed, count): (3, 60, 80) float32 points near (0.3, -0.2, 0.8) m, labels."""
+
+    def make(seed: int, count: int):
+        rng = np.random.default_rng(seed)
+        planes = (rng.normal(size=(3, 60, 80)) * 0.05
+                  + np.array([0.3, -0.2, 0.8])[:, None, None])
+        labels = rng.integers(0, count + 1, size=(60, 80)).astype(np.int32)
+        labels[labels == count] = 0  # the last label has no pixel
+        return planes.astype(np.float32), labels
+
+    return make
