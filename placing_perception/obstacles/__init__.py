@@ -60,7 +60,6 @@ from placing_perception.obstacles.config import _GUARD, ObstacleConfig, Obstacle
 from placing_perception.obstacles.reference import estimate_obstacles_numpy, quad_cuboids
 from placing_perception.validation import organized_mask, organized_planes
 
-
 __all__ = ['ObstacleConfig', 'ObstacleMap', 'quad_cuboids', 'estimate_obstacles',
            'points_inside_boxes', 'region_caps', 'region_caps_and_noise', 'load_kernels']
 

@@ -75,7 +75,6 @@ from placing_perception.regions.merge import _band_counts, _grow_on_planes, _hel
 from placing_perception.regions.shape import _arch, _surround
 from placing_perception.regions.trim import _trim_and_merge
 
-
 __all__ = ['RegionFilterConfig', 'RegionCandidate', 'describe_regions', 'load_kernels',
            'refine_labels']
 
