@@ -488,7 +488,7 @@ class DropTester:
         supported spot; the centre of mass's support is its signed distance to the boundary of
         the convex hull of the supported spots under the face (+ inside).
         """
-        mujoco, config = self._mj, self.config
+        config = self.config
         pose = np.asarray(world_T_object, dtype=np.float64)
         half = np.asarray(size, dtype=np.float64) / 2
         corners = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)]) * half
@@ -503,16 +503,8 @@ class DropTester:
         low, high = face[:, :2].min(axis=0) - 0.03, face[:, :2].max(axis=0) + 0.03
         xs = np.arange(low[0], high[0] + 1e-9, step)
         ys = np.arange(low[1], high[1] + 1e-9, step)
-        start = bottom + 0.03
-        direction = np.array([0.0, 0.0, -1.0])
-        geom = np.zeros(1, dtype=np.int32)
         nodes = np.array([(x, y) for x in xs for y in ys])
-        tops = np.full(len(nodes), -np.inf)
-        for index, (x, y) in enumerate(nodes):
-            distance = mujoco.mj_ray(self.model, self.data, np.array([x, y, start]),
-                                     direction, None, 1, self.body, geom)
-            if distance >= 0:
-                tops[index] = start - distance
+        tops = self._tops(nodes, bottom + 0.03)
         # The face comes to rest on the highest truth point under it (anything higher than
         # 5 mm above the planned face is an obstacle, which the penetration test reports).
         under = _inside_polygon(face[:, :2], nodes) & (tops <= bottom + 0.005)
@@ -540,6 +532,31 @@ class DropTester:
             except QhullError:
                 pass
         return SupportMeasure(tuple(edges), com_distance)
+
+    def surface_tops(self, nodes: np.ndarray, start: float) -> np.ndarray:
+        """
+        Return (N,) the height of the scene's highest surface under each (N, 2) xy node [m].
+
+        Straight-down rays from the height start [m]; -inf where a ray meets nothing. The
+        object is moved out of the way first.
+        """
+        away = np.eye(4)
+        away[2, 3] = -1000.0
+        self._set(away)
+        return self._tops(np.asarray(nodes, dtype=np.float64).reshape(-1, 2), float(start))
+
+    def _tops(self, nodes: np.ndarray, start: float) -> np.ndarray:
+        """Return the tops under nodes (N, 2) seen from start [m] (the object where it is)."""
+        mujoco = self._mj
+        direction = np.array([0.0, 0.0, -1.0])
+        geom = np.zeros(1, dtype=np.int32)
+        tops = np.full(len(nodes), -np.inf)
+        for index, (x, y) in enumerate(nodes):
+            distance = mujoco.mj_ray(self.model, self.data, np.array([x, y, start]),
+                                     direction, None, 1, self.body, geom)
+            if distance >= 0:
+                tops[index] = start - distance
+        return tops
 
     def drop(self, world_T_object: np.ndarray) -> DropResult:
         """Check a planned pose world_T_object (4, 4) of the object (box centre)."""
