@@ -4,7 +4,7 @@
 The least edge overhang that any pose of an object can have on a scene's ground truth.
 
     python -m placing_eval.planner.overhang_bound [--pairs water_bottles/box_26x20 ...]
-        [--cell 0.002] [--yaw-step 1.0]
+        [--cell 0.002] [--yaw-step 1.0] [--no-cache]
 
 `make eval-planner` measures every returned placement's overhang with
 DropTester.support_of: the largest distance from a point of a bottom-face edge to the nearest
@@ -21,6 +21,8 @@ more than 5 mm above it blocks the face). The poses are sampled, so `slack` says
 pose between the samples could do better: one cell's half diagonal for the position, for the
 rounding of the edge points and for the raster of the tops each, and the yaw step's sweep of
 the farthest corner. `lower_bound` = the sampled least minus slack: no pose does better.
+Results are kept in placing_eval/out/overhang_cache (bound_cache), which `make eval-planner`
+reads; a pair takes 0.2-6 minutes.
 """
 
 from __future__ import annotations
@@ -32,12 +34,13 @@ import math
 
 import numpy as np
 from placing_common.cell import DEFAULT_CELL_FILE, load_cell
-from placing_eval.planner import experiments as ex
+from placing_eval.planner import bound_cache, experiments as ex
 from placing_eval.planner.physics import DropTester, PhysicsConfig, truth_shapes
 from placing_planner.planner import DEFAULT_PLANNER_FILE, load_planner_config, PlacementPlanner
 from scipy import ndimage, signal
 
-__all__ = ['OverhangBound', 'least_overhang', 'pair_bound', 'main']
+__all__ = ['OverhangBound', 'least_overhang', 'figures', 'pair_bound', 'DEFAULT_CELL',
+           'DEFAULT_YAW_STEP', 'main']
 
 _ABOVE = 0.005  # [m] a top this far above the face holds it up or blocks it (support_of's)
 
@@ -179,23 +182,52 @@ def least_overhang(tester: DropTester, size, low, high, lowest: float = -math.in
     return best
 
 
-def pair_bound(entry, planner: PlacementPlanner, cell: float = 0.002,
-               yaw_step: float = math.radians(1.0),
-               config: PhysicsConfig = PhysicsConfig()) -> OverhangBound:
-    """Return least_overhang of an experiment's object over its container's floor area."""
+DEFAULT_CELL, DEFAULT_YAW_STEP = bound_cache.DEFAULT_CELL, bound_cache.DEFAULT_YAW_STEP
+
+
+def figures(bound: OverhangBound, radius: float) -> dict:
+    """Return the JSON figures of a bound (support radius [m])."""
+    return {'least_overhang_mm': round(bound.overhang * 1e3, 1),
+            'lower_bound_mm': round(bound.lower_bound * 1e3, 1),
+            'level_m': round(bound.level, 3), 'pose': [round(v, 4) for v in bound.pose],
+            'slack_mm': round(bound.slack * 1e3, 1),
+            'above_support_radius': bound.lower_bound > radius}
+
+
+def pair_bound(entry, planner: PlacementPlanner, cell: float = DEFAULT_CELL,
+               yaw_step: float = DEFAULT_YAW_STEP, config: PhysicsConfig = PhysicsConfig(),
+               cache: bool = True) -> tuple[dict, bool]:
+    """
+    Return (figures, cached) of least_overhang for an experiment's object over its container.
+
+    figures: figures() of the bound against the planner's support radius, read from
+    bound_cache when it holds this pair (cached True), else computed and stored there.
+    """
     truth = ex.load_truth(entry.scene)
     model = planner.catalog[entry.object_name]
     tester = DropTester(truth_shapes(truth.objects, config), model.size, model.mass, config)
+    lowest = ex.min_height(entry, truth)
+    key = (entry.name, tester.xml, model.size, lowest, cell, yaw_step)
+    if cache:
+        stored = bound_cache.read(*key)
+        if stored is not None:
+            return stored, True
     half = np.asarray(truth.container.inner_size[:2], dtype=np.float64) / 2
-    return least_overhang(tester, model.size, -half, half, ex.min_height(entry, truth), cell,
-                          yaw_step)
+    bound = least_overhang(tester, model.size, -half, half, lowest, cell, yaw_step)
+    out = figures(bound, planner.config.support.radius)
+    if cache:
+        bound_cache.write(*key, out)
+    return out, False
 
 
 def main(argv=None) -> int:
     """Command line entry point."""
     parser = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
-    parser.add_argument('--cell', type=float, default=0.002, help='raster step [m]')
-    parser.add_argument('--yaw-step', type=float, default=1.0, help='yaw step [deg]')
+    parser.add_argument('--cell', type=float, default=DEFAULT_CELL, help='raster step [m]')
+    parser.add_argument('--yaw-step', type=float, default=math.degrees(DEFAULT_YAW_STEP),
+                        help='yaw step [deg]')
+    parser.add_argument('--no-cache', action='store_true',
+                        help='compute every bound again (and do not store it)')
     ex.add_experiment_arguments(parser)
     args = parser.parse_args(argv)
     planner_config = load_planner_config(args.planner_file or DEFAULT_PLANNER_FILE)
@@ -205,15 +237,12 @@ def main(argv=None) -> int:
     for entry in ex.select(args.pairs):
         if entry.expected != ex.FOUND:
             continue
-        bound = pair_bound(entry, planner, args.cell, math.radians(args.yaw_step))
-        out[entry.name] = {'least_overhang_mm': round(bound.overhang * 1e3, 1),
-                           'lower_bound_mm': round(bound.lower_bound * 1e3, 1),
-                           'level_m': round(bound.level, 3),
-                           'pose': [round(v, 4) for v in bound.pose],
-                           'above_support_radius': bound.lower_bound > radius}
-        print(f'{entry.name:28s} least overhang {bound.overhang * 1e3:5.1f} mm '
-              f'(no pose below {bound.lower_bound * 1e3:5.1f} mm) at level {bound.level:.3f} m, '
-              f'support radius {radius * 1e3:.0f} mm', flush=True)
+        bound, cached = pair_bound(entry, planner, args.cell, math.radians(args.yaw_step),
+                                   cache=not args.no_cache)
+        out[entry.name] = bound
+        print(f'{entry.name:28s} least overhang {bound["least_overhang_mm"]:5.1f} mm (no pose '
+              f'below {bound["lower_bound_mm"]:5.1f} mm) at level {bound["level_m"]:.3f} m'
+              f'{" (cached)" if cached else ""}', flush=True)
     print(json.dumps({'support_radius_mm': radius * 1e3, 'pairs': out}, sort_keys=True))
     return 0
 

@@ -37,6 +37,12 @@ native CCD switched off: with native CCD a box resting on the toolbox's frustum 
 past its edge got two contacts, both at one end, rocked on them and crept 6-9 mm away in 2 s,
 where libccd gives the corners of the contact polygon and the box stays put. The penetration
 is measured with native CCD (mj_geomDistance without it reports half of a box-box depth).
+
+Beside each pair: the least overhang that any pose of its object has on the truth
+(placing_eval.planner.overhang_bound, read from its cache; None when the truth or this model
+changed since it was computed). solvable_within_overhang and solved_within_overhang count the
+runs of the solvable pairs whose truth has a pose within the planner's support radius, and
+those solved (None while a bound is unknown).
 """
 
 from __future__ import annotations
@@ -52,7 +58,7 @@ import mujoco
 import numpy as np
 from placing_common.cell import DEFAULT_CELL_FILE, load_cell
 from placing_common.place import PlaceRequest, PlaceStatus
-from placing_eval.planner import experiments as ex
+from placing_eval.planner import bound_cache, experiments as ex
 from placing_planner.errors import ConfigError, InputError
 from placing_planner.object_model import top_grasp
 from placing_planner.planner import DEFAULT_PLANNER_FILE, load_planner_config, PlacementPlanner
@@ -619,7 +625,8 @@ def evaluate(entries, seeds: int = 3, budget: float = 1.0, candidates: int = 5,
         perception = ex.proposed_perception()
     planner = PlacementPlanner(planner_config, cell)
     scenes = _SceneCache(cell, perception, config)
-    out = {'pairs': {}, 'placements': [], 'shape_notes': scenes.notes}
+    out = {'pairs': {}, 'placements': [], 'shape_notes': scenes.notes,
+           'support_radius': planner_config.support.radius}
     for entry in entries:
         scene, truth, shapes = scenes.get(entry)
         model = planner.catalog[entry.object_name]
@@ -639,9 +646,16 @@ def evaluate(entries, seeds: int = 3, budget: float = 1.0, candidates: int = 5,
                          'found': _status_found(result), 'reason': result.reason,
                          'checks': checks})
         pair = _pair_figures(entry, runs, build_time)
+        pair['overhang_bound'] = _cached_bound(entry, tester, model.size, truth)
         out['pairs'][entry.name] = pair
         _log_pair(entry, pair, [c for r in runs for c in r['checks']], log)
     return out
+
+
+def _cached_bound(entry, tester: DropTester, size, truth) -> dict | None:
+    """Return overhang_bound's stored figures of the pair (its default steps), or None."""
+    return bound_cache.read(entry.name, tester.xml, size, ex.min_height(entry, truth),
+                            bound_cache.DEFAULT_CELL, bound_cache.DEFAULT_YAW_STEP)
 
 
 class _SceneCache:
@@ -725,7 +739,9 @@ def _log_pair(entry, pair: dict, every: list, log) -> None:
         f'{pair["penetrating"]:2d} (max {pair["max_penetration_mm"]:.1f} mm)  max moved '
         f'{pair["max_displacement_mm"]:.1f} mm tilt {pair["max_tilt_deg"]:.1f} deg  '
         f'overhang {pair["max_overhang_mm"]:.1f} mm  com {pair["min_com_support_mm"]:.1f} '
-        f'mm inside  z {pair["bottom_z"]}  on {pair["supports"]}')
+        f'mm inside  z {pair["bottom_z"]}  on {pair["supports"]}'
+        + (f'  least possible overhang {pair["overhang_bound"]["lower_bound_mm"]:.1f} mm'
+           if pair.get('overhang_bound') else ''))
     for record in every:
         if record['reason']:
             log(f'    seed {record["seed"]} #{record["rank"]} at {record["position"]}: '
@@ -746,6 +762,11 @@ def summary(out: dict) -> dict:
 
     solvable = sum(p['runs'] for p in pairs.values() if p['expected'] == 'found')
     solved = sum(p['best_ok'] for p in pairs.values() if p['expected'] == 'found')
+    bounded = [p for p in pairs.values() if p['expected'] == 'found']
+    known = all(p.get('overhang_bound') is not None for p in bounded)
+    if known:
+        # runs of the pairs whose truth has a pose within the overhang target
+        bounded = [p for p in bounded if not p['overhang_bound']['above_support_radius']]
     semi = [p for name, p in pairs.items() if name.startswith('semi_filled/')]
     boxes = [p for name, p in pairs.items() if name.startswith('boxes/')]
     return {
@@ -759,6 +780,8 @@ def summary(out: dict) -> dict:
         'pairs_solved': sum(p['best_ok'] == p['runs'] for p in pairs.values()
                             if p['expected'] == 'found'),
         'pairs_solvable': sum(p['expected'] == 'found' for p in pairs.values()),
+        'solvable_within_overhang': sum(p['runs'] for p in bounded) if known else None,
+        'solved_within_overhang': sum(p['best_ok'] for p in bounded) if known else None,
         'pet_food_26x20_none': runs_all('pet_food/box_26x20', False),
         'pet_food_26x16_found': runs_all('pet_food/box_26x16', True),
         'semi_filled_cans_none': runs_all('semi_filled/can_package', False),
@@ -796,6 +819,10 @@ def main(argv=None) -> int:
             'min_com_support_mm', 'spans_stacks',
             'bottom_z', 'best_z')
     headline['per_pair'] = {name: {k: p[k] for k in keys} for name, p in out['pairs'].items()}
+    for name, pair in out['pairs'].items():
+        bound = pair['overhang_bound']
+        headline['per_pair'][name]['overhang_bound_mm'] = (
+            bound['lower_bound_mm'] if bound is not None else None)
     print(json.dumps(headline, sort_keys=True))
     return 0
 

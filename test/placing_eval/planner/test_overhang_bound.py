@@ -6,8 +6,9 @@ import math
 
 import numpy as np
 from placing_common.geometry import Pose
+from placing_eval.planner import bound_cache
 from placing_eval.planner.overhang_bound import least_overhang
-from placing_eval.planner.physics import DropTester, truth_shapes
+from placing_eval.planner.physics import DropTester, summary, truth_shapes
 from placing_eval.sim.meshes import box_mesh
 from placing_eval.sim.model import Part, SceneObject
 import pytest
@@ -54,3 +55,32 @@ def test_a_box_too_long_for_either_table_bridges_the_gap_with_half_of_it_unsuppo
     measure = tester.support_of(Pose.from_xyz_yaw([x, y, TOP + SIZE[2] / 2], yaw).matrix(),
                                 SIZE)
     assert abs(measure.max_overhang - bound.overhang) <= 0.006
+
+
+def test_a_stored_bound_is_found_only_for_the_same_model_and_steps(tmp_path, monkeypatch):
+    monkeypatch.setattr(bound_cache, 'CACHE_DIR', tmp_path)
+    key = ('scene/object', '<mujoco model="a"/>', SIZE, 0.1, 0.002, 0.01)
+    assert bound_cache.read(*key) is None
+    path = bound_cache.write(*key, {'lower_bound_mm': 16.8})
+    assert path.parent == tmp_path and path.name.startswith('scene__object_')
+    assert bound_cache.read(*key) == {'lower_bound_mm': 16.8}
+    assert bound_cache.read('scene/object', '<mujoco model="b"/>', *key[2:]) is None
+    assert bound_cache.read(*key[:5], 0.02) is None
+
+
+def _pair(runs: int, best_ok: int, bound) -> dict:
+    return {'expected': 'found', 'runs': runs, 'found': best_ok, 'best_ok': best_ok,
+            'spans_stacks': 0, 'best_z': [], 'overhang_bound': bound}
+
+
+def test_the_runs_of_pairs_the_truth_allows_within_the_overhang_target_are_counted_apart():
+    within = {'lower_bound_mm': 0.0, 'above_support_radius': False}
+    beyond = {'lower_bound_mm': 16.8, 'above_support_radius': True}
+    out = {'pairs': {'a/x': _pair(3, 3, within), 'b/y': _pair(3, 0, beyond)},
+           'placements': []}
+    figures = summary(out)
+    assert (figures['solved'], figures['solvable']) == (3, 6)
+    assert (figures['solved_within_overhang'], figures['solvable_within_overhang']) == (3, 3)
+    # one bound unknown: no such count
+    out['pairs']['b/y']['overhang_bound'] = None
+    assert summary(out)['solvable_within_overhang'] is None
