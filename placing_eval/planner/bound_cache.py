@@ -21,7 +21,7 @@ import numpy as np
 __all__ = ['CACHE_DIR', 'DEFAULT_CELL', 'DEFAULT_YAW_STEP', 'cache_path', 'read', 'write']
 
 CACHE_DIR = pathlib.Path(__file__).resolve().parents[1] / 'out' / 'overhang_cache'
-_VERSION = 'overhang bound 1'
+_VERSION = 'overhang bound 2'
 DEFAULT_CELL = 0.002  # [m] overhang_bound's raster and position step
 DEFAULT_YAW_STEP = math.radians(1.0)  # [rad] its yaw step
 

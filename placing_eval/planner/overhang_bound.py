@@ -19,8 +19,11 @@ The truth's tops come from the same MuJoCo scene and the same rule as support_of
 rays from above; a level supports where its top lies at most support_gap below it, and a top
 more than 5 mm above it blocks the face). The poses are sampled, so `slack` says how much a
 pose between the samples could do better: one cell's half diagonal for the position, for the
-rounding of the edge points and for the raster of the tops each, and the yaw step's sweep of
-the farthest corner. `lower_bound` = the sampled least minus slack: no pose does better.
+rounding of the edge points and for the raster of the tops each, the yaw step's sweep of
+the farthest corner, and half of support_of's own step along an edge (its largest distance
+can fall that short of the edge's). `lower_bound` = the sampled least minus slack: no pose
+does better, as long as every support is wider than a cell (a thinner one can fall between
+the raster's rays).
 Results are kept in placing_eval/out/overhang_cache (bound_cache), which `make eval-planner`
 reads; a pair takes 0.2-6 minutes.
 """
@@ -147,7 +150,9 @@ def least_overhang(tester: DropTester, size, low, high, lowest: float = -math.in
     centres = ((xs[:, None] >= low[0]) & (xs[:, None] <= high[0])
                & (ys[None, :] >= low[1]) & (ys[None, :] <= high[1]))
     levels = _levels(tops, lowest, cell, (2 * cell) ** 2)
-    slack = 3 * cell / math.sqrt(2) + margin * yaw_step / 2
+    # support_of samples each edge every overhang_step: its largest distance can fall short of
+    # the edge's by half a step
+    slack = 3 * cell / math.sqrt(2) + margin * yaw_step / 2 + config.overhang_step / 2
     best = OverhangBound(math.inf, math.nan, (math.nan, math.nan, math.nan), slack,
                          tuple(levels))
     shapes = [_outline(size, yaw, cell) for yaw in np.arange(0.0, math.pi, yaw_step)]
