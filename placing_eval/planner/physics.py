@@ -766,7 +766,8 @@ def summary(out: dict) -> dict:
     known = all(p.get('overhang_bound') is not None for p in bounded)
     if known:
         # runs of the pairs whose truth has a pose within the overhang target
-        bounded = [p for p in bounded if not p['overhang_bound']['above_support_radius']]
+        radius_mm = out['support_radius'] * 1e3
+        bounded = [p for p in bounded if p['overhang_bound']['lower_bound_mm'] <= radius_mm]
     semi = [p for name, p in pairs.items() if name.startswith('semi_filled/')]
     boxes = [p for name, p in pairs.items() if name.startswith('boxes/')]
     return {

@@ -74,10 +74,9 @@ def _pair(runs: int, best_ok: int, bound) -> dict:
 
 
 def test_the_runs_of_pairs_the_truth_allows_within_the_overhang_target_are_counted_apart():
-    within = {'lower_bound_mm': 0.0, 'above_support_radius': False}
-    beyond = {'lower_bound_mm': 16.8, 'above_support_radius': True}
+    within, beyond = {'lower_bound_mm': 14.9}, {'lower_bound_mm': 15.3}
     out = {'pairs': {'a/x': _pair(3, 3, within), 'b/y': _pair(3, 0, beyond)},
-           'placements': []}
+           'placements': [], 'support_radius': 0.015}
     figures = summary(out)
     assert (figures['solved'], figures['solvable']) == (3, 6)
     assert (figures['solved_within_overhang'], figures['solvable_within_overhang']) == (3, 3)
