@@ -35,6 +35,7 @@ setup(
             'planner_node = placing_planner.node:main',
             'bag_player = placing_tools.bag_player:main',
             'place_client = placing_tools.place_client:main',
+            'compile_kernels = placing_tools.compile_kernels:main',
             'demo = placing_eval.tools.demo:main',
         ],
     },

@@ -103,6 +103,11 @@ def test_installed_nodes_perceive_a_replayed_bag_and_answer_a_place_call(
     client = node.create_client(PlaceObject, '/planner_node/place')
     executor = rclpy.executors.SingleThreadedExecutor(context=ros_context)
     executor.add_node(node)
+    # as the README's robot-cell section says, once after the build
+    compiled = subprocess.run([str(lib / 'compile_kernels')], cwd=tmp_path, env=env,
+                              capture_output=True, text=True, timeout=600)
+    assert compiled.returncode == 0, compiled.stdout + compiled.stderr
+    assert 'compile_kernels: perception' in compiled.stdout
     try:
         for name, command in commands.items():
             logs[name] = open(tmp_path / f'{name}.log', 'w+', encoding='utf-8')
