@@ -46,6 +46,7 @@ __all__ = ['OverhangBound', 'least_overhang', 'figures', 'pair_bound', 'DEFAULT_
            'DEFAULT_YAW_STEP', 'main']
 
 _ABOVE = 0.005  # [m] a top this far above the face holds it up or blocks it (support_of's)
+DEFAULT_CELL, DEFAULT_YAW_STEP = bound_cache.DEFAULT_CELL, bound_cache.DEFAULT_YAW_STEP
 
 
 @dataclass(frozen=True)
@@ -131,7 +132,8 @@ def _enclosing_radius(mask: np.ndarray, cell: float) -> float:
 
 
 def least_overhang(tester: DropTester, size, low, high, lowest: float = -math.inf,
-                   cell: float = 0.002, yaw_step: float = math.radians(1.0)) -> OverhangBound:
+                   cell: float = DEFAULT_CELL, yaw_step: float = DEFAULT_YAW_STEP
+                   ) -> OverhangBound:
     """
     Return the least largest edge overhang of a box's bottom face over the area low..high.
 
@@ -185,9 +187,6 @@ def least_overhang(tester: DropTester, size, low, high, lowest: float = -math.in
                 best = OverhangBound(value, level, (float(xs[i]), float(ys[j]),
                                                     index * yaw_step), slack, tuple(levels))
     return best
-
-
-DEFAULT_CELL, DEFAULT_YAW_STEP = bound_cache.DEFAULT_CELL, bound_cache.DEFAULT_YAW_STEP
 
 
 def figures(bound: OverhangBound, radius: float) -> dict:
