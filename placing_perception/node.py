@@ -149,10 +149,10 @@ class PerceptionNode(Node):
             self._count_skipped(info.get('publication_sequence_number'))
             self._process(raw, self._pipeline, steps)
         except Exception as err:  # noqa: B902 - a frame must never stop the node
-            if isinstance(err.__cause__, KeyboardInterrupt):
+            if _interrupted(err):
                 # Ctrl-C while a compiled kernel ran: numba returns it as a SystemError
-                raise err.__cause__ from None
-            if self.context.ok():
+                raise KeyboardInterrupt from None
+            if self.context.ok() and not _stopping(err, self.context):
                 self._reject('internal', f'unexpected {type(err).__name__}: {err}')
             # else the node is shutting down (Ctrl-C) while a frame was in flight: nothing lost
         finally:
@@ -294,6 +294,32 @@ class PerceptionNode(Node):
                 return True
             time.sleep(0.01)
         return False
+
+
+def _interrupted(err: BaseException) -> bool:
+    """Return True when a KeyboardInterrupt is among err's causes and contexts."""
+    seen = set()
+    while err is not None and id(err) not in seen:
+        if isinstance(err, KeyboardInterrupt):
+            return True
+        seen.add(id(err))
+        err = err.__cause__ or err.__context__
+    return False
+
+
+# what CPython raises when an exception was set while a C-level call ran: in this node only a
+# signal does that (rclpy's handler shuts the context down a moment after)
+_SET_DURING_CALL = 'returned a result with an exception set'
+
+
+def _stopping(err: BaseException, context, wait: float = 1.0) -> bool:
+    """Return True when err is a call interrupted by the stop (the context goes down)."""
+    if not (isinstance(err, SystemError) and _SET_DURING_CALL in str(err)):
+        return False
+    deadline = time.monotonic() + wait
+    while context.ok() and time.monotonic() < deadline:
+        time.sleep(0.01)
+    return not context.ok()
 
 
 def _stride(values: dict) -> int:

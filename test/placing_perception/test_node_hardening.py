@@ -214,3 +214,35 @@ def test_ctrl_c_inside_a_kernel_stops_the_node_and_is_no_fault(ros_context, capf
         assert graph.node.counters.rejected == 0
     finally:
         graph.close()
+
+
+class _Context:
+    """A context that goes down after a while (rclpy's signal thread shutting it down)."""
+
+    def __init__(self, down_after: float) -> None:
+        import time
+        self._down = time.monotonic() + down_after
+
+    def ok(self) -> bool:
+        import time
+        return time.monotonic() < self._down
+
+
+def test_a_stop_signal_inside_a_compiled_kernel_is_the_stop_not_a_fault():
+    from placing_perception.node import _interrupted, _stopping
+    try:
+        try:
+            raise KeyboardInterrupt
+        except KeyboardInterrupt as cause:
+            raise SystemError('CPUDispatcher(<function _window_means>) returned a result '
+                              'with an exception set') from cause
+    except SystemError as err:
+        assert _interrupted(err)
+    interrupted_call = SystemError('CPUDispatcher(<function f>) returned a result with an '
+                                   'exception set')
+    assert not _interrupted(interrupted_call)
+    # the context goes down a moment after the signal: the stop
+    assert _stopping(interrupted_call, _Context(0.05))
+    # it stays up: a fault, reported
+    assert not _stopping(interrupted_call, _Context(10.0), wait=0.1)
+    assert not _stopping(ValueError('bad'), _Context(0.0))
