@@ -376,15 +376,10 @@ def estimate_obstacles_numpy(planes, mask, container: Container | None = None,
                              noise=None, noise_ratio: float = 1.0, plane=None, viewpoint=None
                              ) -> ObstacleMap:
     """
-    Return the merged obstacle boxes of an organized world cloud.
+    Return the merged obstacle boxes of an organized world cloud, with numpy.
 
-    planes: (3, H, W) float32 world x, y, z [m]; mask: (H, W) bool, points to use;
-    container: appended as known boxes when config.include_container (None: no container);
-    cap: optional (H, W) highest height a pixel raises its cuboids to [m] (region_caps);
-    depth, noise: optional (H, W) optical z [m] and the frame's NoiseEstimate (own_slack_sigmas);
-    noise_ratio: the noise RMS over the neighbour differences' prediction [1]; plane: optional
-    (H, W) region plane height per capped pixel [m] (both from region_caps_and_noise);
-    viewpoint: optional (3,) camera origin, world [m] (face_sigmas).
+    The reference of placing_perception.obstacles.estimate_obstacles: the same arguments and
+    result (viewpoint None: no face points).
     """
     config = config if config is not None else ObstacleConfig()
     planes = organized_planes(planes)
