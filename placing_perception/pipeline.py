@@ -78,7 +78,10 @@ class PerceptionResult:
     scene: the processed frame (obstacles always include the known container);
     status, reason: why a scene is empty; timings_ms: wall time per stage of STAGES and
     'total' [ms]; candidates: the post-filter's verdict on each HoPE region;
-    points_in_volume: points left after the crop.
+    points_in_volume: points left after the crop; labels: (H, W) int32 the refined regions on
+    the grid window of the working volume, numbered as the candidates' `label` (0: none);
+    planes: (3, H, W) float32 world x, y, z [m] of that window (both None when no point is
+    in the volume).
     """
 
     scene: Scene
@@ -87,6 +90,8 @@ class PerceptionResult:
     timings_ms: dict
     candidates: tuple = ()
     points_in_volume: int = 0
+    labels: np.ndarray | None = None
+    planes: np.ndarray | None = None
 
 
 def warm_up_frame(cell: Cell, rng: np.random.Generator, shape: tuple = (96, 128),
@@ -257,7 +262,8 @@ class PerceptionPipeline:
         status, reason = PerceptionStatus.OK, ''
         if not regions:
             reason = f'{len(candidates)} candidate regions, none passed the post-filter'
-        return PerceptionResult(scene, status, reason, timings, candidates, count)
+        return PerceptionResult(scene, status, reason, timings, candidates, count, labels,
+                                cloud.planes)
 
     @staticmethod
     def _lap(timings: dict, stage: str, tick: int) -> int:

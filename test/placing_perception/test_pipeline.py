@@ -54,6 +54,22 @@ def test_cluttered_scene(frames):
     assert len(scene.obstacle_centers) < 1000
 
 
+def test_result_labels_number_the_candidates(frames):
+    result = PerceptionPipeline().process(frames[0])
+    assert result.labels.shape == result.planes.shape[1:]
+    # a candidate per label that holds points (the refinement leaves some numbers unused)
+    assert {c.label for c in result.candidates} == set(np.unique(result.labels)) - {0}
+    accepted = iter(result.scene.regions)
+    for candidate in result.candidates:
+        members = result.labels == candidate.label
+        assert np.count_nonzero(members) == candidate.points
+        if candidate.accepted:
+            region = next(accepted)
+            # a region's support points are its label's pixels, in the same row-major order
+            np.testing.assert_array_equal(result.scene.support_points[region.point_indices],
+                                          result.planes[:, members].T)
+
+
 def test_degenerate_inputs_give_empty_scenes():
     pipeline = PerceptionPipeline()
     blank = np.zeros((720, 1280, 3), np.float32)

@@ -1,0 +1,50 @@
+# Copyright 2026 The placing authors.
+# Licensed under the Apache License, Version 2.0.
+"""The causes that placing_eval.perception.misses gives the pieces the strict recall misses."""
+
+from __future__ import annotations
+
+from placing_eval.perception.evaluate import apply_overrides
+from placing_eval.perception.misses import main, miss_cause, Overlap, scene_misses
+from placing_eval.perception.random_split import _random_scene_items
+from placing_perception.pipeline import PerceptionConfig
+
+
+def test_cause_names_the_largest_rejected_candidate():
+    overlaps = [Overlap(0.55, 0.4, 300, 'bent'), Overlap(0.8, 0.45, 900, 'tilt'),
+                Overlap(0.3, 0.3, 100, '')]
+    assert miss_cause(overlaps) == 'rejected: tilt'
+    # rejected candidates covering less than half of the piece do not name it
+    assert miss_cause([Overlap(0.4, 0.4, 300, 'bent'), Overlap(0.3, 0.3, 200, ''),
+                       Overlap(0.25, 0.25, 200, '')]) == 'below IoU'
+    assert miss_cause([Overlap(0.4, 0.4, 300, 'bent'), Overlap(0.3, 0.3, 200, '')]) == \
+        'no region'
+    assert miss_cause([]) == 'no region'
+
+
+def test_misses_agree_with_the_strict_recall():
+    config = PerceptionConfig()
+    [(_, figures)] = _random_scene_items((config, 'dev', 3, 848, 480, (1.0,), 2, 0))
+    rows = scene_misses((config, 'dev', 3, 848, 480, 1.0, 2, 0))
+    missed = [row for row in rows if 'piece' in row]
+    assert len(missed) == figures['expected'] - figures['found']
+    assert rows[0]['expected_in_scene'] == figures['expected']
+
+
+def test_every_region_refused_for_tilt_shows_as_the_cause():
+    config = apply_overrides(PerceptionConfig(),
+                             ['regions.max_tilt=0', 'regions.max_tilt_noisy=0'])
+    rows = scene_misses((config, 'dev', 3, 848, 480, 1.0, 2, 0))
+    causes = [row['cause'] for row in rows if 'piece' in row]
+    assert causes and rows[0]['expected_in_scene'] == len(causes)
+    assert 'rejected: tilt' in causes
+    assert set(causes) <= {'rejected: tilt', 'no region'}
+    assert all(o[3] == 'tilt' for row in rows for o in row['overlaps'])
+
+
+def test_command_prints_the_causes(capsys):
+    assert main(['--count', '1', '--jobs', '1', '--set', 'regions.max_tilt=0',
+                 '--set', 'regions.max_tilt_noisy=0']) == 0
+    lines = capsys.readouterr().out.strip().splitlines()
+    assert lines[-2].startswith('dev 848x480 at 1x noise: ')
+    assert '"rejected: tilt"' in lines[-1]
