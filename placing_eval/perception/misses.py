@@ -16,6 +16,9 @@ height that overlap it, each with the share of the piece it covers. The cause:
   refused by the post-filter (the largest such; its reason, e.g. tilt, bent, curvature);
 - 'below IoU': accepted regions at its height cover at least COVER of it, but none matches
   (fragments of it, or a region that also spreads over its surroundings);
+- 'joined to another height': nothing at its height covers COVER of it, and at least COVER of
+  the grid points that lie on it (within 2 cm of its height) belong to a candidate whose median
+  height is more than 2 cm away (a merge across a step: a low box's top taken into the floor);
 - 'no region': nothing at its height covers COVER of it (HoPE's gates, the trim, min_points).
 
 The strict precision's other side follows: each accepted region that matches no piece, with
@@ -65,13 +68,38 @@ class Overlap:
     reason: str
 
 
-def miss_cause(candidates: list[Overlap], cover: float = COVER) -> str:
-    """Return the cause of a missed piece from the candidates at its height (see the module)."""
+def miss_cause(candidates: list[Overlap], cover: float = COVER, elsewhere: float = 0.0) -> str:
+    """
+    Return the cause of a missed piece (see the module).
+
+    candidates: those at its height; elsewhere: the share of its on-level grid points that
+    belong to candidates at another height [1].
+    """
     rejected = [c for c in candidates if c.reason and c.cover >= cover]
     if rejected:
         return 'rejected: ' + max(rejected, key=lambda c: c.cover).reason
     accepted = sum(c.cover for c in candidates if not c.reason)
-    return 'below IoU' if accepted >= cover else 'no region'
+    if accepted >= cover:
+        return 'below IoU'
+    return 'joined to another height' if elsewhere >= cover else 'no region'
+
+
+def _joined_elsewhere(grid, piece, planes, labels, candidates, gate: float) -> float:
+    """Return the share of the piece's on-level grid points labelled at another height [1]."""
+    x, y, z = planes
+    i = np.floor((x - grid.x0) / grid.cell).astype(np.int64)
+    j = np.floor((y - grid.y0) / grid.cell).astype(np.int64)
+    inside = (i >= 0) & (i < grid.shape[0]) & (j >= 0) & (j < grid.shape[1])
+    on = np.zeros(labels.shape, bool)
+    on[inside] = piece.mask[i[inside], j[inside]]
+    on &= np.abs(z - piece.surface.height) <= gate
+    if not on.any():
+        return 0.0
+    heights = {c.label: float(np.median(z[labels == c.label])) for c in candidates
+               if np.any(on & (labels == c.label))}
+    away = [label for label, height in heights.items()
+            if abs(height - piece.surface.height) > gate]
+    return float(np.count_nonzero(on & np.isin(labels, away)) / np.count_nonzero(on))
 
 
 def _overlaps(grid, piece, planes, labels, candidates, factor: float, gate: float) -> list:
@@ -120,12 +148,17 @@ def scene_misses(task) -> list[dict]:
     for piece in score.expected:
         if piece.name in score.piece_matches:
             continue
-        overlaps = ([] if result.labels is None else
-                    _overlaps(grid, piece, result.planes, result.labels, result.candidates,
-                              evaluation.footprint_factor, evaluation.height_gate))
+        overlaps, elsewhere = [], 0.0
+        if result.labels is not None:
+            overlaps = _overlaps(grid, piece, result.planes, result.labels, result.candidates,
+                                 evaluation.footprint_factor, evaluation.height_gate)
+            elsewhere = _joined_elsewhere(grid, piece, result.planes, result.labels,
+                                          result.candidates, evaluation.height_gate)
         out.append({'scene': scene.name, 'camera_height': round(
             float(scene.camera_pose.position[2]), 3), 'piece': piece.name,
-            'area': round(float(piece.area), 4), 'cause': miss_cause(overlaps),
+            'area': round(float(piece.area), 4),
+            'cause': miss_cause(overlaps, elsewhere=elsewhere),
+            'joined_elsewhere': round(elsewhere, 2),
             'overlaps': [(round(o.cover, 2), round(o.iou, 2), o.points, o.reason or 'accepted')
                          for o in sorted(overlaps, key=lambda o: -o.cover)[:4]],
             'expected_in_scene': len(score.expected)})

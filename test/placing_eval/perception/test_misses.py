@@ -20,6 +20,9 @@ def test_cause_names_the_largest_rejected_candidate():
     assert miss_cause([Overlap(0.4, 0.4, 300, 'bent'), Overlap(0.3, 0.3, 200, '')]) == \
         'no region'
     assert miss_cause([]) == 'no region'
+    # a piece whose points went to a region at another height: a merge across a step
+    assert miss_cause([Overlap(0.1, 0.1, 50, '')], elsewhere=0.7) == 'joined to another height'
+    assert miss_cause([Overlap(0.6, 0.4, 300, '')], elsewhere=0.7) == 'below IoU'
 
 
 def test_misses_agree_with_the_strict_recall():
@@ -48,3 +51,15 @@ def test_command_prints_the_causes(capsys):
     lines = capsys.readouterr().out.strip().splitlines()
     assert lines[-2].startswith('dev 848x480 at 1x noise: ')
     assert '"rejected: tilt"' in lines[-1]
+
+
+def test_a_top_merged_into_the_floor_shows_as_joined():
+    # dev_31 holds a carton 5.8 cm high beside the floor; the band merge, told to ignore the
+    # heights, takes its top into the floor's region
+    merged = apply_overrides(PerceptionConfig(),
+                             ['regions.band_sigmas=100', 'regions.band_off_share=1'])
+    rows = scene_misses((merged, 'dev', 31, 848, 480, 1.0, 2, 0))
+    causes = {row['piece']: row['cause'] for row in rows if 'piece' in row}
+    assert causes.get('obj1/top#0') == 'joined to another height'
+    default = scene_misses((PerceptionConfig(), 'dev', 31, 848, 480, 1.0, 2, 0))
+    assert 'obj1/top#0' not in {row.get('piece') for row in default}
