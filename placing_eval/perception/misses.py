@@ -46,6 +46,9 @@ from placing_eval.perception.scoring import score_scene
 from placing_eval.perception.truth_pieces import EvaluationConfig, Grid, mask_iou, \
     region_footprint
 from placing_eval.sim.camera import parse_resolution
+from placing_eval.sim.errors import SimConfigError
+from placing_eval.sim.noise import calibrated_config
+from placing_perception.errors import ConfigError
 from placing_perception.pipeline import PerceptionConfig
 
 __all__ = ['COVER', 'Overlap', 'miss_cause', 'scene_misses', 'unmatched_regions', 'main']
@@ -180,8 +183,15 @@ def main(argv=None) -> int:
     parser.add_argument('--set', action='append', default=[], metavar='STAGE.FIELD=VALUE',
                         help='override a PerceptionConfig field')
     args = parser.parse_args(argv)
-    width, height = parse_resolution(args.resolution)
-    config = apply_overrides(PerceptionConfig(), args.set)
+    try:
+        width, height = parse_resolution(args.resolution)
+        calibrated_config(args.scale)
+        config = apply_overrides(PerceptionConfig(), args.set)
+    except (ConfigError, SimConfigError, TypeError, ValueError) as err:
+        parser.error(str(err))
+    for name, low in (('count', 0), ('frames', 1), ('jobs', 1)):
+        if getattr(args, name) < low:
+            parser.error(f'--{name} must be at least {low}, got {getattr(args, name)}')
     tasks = [(config, args.split, index, width, height, args.scale, args.frames, 0)
              for index in range(args.count)]
     if args.jobs > 1:

@@ -8,6 +8,7 @@ from placing_eval.perception.evaluate import apply_overrides
 from placing_eval.perception.misses import main, miss_cause, Overlap, scene_misses
 from placing_eval.perception.random_split import _random_scene_items
 from placing_perception.pipeline import PerceptionConfig
+import pytest
 
 
 def test_cause_names_the_largest_rejected_candidate():
@@ -63,3 +64,16 @@ def test_a_top_merged_into_the_floor_shows_as_joined():
     assert causes.get('obj1/top#0') == 'joined to another height'
     default = scene_misses((PerceptionConfig(), 'dev', 31, 848, 480, 1.0, 2, 0))
     assert 'obj1/top#0' not in {row.get('piece') for row in default}
+
+
+@pytest.mark.parametrize('argv, named', [
+    (['--resolution', '848by480'], 'WIDTHxHEIGHT'),
+    (['--scale', '-1'], 'noise_scale'),
+    (['--set', 'regions.no_such_field=1'], 'no_such_field'),
+    (['--frames', '0'], '--frames'),
+])
+def test_bad_arguments_are_named(argv, named, capsys):
+    with pytest.raises(SystemExit) as stop:
+        main(argv + ['--count', '1', '--jobs', '1'])
+    assert stop.value.code == 2
+    assert named in capsys.readouterr().err
