@@ -87,32 +87,60 @@ def miss_cause(candidates: list[Overlap], cover: float = COVER, elsewhere: float
     return 'joined to another height' if elsewhere >= cover else 'no region'
 
 
-def _joined_elsewhere(grid, piece, planes, labels, candidates, gate: float) -> float:
+@dataclass(frozen=True, eq=False)
+class _Candidates:
+    """
+    A frame's post-filter candidates on the evaluation grid, found once for all its pieces.
+
+    members: per candidate its (H, W) bool pixels; points: its (N, 3) float64 world points
+    [m]; heights: its median height [m]; cells: (H, W, 2) int64 grid cell (i, j) of every pixel,
+    inside: (H, W) bool that cell lies on the grid; z: (H, W) world heights [m].
+    """
+
+    candidates: tuple
+    members: list
+    points: list
+    heights: list
+    cells: np.ndarray
+    inside: np.ndarray
+    z: np.ndarray
+
+    @classmethod
+    def of(cls, result, grid) -> _Candidates:
+        """Return the candidates of a PerceptionResult that has labels."""
+        x, y, z = result.planes
+        members = [result.labels == c.label for c in result.candidates]
+        points = [np.stack([plane[inside] for plane in result.planes], axis=1).astype(np.float64)
+                  for inside in members]
+        heights = [float(np.median(p[:, 2])) if len(p) else np.nan for p in points]
+        cells = np.stack([np.floor((x - grid.x0) / grid.cell),
+                          np.floor((y - grid.y0) / grid.cell)], axis=-1).astype(np.int64)
+        inside = ((cells[..., 0] >= 0) & (cells[..., 0] < grid.shape[0])
+                  & (cells[..., 1] >= 0) & (cells[..., 1] < grid.shape[1]))
+        return cls(tuple(result.candidates), members, points, heights, cells, inside, z)
+
+
+def _joined_elsewhere(found: _Candidates, piece, gate: float) -> float:
     """Return the share of the piece's on-level grid points labelled at another height [1]."""
-    x, y, z = planes
-    i = np.floor((x - grid.x0) / grid.cell).astype(np.int64)
-    j = np.floor((y - grid.y0) / grid.cell).astype(np.int64)
-    inside = (i >= 0) & (i < grid.shape[0]) & (j >= 0) & (j < grid.shape[1])
-    on = np.zeros(labels.shape, bool)
-    on[inside] = piece.mask[i[inside], j[inside]]
-    on &= np.abs(z - piece.surface.height) <= gate
+    on = np.zeros(found.z.shape, bool)
+    cells = found.cells[found.inside]
+    on[found.inside] = piece.mask[cells[:, 0], cells[:, 1]]
+    on &= np.abs(found.z - piece.surface.height) <= gate
     if not on.any():
         return 0.0
-    heights = {c.label: float(np.median(z[labels == c.label])) for c in candidates
-               if np.any(on & (labels == c.label))}
-    away = [label for label, height in heights.items()
-            if abs(height - piece.surface.height) > gate]
-    return float(np.count_nonzero(on & np.isin(labels, away)) / np.count_nonzero(on))
+    away = np.zeros(found.z.shape, bool)
+    for members, height in zip(found.members, found.heights):
+        if abs(height - piece.surface.height) > gate and np.any(on & members):
+            away |= members
+    return float(np.count_nonzero(on & away) / np.count_nonzero(on))
 
 
-def _overlaps(grid, piece, planes, labels, candidates, factor: float, gate: float) -> list:
+def _overlaps(grid, piece, found: _Candidates, factor: float, gate: float) -> list:
     """Return an Overlap per candidate whose points lie at the piece's height and touch it."""
     out = []
     cells = max(np.count_nonzero(piece.mask), 1)
-    for candidate in candidates:
-        inside = labels == candidate.label
-        points = np.stack([plane[inside] for plane in planes], axis=1).astype(np.float64)
-        if len(points) == 0 or abs(np.median(points[:, 2]) - piece.surface.height) > gate:
+    for candidate, points, height in zip(found.candidates, found.points, found.heights):
+        if len(points) == 0 or abs(height - piece.surface.height) > gate:
             continue
         foot = region_footprint(grid, points, factor)
         shared = np.count_nonzero(foot & piece.mask)
@@ -132,13 +160,13 @@ def unmatched_regions(score, scene) -> list[dict]:
             for verdict in score.regions if verdict.verdict != 'match']
 
 
-def scene_misses(task) -> list[dict]:
+def scene_misses(task) -> dict:
     """
-    Return the missed expected pieces of one randomized scene, each as a dict.
+    Return one randomized scene's misses: {'scene', 'expected', 'misses', 'unmatched'}.
 
-    Then the regions that match no piece (unmatched_regions, marked 'unmatched'); the first
-    dict holds 'expected_in_scene'. task: (config, split, index, width, height, scale,
-    frames, seed).
+    expected: its expected pieces; misses: a dict per missed one; unmatched: the regions
+    that match no piece (unmatched_regions). task: (config, split, index, width, height,
+    scale, frames, seed).
     """
     config, split, index, width, height, scale, frames, seed = task
     scene, renderer, truth = render_setup(split, index, width, height, frames, seed)
@@ -147,27 +175,25 @@ def scene_misses(task) -> list[dict]:
     evaluation = EvaluationConfig()
     half = np.array(truth.container.inner_size) / 2 + evaluation.margin
     grid = Grid.around(-half, half, evaluation.cell_size)
-    out = []
+    found = _Candidates.of(result, grid) if result.labels is not None else None
+    misses = []
     for piece in score.expected:
         if piece.name in score.piece_matches:
             continue
         overlaps, elsewhere = [], 0.0
-        if result.labels is not None:
-            overlaps = _overlaps(grid, piece, result.planes, result.labels, result.candidates,
-                                 evaluation.footprint_factor, evaluation.height_gate)
-            elsewhere = _joined_elsewhere(grid, piece, result.planes, result.labels,
-                                          result.candidates, evaluation.height_gate)
-        out.append({'scene': scene.name, 'camera_height': round(
+        if found is not None:
+            overlaps = _overlaps(grid, piece, found, evaluation.footprint_factor,
+                                 evaluation.height_gate)
+            elsewhere = _joined_elsewhere(found, piece, evaluation.height_gate)
+        misses.append({'scene': scene.name, 'camera_height': round(
             float(scene.camera_pose.position[2]), 3), 'piece': piece.name,
             'area': round(float(piece.area), 4),
             'cause': miss_cause(overlaps, elsewhere=elsewhere),
             'joined_elsewhere': round(elsewhere, 2),
             'overlaps': [(round(o.cover, 2), round(o.iou, 2), o.points, o.reason or 'accepted')
-                         for o in sorted(overlaps, key=lambda o: -o.cover)[:4]],
-            'expected_in_scene': len(score.expected)})
-    if not out:
-        out.append({'scene': scene.name, 'expected_in_scene': len(score.expected)})
-    return out + [dict(row, unmatched=True) for row in unmatched_regions(score, scene)]
+                         for o in sorted(overlaps, key=lambda o: -o.cover)[:4]]})
+    return {'scene': scene.name, 'expected': len(score.expected), 'misses': misses,
+            'unmatched': unmatched_regions(score, scene)}
 
 
 def main(argv=None) -> int:
@@ -199,14 +225,13 @@ def main(argv=None) -> int:
             rows = pool.map(scene_misses, tasks)
     else:
         rows = [scene_misses(task) for task in tasks]
-    misses = [m for scene in rows for m in scene if 'piece' in m]
-    unmatched = [m for scene in rows for m in scene if m.get('unmatched')]
+    misses = [m for scene in rows for m in scene['misses']]
+    unmatched = [m for scene in rows for m in scene['unmatched']]
     for row in misses + unmatched:
-        print(json.dumps({k: v for k, v in row.items()
-                          if k not in ('expected_in_scene', 'unmatched')}))
+        print(json.dumps(row))
     causes = Counter(m['cause'] for m in misses)
     others = Counter(f"{m['verdict']} on {m['object_kind'] or 'container'}" for m in unmatched)
-    expected = sum(scene[0]['expected_in_scene'] for scene in rows)
+    expected = sum(scene['expected'] for scene in rows)
     label = f'{args.split} {args.resolution} at {args.scale:g}x noise'
     print(f'{label}: {len(misses)} of {expected} expected pieces missed: '
           + ', '.join(f'{cause} {n}' for cause, n in causes.most_common()))

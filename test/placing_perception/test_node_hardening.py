@@ -10,6 +10,7 @@ processed it), logged what was wrong, and still serves the last good scene to a 
 
 import copy
 import pathlib
+import time
 
 from msg_adapters.scene import msg_to_scene
 import numpy as np
@@ -220,11 +221,9 @@ class _Context:
     """A context that goes down after a while (rclpy's signal thread shutting it down)."""
 
     def __init__(self, down_after: float) -> None:
-        import time
         self._down = time.monotonic() + down_after
 
     def ok(self) -> bool:
-        import time
         return time.monotonic() < self._down
 
 

@@ -29,21 +29,20 @@ def test_cause_names_the_largest_rejected_candidate():
 def test_misses_agree_with_the_strict_recall():
     config = PerceptionConfig()
     [(_, figures)] = _random_scene_items((config, 'dev', 3, 848, 480, (1.0,), 2, 0))
-    rows = scene_misses((config, 'dev', 3, 848, 480, 1.0, 2, 0))
-    missed = [row for row in rows if 'piece' in row]
-    assert len(missed) == figures['expected'] - figures['found']
-    assert rows[0]['expected_in_scene'] == figures['expected']
+    scene = scene_misses((config, 'dev', 3, 848, 480, 1.0, 2, 0))
+    assert len(scene['misses']) == figures['expected'] - figures['found']
+    assert scene['expected'] == figures['expected']
 
 
 def test_every_region_refused_for_tilt_shows_as_the_cause():
     config = apply_overrides(PerceptionConfig(),
                              ['regions.max_tilt=0', 'regions.max_tilt_noisy=0'])
-    rows = scene_misses((config, 'dev', 3, 848, 480, 1.0, 2, 0))
-    causes = [row['cause'] for row in rows if 'piece' in row]
-    assert causes and rows[0]['expected_in_scene'] == len(causes)
+    scene = scene_misses((config, 'dev', 3, 848, 480, 1.0, 2, 0))
+    causes = [row['cause'] for row in scene['misses']]
+    assert causes and scene['expected'] == len(causes)
     assert 'rejected: tilt' in causes
     assert set(causes) <= {'rejected: tilt', 'no region'}
-    assert all(o[3] == 'tilt' for row in rows for o in row['overlaps'])
+    assert all(o[3] == 'tilt' for row in scene['misses'] for o in row['overlaps'])
 
 
 def test_command_prints_the_causes(capsys):
@@ -59,11 +58,11 @@ def test_a_top_merged_into_the_floor_shows_as_joined():
     # heights, takes its top into the floor's region
     merged = apply_overrides(PerceptionConfig(),
                              ['regions.band_sigmas=100', 'regions.band_off_share=1'])
-    rows = scene_misses((merged, 'dev', 31, 848, 480, 1.0, 2, 0))
-    causes = {row['piece']: row['cause'] for row in rows if 'piece' in row}
+    scene = scene_misses((merged, 'dev', 31, 848, 480, 1.0, 2, 0))
+    causes = {row['piece']: row['cause'] for row in scene['misses']}
     assert causes.get('obj1/top#0') == 'joined to another height'
     default = scene_misses((PerceptionConfig(), 'dev', 31, 848, 480, 1.0, 2, 0))
-    assert 'obj1/top#0' not in {row.get('piece') for row in default}
+    assert 'obj1/top#0' not in {row['piece'] for row in default['misses']}
 
 
 @pytest.mark.parametrize('argv, named', [
