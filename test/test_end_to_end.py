@@ -18,6 +18,7 @@ from placing_common.place import PlaceRequest, PlaceStatus
 from placing_eval.planner import experiments
 from placing_planner.catalog import load_catalog
 from placing_planner.object_model import top_grasp
+from placing_planner.planner import DEFAULT_PLANNER_FILE, load_planner_config
 import pytest
 
 rclpy = pytest.importorskip('rclpy')
@@ -168,4 +169,7 @@ def test_chapter4_outcome(cell, entry):
     if entry.scene == 'boxes':  # the lowest layer first
         tops = sorted({round(s.height, 2) for s in truth.surfaces if s.kind == 'solid'})
         assert bottom < tops[-1] - 0.03, f'placed at {bottom:.3f} m, not on the lower layer'
-    assert np.all(np.diff([c.objective for c in result.candidates]) <= 1e-9)
+    # best first; placements within motion_tie of the best come in the order of the arm's
+    # move to them (PlacementPlanner.rank), so a later one is better by at most that
+    tie = load_planner_config(DEFAULT_PLANNER_FILE).motion_tie
+    assert np.all(np.diff([c.objective for c in result.candidates]) <= tie + 1e-9)
