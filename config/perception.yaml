@@ -174,8 +174,6 @@
       occluder_gap: 0
       # ... when at most this share of the band is valid points behind a plane (a gap, a hole, a step down) (0.0 .. 1.0)
       occluder_behind_share: 0.02
-      # the support points of an accepted region carry its plane plus the mean residual of its own pixels within this many pixels: its surface, not its noise (0: the measured heights) [pixels] (0 .. 16)
-      support_smoothing: 2
       # a region too small for its own bending test is rejected when its surroundings fall away smoothly this many pixels out (a ball, a lying can; 0: never) ... [pixels] (0 .. 16)
       surround_radius: 6
       # ... on at least this share of its edge ... (0.0 .. 1.0)

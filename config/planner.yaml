@@ -77,6 +77,7 @@ planner:
     band: 0.0                    # height band of the support polygon's points [m]; 0 = radius
     edge_spacing: 0.015          # edge points this far apart get the vertex test (overhang) [m]
     mask_step: 0.005             # grid of the screening raster of the support test [m]
+    smoothing: 0.015             # a region's points count at its plane plus their mean residual within this [m]
 
   placement:
     release_clearance: 0.002     # the object is let go this far above its support [m]

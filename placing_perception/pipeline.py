@@ -31,7 +31,6 @@ from placing_perception.obstacles import (estimate_obstacles, ObstacleConfig,
 from placing_perception.obstacles import load_kernels as load_obstacle_kernels
 from placing_perception.regions import (describe_regions, load_kernels, refine_labels,
                                         RegionFilterConfig)
-from placing_perception.regions.surface import smooth_support_heights
 from placing_perception.temporal_filter import TemporalFilter, TemporalFilterConfig
 from placing_perception.transform import to_world_window, WorkingVolumeConfig
 from placing_perception.validation import organized_mask, organized_xyz
@@ -244,10 +243,6 @@ class PerceptionPipeline:
         inner = np.asarray(self.cell.container.inner_size, np.float64) / 2
         regions, candidates = describe_regions(cloud.planes, labels, point_index,
                                                config.regions, noise, cloud.depth, inner)
-        if regions and config.regions.support_smoothing > 0:
-            support = smooth_support_heights(
-                support, cloud.planes, labels, point_index,
-                [c.label for c in candidates if c.accepted], config.regions.support_smoothing)
         tick = self._lap(timings, 'regions', tick)
 
         cap, ratio, plane = None, 1.0, None

@@ -402,6 +402,9 @@ class CollisionWorld:
             box_centres, box_sizes = container.boxes()
             centres = np.vstack([box_centres, centres])
             sizes = np.vstack([box_sizes, sizes])
+        # a container's inner half extents [m] (a table has no walls: None)
+        self._inner_half = (np.asarray(container.inner_size, dtype=np.float64) / 2
+                            if isinstance(container, Container) else None)
         sizes = np.maximum(sizes, config.min_obstacle_size)
         self.obstacle_centers, self.obstacle_sizes = centres, sizes
         self._padded = {}
@@ -548,6 +551,22 @@ class CollisionWorld:
         world_T_object = np.asarray(world_T_object, dtype=np.float64)
         shape_object.setTransform(_transform(self._base_pose(world_T_object)))
         return self._hull_hit(shape_object, shape, world_T_object)
+
+    def object_inside_walls(self, shape, world_T_object: np.ndarray) -> bool:
+        """
+        Return False when part of the object at world_T_object (4, 4) is over a container wall.
+
+        shape: its HullShape (vertices in the object frame); the container's inner faces
+        bound it in x and y (its walls are known boxes: the placement check's shape leaves its
+        lowest slab out, so a wall lower than that slab, a table's rim, is not met otherwise).
+        True without a container or without vertices.
+        """
+        vertices = getattr(shape, 'vertices', None)
+        if self._inner_half is None or vertices is None:
+            return True
+        pose = np.asarray(world_T_object, dtype=np.float64)
+        xy = np.asarray(vertices, dtype=np.float64) @ pose[:2, :3].T + pose[:2, 3]
+        return bool(np.all(np.abs(xy) <= self._inner_half + 1e-9))
 
     # -- the arm ------------------------------------------------------------------------------
 

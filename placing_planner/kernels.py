@@ -10,12 +10,12 @@ restarted node loads them in about 0.1 s instead of compiling them for seconds.
 
 from __future__ import annotations
 
-from placing_planner import collision, placement, search_tree, support, support_batch
+from placing_planner import collision, placement, search_tree, support, support_batch, surface
 
 __all__ = ['load_kernels']
 
 
 def load_kernels() -> None:
     """Load (or compile) the kernels of collision, placement, search_tree and the support."""
-    for module in (collision, placement, search_tree, support, support_batch):
+    for module in (collision, placement, search_tree, support, support_batch, surface):
         module.load_kernels()

@@ -615,8 +615,9 @@ class PlacementEvaluator:
                               bottom_z=bottom, reason=f'no IK ({solution.status.value})',
                               stable=support.stable)
         self.object_checks += 1
-        object_free = not self.world.object_collides(problem.check_object, pose,
-                                                     problem.check_shape)
+        object_free = (not self.world.object_collides(problem.check_object, pose,
+                                                      problem.check_shape)
+                       and self.world.object_inside_walls(problem.check_shape, pose))
         arm_hit = self.world.arm_collision(solution.q, attached=False)
         if arm_hit == '' and object_free:
             # The held object against the arm's non-gripper links.

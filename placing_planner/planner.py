@@ -52,6 +52,7 @@ from placing_planner.placement import PlacementConfig, PlacementEvaluator, Place
 from placing_planner.robot import IkConfig, RobotConfig, RobotModel
 from placing_planner.search_tree import Lattice, SearchSpace, SearchTreeConfig
 from placing_planner.support import SupportChecker, SupportConfig
+from placing_planner.surface import surface_points
 from placing_planner.timing import TimingConfig
 from placing_planner.validation import check_int, check_number, config_from_mapping
 from placing_planner.wrist_turns import allowed_turns, last_joint_rolls_tool, nearest_turn, \
@@ -204,7 +205,9 @@ class PlacementPlanner:
             world = CollisionWorld(self.robot, self.shapes, scene.obstacle_centers,
                                    scene.obstacle_sizes, self.cell.container,
                                    self.config.collision)
-            self._scene_data = _SceneData(scene, world, SupportChecker(scene.support_points,
+            support = surface_points(scene.support_points, scene.regions,
+                                     self.config.support.smoothing)
+            self._scene_data = _SceneData(scene, world, SupportChecker(support,
                                                                        self.config.support))
         return self._scene_data
 

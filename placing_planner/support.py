@@ -21,7 +21,10 @@ supported corners. Points every edge_spacing along each edge of the face get the
 the vertices, which bounds the overhang at every edge to about r.
 
 Release height: the object is let go above the highest support point under its footprint (not
-the region's mean height), so that bumps of the surface never start inside the object. The
+the region's mean height), so that bumps of the surface never start inside the object. A
+region's points are taken at its smoothed surface (placing_planner.surface, SupportConfig's
+smoothing): the highest of hundreds of raw D435 points under a box lies two to three noise RMS
+above the surface it measures. The
 vertex and edge tests run there, at the face's real height: on a crest (the top of a soft bag)
 the face rests on the highest points, and an edge whose surface falls away more than r below it
 has no support within r, however many points the slope has lower down.
@@ -66,7 +69,9 @@ class SupportConfig:
     most this far apart get the vertex test, bounding the overhang at each edge [m] (0: the
     vertices only); mask_step: grid step of the screening raster [m]; vertex_band: a point
     supports a test point when it lies within radius of it horizontally and within this of the
-    surface's height [m] (0: within radius in 3-D, the thesis's test).
+    surface's height [m] (0: within radius in 3-D, the thesis's test); smoothing: a region's
+    points are tested at their region's plane plus the mean residual of its points within
+    this of them horizontally [m] (placing_planner.surface; 0: at their measured heights).
     """
 
     radius: float = 0.015
@@ -76,6 +81,7 @@ class SupportConfig:
     edge_spacing: float = 0.015
     mask_step: float = 0.005
     vertex_band: float = 0.0
+    smoothing: float = 0.015
 
     def __post_init__(self) -> None:
         """Validate and normalise the fields."""
@@ -91,6 +97,8 @@ class SupportConfig:
                                                            0.05, low_open=True))
         object.__setattr__(self, 'vertex_band',
                            check_number('vertex_band', self.vertex_band, 0.0, 0.2))
+        object.__setattr__(self, 'smoothing',
+                           check_number('smoothing', self.smoothing, 0.0, 0.2))
 
 
 @dataclass(frozen=True, eq=False)

@@ -5,7 +5,7 @@ The planner on the randomized scenes, each answer checked against their ground t
 
     python -m placing_eval.planner.random_scenes [--split dev] [--count 20] \
         [--objects small_box box_26x20] [--seeds 2] [--budget 1.0] [--resolution 848x480] \
-        [--frames 2] [--jobs 2] [--set STAGE.FIELD=VALUE]
+        [--frames 2] [--jobs 2] [--set STAGE.FIELD=VALUE] [--planner-set SECTION.FIELD=VALUE]
 
 The chapter-4 evaluation (placing_eval.planner.physics) plans on the seven thesis bags, whose
 depth is about three times cleaner than a D435's. Here every scene of a randomized split
@@ -127,10 +127,10 @@ def drop_height(tester: DropTester, pose: np.ndarray, size) -> float:
 
 def evaluate_scene(task) -> list:
     """Plan every object of task on one randomized scene; return a record per run."""
-    split, index, width, height, frames, objects, seeds, budget, config = task
+    split, index, width, height, frames, objects, seeds, budget, config = task[:9]
+    planner_config = task[9] if len(task) > 9 else load_planner_config(DEFAULT_PLANNER_FILE)
     scene, renderer, truth = render_setup(split, index, width, height, frames, 0)
     result, _, _ = run_frames(config, scene, renderer, 1.0, frames, 0)
-    planner_config = load_planner_config(DEFAULT_PLANNER_FILE)
     planner = PlacementPlanner(planner_config, scene_cell(scene))
     shapes = truth_shapes(truth.objects, PhysicsConfig())
     rows = []
@@ -156,6 +156,7 @@ def evaluate_scene(task) -> list:
                     'penetration_mm': round(drop.penetration * 1e3, 1),
                     'penetrating': drop.penetrating, 'stable': drop.stable,
                     'moved_mm': round(drop.displacement * 1e3, 1),
+                    'tilt_deg': round(math.degrees(drop.tilt), 2),
                     'max_overhang_mm': round(measure.max_overhang * 1e3, 1)})
             else:
                 row['reason'] = answer.reason[:160]
@@ -178,18 +179,20 @@ def summary(rows: list) -> dict:
         'stable': sum(r['stable'] for r in placed),
         'penetrating': sum(r['penetrating'] for r in placed),
         'drop_mm_median': float(np.median(drops)) if drops else None,
+        'unstable_tilted': sum(not r['stable'] and r['tilt_deg'] >= 1.0 for r in placed),
         'drop_mm_max': float(np.max(drops)) if drops else None,
         'max_overhang_mm': max((r['max_overhang_mm'] for r in placed), default=None)}
 
 
-def _config(pairs) -> PerceptionConfig:
-    config = PerceptionConfig()
+def _config(config, pairs, option: str):
+    """Return config (PerceptionConfig or PlannerConfig) with option's STAGE.FIELD=VALUE."""
     for item in pairs:
         key, _, text = item.partition('=')
         stage, _, name = key.partition('.')
         part = getattr(config, stage, None)
         if part is None or not hasattr(part, name) or not text:
-            raise ValueError(f'--set {item!r}: expected STAGE.FIELD=VALUE of PerceptionConfig')
+            raise ValueError(f'{option} {item!r}: expected STAGE.FIELD=VALUE of '
+                             f'{type(config).__name__}')
         value = type(getattr(part, name))(text)
         config = replace(config, **{stage: replace(part, **{name: value})})
     return config
@@ -210,10 +213,15 @@ def main(argv=None) -> int:
     parser.add_argument('--jobs', type=int, default=2, help='worker processes')
     parser.add_argument('--set', action='append', default=[], metavar='STAGE.FIELD=VALUE',
                         help='override a PerceptionConfig field')
+    parser.add_argument('--planner-set', action='append', default=[],
+                        metavar='SECTION.FIELD=VALUE',
+                        help='override a field of config/planner.yaml, e.g. support.smoothing=0')
     args = parser.parse_args(argv)
     try:
         width, height = (int(v) for v in args.resolution.lower().split('x'))
-        config = _config(args.set)
+        config = _config(PerceptionConfig(), args.set, '--set')
+        planner = _config(load_planner_config(DEFAULT_PLANNER_FILE), args.planner_set,
+                          '--planner-set')
     except ValueError as err:
         parser.error(str(err))
     for name, value, low in (('--count', args.count, 1), ('--seeds', args.seeds, 1),
@@ -228,7 +236,8 @@ def main(argv=None) -> int:
     if unknown:
         parser.error(f'unknown objects {unknown}; known: {", ".join(sorted(catalog))}')
     tasks = [(args.split, index, width, height, args.frames, tuple(args.objects), args.seeds,
-              args.budget, config) for index in range(args.first, args.first + args.count)]
+              args.budget, config, planner)
+             for index in range(args.first, args.first + args.count)]
     rows = []
     if args.jobs > 1:
         import multiprocessing

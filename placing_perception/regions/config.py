@@ -36,10 +36,7 @@ class RegionFilterConfig:
     _occluder_pairs); surround_radius [grid pixels] (0: off), surround_share [1],
     surround_sigmas [1], surround_depth_sigmas [1], surround_step_sigmas [1] and
     surround_rise [1]: the test of what surrounds a region (see _rounded); max_arch [1/m] and
-    arch_sigmas [1]: the arch test (the curvature across the minor axis, see _bending);
-    support_smoothing [grid pixels] (0: off): the support points of an accepted region carry
-    its plane plus the mean residual of its own pixels within this many pixels (see
-    placing_perception.regions.surface).
+    arch_sigmas [1]: the arch test (the curvature across the minor axis, see _bending).
     """
 
     max_tilt: float = 0.08
@@ -76,7 +73,6 @@ class RegionFilterConfig:
     surround_rise: float = 1.0
     max_arch: float = 16.0
     arch_sigmas: float = 3.0
-    support_smoothing: int = 2
 
     def __post_init__(self) -> None:
         object.__setattr__(self, 'max_tilt',
@@ -99,8 +95,7 @@ class RegionFilterConfig:
         object.__setattr__(self, 'noise_pixels',
                            check_number('noise_pixels', self.noise_pixels, 1.0, 1e3))
         for name, high in (('held_gap', 16), ('grow_steps', 64), ('local_radius', 8),
-                           ('band_gap', 16), ('occluder_gap', 64), ('surround_radius', 16),
-                           ('support_smoothing', 16)):
+                           ('band_gap', 16), ('occluder_gap', 64), ('surround_radius', 16)):
             value = getattr(self, name)
             if int(value) != value or not 0 <= value <= high:
                 raise ConfigError(f'{name} must be an integer in 0..{high}, got {value!r}')

@@ -4,8 +4,6 @@
 
 from __future__ import annotations
 
-from dataclasses import replace
-
 import numpy as np
 from placing_common.cell import Cell
 from placing_common.geometry import Pose
@@ -57,9 +55,7 @@ def test_cluttered_scene(frames):
 
 
 def test_result_labels_number_the_candidates(frames):
-    config = PerceptionConfig()
-    unsmoothed = replace(config, regions=replace(config.regions, support_smoothing=0))
-    result = PerceptionPipeline(unsmoothed).process(frames[0])
+    result = PerceptionPipeline().process(frames[0])
     assert result.labels.shape == result.planes.shape[1:]
     # a candidate per label that holds points (the refinement leaves some numbers unused)
     assert {c.label for c in result.candidates} == set(np.unique(result.labels)) - {0}
@@ -72,24 +68,6 @@ def test_result_labels_number_the_candidates(frames):
             # a region's support points are its label's pixels, in the same row-major order
             np.testing.assert_array_equal(result.scene.support_points[region.point_indices],
                                           result.planes[:, members].T)
-
-
-def test_region_support_points_carry_the_smoothed_surface(frames):
-    config = PerceptionConfig()
-    result = PerceptionPipeline(config).process(frames[0])
-    unsmoothed = replace(config, regions=replace(config.regions, support_smoothing=0))
-    grid = PerceptionPipeline(unsmoothed).process(frames[0]).scene.support_points
-    points = result.scene.support_points
-    in_region = np.zeros(len(points), bool)
-    for region in result.scene.regions:
-        in_region[region.point_indices] = True
-        own = points[region.point_indices]
-        # the smoothed heights scatter less about the region's plane than the measured ones
-        assert np.std(own[:, 2]) < np.std(grid[region.point_indices, 2])
-        assert abs(np.mean(own[:, 2]) - region.height) < 0.001
-    assert in_region.any()
-    np.testing.assert_array_equal(points[:, :2], grid[:, :2])
-    np.testing.assert_array_equal(points[~in_region], grid[~in_region])
 
 
 def test_degenerate_inputs_give_empty_scenes():

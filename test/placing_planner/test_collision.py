@@ -2,10 +2,12 @@
 # Licensed under the Apache License, Version 2.0.
 """CollisionWorld against coal (Pinocchio's own collision library) as an independent oracle."""
 
+import math
+
 import fcl
 import numpy as np
 import pinocchio as pin
-from placing_common.cell import Container
+from placing_common.cell import Container, Table
 from placing_planner.collision import convex_shape, ObstacleHeightmap
 from placing_planner.object_model import box_object, top_grasp
 from placing_planner.placement import PlacementProblem
@@ -104,6 +106,27 @@ def test_held_object_collides_with_the_container_wall(robot, make_world):
     slab = problem.config.contact_tolerance
     sunk = problem.object_pose(0.0, 0.0, -(slab + 0.01), 0.0)
     assert world.object_collides(problem.check_object, sunk)
+
+
+def test_an_object_over_a_low_rim_is_not_inside_the_walls(make_world):
+    """A 5 mm rim is lower than the contact slab: only the inside test meets it."""
+    model = box_object([0.19, 0.08, 0.05])
+    problem = PlacementProblem(model, top_grasp(model))
+    rim = Container(inner_size=(0.6, 0.5), wall_height=0.005)
+    world = make_world(container=rim)
+    margin = problem.config.object_margin
+    over = problem.object_pose(0.30 - 0.095 + 0.004, 0.0, 0.0, 0.0)  # 4 mm over the rim
+    assert not world.object_collides(problem.check_object, over, problem.check_shape)
+    assert not world.object_inside_walls(problem.check_shape, over)
+    clear = problem.object_pose(0.30 - 0.095 - 1.5 * margin, 0.0, 0.0, 0.0)
+    assert world.object_inside_walls(problem.check_shape, clear)
+    turned = problem.object_pose(0.0, 0.25 - 0.095 - 1.5 * margin, 0.0, math.pi / 2)
+    assert world.object_inside_walls(problem.check_shape, turned)
+    assert not world.object_inside_walls(
+        problem.check_shape, problem.object_pose(0.0, 0.25 - 0.095 + 0.004, 0.0, math.pi / 2))
+    # a table has no walls: any pose is inside
+    table = make_world(container=Table(inner_size=(0.6, 0.5)))
+    assert table.object_inside_walls(problem.check_shape, over)
 
 
 def test_hand_overlap_detects_an_object_through_the_gripper(robot, make_world):

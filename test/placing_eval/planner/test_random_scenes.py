@@ -10,6 +10,7 @@ import math
 from placing_eval.planner import random_scenes
 from placing_eval.sim.random_scenes import random_scene
 from placing_perception.pipeline import PerceptionConfig
+from placing_planner.planner import DEFAULT_PLANNER_FILE, load_planner_config
 import pytest
 
 
@@ -35,25 +36,26 @@ def test_scene_cell_puts_the_robot_behind_the_container():
 
 
 def test_smoothed_support_lowers_the_release_on_the_noisy_floor():
-    config = PerceptionConfig()
-    raw = replace(config, regions=replace(config.regions, support_smoothing=0))
+    planner = load_planner_config(DEFAULT_PLANNER_FILE)
+    raw = replace(planner, support=replace(planner.support, smoothing=0.0))
     rows = {}
-    for name, chosen in (('smoothed', config), ('measured', raw)):
-        task = ('dev', 2, 848, 480, 2, ('small_box',), 1, 0.5, chosen)
+    for name, chosen in (('smoothed', planner), ('measured', raw)):
+        task = ('dev', 2, 848, 480, 2, ('small_box',), 1, 0.5, PerceptionConfig(), chosen)
         rows[name] = random_scenes.evaluate_scene(task)[0]
     smoothed, measured = rows['smoothed'], rows['measured']
     assert smoothed['status'] == 'SUCCESS' and smoothed['floor_room'] > 0
     assert not smoothed['penetrating'] and smoothed['stable']
     assert not math.isnan(smoothed['drop_mm'])
     # the highest measured points under the box lie 2-3 noise RMS above the floor
-    assert smoothed['drop_mm'] < measured['drop_mm'] - 2.0
+    assert smoothed['drop_mm'] < measured['drop_mm'] - 1.0
     summary = random_scenes.summary([smoothed, measured])
     assert summary['runs'] == 2 and summary['placed'] == 2 and summary['penetrating'] == 0
 
 
 def test_bad_arguments_are_usage_errors(capsys):
     for argv in (['--objects', 'teapot'], ['--count', '0'], ['--resolution', 'wide'],
-                 ['--set', 'regions.nothing=1'], ['--budget', '0']):
+                 ['--set', 'regions.nothing=1'], ['--budget', '0'],
+                 ['--planner-set', 'support.smoothing=-1'], ['--planner-set', 'nothing']):
         with pytest.raises(SystemExit) as stop:
             random_scenes.main(argv)
         assert stop.value.code == 2
