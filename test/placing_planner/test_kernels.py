@@ -7,14 +7,14 @@ import time
 import numba
 import numpy as np
 from placing_eval.planner.synthetic import four_box_scene, two_box_scene
-from placing_planner import collision, placement, search_tree, support, support_batch
+from placing_planner import collision, placement, search_tree, support, support_batch, surface
 from placing_planner.object_model import top_grasp
 from placing_planner.placement import PlacementProblem
 
 
 def _signatures() -> dict:
     found = {}
-    for module in (collision, placement, search_tree, support, support_batch):
+    for module in (collision, placement, search_tree, support, support_batch, surface):
         for name, value in vars(module).items():
             if isinstance(value, numba.core.registry.CPUDispatcher):
                 found[f'{module.__name__}.{name}'] = len(value.signatures)
