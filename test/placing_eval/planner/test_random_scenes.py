@@ -13,6 +13,8 @@ from placing_perception.pipeline import PerceptionConfig
 from placing_planner.planner import DEFAULT_PLANNER_FILE, load_planner_config
 import pytest
 
+ROLLOUTS = 500
+
 
 def test_floor_room_counts_free_poses():
     scene = random_scene('dev', 2)
@@ -36,7 +38,8 @@ def test_scene_cell_puts_the_robot_behind_the_container():
 
 
 def test_smoothed_support_lowers_the_release_on_the_noisy_floor():
-    planner = load_planner_config(DEFAULT_PLANNER_FILE)
+    # rollout mode: the same placements whatever the machine's load
+    planner = replace(load_planner_config(DEFAULT_PLANNER_FILE), rollout_budget=ROLLOUTS)
     raw = replace(planner, support=replace(planner.support, smoothing=0.0))
     rows = {}
     for name, chosen in (('smoothed', planner), ('measured', raw)):
