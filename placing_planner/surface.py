@@ -78,8 +78,7 @@ def surface_points(support_points, regions, radius: float) -> np.ndarray:
     key = cells[:, 0] * shape[1] + cells[:, 1]
     order = owned[np.argsort(key, kind='stable')]
     starts = np.zeros(shape[0] * shape[1] + 1, np.int64)
-    np.add.at(starts, key + 1, 1)
-    np.cumsum(starts, out=starts)
+    np.cumsum(np.bincount(key, minlength=shape[0] * shape[1]), out=starts[1:])
     points[:, 2] = _smoothed_z(points, owner, coefs, order, starts, low, float(radius),
                                int(shape[0]), int(shape[1]))
     return points

@@ -37,6 +37,7 @@ import numpy as np
 from placing_common.cell import DEFAULT_CELL_FILE, load_cell
 from placing_common.geometry import Pose
 from placing_common.place import PlaceRequest, PlaceStatus
+from placing_eval.perception.evaluate import apply_overrides
 from placing_eval.perception.random_split import render_setup, run_frames
 from placing_eval.planner.physics import DropTester, PhysicsConfig, truth_shapes
 from placing_perception.pipeline import PerceptionConfig
@@ -127,8 +128,7 @@ def drop_height(tester: DropTester, pose: np.ndarray, size) -> float:
 
 def evaluate_scene(task) -> list:
     """Plan every object of task on one randomized scene; return a record per run."""
-    split, index, width, height, frames, objects, seeds, budget, config = task[:9]
-    planner_config = task[9] if len(task) > 9 else load_planner_config(DEFAULT_PLANNER_FILE)
+    split, index, width, height, frames, objects, seeds, budget, config, planner_config = task
     scene, renderer, truth = render_setup(split, index, width, height, frames, 0)
     result, _, _ = run_frames(config, scene, renderer, 1.0, frames, 0)
     planner = PlacementPlanner(planner_config, scene_cell(scene))
@@ -184,20 +184,6 @@ def summary(rows: list) -> dict:
         'max_overhang_mm': max((r['max_overhang_mm'] for r in placed), default=None)}
 
 
-def _config(config, pairs, option: str):
-    """Return config (PerceptionConfig or PlannerConfig) with option's STAGE.FIELD=VALUE."""
-    for item in pairs:
-        key, _, text = item.partition('=')
-        stage, _, name = key.partition('.')
-        part = getattr(config, stage, None)
-        if part is None or not hasattr(part, name) or not text:
-            raise ValueError(f'{option} {item!r}: expected STAGE.FIELD=VALUE of '
-                             f'{type(config).__name__}')
-        value = type(getattr(part, name))(text)
-        config = replace(config, **{stage: replace(part, **{name: value})})
-    return config
-
-
 def main(argv=None) -> int:
     """Run the evaluation; print a line per run and the summary (see the module docstring)."""
     parser = argparse.ArgumentParser(prog='python -m placing_eval.planner.random_scenes',
@@ -219,9 +205,8 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     try:
         width, height = (int(v) for v in args.resolution.lower().split('x'))
-        config = _config(PerceptionConfig(), args.set, '--set')
-        planner = _config(load_planner_config(DEFAULT_PLANNER_FILE), args.planner_set,
-                          '--planner-set')
+        config = apply_overrides(PerceptionConfig(), args.set)
+        planner = apply_overrides(load_planner_config(DEFAULT_PLANNER_FILE), args.planner_set)
     except ValueError as err:
         parser.error(str(err))
     for name, value, low in (('--count', args.count, 1), ('--seeds', args.seeds, 1),
