@@ -275,7 +275,8 @@ def _print_side_by_side(rows: dict, real: dict) -> None:
                           - r['free_blocked_beside_walls'])
             print(f'{name:<18} free floor blocked: {r["free_blocked_beside_objects"]:.1%} within '
                   f'{BESIDE * 100:g} cm of an object, {r["free_blocked_beside_walls"]:.1%} of a '
-                  f'wall, {open_floor:.1%} farther from both')
+                  f'wall, {open_floor:.1%} farther from both; no stereo camera could show '
+                  f'{r["free_unobservable"]:.1%} free')
     print(f'real: PCL table covered {real["pcl_table_coverage"]:.1%} by one region '
           f'({real["pcl_table_inliers"]} plane inliers), TUM desk top '
           f'{real["tum_desk_coverage"]:.1%} ({real["tum_desk_inliers"]}; its largest piece, '
@@ -285,7 +286,8 @@ def _print_side_by_side(rows: dict, real: dict) -> None:
           '|dh| <= 2 cm; prec: regions matching a piece of any truth surface (lids and soft tops '
           'included) at IoU >= 0.5, |dh| <= 2 cm; frag: median regions per found piece; '
           'must-not: regions on spheres, lying cylinders, tilted planks, balls, toy cars; free '
-          'blocked: visible free floor under a cuboid taller than 2 cm')
+          'blocked: visible free floor under a cuboid taller than 2 cm (of which a share lies '
+          'behind objects or in stereo shadows at 2 cm, hidden from either imager)')
 
 
 def main(argv=None) -> int:
@@ -383,6 +385,7 @@ def main(argv=None) -> int:
         'tum_desk_coverage': real['tum_desk_coverage']}
     last = {key: figures[key] for key in JSON_KEYS}
     last['tum_desk_piece_coverage'] = real['tum_desk_piece_coverage']
+    last['test_free_unobservable'] = test1['free_unobservable']
     print(json.dumps(last))
     return 0
 

@@ -62,7 +62,8 @@ def _random_scene_items(task) -> list:
         result, totals, measured = run_frames(config, scene, renderer, scale, frames, seed)
         score = score_scene(truth, result.scene, None, config.volume, int(frames),
                             float(np.median(totals)), measured, prepared)
-        item = strict_figures(score, result.scene, truth, must_not=scene.must_not)
+        item = strict_figures(score, result.scene, truth, must_not=scene.must_not,
+                              prepared=prepared)
         item['scene'] = scene.name
         item['pipeline_ms'] = float(np.median(totals))
         out.append((scale, item))

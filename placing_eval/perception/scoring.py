@@ -17,7 +17,7 @@ from placing_common.scene import Scene
 from placing_eval.perception.truth_pieces import (_object_hulls, _points_on, _toolbox_side_share,
                                                   _truth_scenes, EvaluationConfig, Grid, mask_iou,
                                                   polygon_mask, region_footprint, surface_pieces,
-                                                  truth_obstacle_points)
+                                                  truth_obstacle_points, unobservable)
 from placing_perception.obstacles import points_inside_boxes
 from placing_perception.transform import WorkingVolumeConfig
 import shapely
@@ -212,7 +212,8 @@ FREE_HEIGHT = 0.02  # [m] a cuboid taller than this above the floor blocks the f
 
 
 def strict_figures(score: SceneScore, scene: Scene, truth, grid_cell: float = 0.002,
-                   must_not: tuple = (), config: EvaluationConfig | None = None) -> dict:
+                   must_not: tuple = (), config: EvaluationConfig | None = None,
+                   prepared: dict | None = None) -> dict:
     """
     Return the strict figures of one scored frame.
 
@@ -223,7 +224,10 @@ def strict_figures(score: SceneScore, scene: Scene, truth, grid_cell: float = 0.
     at least 20 % of their points on an object named in must_not (or a ball, a toy car);
     uncovered: opaque truth points outside every cuboid; free_cells, blocked_cells: visible free
     floor cells (the container floor's visible exposed area) and those under a cuboid taller
-    than FREE_HEIGHT.
+    than FREE_HEIGHT; unobservable_cells: free_cells that no stereo camera at the truth's pose
+    shows free at FREE_HEIGHT (behind an object or in a stereo shadow, truth_pieces.unobservable:
+    what any conservative map must block). prepared: score_scene's, whose ray-casting scenes
+    are reused.
     """
     config = config if config is not None else EvaluationConfig()
     half = np.array(truth.container.inner_size) / 2 + config.margin
@@ -258,6 +262,8 @@ def strict_figures(score: SceneScore, scene: Scene, truth, grid_cell: float = 0.
                              np.full(len(cells), FREE_HEIGHT + 1e-4)])
     under = points_inside_boxes(probe, scene.obstacle_centers, scene.obstacle_sizes, 0.0)
     blocked = int(np.count_nonzero(under))
+    scenes = (prepared or {}).get('scenes') or _truth_scenes(truth)
+    hidden = int(np.count_nonzero(unobservable(truth, probe, scenes)))
     beside_object, beside_wall = _beside(probe[:, :2], hulls.values(), truth.container)
     verdicts = [r.verdict for r in score.regions]
     del by_name
@@ -265,7 +271,7 @@ def strict_figures(score: SceneScore, scene: Scene, truth, grid_cell: float = 0.
             'regions': len(verdicts), 'strict': verdicts.count('match'),
             'fragments': fragments, 'must_not': on_bad, 'uncovered': score.uncovered_points,
             'truth_points': score.truth_points, 'free_cells': len(cells),
-            'blocked_cells': blocked,
+            'blocked_cells': blocked, 'unobservable_cells': hidden,
             'blocked_beside_objects': int(np.count_nonzero(under & beside_object)),
             'blocked_beside_walls': int(np.count_nonzero(under & beside_wall & ~beside_object))}
 
@@ -312,4 +318,5 @@ def pool_figures(items) -> dict:
         'free_blocked': free_share('blocked_cells'),
         'free_blocked_beside_objects': free_share('blocked_beside_objects'),
         'free_blocked_beside_walls': free_share('blocked_beside_walls'),
+        'free_unobservable': free_share('unobservable_cells'),
         'expected_pieces': expected, 'regions': regions}

@@ -24,7 +24,10 @@ from scipy.spatial import cKDTree, ConvexHull
 
 __all__ = ['EvaluationConfig', 'Grid', 'polygon_mask', 'footprint_mask', 'mask_iou', 'polygon_iou',
            'SurfacePiece', 'surface_pieces', 'region_footprint', 'TruthPoints',
-           'truth_obstacle_points']
+           'truth_obstacle_points', 'STEREO_BASELINE', 'unobservable']
+
+STEREO_BASELINE = 0.050  # [m] the D435's, along +x of the optical frame (the right imager)
+_STEREO_SLACK = 0.002  # [m] a ray that stops this short of its surface point still sees it
 
 
 @dataclass(frozen=True)
@@ -350,6 +353,35 @@ def truth_obstacle_points(truth, volume: WorkingVolumeConfig | None = None,
             keep &= scenes.full_clear[gid[pixel]]
         out += [points[keep], pixel[keep]]
     return TruthPoints(*out)
+
+
+def unobservable(truth, probes: np.ndarray, scenes=None,
+                 baseline: float = STEREO_BASELINE) -> np.ndarray:
+    """
+    Return (N,) bool: no stereo camera at the truth's pose can show the probe to be free.
+
+    probes: (N, 3) world points [m]; scenes: _truth_scenes(truth). A probe is shown free when
+    the depth camera's ray through it meets an opaque surface beyond it and the right imager
+    (baseline along the optical x axis) sees that surface point too; otherwise it lies behind
+    an object or in a stereo shadow, where any conservative obstacle map must block it.
+    """
+    scenes = scenes if scenes is not None else _truth_scenes(truth)
+    probes = np.asarray(probes, np.float64).reshape(-1, 3)
+    if len(probes) == 0:
+        return np.zeros(0, bool)
+    matrix = truth.camera_pose.matrix()
+    left = matrix[:3, 3]
+    right = left + matrix[:3, 0] * float(baseline)
+    toward = probes - left
+    length = np.linalg.norm(toward, axis=1)
+    unit = toward / length[:, None]
+    t_left, _ = _cast(scenes.opaque, left, unit)
+    seen = np.isfinite(t_left) & (t_left > length)
+    behind = left + unit * np.where(seen, t_left, length)[:, None]
+    back = behind - right
+    span = np.linalg.norm(back, axis=1)
+    t_right, _ = _cast(scenes.opaque, right, back / span[:, None])
+    return ~(seen & (t_right >= span - _STEREO_SLACK))
 
 
 def _object_hulls(truth) -> list:

@@ -227,3 +227,47 @@ def test_piece_coverage_takes_the_largest_of_two_surfaces_of_one_height():
     assert count == len(points) and share == pytest.approx(len(near) / len(points))
     share, count = piece_coverage(result, 0.5, 1.0)
     assert count == len(near) and share == pytest.approx(1.0)
+
+
+def _box_on_a_floor(top: float):
+    """Ray-casting scenes of a 0.1 m square box (height top) on a floor, and a camera above."""
+    from types import SimpleNamespace
+
+    import open3d
+    from placing_common.geometry import Pose
+
+    scene = open3d.t.geometry.RaycastingScene()
+    floor = open3d.t.geometry.TriangleMesh.create_box(1.0, 1.0, 0.01)
+    floor = floor.translate((-0.5, -0.5, -0.01))
+    box = open3d.t.geometry.TriangleMesh.create_box(0.1, 0.1, top).translate((-0.05, -0.05, 0.0))
+    scene.add_triangles(floor)
+    scene.add_triangles(box)
+    # optical z straight down, optical x along world +x (the right imager sits at +x)
+    camera = Pose([0.2, 0.0, 1.0], [1.0, 0.0, 0.0, 0.0])
+    return SimpleNamespace(camera_pose=camera), SimpleNamespace(opaque=scene)
+
+
+def test_unobservable_marks_the_stereo_shadow_beside_a_box():
+    from placing_eval.perception.truth_pieces import STEREO_BASELINE, unobservable
+
+    top, probe_height = 0.3, 0.02
+    truth, scenes = _box_on_a_floor(top)
+    x = np.arange(-0.3, -0.05, 0.001)
+    probes = np.column_stack([x, np.zeros_like(x), np.full_like(x, probe_height)])
+    hidden = unobservable(truth, probes, scenes)
+    # the camera at x = 0.2 sees past the box's -x edge onto the floor beyond it, which the right
+    # imager (0.05 m farther to +x) sees from farther away: behind the edge a band of floor is
+    # seen by the left imager only
+    assert hidden.any() and not hidden[x < -0.2].any()
+    band = x[hidden]
+    assert band.max() <= -0.05 + 1e-9
+    left, right = 0.2, 0.2 + STEREO_BASELINE
+    # the left ray over the box's top edge (x = -0.05, z = top) meets the probes' height at
+    # x_left; the right one at x_right: the probes between them are hidden from one imager
+    x_left = left + (-0.05 - left) * (1.0 - probe_height) / (1.0 - top)
+    x_right = right + (-0.05 - right) * (1.0 - probe_height) / (1.0 - top)
+    assert band.min() == pytest.approx(x_right, abs=0.004)
+    assert np.count_nonzero(hidden) > 0.5 * (x_left - x_right) / 0.001
+    no_box, open_scenes = _box_on_a_floor(0.0001)
+    assert not unobservable(no_box, probes, open_scenes).any()
+    assert unobservable(truth, np.zeros((0, 3)), scenes).shape == (0,)
