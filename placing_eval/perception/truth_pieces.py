@@ -16,6 +16,7 @@ from matplotlib.path import Path as PolygonPath
 import numpy as np
 import open3d
 from placing_eval.sim.materials import MATERIALS
+from placing_eval.sim.noise import D435NoiseConfig
 from placing_perception.errors import ConfigError
 from placing_perception.transform import WorkingVolumeConfig
 from placing_perception.validation import check_number
@@ -26,7 +27,7 @@ __all__ = ['EvaluationConfig', 'Grid', 'polygon_mask', 'footprint_mask', 'mask_i
            'SurfacePiece', 'surface_pieces', 'region_footprint', 'TruthPoints',
            'truth_obstacle_points', 'STEREO_BASELINE', 'unobservable']
 
-STEREO_BASELINE = 0.050  # [m] the D435's, along +x of the optical frame (the right imager)
+STEREO_BASELINE = D435NoiseConfig.baseline  # [m] along +x of the optical frame (the right imager)
 _STEREO_SLACK = 0.002  # [m] a ray that stops this short of its surface point still sees it
 
 
