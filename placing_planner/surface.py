@@ -96,11 +96,17 @@ def _smoothed_z(points, owner, coefs, order, starts, low, radius, rows, cols):
     Return surface_points' (P,) z from the owned points bucketed by radius-wide cells.
 
     order: the owned points' rows by cell (row-major cells of rows x cols from low (2,)),
-    stably; starts: (rows cols + 1,) each cell's first entry in order. Each disk's residuals
-    are summed in order's order.
+    stably; starts: (rows cols + 1,) each cell's first entry in order. Each point's residual
+    is computed once; each disk's are summed in order's order.
     """
     z = points[:, 2].copy()
     limit = radius * radius
+    residual = np.zeros(len(z))
+    for m in range(len(order)):
+        p = order[m]
+        k = owner[p]
+        residual[p] = z[p] - (coefs[k, 0] + coefs[k, 1] * points[p, 0]
+                              + coefs[k, 2] * points[p, 1])
     for m in range(len(order)):
         p = order[m]
         k = owner[p]
@@ -118,8 +124,7 @@ def _smoothed_z(points, owner, coefs, order, starts, low, radius, rows, cols):
                         continue
                     dx, dy = points[q, 0] - px, points[q, 1] - py
                     if dx * dx + dy * dy <= limit:
-                        total += points[q, 2] - (coefs[k, 0] + coefs[k, 1] * points[q, 0]
-                                                 + coefs[k, 2] * points[q, 1])
+                        total += residual[q]
                         seen += 1
         z[p] = coefs[k, 0] + coefs[k, 1] * px + coefs[k, 2] * py + total / seen
     return z
