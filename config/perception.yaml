@@ -61,6 +61,8 @@
       shadow_margin: 0.015
       # region points raise their cell at most to their plane plus this [m] (0.0 .. 0.5)
       region_margin: 0.005
+      # ... plus at least this many standard errors of the plane's fitted height at the point (a small region's plane tilts with the noise); 0: off (0.0 .. 100.0)
+      cap_sigmas: 3.0
       # the shadow margin fills only cells that have no points of their own
       fill_unobserved_only: true
       # a cell takes the heights of its own points

@@ -79,6 +79,9 @@ SCHEMA = ParameterSchema('perception_node', [
                   "what the sensor's stereo shadow hides beside tall objects", 'm', 0.0, 0.5),
     ParameterSpec('obstacles.region_margin', 0.005, 'region points raise their cell at most to '
                   'their plane plus this', 'm', 0.0, 0.5),
+    ParameterSpec('obstacles.cap_sigmas', 3.0, '... plus at least this many standard errors of '
+                  "the plane's fitted height at the point (a small region's plane tilts with "
+                  'the noise); 0: off', '', 0.0, 100.0),
     ParameterSpec('obstacles.fill_unobserved_only', True, 'the shadow margin fills only cells '
                   'that have no points of their own'),
     ParameterSpec('obstacles.own_points', True, 'a cell takes the heights of its own points'),

@@ -49,8 +49,10 @@ def region_caps_and_noise(planes, mask, regions, depth=None, noise=None,
     whose point_indices index the masked points in row-major order. A region's pixel gets
     the region's least-squares plane at the pixel, plus region_margin, plus the pixel's
     residual to that plane averaged over a smoothing x smoothing window of the region's pixels
-    when it is positive: the noise of one point averages out, a bump or a dome of a soft top
-    wider than the window stays covered; with depth ((H, W) optical z [m]) and the frame's
+    when it is positive, or config.cap_sigmas standard errors of the plane's height at the
+    pixel when that is more: the noise of one point averages out, a bump or a dome of a soft
+    top wider than the window stays covered, and so does a rim under which a small region's
+    plane tilts; with depth ((H, W) optical z [m]) and the frame's
     NoiseEstimate, pixels whose window mean rises above the plane by more than two standard
     errors of the noise get no cap (the region is not level there). Compiled passes
     (_absorb_near, _window_means, _cap_levels) compute region_caps_and_noise_numpy's values.
@@ -71,6 +73,7 @@ def region_caps_and_noise(planes, mask, regions, depth=None, noise=None,
     sums = np.vstack([np.zeros((1, moments.shape[1])), moments])
     n, su, sv, sw, suu, suv, suw, svv, svw = sums.T[:9]
     coefs = _solve_planes(n, su, sv, sw, suu, suv, svv, suw, svw, origin)
+    inverse = _normal_inverses(n, su, sv, suu, suv, svv)
     residual, owned = _owned_residuals(owner, x, y, z, coefs)
     spread = np.zeros(count + 1)
     spread[1:] = 1.4826 * _median_by_owner(residual, owned - 1, count)
@@ -94,9 +97,10 @@ def region_caps_and_noise(planes, mask, regions, depth=None, noise=None,
     depth_flat = (np.ascontiguousarray(depth, np.float32).ravel() if noisy
                   else np.zeros(1, np.float32))
     constants = np.array([config.region_margin, float(np.float32(noise.diff_per_z2))
-                          if noisy else 0.0, float(smoothing)])
+                          if noisy else 0.0, float(smoothing), config.cap_sigmas,
+                          origin[0], origin[1]])
     cap, level = _cap_levels(mask.shape, pixel, who, plane, local, window, depth_flat, bound,
-                             noisy, constants)
+                             noisy, constants, x, y, inverse, spread)
     return cap, ratio, level
 
 
@@ -275,18 +279,31 @@ def _window_means(owner, x, y, z, coefs, size):
 
 
 @kernel
-def _cap_levels(shape, pixel, who, plane, local, window, depth, spread, noisy, constants):
+def _cap_levels(shape, pixel, who, plane, local, window, depth, spread, noisy, constants,
+                x, y, inverse, residual_spread):
     """
     Return region_caps_and_noise_numpy's (H, W) float32 caps and plane levels (compiled).
 
-    constants: region_margin [m], the noise's float32 diff_per_z2 [1/m], the window size.
+    constants: region_margin [m], the noise's float32 diff_per_z2 [1/m], the window size,
+    cap_sigmas [1], the x and y [m] of the origin of the plane fits' sums; inverse: (K + 1,
+    3, 3) _normal_inverses; residual_spread: (K + 1,) the regions' robust residual spreads.
     """
     cap = np.full(shape, np.inf, np.float32).ravel()
     level = np.full(shape, -np.inf, np.float32).ravel()
     margin, per_z2, size = constants[0], np.float32(constants[1]), constants[2]
+    sigmas, origin_x, origin_y = constants[3], constants[4], constants[5]
     for m in range(len(pixel)):
         p = pixel[m]
-        value = np.float32(plane[m] + margin + max(local[m], 0.0))
+        k = who[m]
+        rise = max(local[m], 0.0)
+        if sigmas > 0:
+            u, v = np.float64(x[p]) - origin_x, np.float64(y[p]) - origin_y
+            g = inverse[k]
+            leverage = (g[0, 0] + g[0, 1] * u + g[0, 2] * v) \
+                + (g[1, 0] + g[1, 1] * u + g[1, 2] * v) * u \
+                + (g[2, 0] + g[2, 1] * u + g[2, 2] * v) * v
+            rise = max(rise, sigmas * residual_spread[k] * np.sqrt(max(leverage, 0.0)))
+        value = np.float32(plane[m] + margin + rise)
         if noisy:
             d = depth[p]
             sigma = np.float64(per_z2 * d * d) / np.sqrt(2.0)
@@ -318,7 +335,10 @@ def region_caps_and_noise_numpy(planes, mask, regions, depth=None, noise=None,
         owner[pixels[np.asarray(region.point_indices, np.int64)]] = number
     if not owner.any():
         return cap, 1.0, np.full(mask.shape, -np.inf, np.float32)
-    coefs = plane_fits_numpy(owner, x, y, z, len(regions))
+    sums, origin = _plane_sums_numpy(owner, x, y, z, len(regions))
+    coefs = _solve_planes(*sums, origin)
+    n, su, sv, _, suu, suv, svv, _, _ = sums
+    inverse = _normal_inverses(n, su, sv, suu, suv, svv)
     residual_spread = _absorb_numpy(owner, mask, x, y, z, coefs, config)
     ratio = _noise_ratio(owner, residual_spread, depth, noise)
     member = (owner > 0).astype(np.float64)
@@ -330,7 +350,18 @@ def region_caps_and_noise_numpy(planes, mask, regions, depth=None, noise=None,
     count_inside = count[inside]
     local_inside = total[inside] / np.maximum(count_inside, 1e-12)
     plane_inside = plane.reshape(shape)[inside]
-    cap[inside] = plane_inside + config.region_margin + np.maximum(local_inside, 0.0)
+    owner_inside = owner.reshape(shape)[inside]
+    rise = np.maximum(local_inside, 0.0)
+    if config.cap_sigmas > 0:
+        u = x.reshape(shape)[inside] - origin[0]
+        v = y.reshape(shape)[inside] - origin[1]
+        g = inverse[owner_inside]
+        leverage = (g[:, 0, 0] + g[:, 0, 1] * u + g[:, 0, 2] * v) \
+            + (g[:, 1, 0] + g[:, 1, 1] * u + g[:, 1, 2] * v) * u \
+            + (g[:, 2, 0] + g[:, 2, 1] * u + g[:, 2, 2] * v) * v
+        rise = np.maximum(rise, config.cap_sigmas * residual_spread[owner_inside]
+                          * np.sqrt(np.maximum(leverage, 0.0)))
+    cap[inside] = plane_inside + config.region_margin + rise
     if noise is not None and depth is not None:
         # where the region rises above its plane by more than the window mean's noise (two
         # standard errors), it is not level there (a ramp's foot, a bump): no cap
@@ -339,7 +370,6 @@ def region_caps_and_noise_numpy(planes, mask, regions, depth=None, noise=None,
         # spatially correlated noise moves window means more than independent samples would:
         # the region's own spread of its window means (robust: 1.4826 x their median
         # absolute deviation) bounds what its noise explains
-        owner_inside = owner.reshape(shape)[inside]
         spread = _robust_spread(local_inside, owner_inside, len(regions), group_median_numpy)
         bound = np.maximum(2.0 * error, 3.0 * spread[owner_inside])
         cap[inside] = np.where(local_inside > bound, np.float32(np.inf), cap[inside])
@@ -385,8 +415,32 @@ def _solve_planes(n, su, sv, sw, suu, suv, svv, suw, svw, origin) -> np.ndarray:
     return coefs
 
 
+def _normal_inverses(n, su, sv, suu, suv, svv) -> np.ndarray:
+    """
+    Return (K + 1, 3, 3) the inverse normal matrices of _solve_planes' fits.
+
+    x0^T inverse x0 with x0 = (1, u, v), (u, v) a point's x, y about the sums' origin [m], is
+    the leverage of the fit at the point: its height's variance over the residuals'.
+    """
+    normal = np.empty((len(n), 3, 3))
+    normal[:, 0] = np.stack([n, su, sv], axis=1)
+    normal[:, 1] = np.stack([su, suu, suv], axis=1)
+    normal[:, 2] = np.stack([sv, suv, svv], axis=1)
+    normal += np.eye(3) * 1e-12
+    normal[n < 3] = np.eye(3)
+    inverse = np.linalg.inv(normal)
+    inverse[n < 3] = 0.0
+    return inverse
+
+
 def plane_fits_numpy(owner: np.ndarray, x, y, z, count: int) -> np.ndarray:
     """Compute _plane_fits with numpy bincounts (its reference in the tests)."""
+    sums, origin = _plane_sums_numpy(owner, x, y, z, count)
+    return _solve_planes(*sums, origin)
+
+
+def _plane_sums_numpy(owner: np.ndarray, x, y, z, count: int) -> tuple:
+    """Return plane_fits_numpy's per-owner sums (n, su, sv, sw, suu, ..., svw) and origin."""
     chosen = np.flatnonzero(owner)
     who = owner[chosen]
     origin = np.array([x[chosen[0]], y[chosen[0]], z[chosen[0]]], np.float64)
@@ -396,8 +450,8 @@ def plane_fits_numpy(owner: np.ndarray, x, y, z, count: int) -> np.ndarray:
         return np.bincount(who, weights=weights, minlength=count + 1)
 
     n = total().astype(np.float64)
-    return _solve_planes(n, total(u), total(v), total(w), total(u * u), total(u * v),
-                         total(v * v), total(u * w), total(v * w), origin)
+    return (n, total(u), total(v), total(w), total(u * u), total(u * v), total(v * v),
+            total(u * w), total(v * w)), origin
 
 
 def _noise_ratio(owner: np.ndarray, spread: np.ndarray, depth, noise) -> float:

@@ -32,8 +32,14 @@ class ObstacleConfig:
     stereo shadow, 2-2.5 cm for a 0.2 m step at 0.85 m), so the volume there is unknown (0.015:
     the smallest margin that leaves no ground-truth point of the seven scenes uncovered);
     region_margin: a region's points reach at most its plane plus this plus their locally
-    averaged residual [m] (region_caps); fill_unobserved_only: the shadow
-    margin fills only cells no quad touches (False: every cell grows by it);
+    averaged residual [m] (region_caps); cap_sigmas: the caps reach at least this many
+    standard errors of the region plane's height above it (the region's robust residual
+    spread times the square root of the least-squares fit's leverage at the pixel): a small or
+    far region's fitted plane tilts with the noise and may pass under the surface at its rim,
+    where correlated noise can also pull the window mean down (on dev at 848x480 this covered
+    127 truth points of a 100-point carton top seen from 1.1 m); 0: off [1];
+    fill_unobserved_only: the shadow margin fills only cells no quad touches (False: every
+    cell grows by it);
     own_points: a cell that holds points takes the highest of them and of the blocks whose
     height span is at most edge_step [m] that touch it; only cells without points take the
     highest block that touches them (Alg. 5's fill between pixels, up to an occluder). False:
@@ -76,6 +82,7 @@ class ObstacleConfig:
     quad_block: int = 2
     shadow_margin: float = 0.015
     region_margin: float = 0.005
+    cap_sigmas: float = 3.0
     fill_unobserved_only: bool = True
     own_points: bool = True
     edge_step: float = 0.02
@@ -105,6 +112,8 @@ class ObstacleConfig:
                            check_number('shadow_margin', self.shadow_margin, 0.0, 0.5))
         object.__setattr__(self, 'region_margin',
                            check_number('region_margin', self.region_margin, 0.0, 0.5))
+        object.__setattr__(self, 'cap_sigmas',
+                           check_number('cap_sigmas', self.cap_sigmas, 0.0, 100.0))
         object.__setattr__(self, 'fill_unobserved_only',
                            check_flag('fill_unobserved_only', self.fill_unobserved_only))
         object.__setattr__(self, 'own_points', check_flag('own_points', self.own_points))

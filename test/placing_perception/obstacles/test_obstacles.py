@@ -90,6 +90,56 @@ def test_region_caps_stop_noise_lifting_a_region():
     assert capped_top.max() <= 0.02 + 1e-9 < plain_top.max()
 
 
+def _small_noisy_top(seed: int, side: int = 10, spacing: float = 0.01, rms: float = 0.008):
+    """Return a side x side level top at 0.1 m under spatially correlated noise, as one region."""
+    from placing_common.scene import Region
+    from scipy.ndimage import gaussian_filter
+    rng = np.random.default_rng(seed)
+    x, y = np.meshgrid(np.arange(side) * spacing, np.arange(side) * spacing)
+    field = gaussian_filter(rng.normal(size=(side, side)), 1.0, mode='wrap')
+    z = 0.1 + rms * field / field.std()
+    planes = np.stack([x, y, z]).astype(np.float32)
+    edge = (side - 1) * spacing
+    region = Region(id=0, height=0.1, centroid=[edge / 2, edge / 2, 0.1],
+                    major_axis=[1.0, 0.0, 0.0], minor_axis=[0.0, 1.0, 0.0], area=edge * edge,
+                    tilt=0.0, curvature=0.0,
+                    outline=np.array([[0, 0], [edge, 0], [edge, edge], [0, edge]]),
+                    point_indices=np.arange(side * side, dtype=np.uint32))
+    return planes, np.ones((side, side), bool), region
+
+
+def test_caps_of_a_small_region_reach_over_its_planes_error():
+    from placing_perception.obstacles.caps import region_caps_and_noise_numpy
+    planes, mask, region = _small_noisy_top(0)
+    config = ObstacleConfig(cap_sigmas=3.0)
+    cap = region_caps(planes, mask, (region,), config=config)
+    assert np.array_equal(cap, region_caps_and_noise_numpy(planes, mask, (region,),
+                                                           config=config)[0])
+    x, y, z = (planes[k].ravel().astype(np.float64) for k in range(3))
+    design = np.stack([np.ones_like(x), x - x.mean(), y - y.mean()], axis=1)
+    coefs = np.linalg.lstsq(design, z, rcond=None)[0]
+    residual = z - design @ coefs
+    spread = 1.4826 * np.median(np.abs(residual))
+    leverage = np.einsum('ni,ij,nj->n', design, np.linalg.inv(design.T @ design), design)
+    floor = design @ coefs + config.region_margin + 3.0 * spread * np.sqrt(leverage)
+    assert np.all(cap.ravel() >= floor.astype(np.float32) - 1e-6)
+    # the corners, where the fit tilts most, get more than the middle
+    assert leverage.max() > 3 * leverage.min()
+    # under correlated noise the fitted plane passes under the true top at the rim; the
+    # standard error keeps the caps over it in far more draws
+
+    def share_below_the_top(sigmas: float) -> float:
+        misses = 0
+        for seed in range(60):
+            planes, mask, region = _small_noisy_top(seed)
+            caps = region_caps(planes, mask, (region,), config=ObstacleConfig(cap_sigmas=sigmas))
+            misses += bool(caps.min() < 0.1)
+        return misses / 60
+
+    below = {sigmas: share_below_the_top(sigmas) for sigmas in (0.0, 3.0)}
+    assert below[0.0] > 0.3 and below[3.0] < 0.5 * below[0.0]
+
+
 def test_inflation_grows_each_quad_base():
     planes = np.zeros((3, 2, 2), np.float32)
     planes[0] = [[0.0, 0.0], [0.1, 0.1]]
