@@ -78,7 +78,7 @@
       # runs of at most this many pixels without depth along a row are bridged by the segment between their ends [pixels] (0 .. 256)
       shadow_run: 16
       # points outside every region this close to one may join it [pixels] (0 .. 16)
-      absorb_pixels: 2
+      absorb_pixels: 4
       # ... when within this many of the region's robust residual spreads of its plane (0.0 .. 100.0)
       absorb_sigmas: 3.5
       # a cell within this share of the grid spacing of a region point at or below its cap is observed (not filled from its neighbours; 0: off) (0.0 .. 1.0)

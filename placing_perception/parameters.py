@@ -96,7 +96,7 @@ SCHEMA = ParameterSchema('perception_node', [
                   'noise moves it along its ray)'),
     ParameterSpec('obstacles.shadow_run', 16, 'runs of at most this many pixels without depth '
                   'along a row are bridged by the segment between their ends', 'pixels', 0, 256),
-    ParameterSpec('obstacles.absorb_pixels', 2, 'points outside every region this close to one '
+    ParameterSpec('obstacles.absorb_pixels', 4, 'points outside every region this close to one '
                   'may join it', 'pixels', 0, 16),
     ParameterSpec('obstacles.absorb_sigmas', 3.5, "... when within this many of the region's "
                   'robust residual spreads of its plane', '', 0.0, 100.0),

@@ -89,7 +89,7 @@ class ObstacleConfig:
     own_slack: float = 0.005
     own_slack_sigmas: float = 2.0
     shadow_run: int = 16
-    absorb_pixels: int = 2
+    absorb_pixels: int = 4
     absorb_sigmas: float = 3.5
     observed_share: float = 0.0
     face_sigmas: float = 3.0

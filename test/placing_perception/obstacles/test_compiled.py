@@ -42,7 +42,7 @@ def _stage_inputs(name: str, monkeypatch) -> tuple:
 
 
 _VARIANTS = [{}, {'observed_share': 0.25}, {'face_sigmas': 0.0}, {'own_points': False},
-             {'absorb_pixels': 3, 'shadow_margin': 0.03}, {'ray_slack': False}]
+             {'absorb_pixels': 2, 'shadow_margin': 0.03}, {'ray_slack': False}]
 
 
 @pytest.mark.parametrize('name', SCENES)

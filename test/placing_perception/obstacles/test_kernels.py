@@ -30,7 +30,7 @@ def test_absorb_kernel_joins_as_numpy(random_planes_and_labels):
     reference = owner.copy()
     spread = _absorb_numpy(reference, mask, x, y, z, coefs, config)
     compiled = owner.copy()
-    _absorb_near(compiled, mask, x, y, z, coefs, spread, _window_offsets(2),
+    _absorb_near(compiled, mask, x, y, z, coefs, spread, _window_offsets(config.absorb_pixels),
                  config.absorb_sigmas)
     assert 0 < np.count_nonzero(reference != owner) < np.count_nonzero((owner == 0) & mask.ravel())
     np.testing.assert_array_equal(compiled, reference)
