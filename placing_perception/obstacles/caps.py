@@ -400,13 +400,8 @@ def _plane_fits(owner: np.ndarray, x, y, z, count: int) -> np.ndarray:
 
 def _solve_planes(n, su, sv, sw, suu, suv, svv, suw, svw, origin) -> np.ndarray:
     """Return _plane_fits' (K + 1, 3) planes from the per-owner sums about origin (3,)."""
-    normal = np.empty((len(n), 3, 3))
-    normal[:, 0] = np.stack([n, su, sv], axis=1)
-    normal[:, 1] = np.stack([su, suu, suv], axis=1)
-    normal[:, 2] = np.stack([sv, suv, svv], axis=1)
+    normal = _normal_matrices(n, su, sv, suu, suv, svv)
     rhs = np.stack([sw, suw, svw], axis=1)
-    normal += np.eye(3) * 1e-12
-    normal[n < 3] = np.eye(3)
     rhs[n < 3] = 0.0
     local = np.linalg.solve(normal, rhs[:, :, None])[:, :, 0]
     coefs = np.stack([local[:, 0] + origin[2] - local[:, 1] * origin[0]
@@ -422,15 +417,20 @@ def _normal_inverses(n, su, sv, suu, suv, svv) -> np.ndarray:
     x0^T inverse x0 with x0 = (1, u, v), (u, v) a point's x, y about the sums' origin [m], is
     the leverage of the fit at the point: its height's variance over the residuals'.
     """
+    inverse = np.linalg.inv(_normal_matrices(n, su, sv, suu, suv, svv))
+    inverse[n < 3] = 0.0
+    return inverse
+
+
+def _normal_matrices(n, su, sv, suu, suv, svv) -> np.ndarray:
+    """Return (K + 1, 3, 3) the fits' normal matrices X^T X (identity below 3 points)."""
     normal = np.empty((len(n), 3, 3))
     normal[:, 0] = np.stack([n, su, sv], axis=1)
     normal[:, 1] = np.stack([su, suu, suv], axis=1)
     normal[:, 2] = np.stack([sv, suv, svv], axis=1)
     normal += np.eye(3) * 1e-12
     normal[n < 3] = np.eye(3)
-    inverse = np.linalg.inv(normal)
-    inverse[n < 3] = 0.0
-    return inverse
+    return normal
 
 
 def plane_fits_numpy(owner: np.ndarray, x, y, z, count: int) -> np.ndarray:
