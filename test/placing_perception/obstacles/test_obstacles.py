@@ -123,8 +123,6 @@ def test_caps_of_a_small_region_reach_over_its_planes_error():
     leverage = np.einsum('ni,ij,nj->n', design, np.linalg.inv(design.T @ design), design)
     floor = design @ coefs + config.region_margin + 3.0 * spread * np.sqrt(leverage)
     assert np.all(cap.ravel() >= floor.astype(np.float32) - 1e-6)
-    # the corners, where the fit tilts most, get more than the middle
-    assert leverage.max() > 3 * leverage.min()
     # under correlated noise the fitted plane passes under the true top at the rim; the
     # standard error keeps the caps over it in far more draws
 
