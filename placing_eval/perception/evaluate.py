@@ -4,7 +4,8 @@
 Score the perception pipeline against the ground truth of the synthetic bags.
 
     python -m placing_eval.perception.evaluate [--bags bags] [--scenes toolbox ...]
-        [--set hope.dz_max=0.008 ...] [--realdata]
+        [--set hope.dz_max=0.008 ...] [--realdata] [--split test] [--count 50]
+        [--camera-heights 0.4 0.56] [--hfov 69]
 
 Per scene every frame of the bag goes through one PerceptionPipeline (the temporal filter warms
 up over the sequence) and the last frame's scene is scored:
@@ -38,9 +39,12 @@ up over the sequence) and the last frame's scene is scored:
 - Checks: no region on a ball or a toy car; no region on a toolbox's sloped sides; every region
   on a film covers less than film_small_share of the film.
 
-The last printed line is one JSON object (recall, precision, height_error_mm_median,
-uncovered_points, scenes, ...). --realdata runs the pipeline on the two real captures instead
-(placing_eval.perception.realdata) and prints their regions.
+The randomized scenes (placing_eval.perception.random_split) are seen from the split's camera
+heights with the depth imagers' field of view unless --camera-heights and --hfov ask for
+another cell (a camera mounted low, a depth stream aligned to the colour camera); the rows then
+name that geometry. The last printed line is one JSON object (recall, precision,
+height_error_mm_median, uncovered_points, scenes, ...). --realdata runs the pipeline on the two
+real captures instead (placing_eval.perception.realdata) and prints their regions.
 """
 
 from __future__ import annotations
@@ -56,12 +60,13 @@ from msg_adapters.bags import organized_clouds
 import numpy as np
 from placing_common.cell import Cell
 from placing_common.resources import data_root
-from placing_eval.perception.random_split import evaluate_random
+from placing_eval.perception.random_split import DEPTH_HFOV, evaluate_random, SceneGeometry
 from placing_eval.perception.realdata_scores import (_print_realdata, evaluate_realdata,
                                                      realdata_coverage)
 from placing_eval.perception.scoring import (BESIDE, pool_figures, SceneScore, score_scene,
                                              strict_figures)
 from placing_eval.perception.truth_pieces import EvaluationConfig
+from placing_eval.sim.errors import SceneBuildError, SimConfigError
 from placing_eval.sim.ground_truth import load
 from placing_perception.errors import ConfigError
 from placing_perception.pipeline import PerceptionConfig, PerceptionPipeline
@@ -262,10 +267,11 @@ def _fmt(value, spec: str) -> str:
 
 
 def _print_side_by_side(rows: dict, real: dict) -> None:
-    print(f'\n{"strict metrics":<18} {"scenes":>6} {"recall":>7} {"prec":>6} {"frag":>5} '
+    width = max([18] + [len(name) for name in rows])
+    print(f'\n{"strict metrics":<{width}} {"scenes":>6} {"recall":>7} {"prec":>6} {"frag":>5} '
           f'{"must-not":>8} {"uncovered":>14} {"free blocked":>12}')
     for name, r in rows.items():
-        print(f'{name:<18} {r["scenes"]:>6} {_fmt(r["recall"], ".3f"):>7} '
+        print(f'{name:<{width}} {r["scenes"]:>6} {_fmt(r["recall"], ".3f"):>7} '
               f'{_fmt(r["precision_strict"], ".3f"):>6} {_fmt(r["fragments_median"], "g"):>5} '
               f'{r["must_not"]:>8} {r["uncovered_points"]:>6}/{r["truth_points"]:<7} '
               f'{_fmt(r["free_blocked"], ".1%"):>12}')
@@ -273,9 +279,10 @@ def _print_side_by_side(rows: dict, real: dict) -> None:
         if r['free_blocked'] is not None:
             open_floor = (r['free_blocked'] - r['free_blocked_beside_objects']
                           - r['free_blocked_beside_walls'])
-            print(f'{name:<18} free floor blocked: {r["free_blocked_beside_objects"]:.1%} within '
-                  f'{BESIDE * 100:g} cm of an object, {r["free_blocked_beside_walls"]:.1%} of a '
-                  f'wall, {open_floor:.1%} farther from both; no stereo camera could show '
+            print(f'{name:<{width}} free floor blocked: '
+                  f'{r["free_blocked_beside_objects"]:.1%} within {BESIDE * 100:g} cm of an '
+                  f'object, {r["free_blocked_beside_walls"]:.1%} of a wall, {open_floor:.1%} '
+                  f'farther from both; no stereo camera could show '
                   f'{r["free_unobservable"]:.1%} free')
     print(f'real: PCL table covered {real["pcl_table_coverage"]:.1%} by one region '
           f'({real["pcl_table_inliers"]} plane inliers), TUM desk top '
@@ -315,11 +322,20 @@ def main(argv=None) -> int:
                         help='worker processes for the randomized scenes (default 2)')
     parser.add_argument('--no-random', action='store_true',
                         help='skip the randomized scenes (thesis and real captures only)')
+    parser.add_argument('--camera-heights', type=float, nargs=2, default=None,
+                        metavar=('LOW', 'HIGH'),
+                        help='randomized scenes seen from this range of camera heights above '
+                        'the floor [m] (default 0.5 1.2; a cell with a low camera: 0.4 0.56)')
+    parser.add_argument('--hfov', type=float, default=DEPTH_HFOV, metavar='DEG',
+                        help="their depth image's horizontal field of view [deg] (default 87, "
+                        'the depth imagers; 69: a stream aligned to the colour camera)')
     parser.add_argument('--quiet', action='store_true', help='only the summary tables and JSON')
     args = parser.parse_args(argv)
     try:
         config = apply_overrides(PerceptionConfig(), args.set)
-    except (ConfigError, TypeError, ValueError) as err:
+        geometry = SceneGeometry(hfov_deg=args.hfov, **(
+            {} if args.camera_heights is None else {'camera_heights': args.camera_heights}))
+    except (ConfigError, SceneBuildError, SimConfigError, TypeError, ValueError) as err:
         print(f'error: {err}', file=sys.stderr)
         return 2
     if args.realdata:
@@ -357,9 +373,11 @@ def main(argv=None) -> int:
         for width, height, scales in RANDOM_RUNS:
             tick = time.perf_counter()
             results = evaluate_random(config, args.split, args.count, width, height, scales,
-                                      args.random_frames, jobs=args.jobs)
+                                      args.random_frames, jobs=args.jobs, geometry=geometry)
             for scale, (pooled, items) in results.items():
                 name = f'{args.split} {width}x{height} {scale:g}x'
+                if not geometry.default:
+                    name = f'{args.split} {width}x{height} ({geometry.label()}) {scale:g}x'
                 runs[name] = items
                 rows[name] = pooled
             print(f'{args.split} {width}x{height} at {", ".join(f"{s:g}x" for s in scales)}: '
@@ -372,6 +390,8 @@ def main(argv=None) -> int:
     summary['strict'] = rows
     summary['realdata_coverage'] = real
     summary['random_split'] = args.split
+    summary['random_geometry'] = {'camera_heights': list(geometry.camera_heights),
+                                  'hfov_deg': geometry.hfov_deg}
     print(json.dumps(summary, default=float))
     figures = {
         'test_recall': test1['recall'], 'test_precision_strict': test1['precision_strict'],

@@ -61,6 +61,9 @@ class D435NoiseConfig:
     subpixel: RMS sub-pixel disparity error [px]; Intel's tuning paper, 0.08 typical.
     depth_unit: depth quantisation [m]; librealsense default depth units, 1 mm.
     max_disparity: disparity search range [px]; Intel: Min-Z = f_px * baseline / 126.
+    min_z: nearest depth reported [m]; 0: that Min-Z for the rendered image's focal length. A
+        depth stream aligned to the colour camera (realsense-ros align_depth) keeps the depth
+        imagers' Min-Z while its focal length is the colour camera's.
     max_range: farthest depth reported [m]; datasheet, about 10 m.
     static_share: share of the depth variance that is fixed over time [1] (a static scene keeps
         part of its bumps: projector pattern and matching bias); our choice, no Intel figure.
@@ -86,6 +89,7 @@ class D435NoiseConfig:
     subpixel: float = 0.08
     depth_unit: float = 0.001
     max_disparity: int = 126
+    min_z: float = 0.0
     max_range: float = 10.0
     static_share: float = 0.25
     dynamic_sigma_px: float = 3.0
@@ -106,6 +110,9 @@ class D435NoiseConfig:
                 raise SimConfigError(f'D435NoiseConfig.{name} must be positive')
         if int(self.max_disparity) < 1:
             raise SimConfigError('D435NoiseConfig.max_disparity must be at least 1 px')
+        if not 0.0 <= float(self.min_z) < float(self.max_range):
+            raise SimConfigError('D435NoiseConfig.min_z must be in [0, max_range) m, got '
+                                 f'{self.min_z!r}')
         for name in ('static_share', 'hole_static_share', 'edge_dropout'):
             if not 0.0 <= float(getattr(self, name)) <= 1.0:
                 raise SimConfigError(f'D435NoiseConfig.{name} must be in [0, 1]')
@@ -145,7 +152,9 @@ def sigma_scale(width: int, config: D435NoiseConfig) -> float:
 
 
 def min_depth(f_px: float, config: D435NoiseConfig) -> float:
-    """Return the D4's Min-Z [m] for focal length f_px [px]."""
+    """Return the D4's Min-Z [m] for focal length f_px [px] (config.min_z when set)."""
+    if config.min_z > 0:
+        return float(config.min_z)
     return f_px * config.baseline / config.max_disparity
 
 

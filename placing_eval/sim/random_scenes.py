@@ -11,8 +11,9 @@ rim's footprint), 3-7 objects placed without overlap by rejection sampling: cart
 (4-25 cm tall), boxes stacked on a box (inside its top) or partly covering it (offset over its
 edge), standing cylinders (cans, lids: a flat circular top), lying cylinders (curved),
 spheres, planks tilted 8-16 degrees (one edge on the floor) and soft bags with bumpy tops.
-The camera looks down from 0.5-1.2 m above the floor (at least 0.3 m above the highest
-object) with tilts of up to 8 degrees and a random yaw.
+The camera looks down from 0.5-1.2 m above the floor (CAMERA_HEIGHTS; another range can be
+asked for) and at least 0.3 m above the highest object, with tilts of up to 8 degrees and a
+random yaw.
 
 Truth: the scene's SurfaceSpecs (box tops and can tops 'solid', bag tops 'soft', the floor),
 MUST_NOT_KINDS name the objects whose surfaces must never become regions (spheres, lying
@@ -46,12 +47,15 @@ from placing_eval.sim.scenes import convex_overlap, footprint
 from placing_eval.sim.truth_builder import compute_ground_truth
 from scipy.spatial.transform import Rotation
 
-__all__ = ['RandomScene', 'SPLIT_SEEDS', 'SPLIT_SIZE', 'MUST_NOT_KINDS', 'random_scene',
-           'split_scenes', 'render_sequence', 'scene_cell']
+__all__ = ['RandomScene', 'SPLIT_SEEDS', 'SPLIT_SIZE', 'MUST_NOT_KINDS', 'CAMERA_HEIGHTS',
+           'check_camera_heights', 'random_scene', 'split_scenes', 'render_sequence', 'scene_cell']
 
 SPLIT_SEEDS = {'dev': 100_000, 'test': 900_000}
 SPLIT_SIZE = 50
 MUST_NOT_KINDS = ('ball', 'lying_cylinder', 'plank')
+CAMERA_HEIGHTS = (0.5, 1.2)  # [m] the camera's height above the floor, drawn uniformly
+_CLEARANCE = 0.3  # [m] the camera stays this far above every object
+_LOWEST_CAMERA = 0.35  # [m] below it no object fits under the clearance
 _TOLERANCE = 1e-4  # [m] slack for touching objects and walls
 _BASE_ORIENTATION = (0.7071067811865476, 0.7071067811865476, 0.0, 0.0)  # optical z = -world z
 
@@ -206,12 +210,32 @@ def _draw_object(rng, scene: _Assembler, name: str, max_top: float) -> None:
     scene.place(name, design, Pose.from_xyz_yaw([x, y, 0.0], yaw), max_top=max_top)
 
 
-def random_scene(split: str, index: int) -> RandomScene:
-    """Return scene number index (0 ..) of split ('dev' or 'test')."""
+def check_camera_heights(camera_heights) -> tuple[float, float]:
+    """Return (low, high) [m] of a camera height range, or raise SceneBuildError."""
+    try:
+        low, high = (float(v) for v in camera_heights)
+    except (TypeError, ValueError):
+        raise SceneBuildError('camera_heights must be two numbers (low, high) in metres, got '
+                              f'{camera_heights!r}') from None
+    if not _LOWEST_CAMERA <= low <= high <= 3.0:
+        raise SceneBuildError(f'camera_heights must satisfy {_LOWEST_CAMERA} <= low <= high '
+                              f'<= 3.0 m, got ({low:g}, {high:g})')
+    return low, high
+
+
+def random_scene(split: str, index: int, camera_heights=CAMERA_HEIGHTS) -> RandomScene:
+    """
+    Return scene number index (0 ..) of split ('dev' or 'test').
+
+    camera_heights: (low, high) range of the camera's height above the floor [m]; the same
+    seed draws the same objects and poses for any range, except that objects stay at least
+    0.3 m below the camera.
+    """
     if split not in SPLIT_SEEDS:
         raise SceneBuildError(f'unknown split {split!r}; known: {", ".join(SPLIT_SEEDS)}')
     if int(index) < 0:
         raise SceneBuildError(f'index must be >= 0, got {index}')
+    low, high = check_camera_heights(camera_heights)
     seed = SPLIT_SEEDS[split] + int(index)
     rng = np.random.default_rng(seed)
     kind = 'table' if rng.random() < 0.35 else 'container'
@@ -221,8 +245,8 @@ def random_scene(split: str, index: int) -> RandomScene:
     else:
         container = Container(inner_size=(rng.uniform(0.45, 0.75), rng.uniform(0.55, 0.85)),
                               wall_height=rng.uniform(0.30, 0.45))
-    height = rng.uniform(0.5, 1.2)
-    max_top = min(height - 0.3, 0.40)
+    height = rng.uniform(low, high)
+    max_top = min(height - _CLEARANCE, 0.40)
     scene = _Assembler(f'{split}_{index}', container, open_top=kind == 'table')
     wanted = int(rng.integers(3, 8))
     placed = 0
@@ -241,9 +265,9 @@ def random_scene(split: str, index: int) -> RandomScene:
                        must_not)
 
 
-def split_scenes(split: str, count: int = SPLIT_SIZE) -> list:
-    """Return the first count scenes of a split."""
-    return [random_scene(split, index) for index in range(int(count))]
+def split_scenes(split: str, count: int = SPLIT_SIZE, camera_heights=CAMERA_HEIGHTS) -> list:
+    """Return the first count scenes of a split (camera_heights: as random_scene's)."""
+    return [random_scene(split, index, camera_heights) for index in range(int(count))]
 
 
 def scene_cell(scene: RandomScene) -> Cell:
@@ -272,8 +296,15 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog='python -m placing_eval.sim.random_scenes')
     parser.add_argument('--split', default='dev', choices=sorted(SPLIT_SEEDS))
     parser.add_argument('--count', type=int, default=5)
+    parser.add_argument('--camera-heights', type=float, nargs=2, default=CAMERA_HEIGHTS,
+                        metavar=('LOW', 'HIGH'),
+                        help='range of the camera height above the floor [m] (default 0.5 1.2)')
     args = parser.parse_args(argv)
-    for scene in split_scenes(args.split, args.count):
+    try:
+        scenes = split_scenes(args.split, args.count, args.camera_heights)
+    except SceneBuildError as err:
+        parser.error(str(err))
+    for scene in scenes:
         kinds = [o.kind for o in scene.model.objects[1:]]
         print(f'{scene.name:10s} seed {scene.seed} {scene.kind:9s} camera '
               f'{scene.camera_pose.position[2]:.2f} m  {", ".join(kinds)}')

@@ -28,7 +28,7 @@ def test_cause_names_the_largest_rejected_candidate():
 
 def test_misses_agree_with_the_strict_recall():
     config = PerceptionConfig()
-    [(_, figures)] = _random_scene_items((config, 'dev', 3, 848, 480, (1.0,), 2, 0))
+    [(_, figures)] = _random_scene_items((config, 'dev', 3, 848, 480, (1.0,), 2, 0, None))
     scene = scene_misses((config, 'dev', 3, 848, 480, 1.0, 2, 0))
     assert len(scene['misses']) == figures['expected'] - figures['found']
     assert scene['expected'] == figures['expected']

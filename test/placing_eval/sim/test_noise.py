@@ -46,6 +46,15 @@ def test_model_figures():
     assert min_depth(CameraModel(1280, 720).fx, config) == pytest.approx(0.267, abs=0.005)
 
 
+def test_a_set_min_z_replaces_the_focal_lengths():
+    aligned = CameraModel(1280, 720, hfov_deg=69.0)
+    assert min_depth(aligned.fx, D435NoiseConfig()) == pytest.approx(0.37, abs=0.01)
+    assert min_depth(aligned.fx, D435NoiseConfig(min_z=0.267)) == 0.267
+    for bad in (-0.1, 10.0):
+        with pytest.raises(SimConfigError, match='min_z'):
+            D435NoiseConfig(min_z=bad)
+
+
 def test_noise_is_correlated_in_space_and_partly_static_in_time(floor_scene, down_pose, rng):
     errors = _errors(floor_scene, down_pose, rng, 1.2, frames=2)
     a, b = errors

@@ -6,9 +6,10 @@ from __future__ import annotations
 
 import numpy as np
 from placing_eval.sim.camera import CameraModel
+from placing_eval.sim.errors import SceneBuildError
 from placing_eval.sim.noise import CALIBRATED
-from placing_eval.sim.random_scenes import (MUST_NOT_KINDS, random_scene, render_sequence,
-                                            SPLIT_SEEDS, SPLIT_SIZE)
+from placing_eval.sim.random_scenes import (CAMERA_HEIGHTS, MUST_NOT_KINDS, random_scene,
+                                            render_sequence, SPLIT_SEEDS, SPLIT_SIZE)
 from placing_eval.sim.scenes import SCENE_NAMES
 import pytest
 
@@ -40,6 +41,25 @@ def test_a_split_covers_the_kinds_and_camera_ranges():
         assert max(tops, default=0.0) <= scene.camera_pose.position[2] - 0.3 + 1e-9
         must_not = {o.name for o in scene.model.objects if o.kind in MUST_NOT_KINDS}
         assert set(scene.must_not) == must_not
+
+
+def test_another_camera_height_range_keeps_the_seed_and_the_clearance():
+    def poses(scene):
+        return [o.pose.position.tolist() for o in scene.model.objects]
+
+    assert CAMERA_HEIGHTS == (0.5, 1.2)
+    for index in range(5):
+        assert poses(random_scene('dev', index, (0.5, 1.2))) == poses(random_scene('dev', index))
+    low = [random_scene('dev', i, (0.4, 0.56)) for i in range(SPLIT_SIZE)]
+    heights = [s.camera_pose.position[2] for s in low]
+    assert 0.4 <= min(heights) and max(heights) <= 0.56
+    for scene in low:
+        tops = [o.z_range()[1] for o in scene.model.objects[1:]]
+        assert tops and max(tops) <= scene.camera_pose.position[2] - 0.3 + 1e-9
+    assert [s.seed for s in low[:3]] == [random_scene('dev', i).seed for i in range(3)]
+    for bad in ((0.2, 0.5), (0.6, 0.5), (0.5, 4.0), (0.5,), 'high'):
+        with pytest.raises(SceneBuildError, match='camera_heights'):
+            random_scene('dev', 0, bad)
 
 
 def test_render_gives_frames_and_visible_truth():
