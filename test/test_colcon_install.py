@@ -160,12 +160,25 @@ def test_installed_nodes_perceive_a_replayed_bag_and_answer_a_place_call(
         assert process.returncode == 0 and 'Traceback' not in output, (name, output)
 
 
+# The stages up to HoPE on the pipeline's warm-up frame: the kernels counted below, without
+# the region and obstacle stages' (which a full warm-up compiles for 80 s more in a new cache).
 _KERNEL_CACHE_SCRIPT = """
 import json, time
 began = time.perf_counter()
+import numpy as np
 from numba.core.registry import CPUDispatcher
+from placing_common.cell import Cell
 from placing_perception import decimation, hope, normals, pipeline, temporal_filter, transform
-pipeline.PerceptionPipeline()
+cell, config = Cell(), pipeline.PerceptionConfig()
+xyz = pipeline.warm_up_frame(cell, np.random.default_rng(0))
+planes, valid = decimation.decimate_to_planes(xyz, None, config.decimation)
+planes, valid = temporal_filter.TemporalFilter(config.temporal).apply_planes(planes, valid)
+cloud = transform.to_world_window(planes, valid, cell.camera_pose, cell.container,
+                                  config.volume)
+noise = normals.estimate_noise(cloud.planes, cloud.depth, cloud.mask)
+field = normals.estimate_normals(cloud.planes, cloud.mask, cloud.depth, cloud.viewpoint,
+                                 config.normals, noise)
+hope.grow_regions(cloud.planes, field, config.hope, noise, cloud.depth, cloud.mask)
 kernels = [obj for module in (decimation, hope, normals, temporal_filter, transform)
            for obj in vars(module).values()
            if isinstance(obj, CPUDispatcher) and obj.signatures]
@@ -181,8 +194,8 @@ def test_installed_kernels_are_cached_outside_a_read_only_install(workspace, ros
     """
     With the installed package read-only, numba caches the kernels in the user's cache.
 
-    The first start compiles the kernels (the pipeline warms them up when built) and writes
-    them to the user cache folder; the second loads every one of them from there, faster.
+    The first run of the stages up to HoPE compiles their kernels and writes them to the user
+    cache folder; the second loads every one of them from there, faster.
     """
     env = _install_env(workspace, ros_domain)
     env.pop('NUMBA_CACHE_DIR', None)
