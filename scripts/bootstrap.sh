@@ -122,7 +122,7 @@ fi
 # shellcheck disable=SC1091
 (source "$root/env.sh" && python -c 'import placing_interfaces.msg, placing_interfaces.srv') \
   || die "placing_interfaces does not import from $ws_site"
-say "compiling the perception and planner kernels into numba's cache (about a minute)"
+say "compiling the perception and planner kernels into numba's cache (1.5-2 minutes)"
 (source "$root/env.sh" && python -m placing_tools.compile_kernels) \
   || die "the compiled kernels do not build (python -m placing_tools.compile_kernels)"
 inputs_hash >"$stamp"
