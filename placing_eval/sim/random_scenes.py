@@ -227,9 +227,9 @@ def random_scene(split: str, index: int, camera_heights=CAMERA_HEIGHTS) -> Rando
     """
     Return scene number index (0 ..) of split ('dev' or 'test').
 
-    camera_heights: (low, high) range of the camera's height above the floor [m]; the same
-    seed draws the same objects and poses for any range, except that objects stay at least
-    0.3 m below the camera.
+    camera_heights: (low, high) range of the camera's height above the floor [m]. The seed
+    fixes the container and the sequence of draws; an object whose top would come within 0.3 m
+    of the camera is drawn again, so a lower range gives lower objects.
     """
     if split not in SPLIT_SEEDS:
         raise SceneBuildError(f'unknown split {split!r}; known: {", ".join(SPLIT_SEEDS)}')
