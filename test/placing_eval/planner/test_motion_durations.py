@@ -28,9 +28,11 @@ def test_compare_without_common_pairs_has_no_ratio():
 
 def test_a_run_in_a_checkout_writes_its_durations(tmp_path):
     out = tmp_path / 'durations.json'
-    # this checkout as the other tree: the child process runs with it alone on the path
+    # this checkout as the other tree: the child process runs with it alone on the path; the
+    # budget leaves room for a loaded machine (the suite's other worker may be running the
+    # colcon test's two compile processes: 0.5 s gave TIMEOUT there once)
     code = main(['--tree', str(ROOT), '--pairs', 'toolbox/small_box', '--seeds', '1',
-                 '--budget', '0.5', '--json', str(out)])
+                 '--budget', '2.0', '--json', str(out)])
     assert code == 0
     result = json.loads(out.read_text())
     durations = result['pairs']['toolbox/small_box']
