@@ -68,6 +68,7 @@ from placing_eval.perception.scoring import (BESIDE, pool_figures, SceneScore, s
 from placing_eval.perception.truth_pieces import EvaluationConfig
 from placing_eval.sim.errors import SceneBuildError, SimConfigError
 from placing_eval.sim.ground_truth import load
+from placing_eval.sim.random_scenes import CAMERA_HEIGHTS
 from placing_perception.errors import ConfigError
 from placing_perception.pipeline import PerceptionConfig, PerceptionPipeline
 
@@ -322,7 +323,7 @@ def main(argv=None) -> int:
                         help='worker processes for the randomized scenes (default 2)')
     parser.add_argument('--no-random', action='store_true',
                         help='skip the randomized scenes (thesis and real captures only)')
-    parser.add_argument('--camera-heights', type=float, nargs=2, default=None,
+    parser.add_argument('--camera-heights', type=float, nargs=2, default=CAMERA_HEIGHTS,
                         metavar=('LOW', 'HIGH'),
                         help='randomized scenes seen from this range of camera heights above '
                         'the floor [m] (default 0.5 1.2; a cell with a low camera: 0.4 0.56)')
@@ -333,8 +334,7 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     try:
         config = apply_overrides(PerceptionConfig(), args.set)
-        geometry = SceneGeometry(hfov_deg=args.hfov, **(
-            {} if args.camera_heights is None else {'camera_heights': args.camera_heights}))
+        geometry = SceneGeometry(tuple(args.camera_heights), args.hfov)
     except (ConfigError, SceneBuildError, SimConfigError, TypeError, ValueError) as err:
         print(f'error: {err}', file=sys.stderr)
         return 2

@@ -10,7 +10,7 @@ import numpy as np
 from placing_eval.perception.scoring import pool_figures, score_scene, strict_figures
 from placing_eval.sim.camera import CameraModel
 from placing_eval.sim.errors import SimConfigError
-from placing_eval.sim.noise import calibrated_config, min_depth
+from placing_eval.sim.noise import CALIBRATED, calibrated_config, min_depth
 from placing_eval.sim.random_scenes import (CAMERA_HEIGHTS, check_camera_heights, random_scene,
                                             scene_cell)
 from placing_eval.sim.render import D435Simulator, SceneRenderer
@@ -62,7 +62,7 @@ class SceneGeometry:
         if self.hfov_deg == DEPTH_HFOV:
             return calibrated_config(scale)
         imagers = CameraModel(width, height, DEPTH_HFOV)
-        return calibrated_config(scale, min_z=min_depth(imagers.fx, calibrated_config(1.0)))
+        return calibrated_config(scale, min_z=min_depth(imagers.fx, CALIBRATED))
 
 
 def render_setup(split: str, index: int, width: int, height: int, frames: int, seed: int,
