@@ -192,3 +192,5 @@
       max_arch: 16.0
       # ... when the curvature is this significant (standard errors from the region's own fit residual) (0.0 .. 100.0)
       arch_sigmas: 3.0
+      # a region tilted beyond max_tilt (passing by the noise slack) is rejected as arched when it is convex across its minor axis by this many standard errors (0: off) (0.0 .. 100.0)
+      slack_arch_sigmas: 1.0

@@ -63,6 +63,9 @@ across it by more than max_arch (falling away on both sides) with a significance
 arch_sigmas standard errors is rejected as 'arched'; the error counts the fit's own residual
 RMS (one independent sample per noise_pixels grid pixels), not the frame's noise at the
 region's depth, which a coarse grid's neighbour differences inflate with the slopes among them.
+The tilt test's noise slack is for level pieces that the noise tilts: a region tilted beyond
+max_tilt that is also convex across its minor axis by slack_arch_sigmas standard errors (an
+off-centre cut of a ball's cap or of a lying can's top is both) is rejected as 'arched'.
 """
 
 from __future__ import annotations

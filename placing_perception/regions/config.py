@@ -36,7 +36,10 @@ class RegionFilterConfig:
     _occluder_pairs); surround_radius [grid pixels] (0: off), surround_share [1],
     surround_sigmas [1], surround_depth_sigmas [1], surround_step_sigmas [1] and
     surround_rise [1]: the test of what surrounds a region (see _rounded); max_arch [1/m] and
-    arch_sigmas [1]: the arch test (the curvature across the minor axis, see _bending).
+    arch_sigmas [1]: the arch test (the curvature across the minor axis, see _bending);
+    slack_arch_sigmas [1] (0: off): a region that passes the tilt test only by its noise slack
+    (tilted by more than max_tilt) is rejected as 'arched' when it is convex across its minor
+    axis by at least this many standard errors of that curvature.
     """
 
     max_tilt: float = 0.08
@@ -73,6 +76,7 @@ class RegionFilterConfig:
     surround_rise: float = 1.0
     max_arch: float = 16.0
     arch_sigmas: float = 3.0
+    slack_arch_sigmas: float = 1.0
 
     def __post_init__(self) -> None:
         object.__setattr__(self, 'max_tilt',
@@ -84,7 +88,7 @@ class RegionFilterConfig:
             raise ConfigError('min_height must be a number (-1: none below the floor)')
         for name in ('trim_sigmas', 'merge_sigmas', 'tilt_sigmas', 'bend_sigmas',
                      'surround_sigmas', 'surround_depth_sigmas', 'surround_step_sigmas',
-                     'surround_rise', 'arch_sigmas'):
+                     'surround_rise', 'arch_sigmas', 'slack_arch_sigmas'):
             object.__setattr__(self, name, check_number(name, getattr(self, name), 0.0, 100.0))
         for name in ('trim_min', 'merge_min'):
             object.__setattr__(self, name, check_number(name, getattr(self, name), 0.0, 1.0))
@@ -130,10 +134,11 @@ class RegionCandidate:
     min_height), 'tilt', 'curvature', 'bent' (the quadratic fit's bending), 'outside' (on
     the container's wall tops), 'rounded' (its surroundings fall away smoothly on every side,
     see _rounded), 'arched' (it falls away on both sides of its minor axis: the top of a
-    lying can), 'outline' (no hull) or 'area'); bend, bend_error: the quadratic fit's largest
-    principal curvature and its standard error [1/m]; arch, arch_error: its curvature across
-    the minor axis (positive: convex) and its standard error [1/m] (0 and inf without a noise
-    estimate).
+    lying can; or it needs the tilt test's noise slack and is convex across that axis, see
+    slack_arch_sigmas), 'outline' (no hull) or 'area'); bend, bend_error: the quadratic
+    fit's largest principal curvature and its standard error [1/m]; arch, arch_error: its
+    curvature across the minor axis (positive: convex) and its standard error [1/m] (0 and
+    inf without a noise estimate).
     """
 
     label: int

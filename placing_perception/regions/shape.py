@@ -365,8 +365,14 @@ def _shape_verdict(k: int, stats: _RegionStats, limits: _Limits,
         return 'degenerate'
     if stats.mean[k, 2] < config.min_height:
         return 'height'
-    if max(stats.tilt[k], limits.slope[k]) > limits.tilt[k]:
+    tilt = max(stats.tilt[k], limits.slope[k])
+    if tilt > limits.tilt[k]:
         return 'tilt'
+    if (config.slack_arch_sigmas > 0 and tilt > config.max_tilt and limits.arch[k] > 0
+            and limits.arch[k] >= config.slack_arch_sigmas * limits.arch_error[k]):
+        # the noise slack is for a level piece that the noise tilts; an off-centre cut of a
+        # convex top (a ball's cap, a lying can's strip) is tilted and falls away across it
+        return 'arched'
     if limits.curvature[k] > config.max_curvature:
         return 'curvature'
     if limits.bend[k] > config.max_bend and limits.bend[k] > config.bend_sigmas * \

@@ -89,3 +89,29 @@ def test_arch_kernel_equals_numpy(monkeypatch):
                                atol=1e-9)
     assert arch[0, 0] > config.arch_sigmas * arch[0, 1] > 0 and np.isinf(arch[2, 1])
     assert [c.reason for c in compiled] == [c.reason for c in reference]
+
+
+def _verdict(tilt: float, arch: float, arch_error: float, **changes) -> str:
+    """_shape_verdict of one region with these measures (the other tests passed)."""
+    from types import SimpleNamespace
+    from placing_perception.regions.shape import _shape_verdict
+    one = np.array
+    stats = SimpleNamespace(values=one([[1e-6, 1e-2, 1e-2]]), total=one([2e-2]),
+                            mean=one([[0.0, 0.0, 0.1]]), tilt=one([tilt]))
+    limits = SimpleNamespace(tilt=one([0.12]), slope=one([0.0]), curvature=one([0.0]),
+                             bend=one([0.0]), bend_error=one([np.inf]), arch=one([arch]),
+                             arch_error=one([arch_error]))
+    return _shape_verdict(0, stats, limits, RegionFilterConfig(**changes))
+
+
+def test_a_region_that_needs_the_tilt_slack_must_not_be_convex():
+    # tilted beyond max_tilt (0.08) but within the noise slack (0.12): kept only when it does
+    # not fall away across its minor axis by a standard error (an off-centre cut of a can)
+    assert _verdict(0.10, 10.0, 8.0) == 'arched'
+    assert _verdict(0.10, 10.0, 8.0, slack_arch_sigmas=0.0) == ''
+    assert _verdict(0.10, 5.0, 8.0) == ''
+    assert _verdict(0.10, -10.0, 8.0) == ''
+    assert _verdict(0.05, 10.0, 8.0) == ''
+    assert _verdict(0.13, 0.0, 8.0) == 'tilt'
+    # without a noise estimate the arch error is infinite: no region loses the slack
+    assert _verdict(0.10, 0.0, np.inf) == ''

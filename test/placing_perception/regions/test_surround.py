@@ -152,15 +152,24 @@ def test_the_pipeline_drops_a_ball_cap_and_a_lying_can_and_keeps_every_other_reg
     scene = random_scene('dev', 47)  # a ball and a lying can among boxes, seen at 1280 x 720
     truth, frames = render_sequence(scene, CameraModel(1280, 720), calibrated_config(1.0), 2)
     split, reasons = {}, {}
-    for radius in (6, 0):
-        config = PerceptionConfig(regions=RegionFilterConfig(surround_radius=radius))
+    # the surround test alone (radius 6 against 0), with the tilt slack's convexity test off;
+    # then that test alone (slack_arch_sigmas 1, the default, without the surround test)
+    for radius, slack in ((6, 0.0), (0, 0.0), (0, 1.0)):
+        config = PerceptionConfig(regions=RegionFilterConfig(surround_radius=radius,
+                                                             slack_arch_sigmas=slack))
         pipeline = PerceptionPipeline(config, scene_cell(scene))
         for frame in frames:
             result = pipeline.process(frame.xyz, frame.valid)
-        split[radius] = _must_not_regions(result, truth, scene)
-        reasons[radius] = [c.reason for c in result.candidates]
-    assert len(split[0][0]) >= 2 and not split[6][0]
-    assert reasons[6].count('rounded') >= 2 and 'rounded' not in reasons[0]
-    assert len(split[6][1]) == len(split[0][1]) >= 2
-    for a, b in zip(split[6][1], split[0][1]):
+        split[radius, slack] = _must_not_regions(result, truth, scene)
+        reasons[radius, slack] = [c.reason for c in result.candidates]
+    assert len(split[0, 0.0][0]) >= 2 and not split[6, 0.0][0]
+    assert reasons[6, 0.0].count('rounded') >= 2 and 'rounded' not in reasons[0, 0.0]
+    assert len(split[6, 0.0][1]) == len(split[0, 0.0][1]) >= 2
+    for a, b in zip(split[6, 0.0][1], split[0, 0.0][1]):
+        np.testing.assert_array_equal(a.point_indices, b.point_indices)
+    # the cap and the can strip are tilted beyond max_tilt and convex: the slack's test drops
+    # them as well, and the same other regions
+    assert not split[0, 1.0][0] and reasons[0, 1.0].count('arched') >= 2
+    assert len(split[0, 1.0][1]) == len(split[0, 0.0][1])
+    for a, b in zip(split[0, 1.0][1], split[0, 0.0][1]):
         np.testing.assert_array_equal(a.point_indices, b.point_indices)
