@@ -95,12 +95,12 @@ def _verdict(tilt: float, arch: float, arch_error: float, **changes) -> str:
     """_shape_verdict of one region with these measures (the other tests passed)."""
     from types import SimpleNamespace
     from placing_perception.regions.shape import _shape_verdict
-    one = np.array
-    stats = SimpleNamespace(values=one([[1e-6, 1e-2, 1e-2]]), total=one([2e-2]),
-                            mean=one([[0.0, 0.0, 0.1]]), tilt=one([tilt]))
-    limits = SimpleNamespace(tilt=one([0.12]), slope=one([0.0]), curvature=one([0.0]),
-                             bend=one([0.0]), bend_error=one([np.inf]), arch=one([arch]),
-                             arch_error=one([arch_error]))
+    # one region: a plane with a spread in x and y; its tilt bound with the slack 0.12 rad
+    stats = SimpleNamespace(values=np.array([[1e-6, 1e-2, 1e-2]]), total=np.array([2e-2]),
+                            mean=np.array([[0.0, 0.0, 0.1]]), tilt=np.array([tilt]))
+    limits = SimpleNamespace(tilt=np.array([0.12]), slope=np.zeros(1), curvature=np.zeros(1),
+                             bend=np.zeros(1), bend_error=np.array([np.inf]),
+                             arch=np.array([arch]), arch_error=np.array([arch_error]))
     return _shape_verdict(0, stats, limits, RegionFilterConfig(**changes))
 
 
