@@ -106,8 +106,9 @@ class MotionConfig:
     wrist_turns: the arm may reach a placement with its last joint turned by a multiple of pi
     where that is the same placement (placing_planner.wrist_turns), to shorten the move there;
     seeded_iterations: with a seed (the planner's rollout mode), each RRTConnect call ends
-    after this many of its iterations instead of after planning_time, so that the same seed
-    gives the same path under any machine load [1];
+    after this many of its iterations instead of after planning_time, and the calls are cut
+    only by the request's deadline, so that the same seed gives the same path under any
+    machine load [1];
     log_level: OMPL's console output.
     """
 
@@ -351,8 +352,8 @@ class MotionPlanner:
         seed > 0: OMPL's generators are seeded with it first, RRTConnect runs for
         config.seeded_iterations per call and the path simplifier until it converges, so that
         the same seed gives the same path whatever the machine's load (OMPL's seed is
-        process-wide: two transits planned at the same time share its sequence); the deadline
-        (planning_time) still ends the attempts.
+        process-wide: two transits planned at the same time share its sequence); the time
+        given (planning_time [s], math.inf for none) still ends the attempts.
 
         Planned against the world padded by config.padding (unless start or goal are not free
         there); the result is not re-checked against the real world (plan() does that).
@@ -396,7 +397,8 @@ class MotionPlanner:
         try:
             # Up to transit_attempts calls of planning_time each (OMPL keeps its trees between
             # them), within the time given.
-            ends = time.perf_counter() + float(planning_time)
+            began = time.perf_counter()
+            ends = began + float(planning_time)
             for _ in range(config.transit_attempts):
                 left = ends - time.perf_counter()
                 if left <= 0:
@@ -419,7 +421,7 @@ class MotionPlanner:
                                  for state in solution.getStates()])
             else:
                 reason = (f'RRTConnect found no path in '
-                          f'{time.perf_counter() - ends + planning_time:.3f} s')
+                          f'{time.perf_counter() - began:.3f} s')
         finally:
             checks = checker.count
             setup.clear()
@@ -481,7 +483,10 @@ class MotionPlanner:
                 return MotionResult(False, f'top of the descent in collision: {hit}',
                                     checks=world.checks - checks_before)
             remaining = deadline - time.perf_counter() - config.retime_reserve
-            budget = min(config.planning_time * config.transit_attempts, remaining)
+            # Seeded calls end by their iteration count; only the request's deadline cuts them,
+            # so that a loaded machine does not skip an attempt that an idle one makes.
+            budget = remaining if seed > 0 else min(
+                config.planning_time * config.transit_attempts, remaining)
             if budget <= 0:
                 if lift > 0:
                     first += '; no time left to try from higher'

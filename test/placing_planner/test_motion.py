@@ -11,11 +11,13 @@ import time
 
 import numpy as np
 from placing_common.cell import Container
-from placing_eval.planner.synthetic import two_box_scene
+from placing_common.place import PlaceRequest, PlaceStatus
+from placing_eval.planner.synthetic import four_box_scene, two_box_scene
 from placing_planner.motion import (check_path, DESCENT_IK_TIME, MotionConfig,
                                     MotionPlanner)
 from placing_planner.object_model import top_grasp
 from placing_planner.placement import PlacementProblem
+from placing_planner.planner import PlacementPlanner
 from placing_planner.timing import (corner_stops, limit_violations, resample,
                                     time_parameterise, TimingConfig)
 import pytest
@@ -112,6 +114,25 @@ def test_a_seeded_transit_repeats_its_path(planner, make_world):
         paths[seed] = path
     # Another seed draws other samples: another path.
     assert paths[5].shape != paths[6].shape or not np.array_equal(paths[5], paths[6])
+
+
+def test_a_seeded_motion_does_not_depend_on_the_wall_clock(default_config, default_cell):
+    # Rollout mode: the transit's seeded calls end by their iterations. A planning_time far
+    # below what they take, as on a loaded machine, must not skip one and change the answer.
+    scene = four_box_scene()
+    results = []
+    for planning_time in (1e-9, 10.0):
+        config = replace(default_config, rollout_budget=400, motion=replace(
+            default_config.motion, planning_time=planning_time, wrist_turns=False))
+        seeded = PlacementPlanner(config, default_cell)
+        grasp = top_grasp(seeded.catalog['box_26x16'])
+        request = PlaceRequest(object_name='box_26x16', grasp=grasp, time_budget=10.0)
+        results.append(seeded.plan(scene, request, np.random.default_rng(3)))
+    quick, slow = results
+    assert quick.status is PlaceStatus.SUCCESS, quick.reason
+    np.testing.assert_array_equal(quick.trajectory.positions, slow.trajectory.positions)
+    np.testing.assert_array_equal(quick.candidates[0].pose.matrix(),
+                                  slow.candidates[0].pose.matrix())
 
 
 def test_time_parameterisation_respects_limits():
