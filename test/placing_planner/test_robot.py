@@ -76,11 +76,13 @@ def test_unreachable_poses_fail_within_the_bounds(robot):
     # Inside the reach sphere but inside the robot's own base: only the bounds stop it.
     inside = tool_down_matrix(robot.world_T_base[:3, 3] + [0.0, 0.0, 0.05], 0.0)
     config = IkConfig(time_limit=0.005, max_iterations=100000, restarts=1000)
-    began = time.perf_counter()
+    began, began_cpu = time.perf_counter(), time.thread_time()
     result = robot.ik(inside, robot.preplace, rng, config)
-    elapsed = time.perf_counter() - began
+    elapsed, busy = time.perf_counter() - began, time.thread_time() - began_cpu
     assert result.status is IkStatus.TIMEOUT
-    assert 0.005 <= elapsed < 0.05
+    # It stops at its limit: the work it does (this thread's CPU time) stays within 10 times
+    # the limit; the wall time also counts what a shared machine's scheduler takes from it.
+    assert elapsed >= 0.005 and busy < 0.05 and elapsed < 1.0
     assert result.position_error > 0.01
     bounded = robot.ik(inside, robot.preplace, rng, IkConfig(max_iterations=20, restarts=0,
                                                              time_limit=10.0))
