@@ -147,7 +147,7 @@
       # largest tilt bound with the slack [rad] (0.0 .. 1.5707963)
       max_tilt_noisy: 0.12
       # a region bent more than this is rejected ... [1/m] (0.0 .. 10000.0)
-      max_bend: 2.0
+      max_bend: 6.0
       # ... when the bend is this significant (standard errors) (0.0 .. 100.0)
       bend_sigmas: 2.5
       # grid pixels per independent noise sample (1.0 .. 1000.0)

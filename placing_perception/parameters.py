@@ -162,7 +162,7 @@ SCHEMA = ParameterSchema('perception_node', [
                   'the fitted normal', '', 0.0, 100.0),
     ParameterSpec('regions.max_tilt_noisy', 0.12, 'largest tilt bound with the slack', 'rad',
                   0.0, 1.5707963),
-    ParameterSpec('regions.max_bend', 2.0, 'a region bent more than this is rejected ...',
+    ParameterSpec('regions.max_bend', 6.0, 'a region bent more than this is rejected ...',
                   '1/m', 0.0, 10000.0),
     ParameterSpec('regions.bend_sigmas', 2.5, '... when the bend is this significant (standard '
                   'errors)', '', 0.0, 100.0),

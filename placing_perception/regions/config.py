@@ -26,9 +26,12 @@ class RegionFilterConfig:
     trim_sigmas [1] and trim_min [m]: plane-residual cut; merge_gap [grid pixels],
     merge_sigmas [1], merge_min [m]: fragment merge; tilt_sigmas [1]: slack of the tilt test,
     in standard errors of the fitted normal, up to max_tilt_noisy [rad]; max_bend [1/m] and
-    bend_sigmas [1]: the bending test; noise_pixels: grid pixels per independent noise sample
-    [1]; grow_steps [grid pixels], grow_sigmas [1]: growth on the region planes; merge_share,
-    fragment_share [1], held_gap [grid pixels]: the merge after growth;
+    bend_sigmas [1]: the bending test (6 1/m: radius 17 cm; the balls and lying cans that must
+    not become regions curve by 12 1/m or more, while the spatially correlated noise bends a
+    small flat top by up to about 6 1/m on dev at 1x; a flatter real bend passes here and the
+    planner's support check judges each placement on it); noise_pixels: grid pixels per
+    independent noise sample [1]; grow_steps [grid pixels], grow_sigmas [1]: growth on the
+    region planes; merge_share, fragment_share [1], held_gap [grid pixels]: the merge after growth;
     local_radius [grid pixels] (0: off) and local_sigmas [1]: the windowed residual test;
     band_gap [grid pixels] (0: off), band_sigmas and band_off_share [1]: the merge across
     bands without depth; occluder_gap [grid pixels] (0: off) and occluder_behind_share [1]:
@@ -53,7 +56,7 @@ class RegionFilterConfig:
     merge_min: float = 0.001
     tilt_sigmas: float = 2.0
     max_tilt_noisy: float = 0.12
-    max_bend: float = 2.0
+    max_bend: float = 6.0
     bend_sigmas: float = 2.5
     noise_pixels: float = 4.0
     grow_steps: int = 2

@@ -219,3 +219,24 @@ def test_a_narrow_rib_stays_with_the_crack_test():
     refined = refine_labels(planes, labels, depth, noise, RegionFilterConfig(occluder_gap=8),
                             20, mask)
     assert len(np.unique(refined[refined > 0])) == 2
+
+
+def test_a_gently_curved_top_passes_the_bending_test_a_ball_of_the_same_noise_does_not():
+    """The bending test rejects what curves like a ball or a can, not a flat top's slight bow."""
+    rng = np.random.default_rng(12)
+    rows, cols = 40, 40
+    planes, depth = level_grid(rows, cols, 0.001, rng)
+    x, y = planes[0] - planes[0].mean(), planes[1] - planes[1].mean()
+    labels = np.ones(depth.shape, np.int32)
+    index = np.arange(rows * cols).reshape(rows, cols)
+    noise = estimate_noise(planes, depth, np.ones(depth.shape, bool))
+    config = RegionFilterConfig(max_tilt=0.2, max_curvature=0.3)  # only the bending test
+    verdicts = {}
+    for radius in (0.4, 0.08):  # a bow of 2.5 1/m, a ball of 12.5 1/m
+        bowed = planes.copy()
+        bowed[2] = bowed[2] - (x ** 2 + y ** 2) / (2 * radius)
+        regions, candidates = describe_regions(bowed, labels, index, config, noise, depth)
+        assert candidates[0].bend == pytest.approx(1.0 / radius, rel=0.2)
+        assert candidates[0].bend > config.bend_sigmas * candidates[0].bend_error  # significant
+        verdicts[radius] = candidates[0].reason
+    assert verdicts == {0.4: '', 0.08: 'bent'}
