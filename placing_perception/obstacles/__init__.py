@@ -26,7 +26,9 @@ margin: observed cells keep their own height.
 
 With the frame's noise (the pipeline's default) a cell takes its own points' heights, each
 point standing for a square of one grid spacing (noise.pitch x depth) instead of the 8
-neighbouring cells; valid points next to a region that its plane explains (absorb_sigmas
+neighbouring cells (a square raises the cells it reaches that hold no point too, and the grid
+reaches beyond the blocks as far as the squares do: the pixels between the grid's last row or
+column and the image's edge); valid points next to a region that its plane explains (absorb_sigmas
 robust residual spreads, within absorb_pixels) are capped with it; a region's points stand at
 their cap; the last point of a top before a step down carries the top one spacing towards the
 step; short runs without depth left of an occluder (the stereo shadow, along a grid row) are
@@ -53,7 +55,8 @@ from placing_common.cell import Container
 from placing_perception.obstacles import switch
 from placing_perception.obstacles.boxes import (_append_slabs, _empty_slabs, _face_constants,
                                                 _level_boxes, _merge_runs, _slab_boxes,
-                                                _SLAB_DEPTH, _with_container, points_inside_boxes)
+                                                _SLAB_DEPTH, _square_pad, _with_container,
+                                                points_inside_boxes)
 from placing_perception.obstacles.caps import region_caps, region_caps_and_noise
 from placing_perception.obstacles.cells import _block_extents, _levels_compiled
 from placing_perception.obstacles.config import _GUARD, ObstacleConfig, ObstacleMap
@@ -115,12 +118,13 @@ def estimate_obstacles(planes, mask, container: Container | None = None,
     if blocks:
         cell = config.cell_size
         # the guard keeps float32 rounding from uncovering a point
-        origin_x = np.floor((float(extents[0].min()) - _GUARD) / cell) * cell
-        origin_y = np.floor((float(extents[2].min()) - _GUARD) / cell) * cell
+        pad = _square_pad(config, mask, depth, noise, noise_ratio, viewpoint)
+        origin_x = (np.floor((float(extents[0].min()) - _GUARD) / cell) - pad) * cell
+        origin_y = (np.floor((float(extents[2].min()) - _GUARD) / cell) - pad) * cell
         grow = int(np.ceil(config.shadow_margin / cell - 1e-9))
         levels = _levels_compiled(x, y, heights, measured, mask, cap_grid, observer, surface,
                                   extents, full_block, smooth, origin_x, origin_y, grow, config,
-                                  depth, noise, noise_ratio, viewpoint)
+                                  depth, noise, noise_ratio, viewpoint, pad)
         origin_x -= grow * cell
         origin_y -= grow * cell
         low, high = _level_boxes(levels, origin_x, origin_y, cell, config, _merge_runs)

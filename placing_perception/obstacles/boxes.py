@@ -124,6 +124,27 @@ def _face_constants(config: ObstacleConfig, walls: bool, depth, noise, noise_rat
                      noise.diff_per_z2, config.face_depth, config.face_stretch], np.float32)
 
 
+def _square_pad(config: ObstacleConfig, mask, depth, noise, noise_ratio: float,
+                viewpoint) -> int:
+    """
+    Return how many cells the merge grid extends beyond the blocks on every side.
+
+    With the frame's noise a point's square reaches one grid spacing (noise.pitch x depth)
+    and, with ray_slack, its noise slack farther: beyond the blocks at the edge of the image,
+    where no block lies. 0 without own points or the noise.
+    """
+    if not (config.own_points and noise is not None and depth is not None and noise.pitch > 0):
+        return 0
+    depths = np.asarray(depth, np.float32)[mask]
+    if not len(depths):
+        return 0
+    far = float(depths.max())
+    pad = noise.pitch * far + _GUARD
+    if config.ray_slack and viewpoint is not None and config.own_slack_sigmas > 0:
+        pad += config.own_slack_sigmas * noise_ratio / np.sqrt(2.0) * noise.diff_per_z2 * far ** 2
+    return int(np.ceil(pad / config.cell_size))
+
+
 def _empty_slabs(face: np.ndarray, half_x: float, half_y: float) -> np.ndarray:
     """
     Return (4, B, 2) float32 -inf: the slabs of each wall face's stretches, to be filled.

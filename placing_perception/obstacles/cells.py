@@ -24,8 +24,13 @@ def _stretch(along, half, length, count):
 def _levels_compiled(x, y, z, measured, mask, cap, observer, surface, extents, full_block,
                      smooth, origin_x: float, origin_y: float, grow: int,
                      config: ObstacleConfig, depth, noise, noise_ratio: float,
-                     viewpoint=None) -> np.ndarray:
-    """Return the (GX + 2 grow, GY + 2 grow) int32 merge grid of estimate_obstacles_numpy."""
+                     viewpoint=None, pad: int = 0) -> np.ndarray:
+    """
+    Return the (GX + 2 grow, GY + 2 grow) int32 merge grid of estimate_obstacles_numpy.
+
+    pad: the grid reaches this many cells beyond the blocks' last (the origin is already that
+    many before their first; boxes._square_pad).
+    """
     cell = config.cell_size
     reached = noise is not None and depth is not None and noise.pitch > 0
     sigmas = (config.own_points and noise is not None and depth is not None
@@ -47,7 +52,7 @@ def _levels_compiled(x, y, z, measured, mask, cap, observer, surface, extents, f
         np.float32(noise.diff_per_z2) if noise is not None else 0.0,
         np.float32(noise.pitch) if noise is not None else 0.0,
         np.float32(config.edge_step), np.float32(cell), np.float32(config.observed_share),
-        camera[0], camera[1], camera[2]], np.float32)
+        camera[0], camera[1], camera[2], np.float32(pad)], np.float32)
     return _cell_levels(x, y, z, measured, mask, cap, observer, depth_grid, extents,
                         full_block, smooth, options, constants, float(cell))
 
@@ -255,6 +260,8 @@ def _cell_levels(x, y, z, measured, mask, cap, observer, depth, extents, full, s
         block_level[q] = max(np.int32(np.ceil((extents[4, q] + constants[7] - constants[8])
                                               * constants[9])), 1)
         grid_x, grid_y = max(grid_x, i1[q] + 1), max(grid_y, j1[q] + 1)
+    grid_x += int(constants[20])
+    grid_y += int(constants[20])
     levels = np.zeros((grid_x, grid_y), np.int32)
     smooth_levels = np.zeros((grid_x, grid_y), np.int32)
     touched = np.zeros((grid_x, grid_y), np.int32)
@@ -270,10 +277,15 @@ def _cell_levels(x, y, z, measured, mask, cap, observer, depth, extents, full, s
     if own_points:
         own = _own_cells(x, y, z, measured, mask, cap, observer, depth, has, options,
                          constants, cell)
+        reached = options[1] != 0
         for a in range(grid_x):
             for b in range(grid_y):
                 if has[a, b]:
                     levels[a, b] = max(own[a, b], smooth_levels[a, b])
+                elif reached:
+                    # a point's square stands for the surface up to its neighbours: it raises
+                    # the cells it reaches that hold no point as well
+                    levels[a, b] = max(levels[a, b], own[a, b])
     if grow == 0:
         return levels
     out = np.zeros((grid_x + 2 * grow, grid_y + 2 * grow), np.int32)

@@ -42,7 +42,8 @@ class ObstacleConfig:
     cell grows by it);
     own_points: a cell that holds points takes the highest of them and of the blocks whose
     height span is at most edge_step [m] that touch it; only cells without points take the
-    highest block that touches them (Alg. 5's fill between pixels, up to an occluder). False:
+    highest block that touches them (Alg. 5's fill between pixels, up to an occluder) and,
+    with the frame's noise, the highest square of a point that reaches them. False:
     every cell takes the highest block that touches it (Alg. 5 as is); own_slack: a point
     outside every region raises its cell this much above itself [m] (its measured height may
     be below the surface's by the noise), or own_slack_sigmas times the noise RMS at its

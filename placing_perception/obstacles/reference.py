@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 from placing_common.cell import Container
 from placing_perception.obstacles.boxes import (_append_slabs, _empty_slabs, _face_constants,
-                                                _level_boxes, _with_container)
+                                                _level_boxes, _square_pad, _with_container)
 from placing_perception.obstacles.config import _GUARD, ObstacleConfig, ObstacleMap
 from placing_perception.validation import organized_mask, organized_planes
 from scipy.ndimage import maximum_filter
@@ -429,8 +429,9 @@ def estimate_obstacles_numpy(planes, mask, container: Container | None = None,
         x0, x1, y0, y1, top = (values[keep] for values in (x0, x1, y0, y1, top))
         cell = config.cell_size
         # the guard keeps float32 rounding from uncovering a point
-        origin_x = np.floor((float(x0.min()) - _GUARD) / cell) * cell
-        origin_y = np.floor((float(y0.min()) - _GUARD) / cell) * cell
+        pad = _square_pad(config, mask, depth, noise, noise_ratio, viewpoint)
+        origin_x = (np.floor((float(x0.min()) - _GUARD) / cell) - pad) * cell
+        origin_y = (np.floor((float(y0.min()) - _GUARD) / cell) - pad) * cell
         scale = np.float32(1.0 / cell)
         guard = np.float32(_GUARD)
         i0 = np.floor((x0 - np.float32(origin_x + _GUARD)) * scale).astype(np.int32)
@@ -442,7 +443,7 @@ def estimate_obstacles_numpy(planes, mask, container: Container | None = None,
         level = np.ceil((top + guard - np.float32(config.floor_height))
                         * np.float32(1.0 / config.height_step)).astype(np.int32)
         np.maximum(level, 1, out=level)
-        grid_x, grid_y = int(i1.max()) + 1, int(j1.max()) + 1
+        grid_x, grid_y = int(i1.max()) + 1 + pad, int(j1.max()) + 1 + pad
         levels = rasterise_numpy(i0, i1, j0, j1, level, grid_x, grid_y)
         has_own = None
         if config.own_points:
@@ -475,7 +476,10 @@ def estimate_obstacles_numpy(planes, mask, container: Container | None = None,
                                                 cell, grid_x, grid_y)
             smooth_levels = rasterise_numpy(i0[smooth], i1[smooth], j0[smooth], j1[smooth],
                                             level[smooth], grid_x, grid_y)
-            levels = np.where(has_own, np.maximum(own, smooth_levels), levels)
+            # a point's square (with the frame's noise) stands for the surface up to its
+            # neighbours: it raises the cells it reaches that hold no point as well
+            empty = np.maximum(levels, own) if reach is not None else levels
+            levels = np.where(has_own, np.maximum(own, smooth_levels), empty)
         grow = int(np.ceil(config.shadow_margin / cell - 1e-9))
         if grow:
             grown = maximum_filter(np.pad(levels, grow), size=2 * grow + 1, mode='constant')

@@ -361,6 +361,25 @@ def test_the_noise_along_a_ray_widens_a_free_points_square(estimate):
                        (True, False): False}
 
 
+@pytest.mark.parametrize('estimate', [estimate_obstacles, estimate_obstacles_numpy])
+def test_a_points_square_raises_a_cell_that_holds_no_point(estimate):
+    # a box top 0.1 m up at the edge of the image, seen from 0.9 m: its last column at x = 0.297,
+    # its squares of one grid spacing (5.4 mm) reach the cell beyond x = 0.30 that holds no
+    # point and that no block touches; the top goes on there (the pixels the grid skips)
+    from placing_perception.normals import NoiseEstimate
+    noise = NoiseEstimate(0.004, 1000, 0.006)
+    x, y = np.meshgrid(0.255 + 0.006 * np.arange(8), -0.03 + 0.006 * np.arange(10))
+    planes = np.stack([x, y, np.full(x.shape, 0.1)]).astype(np.float32)
+    mask = np.ones(x.shape, bool)
+    depth = np.full(x.shape, 0.9, np.float32)
+    config = ObstacleConfig(shadow_margin=0.0, shadow_run=0)
+    result = estimate(planes, mask, None, config, None, depth, noise, 1.0, None)
+    beyond = np.array([[0.301, y, 0.1] for y in (-0.02, 0.0, 0.02)])
+    assert points_inside_boxes(beyond, result.centers, result.sizes, 0.0).all()
+    farther = np.array([[0.312, 0.0, 0.1]])  # beyond the squares' reach: free
+    assert not points_inside_boxes(farther, result.centers, result.sizes, 0.0).any()
+
+
 def test_a_flag_given_as_text_is_refused():
     # bool('False') is True: the text must not switch the slack on
     assert ObstacleConfig(ray_slack=False).ray_slack is False
