@@ -28,20 +28,21 @@ With the frame's noise (the pipeline's default) a cell takes its own points' hei
 point standing for a square of one grid spacing (noise.pitch x depth) instead of the 8
 neighbouring cells (a square raises the cells it reaches that hold no point too, and the grid
 reaches beyond the blocks as far as the squares do: the pixels between the grid's last row or
-column and the image's edge); valid points next to a region that its plane explains (absorb_sigmas
-robust residual spreads, within absorb_pixels) are capped with it; a region's points stand at
-their cap; the last point of a top before a step down carries the top one spacing towards the
-step; short runs without depth left of an occluder (the stereo shadow, along a grid row) are
-filled under the segment from the occluder's edge to the first point both imagers see (on a
-wall: at its measured height); points beyond the container's inner faces raise nothing (its
-walls are known boxes); a point outside every region is raised by own_slack_sigmas times the
-noise RMS, scaled by the frame's noise ratio (region_caps_and_noise), and its square reaches
-that noise slack times its ray's horizontal share farther out (the depth noise moves a point
-along its ray, which beside the camera runs partly across the floor). Both functions run as a
-few compiled passes over the grid (placing_perception.jit) without full-grid numpy
-temporaries; their numpy versions
-(region_caps_and_noise_numpy, estimate_obstacles_numpy) are kept as the reference that the
-tests compare them to on the thesis bags and randomized scenes (switch.NUMPY_ONLY runs them).
+column and the image's edge); valid points next to a region that its plane explains
+(absorb_sigmas robust residual spreads, within absorb_pixels) are capped with it; a region's
+points stand at their cap; the last point of a top before a step down (to its neighbour, or
+across one pixel without a point) carries the top one spacing towards the step; short runs
+without depth left of an occluder (the stereo shadow, along a grid row) are filled under the
+segment from the occluder's edge to the first point both imagers see (on a wall: at its
+measured height); points beyond the container's inner faces raise nothing (its walls are known
+boxes); a point outside every region is raised by own_slack_sigmas times the noise RMS, scaled
+by the frame's noise ratio (region_caps_and_noise), and its square reaches that noise slack
+times its ray's horizontal share farther out (the depth noise moves a point along its ray,
+which beside the camera runs partly across the floor). Both functions run as a few compiled
+passes over the grid (placing_perception.jit) without full-grid numpy temporaries; their numpy
+versions (region_caps_and_noise_numpy, estimate_obstacles_numpy) are kept as the reference that
+the tests compare them to on the thesis bags and randomized scenes (switch.NUMPY_ONLY runs
+them).
 
 Note for planning: the boxes reach the top of the measured surfaces plus up to one height_step,
 so a placement resting on a surface touches them; collision checks of the placed object need a

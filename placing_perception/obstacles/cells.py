@@ -433,7 +433,9 @@ def _raise_run(own, has, x, y, measured, r, last, c, fill, reached, constants, c
 @kernel
 def _raise_edges(own, has, x, y, z, mask, depth, fill, fill_known, constants):
     """
-    Raise own by the step edges: from each valid pixel down to its valid 4-neighbours.
+    Raise own by the step edges from each valid pixel down to its valid 4-neighbours.
+
+    Also across one pixel without a point, along a row or a column, to the next one.
 
     Every pair of neighbours is looked at once (a - b > step is b - a < -step exactly); the
     median reach fill is found at the first edge unless fill_known.
@@ -444,9 +446,11 @@ def _raise_edges(own, has, x, y, z, mask, depth, fill, fill_known, constants):
         for c in range(width):
             if not mask[r, c]:
                 continue
-            for rr, cc in ((r + 1, c), (r, c + 1)):
+            for rr, cc in ((r + 1, c), (r, c + 1), (r + 2, c), (r, c + 2)):
                 if rr >= height or cc >= width or not mask[rr, cc]:
                     continue
+                if (rr - r == 2 and mask[r + 1, c]) or (cc - c == 2 and mask[r, c + 1]):
+                    continue  # two apart only across a pixel without a point
                 drop = z[r, c] - z[rr, cc]
                 if not (drop > step or drop < -step):
                     continue

@@ -223,29 +223,33 @@ def edge_samples_numpy(planes, mask, reach, step: float) -> np.ndarray:
     """
     Return (3, S) points that carry the top of a step edge one grid spacing towards the step.
 
-    A valid pixel with a valid 4-neighbour lower by more than step is the last point of its
-    top: the top's edge lies somewhere before the next point, up to one spacing (reach, (H, W)
-    [m]) beyond it. The points lie at the top's height at a half and a whole spacing towards
-    the lower neighbour (never beyond it).
+    A valid pixel with a valid 4-neighbour lower by more than step (or, across one pixel
+    without a point along a row or a column, the next pixel) is the last point of its top: the
+    top's edge lies somewhere before the next point, up to one spacing (reach, (H, W) [m])
+    beyond it. The points lie at the top's height at a half and a whole spacing towards the
+    lower neighbour (never beyond it).
     """
     out = []
     x, y, z = planes
     for axis in (0, 1):
-        for forward in (True, False):
-            a = [slice(None), slice(None)]
-            b = [slice(None), slice(None)]
-            a[axis], b[axis] = (slice(None, -1), slice(1, None)) if forward else \
-                (slice(1, None), slice(None, -1))
-            a, b = tuple(a), tuple(b)
-            edge = mask[a] & mask[b] & (z[a] - z[b] > np.float32(step))
-            if not edge.any():
-                continue
-            top = np.stack([x[a][edge], y[a][edge], z[a][edge]])
-            dx, dy = x[b][edge] - top[0], y[b][edge] - top[1]
-            scale = np.minimum(1.0, reach[a][edge] / np.maximum(np.hypot(dx, dy), 1e-6))
-            for share in (0.5, 1.0):
-                out.append(np.stack([top[0] + share * scale * dx, top[1] + share * scale * dy,
-                                     top[2]]))
+        for gap in (1, 2):
+            near, far, middle = ([slice(None), slice(None)] for _ in range(3))
+            near[axis], far[axis], middle[axis] = slice(None, -gap), slice(gap, None), \
+                slice(1, -1)
+            near, far = tuple(near), tuple(far)
+            pair = mask[near] & mask[far]
+            if gap == 2:
+                pair &= ~mask[tuple(middle)]
+            for a, b in ((near, far), (far, near)):
+                edge = pair & (z[a] - z[b] > np.float32(step))
+                if not edge.any():
+                    continue
+                top = np.stack([x[a][edge], y[a][edge], z[a][edge]])
+                dx, dy = x[b][edge] - top[0], y[b][edge] - top[1]
+                scale = np.minimum(1.0, reach[a][edge] / np.maximum(np.hypot(dx, dy), 1e-6))
+                for share in (0.5, 1.0):
+                    out.append(np.stack([top[0] + share * scale * dx,
+                                         top[1] + share * scale * dy, top[2]]))
     if not out:
         return np.zeros((3, 0), np.float32)
     return np.concatenate(out, axis=1).astype(np.float32)

@@ -322,15 +322,16 @@ def _point_beside_floor(x: float):
     """
     Return planes, mask, depth: points 0.05 m up about x, no depth, the floor.
 
-    Three columns of points about x, a column without depth (no step edge), a floor column.
+    Three columns of points about x, two columns without depth (no step edge: an edge is
+    carried across one such pixel only), a floor column.
     """
-    planes = np.zeros((3, 3, 5), np.float32)
-    planes[0] = np.array([x - 0.001, x, x + 0.001, 0.35, 0.355], np.float32)
+    planes = np.zeros((3, 3, 6), np.float32)
+    planes[0] = np.array([x - 0.001, x, x + 0.001, 0.35, 0.352, 0.355], np.float32)
     planes[1] = np.array([-0.001, 0.0, 0.001], np.float32)[:, None]
     planes[2, :, :3] = 0.05
-    mask = np.ones((3, 5), bool)
-    mask[:, 3] = False
-    return planes, mask, np.full((3, 5), 0.95, np.float32)
+    mask = np.ones((3, 6), bool)
+    mask[:, 3:5] = False
+    return planes, mask, np.full((3, 6), 0.95, np.float32)
 
 
 @pytest.mark.parametrize('estimate', [estimate_obstacles, estimate_obstacles_numpy])
@@ -378,6 +379,28 @@ def test_a_points_square_raises_a_cell_that_holds_no_point(estimate):
     assert points_inside_boxes(beyond, result.centers, result.sizes, 0.0).all()
     farther = np.array([[0.312, 0.0, 0.1]])  # beyond the squares' reach: free
     assert not points_inside_boxes(farther, result.centers, result.sizes, 0.0).any()
+
+
+@pytest.mark.parametrize('estimate', [estimate_obstacles, estimate_obstacles_numpy])
+def test_a_step_down_across_a_pixel_without_depth_carries_the_top(estimate):
+    # a box top 0.1 m up ends in a column without depth before the floor (its side seen edge-on):
+    # the box's edge lies anywhere up to the floor's first point, so the top is carried one
+    # grid spacing towards it, into the floor's cell beyond x = 0.24 that the top's own squares
+    # (5.4 mm from x = 0.2336) do not reach
+    from placing_perception.normals import NoiseEstimate
+    noise = NoiseEstimate(0.004, 1000, 0.006)
+    columns = 0.2336 + 0.006 * np.arange(-6, 4)
+    x, y = np.meshgrid(columns, -0.03 + 0.006 * np.arange(10))
+    planes = np.stack([x, y, np.where(x < 0.236, 0.1, 0.0)]).astype(np.float32)
+    mask = np.ones(x.shape, bool)
+    mask[:, 7] = False
+    depth = np.full(x.shape, 0.9, np.float32)
+    config = ObstacleConfig(shadow_margin=0.0, shadow_run=0)
+    result = estimate(planes, mask, None, config, None, depth, noise, 1.0, None)
+    side = np.array([[0.241, y, 0.05] for y in (-0.02, 0.0, 0.02)])
+    assert points_inside_boxes(side, result.centers, result.sizes, 0.0).all()
+    floor = np.array([[0.256, 0.0, 0.03]])  # the floor's cell beyond: free
+    assert not points_inside_boxes(floor, result.centers, result.sizes, 0.0).any()
 
 
 def test_a_flag_given_as_text_is_refused():
