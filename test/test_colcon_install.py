@@ -124,11 +124,19 @@ def test_installed_nodes_perceive_a_replayed_bag_and_answer_a_place_call(
         model = load_catalog()['small_box']
         request = request_to_msg(PlaceRequest(object_name='small_box', grasp=top_grasp(model),
                                               time_budget=5.0))
-        deadline = time.monotonic() + 60.0
+        deadline = time.monotonic() + 90.0
         while True:  # planner_node may get the latched scene a moment after this node
             future = client.call_async(request)
-            while not future.done() and time.monotonic() < deadline:
+            # Fast DDS may drop a response sent before the client's response reader is matched
+            # ('failed to send response (timeout)' in the planner's log): ask again, as a task
+            # executive would
+            attempt_end = min(time.monotonic() + 20.0, deadline)
+            while not future.done() and time.monotonic() < attempt_end:
                 executor.spin_once(timeout_sec=0.05)
+            if not future.done():
+                client.remove_pending_request(future)
+                assert time.monotonic() < deadline, 'no answer: ' + _read(logs['planner_node'])
+                continue
             result = msg_to_result(future.result())
             if result.status is not PlaceStatus.NO_SCENE or time.monotonic() > deadline:
                 break
