@@ -435,13 +435,16 @@ def _raise_edges(own, has, x, y, z, mask, depth, fill, fill_known, constants):
     """
     Raise own by the step edges from each valid pixel down to its valid 4-neighbours.
 
-    Also across one pixel without a point, along a row or a column, to the next one.
+    Also across one pixel without a point, along a row or a column, to the next one; and by
+    extrapolated_samples_numpy's points past the last pixels before no depth (their cells are
+    not marked as held).
 
     Every pair of neighbours is looked at once (a - b > step is b - a < -step exactly); the
     median reach fill is found at the first edge unless fill_known.
     """
     height, width = mask.shape
     step = constants[14]
+    unmarked = np.zeros(has.shape, np.bool_)
     for r in range(height):
         for c in range(width):
             if not mask[r, c]:
@@ -460,6 +463,21 @@ def _raise_edges(own, has, x, y, z, mask, depth, fill, fill_known, constants):
                     _raise_edge(own, has, x, y, z, depth, r, c, rr, cc, fill, constants)
                 else:
                     _raise_edge(own, has, x, y, z, depth, rr, cc, r, c, fill, constants)
+            for dr, dc in ((1, 0), (-1, 0), (0, 1), (0, -1)):
+                rr, cc, ro, co = r + dr, c + dc, r - dr, c - dc
+                if 0 <= rr < height and 0 <= cc < width and mask[rr, cc]:
+                    continue
+                if not (0 <= ro < height and 0 <= co < width and mask[ro, co]):
+                    continue
+                if abs(z[r, c] - z[ro, co]) > step:
+                    continue
+                if not fill_known:
+                    fill, fill_known = _median_reach(mask, depth, constants), True
+                dx, dy = x[r, c] - x[ro, co], y[r, c] - y[ro, co]
+                for k in range(2):
+                    share = np.float32(0.5) if k == 0 else np.float32(1.0)
+                    _raise_point(own, unmarked, x[r, c] + share * dx, y[r, c] + share * dy,
+                                 z[r, c], fill, True, constants)
 
 
 @kernel

@@ -17,7 +17,8 @@ from placing_perception.obstacles.config import _GUARD, ObstacleConfig, Obstacle
 from placing_perception.validation import organized_mask, organized_planes
 from scipy.ndimage import maximum_filter
 
-__all__ = ['own_levels_numpy', 'observed_cells_numpy', 'edge_samples_numpy', 'quad_cuboids',
+__all__ = ['own_levels_numpy', 'observed_cells_numpy', 'edge_samples_numpy',
+           'extrapolated_samples_numpy', 'quad_cuboids',
            'rasterise_numpy', 'face_points_numpy', 'estimate_obstacles_numpy']
 
 
@@ -128,8 +129,8 @@ def _run_samples(planes, mask, cell: float, longest: int, min_step: float,
 
 
 def own_levels_numpy(planes, mask, origin_x: float, origin_y: float, cell: float,
-                     grid_x: int, grid_y: int, config, extra=None, reach=None, across=None
-                     ) -> tuple[np.ndarray, np.ndarray]:
+                     grid_x: int, grid_y: int, config, extra=None, reach=None, across=None,
+                     unheld: int = 0) -> tuple[np.ndarray, np.ndarray]:
     """
     Return the (GX, GY) highest level of the points in each cell and which cells hold one.
 
@@ -137,7 +138,8 @@ def own_levels_numpy(planes, mask, origin_x: float, origin_y: float, cell: float
     reaches the 8 neighbouring cells) or the (H, W) half edge of the square a point stands for
     [m] (one grid spacing at its depth: the surface between it and its neighbours), the extra
     points taking the median reach; across: None or (H, W) how much farther the points' own
-    squares reach [m] (_ray_slack_numpy).
+    squares reach [m] (_ray_slack_numpy); unheld: the last unheld extra points raise levels
+    but do not count as points their cells hold (extrapolated_samples_numpy's).
     """
     x, y, z = (planes[i][mask] for i in range(3))
     half = None if reach is None else reach[mask]
@@ -156,8 +158,10 @@ def own_levels_numpy(planes, mask, origin_x: float, origin_y: float, cell: float
     level = np.ceil((z[inside] + np.float32(_GUARD) - np.float32(config.floor_height))
                     * np.float32(1.0 / config.height_step)).astype(np.int32)
     np.maximum(level, 0, out=level)
+    held = np.ones(len(x), bool)
+    held[len(x) - unheld:] = False
     has = np.zeros(grid_x * grid_y, bool)
-    has[flat] = True
+    has[flat[held[inside]]] = True
     if half is None:
         own = np.zeros(grid_x * grid_y, np.int32)
         np.maximum.at(own, flat, level)
@@ -250,6 +254,38 @@ def edge_samples_numpy(planes, mask, reach, step: float) -> np.ndarray:
                 for share in (0.5, 1.0):
                     out.append(np.stack([top[0] + share * scale * dx,
                                          top[1] + share * scale * dy, top[2]]))
+    if not out:
+        return np.zeros((3, 0), np.float32)
+    return np.concatenate(out, axis=1).astype(np.float32)
+
+
+def extrapolated_samples_numpy(planes, mask, step: float) -> np.ndarray:
+    """
+    Return (3, S) points that carry a surface on past its last pixel before no depth.
+
+    A valid pixel whose 4-neighbour on one side has no point or lies beyond the grid, while the
+    neighbour on the other side is valid and within step [m] of its height, is the last point
+    seen of its surface that way: the surface may go on up to where the next pixel would be,
+    about as far again as the other neighbour (farther than one grid spacing at its depth where
+    the surface is seen at a glancing angle). The points lie at the pixel's height at a half and
+    a whole of that step beyond it (their cells do not count as holding points).
+    """
+    height, width = mask.shape
+    valid = np.pad(mask, 1)
+    padded = [np.pad(plane, 1) for plane in planes]
+    out = []
+    for dr, dc in ((1, 0), (-1, 0), (0, 1), (0, -1)):
+        ahead = (slice(1 + dr, height + 1 + dr), slice(1 + dc, width + 1 + dc))
+        behind = (slice(1 - dr, height + 1 - dr), slice(1 - dc, width + 1 - dc))
+        last = mask & ~valid[ahead] & valid[behind]
+        last &= np.abs(planes[2] - padded[2][behind]) <= np.float32(step)
+        if not last.any():
+            continue
+        here = [plane[last] for plane in planes]
+        dx = here[0] - padded[0][behind][last]
+        dy = here[1] - padded[1][behind][last]
+        for share in (np.float32(0.5), np.float32(1.0)):
+            out.append(np.stack([here[0] + share * dx, here[1] + share * dy, here[2]]))
     if not out:
         return np.zeros((3, 0), np.float32)
     return np.concatenate(out, axis=1).astype(np.float32)
@@ -466,14 +502,18 @@ def estimate_obstacles_numpy(planes, mask, container: Container | None = None,
             bridged = _run_samples(measured, mask, cell, config.shadow_run, config.edge_step,
                                    planes[2])
             reach = across = None
+            beyond = np.zeros((3, 0), np.float32)
             if noise is not None and depth is not None and noise.pitch > 0:
                 reach = np.float32(noise.pitch) * np.asarray(depth, np.float32) + guard
+                beyond = extrapolated_samples_numpy(planes, mask, config.edge_step)
                 bridged = np.concatenate(
-                    [bridged, edge_samples_numpy(planes, mask, reach, config.edge_step)], axis=1)
+                    [bridged, edge_samples_numpy(planes, mask, reach, config.edge_step), beyond],
+                    axis=1)
                 if config.ray_slack and viewpoint is not None and noisy is not None:
                     across = _ray_slack_numpy(planes, free, viewpoint, noisy)
             own, has_own = own_levels_numpy(raised, mask, origin_x, origin_y, cell, grid_x,
-                                            grid_y, config, bridged, reach, across)
+                                            grid_y, config, bridged, reach, across,
+                                            unheld=beyond.shape[1])
             if reach is not None and cap is not None and config.observed_share > 0:
                 has_own |= observed_cells_numpy(planes, below_cap & np.isfinite(cap), reach,
                                                 config.observed_share, origin_x, origin_y,

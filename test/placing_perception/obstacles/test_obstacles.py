@@ -339,13 +339,14 @@ def test_the_noise_along_a_ray_widens_a_free_points_square(estimate):
     # the depth noise moves a point along its ray: seen from 1 m above the origin, the points
     # at x = 0.34 m may lie their slack times the ray's horizontal share (about a third)
     # farther out, in the floor's cell beyond x = 0.35 that their squares of one grid spacing
-    # just miss; under the camera the squares stay one grid spacing
+    # just miss; under the camera the squares stay one grid spacing (the top carried on past
+    # its last column before no depth, by one 1 mm column step, falls short as well)
     from placing_perception.normals import NoiseEstimate
     noise = NoiseEstimate(0.004, 1000, 0.005)
     reach = 0.005 * 0.95
     slack = 2.0 / np.sqrt(2.0) * 0.004 * 0.95 ** 2
     share = 0.34 / np.hypot(0.34, 0.95)
-    x = 0.35 - 0.001 - reach - 0.5 * slack * share
+    x = 0.35 - 0.001 - reach - 0.8 * slack * share
     camera = {True: np.array([0.0, 0.0, 1.0]), False: np.array([0.35, 0.0, 1.0])}
     beyond = np.array([[0.355, 0.0, 0.04]])
     covered = {}
@@ -401,6 +402,28 @@ def test_a_step_down_across_a_pixel_without_depth_carries_the_top(estimate):
     assert points_inside_boxes(side, result.centers, result.sizes, 0.0).all()
     floor = np.array([[0.256, 0.0, 0.03]])  # the floor's cell beyond: free
     assert not points_inside_boxes(floor, result.centers, result.sizes, 0.0).any()
+
+
+@pytest.mark.parametrize('estimate', [estimate_obstacles, estimate_obstacles_numpy])
+def test_a_top_seen_at_a_glancing_angle_goes_on_past_its_last_pixel_before_no_depth(estimate):
+    # a box top 0.1 m up seen at a glancing angle: its columns lie 2 cm apart in x while a grid
+    # spacing at its depth is 5.4 mm; beyond its last column (x = 0.2436) two columns without
+    # depth: the top may go on up to where the next column would be, a column step farther,
+    # past the reach of the last column's squares (the cell beyond x = 0.25)
+    from placing_perception.normals import NoiseEstimate
+    noise = NoiseEstimate(0.004, 1000, 0.006)
+    x, y = np.meshgrid(0.1636 + 0.02 * np.arange(7), -0.03 + 0.006 * np.arange(10))
+    planes = np.stack([x, y, np.full(x.shape, 0.1)]).astype(np.float32)
+    mask = np.ones(x.shape, bool)
+    mask[:, 5:] = False
+    planes[:, ~mask] = 0.0
+    depth = np.full(x.shape, 0.9, np.float32)
+    config = ObstacleConfig(shadow_margin=0.0, shadow_run=0)
+    result = estimate(planes, mask, None, config, None, depth, noise, 1.0, None)
+    past = np.array([[0.255, y, 0.09] for y in (-0.02, 0.0, 0.02)])
+    assert points_inside_boxes(past, result.centers, result.sizes, 0.0).all()
+    farther = np.array([[0.275, 0.0, 0.09]])  # beyond a column step and a square: free
+    assert not points_inside_boxes(farther, result.centers, result.sizes, 0.0).any()
 
 
 def test_a_flag_given_as_text_is_refused():
