@@ -363,23 +363,37 @@ def test_the_noise_along_a_ray_widens_a_free_points_square(estimate):
                        (True, False): False}
 
 
+def _map_of_columns(estimate, columns, heights, without_depth=()):
+    """
+    Return the obstacle map of ten rows 6 mm apart at the x of columns [m], seen from 0.9 m.
+
+    heights: per column [m]; without_depth: the columns that have no depth. A point's square
+    is one grid spacing there (5.4 mm); no shadow margin, no bridged runs.
+    """
+    from placing_perception.normals import NoiseEstimate
+    x, y = np.meshgrid(np.asarray(columns, float), -0.03 + 0.006 * np.arange(10))
+    z = np.broadcast_to(np.asarray(heights, float), x.shape)
+    planes = np.stack([x, y, z]).astype(np.float32)
+    mask = np.ones(x.shape, bool)
+    mask[:, list(without_depth)] = False
+    planes[:, ~mask] = 0.0
+    config = ObstacleConfig(shadow_margin=0.0, shadow_run=0)
+    return estimate(planes, mask, None, config, None, np.full(x.shape, 0.9, np.float32),
+                    NoiseEstimate(0.004, 1000, 0.006), 1.0, None)
+
+
+def _covered(result, points) -> np.ndarray:
+    return points_inside_boxes(np.asarray(points, float), result.centers, result.sizes, 0.0)
+
+
 @pytest.mark.parametrize('estimate', [estimate_obstacles, estimate_obstacles_numpy])
 def test_a_points_square_raises_a_cell_that_holds_no_point(estimate):
     # a box top 0.1 m up at the edge of the image, seen from 0.9 m: its last column at x = 0.297,
     # its squares of one grid spacing (5.4 mm) reach the cell beyond x = 0.30 that holds no
     # point and that no block touches; the top goes on there (the pixels the grid skips)
-    from placing_perception.normals import NoiseEstimate
-    noise = NoiseEstimate(0.004, 1000, 0.006)
-    x, y = np.meshgrid(0.255 + 0.006 * np.arange(8), -0.03 + 0.006 * np.arange(10))
-    planes = np.stack([x, y, np.full(x.shape, 0.1)]).astype(np.float32)
-    mask = np.ones(x.shape, bool)
-    depth = np.full(x.shape, 0.9, np.float32)
-    config = ObstacleConfig(shadow_margin=0.0, shadow_run=0)
-    result = estimate(planes, mask, None, config, None, depth, noise, 1.0, None)
-    beyond = np.array([[0.301, y, 0.1] for y in (-0.02, 0.0, 0.02)])
-    assert points_inside_boxes(beyond, result.centers, result.sizes, 0.0).all()
-    farther = np.array([[0.312, 0.0, 0.1]])  # beyond the squares' reach: free
-    assert not points_inside_boxes(farther, result.centers, result.sizes, 0.0).any()
+    result = _map_of_columns(estimate, 0.255 + 0.006 * np.arange(8), 0.1)
+    assert _covered(result, [[0.301, y, 0.1] for y in (-0.02, 0.0, 0.02)]).all()
+    assert not _covered(result, [[0.312, 0.0, 0.1]]).any()  # beyond the squares' reach: free
 
 
 @pytest.mark.parametrize('estimate', [estimate_obstacles, estimate_obstacles_numpy])
@@ -388,20 +402,10 @@ def test_a_step_down_across_a_pixel_without_depth_carries_the_top(estimate):
     # the box's edge lies anywhere up to the floor's first point, so the top is carried one
     # grid spacing towards it, into the floor's cell beyond x = 0.24 that the top's own squares
     # (5.4 mm from x = 0.2336) do not reach
-    from placing_perception.normals import NoiseEstimate
-    noise = NoiseEstimate(0.004, 1000, 0.006)
     columns = 0.2336 + 0.006 * np.arange(-6, 4)
-    x, y = np.meshgrid(columns, -0.03 + 0.006 * np.arange(10))
-    planes = np.stack([x, y, np.where(x < 0.236, 0.1, 0.0)]).astype(np.float32)
-    mask = np.ones(x.shape, bool)
-    mask[:, 7] = False
-    depth = np.full(x.shape, 0.9, np.float32)
-    config = ObstacleConfig(shadow_margin=0.0, shadow_run=0)
-    result = estimate(planes, mask, None, config, None, depth, noise, 1.0, None)
-    side = np.array([[0.241, y, 0.05] for y in (-0.02, 0.0, 0.02)])
-    assert points_inside_boxes(side, result.centers, result.sizes, 0.0).all()
-    floor = np.array([[0.256, 0.0, 0.03]])  # the floor's cell beyond: free
-    assert not points_inside_boxes(floor, result.centers, result.sizes, 0.0).any()
+    result = _map_of_columns(estimate, columns, np.where(columns < 0.236, 0.1, 0.0), [7])
+    assert _covered(result, [[0.241, y, 0.05] for y in (-0.02, 0.0, 0.02)]).all()
+    assert not _covered(result, [[0.256, 0.0, 0.03]]).any()  # the floor's cell beyond: free
 
 
 @pytest.mark.parametrize('estimate', [estimate_obstacles, estimate_obstacles_numpy])
@@ -410,20 +414,10 @@ def test_a_top_seen_at_a_glancing_angle_goes_on_past_its_last_pixel_before_no_de
     # spacing at its depth is 5.4 mm; beyond its last column (x = 0.2436) two columns without
     # depth: the top may go on up to where the next column would be, a column step farther,
     # past the reach of the last column's squares (the cell beyond x = 0.25)
-    from placing_perception.normals import NoiseEstimate
-    noise = NoiseEstimate(0.004, 1000, 0.006)
-    x, y = np.meshgrid(0.1636 + 0.02 * np.arange(7), -0.03 + 0.006 * np.arange(10))
-    planes = np.stack([x, y, np.full(x.shape, 0.1)]).astype(np.float32)
-    mask = np.ones(x.shape, bool)
-    mask[:, 5:] = False
-    planes[:, ~mask] = 0.0
-    depth = np.full(x.shape, 0.9, np.float32)
-    config = ObstacleConfig(shadow_margin=0.0, shadow_run=0)
-    result = estimate(planes, mask, None, config, None, depth, noise, 1.0, None)
-    past = np.array([[0.255, y, 0.09] for y in (-0.02, 0.0, 0.02)])
-    assert points_inside_boxes(past, result.centers, result.sizes, 0.0).all()
-    farther = np.array([[0.275, 0.0, 0.09]])  # beyond a column step and a square: free
-    assert not points_inside_boxes(farther, result.centers, result.sizes, 0.0).any()
+    result = _map_of_columns(estimate, 0.1636 + 0.02 * np.arange(7), 0.1, [5, 6])
+    assert _covered(result, [[0.255, y, 0.09] for y in (-0.02, 0.0, 0.02)]).all()
+    # beyond a column step and a square: free
+    assert not _covered(result, [[0.275, 0.0, 0.09]]).any()
 
 
 def test_a_flag_given_as_text_is_refused():
