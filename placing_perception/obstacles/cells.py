@@ -4,7 +4,8 @@
 The compiled passes of estimate_obstacles from the grid points to the merge grid's levels.
 
 Surface heights, the 2 x 2 quad blocks, the points on the container's inner faces, and each
-cell's own level from its points, the bridged stereo-shadow runs and the step edges.
+cell's own level from its points, the bridged stereo-shadow runs, the step edges and the
+surfaces carried on past their last pixel before no depth.
 """
 
 from __future__ import annotations
@@ -310,10 +311,11 @@ def _own_cells(x, y, z, measured, mask, cap, observer, depth, has, options, cons
 
     From the valid points (raised by their slack when outside every region), the bridged runs
     (_run_samples, float64 segments, float32 points) and, with reach, the step edges
-    (edge_samples_numpy's float32 points) in one pass over the pixels: each pixel raises its
-    own point, then the samples of the run that ends at it and of its edges (levels are
-    maxima: the order does not matter). The extra points' reach, the median reach, is found
-    when the first of them is.
+    (edge_samples_numpy's float32 points) and the extrapolated samples
+    (extrapolated_samples_numpy's, which do not mark has): a pass over the pixels, each
+    raising its own point and then the samples of the run that ends at it, then _raise_edges'
+    pass (levels are maxima: the order does not matter). The extra points' reach, the median
+    reach, is found when the first of them is.
     """
     reached, sigmas, longest, capped = options[1] != 0, options[2] != 0, options[5], \
         options[6] != 0
