@@ -114,11 +114,16 @@ def _start_node(env: dict, log: pathlib.Path, steps: bool, params: tuple = (),
         command += ['-p', param]
     if steps:
         command += ['--log-level', 'perception_node:=debug']
+    cwd = None
     if node_path is not None:  # another checkout's node, for a side-by-side comparison
         env = dict(env, PYTHONPATH=os.pathsep.join(
             [str(node_path.resolve())] + [p for p in [env.get('PYTHONPATH')] if p]))
+        # python -m puts its working folder first on sys.path: started from this checkout,
+        # it would import this checkout's node whatever PYTHONPATH says
+        cwd = str(node_path.resolve())
     with open(log, 'w', encoding='utf-8') as stream:
-        return subprocess.Popen(command, stdout=stream, stderr=subprocess.STDOUT, env=env)
+        return subprocess.Popen(command, stdout=stream, stderr=subprocess.STDOUT, env=env,
+                                cwd=cwd)
 
 
 def _stop(process: subprocess.Popen, wait: float = 10.0) -> int:

@@ -2,9 +2,11 @@
 # Licensed under the Apache License, Version 2.0.
 """The live rate check: a short stream into perception_node, and its step-time summary."""
 
+import os
 import pathlib
+import subprocess
 
-from placing_eval.tools.live_rate import run_live, step_medians
+from placing_eval.tools.live_rate import _start_node, run_live, step_medians
 import pytest
 
 BAG = pathlib.Path(__file__).resolve().parents[3] / 'bags' / 'toolbox'
@@ -21,6 +23,24 @@ def test_step_medians_read_the_debug_lines_after_the_skipped_ones():
     wall, cpu = step_medians(log, skip=1)
     assert wall == {'wait': 2.0, 'read': 3.0, 'total': 6.0}
     assert cpu == {'read': 1.5, 'total': 3.5}
+
+
+def test_node_path_runs_the_node_of_that_folder_also_from_this_checkout(
+        tmp_path, monkeypatch):
+    # the other checkout here is a package whose node only says where it was imported from
+    other = tmp_path / 'other_checkout' / 'placing_perception'
+    other.mkdir(parents=True)
+    (other / '__init__.py').write_text('')
+    (other / 'node.py').write_text('print("node from", __file__)\n')
+    monkeypatch.chdir(pathlib.Path(__file__).resolve().parents[3])  # this checkout's root
+    log = tmp_path / 'node.log'
+    process = _start_node(dict(os.environ), log, False, (), other.parent)
+    try:
+        process.wait(timeout=60)
+    except subprocess.TimeoutExpired:  # this checkout's real node started instead
+        process.kill()
+        process.wait()
+    assert f'node from {other / "node.py"}' in log.read_text(), log.read_text()
 
 
 @pytest.mark.ros
