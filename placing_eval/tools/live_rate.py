@@ -17,7 +17,10 @@ second), drop_rate (share of the frames sent that gave no scene), latency_ms_med
 stamp to the scene's reception by DDS), cpu_share (the node's CPU time over the wall time,
 1.0 = one core), and beside them send_rate_hz, publisher_cpu_share (this process: the stand-in
 camera and the scene listener), publish_ms_median (one send of a frame), node_cpu_ms_per_scene,
-the load, and stop_signals (SIGINTs the node needed to stop; 3: it was killed).
+the load, stop_signals (SIGINTs the node needed to stop; 3: it was killed) and
+thread_cpu_share: the node's CPU share per thread ('spin' is its main thread, which takes the
+frames from DDS and runs the callbacks; the others by their names, such as Fast DDS's
+'dds.shm' reception thread, numbered ones added up): a spin thread near 1.0 is the limit.
 --steps runs the node at debug log level and adds steps_ms_median and steps_cpu_ms_median: the
 node's median wall and CPU time per step of a frame (placing_perception.node.STEPS); --rviz
 subscribes to ~/markers as RViz would; --node-path runs another checkout's node on the same
@@ -50,7 +53,8 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import PointCloud2
 from visualization_msgs.msg import MarkerArray
 
-__all__ = ['run_live', 'cpu_seconds', 'step_medians', 'main']
+__all__ = ['run_live', 'cpu_seconds', 'thread_cpu_seconds', 'thread_shares', 'step_medians',
+           'main']
 
 TOPIC = '/camera/camera/depth/color/points'
 _STEP_LINE = re.compile(r'frame steps \[ms, wall/cpu\]: (.*)$')
@@ -61,6 +65,40 @@ def cpu_seconds(pid: int) -> float:
     with open(f'/proc/{pid}/stat', encoding='ascii') as stat:
         fields = stat.read().rsplit(')', 1)[1].split()
     return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+
+
+def thread_cpu_seconds(pid: int) -> dict:
+    """
+    Return {thread id: (name, user + system CPU time so far [s])} of a process (Linux /proc).
+
+    A thread that ends while it is read is left out.
+    """
+    times = {}
+    for task in pathlib.Path(f'/proc/{pid}/task').iterdir():
+        try:
+            name = (task / 'comm').read_text(encoding='utf-8').strip()
+            fields = (task / 'stat').read_text(encoding='ascii').rsplit(')', 1)[1].split()
+        except (FileNotFoundError, ProcessLookupError):
+            continue
+        times[int(task.name)] = (name, (int(fields[11]) + int(fields[12]))
+                                 / os.sysconf('SC_CLK_TCK'))
+    return times
+
+
+def thread_shares(pid: int, start: dict, end: dict, elapsed: float) -> dict:
+    """
+    Return {thread name: CPU share [cores]} between two thread_cpu_seconds snapshots.
+
+    The thread whose id is pid is 'spin'; a trailing number in a name is dropped (Fast DDS
+    names its reception threads after their ports) and threads of one name are added up.
+    """
+    shares: dict = {}
+    for tid, (name, seconds) in end.items():
+        used = seconds - start.get(tid, (name, 0.0))[1]
+        key = 'spin' if tid == pid else re.sub(r'[.\-_]?\d+$', '', name) or name
+        shares[key] = shares.get(key, 0.0) + used / elapsed
+    return {key: round(value, 3) for key, value in sorted(shares.items(), key=lambda kv: -kv[1])
+            if value > 0}
 
 
 def step_medians(log_text: str, skip: int = 0) -> tuple[dict, dict]:
@@ -190,6 +228,7 @@ def run_live(bag: pathlib.Path, seconds: float, rate: float, log: pathlib.Path,
         log_lines = len(log.read_text(encoding='utf-8').splitlines())
         start = time.monotonic()
         cpu_start, own_start = cpu_seconds(process.pid), time.process_time()
+        threads_start = thread_cpu_seconds(process.pid)
         next_frame = start
         while time.monotonic() - start < seconds:
             now = time.monotonic()
@@ -200,6 +239,8 @@ def run_live(bag: pathlib.Path, seconds: float, rate: float, log: pathlib.Path,
             executor.spin_once(timeout_sec=max(0.0, next_frame - time.monotonic()))
         elapsed = time.monotonic() - start
         cpu = cpu_seconds(process.pid) - cpu_start
+        threads = thread_shares(process.pid, threads_start, thread_cpu_seconds(process.pid),
+                                elapsed)
         own = time.process_time() - own_start
         end = time.monotonic() + 0.5
         while time.monotonic() < end:  # the frames still in flight
@@ -218,7 +259,8 @@ def run_live(bag: pathlib.Path, seconds: float, rate: float, log: pathlib.Path,
         'stop_signals': stop_signals,
         'send_rate_hz': sent / elapsed, 'publisher_cpu_share': own / elapsed,
         'publish_ms_median': statistics.median(publish_ms) if publish_ms else None,
-        'node_cpu_ms_per_scene': 1e3 * cpu / scenes if scenes else None}
+        'node_cpu_ms_per_scene': 1e3 * cpu / scenes if scenes else None,
+        'thread_cpu_share': threads}
     if steps:
         figures['steps_ms_median'], figures['steps_cpu_ms_median'] = step_medians(
             log.read_text(encoding='utf-8'), log_lines)

@@ -6,7 +6,8 @@ import os
 import pathlib
 import subprocess
 
-from placing_eval.tools.live_rate import _start_node, run_live, step_medians
+from placing_eval.tools.live_rate import (_start_node, run_live, step_medians, thread_cpu_seconds,
+                                          thread_shares)
 import pytest
 
 BAG = pathlib.Path(__file__).resolve().parents[3] / 'bags' / 'toolbox'
@@ -23,6 +24,23 @@ def test_step_medians_read_the_debug_lines_after_the_skipped_ones():
     wall, cpu = step_medians(log, skip=1)
     assert wall == {'wait': 2.0, 'read': 3.0, 'total': 6.0}
     assert cpu == {'read': 1.5, 'total': 3.5}
+
+
+def test_thread_shares_name_the_spin_thread_and_add_up_numbered_ones():
+    start = {7: ('python', 1.0), 8: ('dds.shm.7413', 0.5), 9: ('dds.shm.7415', 0.0),
+             10: ('dds.ev.0', 0.2)}
+    end = {7: ('python', 3.0), 8: ('dds.shm.7413', 0.9), 9: ('dds.shm.7415', 0.2),
+           10: ('dds.ev.0', 0.2), 11: ('numba_worker', 0.1)}
+    shares = thread_shares(7, start, end, 2.0)
+    assert shares == {'spin': 1.0, 'dds.shm': 0.3, 'numba_worker': 0.05}
+    assert list(shares) == ['spin', 'dds.shm', 'numba_worker']  # the busiest first
+
+
+def test_thread_cpu_seconds_reads_this_process_threads():
+    times = thread_cpu_seconds(os.getpid())
+    assert os.getpid() in times
+    name, seconds = times[os.getpid()]
+    assert name and seconds >= 0
 
 
 def test_node_path_runs_the_node_of_that_folder_also_from_this_checkout(
@@ -57,3 +75,6 @@ def test_a_short_stream_gives_scenes_and_every_figure(tmp_path):
     assert set(steps) == {'wait', 'read', 'pipeline', 'scene', 'publish', 'markers', 'total'}
     assert set(cpu) == set(steps) - {'wait'}
     assert steps['pipeline'] < steps['total'] and 0 < cpu['pipeline'] < cpu['total'], figures
+    threads = figures['thread_cpu_share']
+    assert threads['spin'] > 0, figures  # the callbacks run on the node's main thread
+    assert sum(threads.values()) == pytest.approx(figures['cpu_share'], abs=0.05), figures
