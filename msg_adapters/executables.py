@@ -11,6 +11,7 @@ two in a row: the first stops spinning, a second one during the clean-up must no
 from __future__ import annotations
 
 import atexit
+import ctypes
 import gc
 import os
 import signal
@@ -20,9 +21,36 @@ from typing import Callable, NoReturn
 import rclpy
 from rclpy.executors import ExternalShutdownException
 
-__all__ = ['run_node', 'EXIT_BAD_INPUT']
+__all__ = ['run_node', 'retain_freed_memory', 'EXIT_BAD_INPUT']
 
 EXIT_BAD_INPUT = 1
+
+
+# glibc's mallopt parameters (malloc.h)
+_M_TRIM_THRESHOLD = -1
+_M_MMAP_THRESHOLD = -3
+_MMAP_THRESHOLD_MAX = 32 * 1024 * 1024  # the largest glibc accepts on 64-bit machines
+
+
+def retain_freed_memory(trim_threshold: int = 1 << 30) -> bool:
+    """
+    Keep the memory of freed large buffers in the process for the next ones (glibc only).
+
+    Each raw take of a 1280x720 cloud allocates two 18 MB buffers (rcl's serialized message
+    and the Python bytes) and frees them after the frame. glibc serves such blocks from fresh
+    mappings or trims them off its heap's top once freed, so that the next frame may fault in
+    every page again: about 6,000 page faults a frame and 0.6 of a core in the kernel, measured
+    in perception_node's process (docs/performance.md). Here every block up to 32 MB comes from
+    the heap and up to trim_threshold [bytes] of free heap stays mapped for the next one.
+    Return whether glibc took both settings (False elsewhere: nothing changes).
+    """
+    try:
+        mallopt = ctypes.CDLL(None).mallopt
+    except (AttributeError, OSError):
+        return False
+    mallopt.argtypes = (ctypes.c_int, ctypes.c_int)
+    return bool(mallopt(_M_MMAP_THRESHOLD, _MMAP_THRESHOLD_MAX)
+                and mallopt(_M_TRIM_THRESHOLD, int(trim_threshold)))
 
 
 def run_node(make_node: Callable, spin: Callable, errors: tuple = (), args=None) -> NoReturn:

@@ -25,7 +25,7 @@ from typing import NoReturn
 
 from msg_adapters.cdr import pointcloud2_from_cdr
 from msg_adapters.errors import AdapterError
-from msg_adapters.executables import run_node
+from msg_adapters.executables import retain_freed_memory, run_node
 from msg_adapters.markers import scene_markers
 from msg_adapters.parameters import declare_parameters
 from msg_adapters.pointcloud import pointcloud2_to_organized, warm_up_reader
@@ -361,6 +361,7 @@ class _StepTimer:
 
 def main(args=None) -> NoReturn:
     """Run the node until Ctrl-C or shutdown; end the process with its exit code."""
+    retain_freed_memory()  # before the first cloud: each raw take allocates two 18 MB buffers
     run_node(PerceptionNode, rclpy.spin, (PerceptionError, ValueError), args)
 
 

@@ -17,7 +17,9 @@ second), drop_rate (share of the frames sent that gave no scene), latency_ms_med
 stamp to the scene's reception by DDS), cpu_share (the node's CPU time over the wall time,
 1.0 = one core), and beside them send_rate_hz, publisher_cpu_share (this process: the stand-in
 camera and the scene listener), publish_ms_median (one send of a frame), node_cpu_ms_per_scene,
-the load, stop_signals (SIGINTs the node needed to stop; 3: it was killed) and
+the load, stop_signals (SIGINTs the node needed to stop; 3: it was killed),
+page_faults_per_frame (the node's minor page faults per frame sent: an 18 MB cloud's buffer
+faulted in anew is about 4,500) and
 thread_cpu_share: the node's CPU share per thread ('spin' is its main thread, which takes the
 frames from DDS and runs the callbacks; the others by their names, such as Fast DDS's
 'dds.shm' reception thread, numbered ones added up): a spin thread near 1.0 is the limit.
@@ -53,8 +55,8 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import PointCloud2
 from visualization_msgs.msg import MarkerArray
 
-__all__ = ['run_live', 'cpu_seconds', 'thread_cpu_seconds', 'thread_shares', 'step_medians',
-           'main']
+__all__ = ['run_live', 'cpu_seconds', 'page_faults', 'thread_cpu_seconds', 'thread_shares',
+           'step_medians', 'main']
 
 TOPIC = '/camera/camera/depth/color/points'
 _STEP_LINE = re.compile(r'frame steps \[ms, wall/cpu\]: (.*)$')
@@ -62,9 +64,19 @@ _STEP_LINE = re.compile(r'frame steps \[ms, wall/cpu\]: (.*)$')
 
 def cpu_seconds(pid: int) -> float:
     """Return the user + system CPU time of a process so far [s] (Linux /proc)."""
-    with open(f'/proc/{pid}/stat', encoding='ascii') as stat:
-        fields = stat.read().rsplit(')', 1)[1].split()
+    fields = _stat_fields(pid)
     return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+
+
+def page_faults(pid: int) -> int:
+    """Return the minor page faults of a process so far (Linux /proc)."""
+    return int(_stat_fields(pid)[7])
+
+
+def _stat_fields(pid: int) -> list[str]:
+    """Return the fields of /proc/<pid>/stat after the command's name (state first)."""
+    with open(f'/proc/{pid}/stat', encoding='ascii') as stat:
+        return stat.read().rsplit(')', 1)[1].split()
 
 
 def thread_cpu_seconds(pid: int) -> dict:
@@ -229,6 +241,7 @@ def run_live(bag: pathlib.Path, seconds: float, rate: float, log: pathlib.Path,
         start = time.monotonic()
         cpu_start, own_start = cpu_seconds(process.pid), time.process_time()
         threads_start = thread_cpu_seconds(process.pid)
+        faults_start = page_faults(process.pid)
         next_frame = start
         while time.monotonic() - start < seconds:
             now = time.monotonic()
@@ -241,6 +254,7 @@ def run_live(bag: pathlib.Path, seconds: float, rate: float, log: pathlib.Path,
         cpu = cpu_seconds(process.pid) - cpu_start
         threads = thread_shares(process.pid, threads_start, thread_cpu_seconds(process.pid),
                                 elapsed)
+        faults = page_faults(process.pid) - faults_start
         own = time.process_time() - own_start
         end = time.monotonic() + 0.5
         while time.monotonic() < end:  # the frames still in flight
@@ -260,7 +274,8 @@ def run_live(bag: pathlib.Path, seconds: float, rate: float, log: pathlib.Path,
         'send_rate_hz': sent / elapsed, 'publisher_cpu_share': own / elapsed,
         'publish_ms_median': statistics.median(publish_ms) if publish_ms else None,
         'node_cpu_ms_per_scene': 1e3 * cpu / scenes if scenes else None,
-        'thread_cpu_share': threads}
+        'thread_cpu_share': threads,
+        'page_faults_per_frame': faults / sent if sent else None}
     if steps:
         figures['steps_ms_median'], figures['steps_cpu_ms_median'] = step_medians(
             log.read_text(encoding='utf-8'), log_lines)

@@ -78,3 +78,5 @@ def test_a_short_stream_gives_scenes_and_every_figure(tmp_path):
     threads = figures['thread_cpu_share']
     assert threads['spin'] > 0, figures  # the callbacks run on the node's main thread
     assert sum(threads.values()) == pytest.approx(figures['cpu_share'], abs=0.05), figures
+    # the node keeps its freed cloud buffers (retain_freed_memory): no frame faults one in anew
+    assert 0 <= figures['page_faults_per_frame'] < 1000, figures
