@@ -19,7 +19,7 @@ stamp to the scene's reception by DDS), cpu_share (the node's CPU time over the 
 camera and the scene listener), publish_ms_median (one send of a frame), node_cpu_ms_per_scene,
 the load, stop_signals (SIGINTs the node needed to stop; 3: it was killed),
 page_faults_per_frame (the node's minor page faults per frame sent: an 18 MB cloud's buffer
-faulted in anew is about 4,500) and
+faulted in anew is about 4,500), publisher_page_faults_per_frame (the same for this process) and
 thread_cpu_share: the node's CPU share per thread ('spin' is its main thread, which takes the
 frames from DDS and runs the callbacks; the others by their names, such as Fast DDS's
 'dds.shm' reception thread, numbered ones added up): a spin thread near 1.0 is the limit.
@@ -242,6 +242,7 @@ def run_live(bag: pathlib.Path, seconds: float, rate: float, log: pathlib.Path,
         cpu_start, own_start = cpu_seconds(process.pid), time.process_time()
         threads_start = thread_cpu_seconds(process.pid)
         faults_start = page_faults(process.pid)
+        own_faults_start = page_faults(os.getpid())
         next_frame = start
         while time.monotonic() - start < seconds:
             now = time.monotonic()
@@ -255,6 +256,7 @@ def run_live(bag: pathlib.Path, seconds: float, rate: float, log: pathlib.Path,
         threads = thread_shares(process.pid, threads_start, thread_cpu_seconds(process.pid),
                                 elapsed)
         faults = page_faults(process.pid) - faults_start
+        own_faults = page_faults(os.getpid()) - own_faults_start
         own = time.process_time() - own_start
         end = time.monotonic() + 0.5
         while time.monotonic() < end:  # the frames still in flight
@@ -275,7 +277,8 @@ def run_live(bag: pathlib.Path, seconds: float, rate: float, log: pathlib.Path,
         'publish_ms_median': statistics.median(publish_ms) if publish_ms else None,
         'node_cpu_ms_per_scene': 1e3 * cpu / scenes if scenes else None,
         'thread_cpu_share': threads,
-        'page_faults_per_frame': faults / sent if sent else None}
+        'page_faults_per_frame': faults / sent if sent else None,
+        'publisher_page_faults_per_frame': own_faults / sent if sent else None}
     if steps:
         figures['steps_ms_median'], figures['steps_cpu_ms_median'] = step_medians(
             log.read_text(encoding='utf-8'), log_lines)
