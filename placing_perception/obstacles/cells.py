@@ -403,6 +403,17 @@ def _horizontal_share(px, py, pz, constants):
 
 
 @kernel
+def _raise_unheld(own, px, py, level, half, constants):
+    """Raise own to level by the square of an extra point that does not mark its cell held."""
+    grid_x, grid_y = own.shape
+    origin_x, origin_y, scale = constants[4], constants[5], constants[6]
+    i = int(np.floor((px - origin_x) * scale))
+    j = int(np.floor((py - origin_y) * scale))
+    if 0 <= i < grid_x and 0 <= j < grid_y:
+        _raise_square(own, px, py, half, level, origin_x, origin_y, scale)
+
+
+@kernel
 def _raise_point(own, has, px, py, pz, half, reached, constants):
     """Raise own by an extra point (a run's or an edge's sample) and mark its cell in has."""
     grid_x, grid_y = has.shape
@@ -446,7 +457,6 @@ def _raise_edges(own, has, x, y, z, mask, depth, fill, fill_known, constants):
     """
     height, width = mask.shape
     step = constants[14]
-    unmarked = np.zeros(has.shape, np.bool_)
     for r in range(height):
         for c in range(width):
             if not mask[r, c]:
@@ -465,6 +475,7 @@ def _raise_edges(own, has, x, y, z, mask, depth, fill, fill_known, constants):
                     _raise_edge(own, has, x, y, z, depth, r, c, rr, cc, fill, constants)
                 else:
                     _raise_edge(own, has, x, y, z, depth, rr, cc, r, c, fill, constants)
+            level = -1  # the pixel's level, found at its first extrapolated sample
             for dr, dc in ((1, 0), (-1, 0), (0, 1), (0, -1)):
                 rr, cc, ro, co = r + dr, c + dc, r - dr, c - dc
                 if 0 <= rr < height and 0 <= cc < width and mask[rr, cc]:
@@ -475,11 +486,13 @@ def _raise_edges(own, has, x, y, z, mask, depth, fill, fill_known, constants):
                     continue
                 if not fill_known:
                     fill, fill_known = _median_reach(mask, depth, constants), True
+                if level < 0:
+                    level = _point_level(z[r, c], constants[7], constants[8], constants[9])
                 dx, dy = x[r, c] - x[ro, co], y[r, c] - y[ro, co]
                 for k in range(2):
                     share = np.float32(0.5) if k == 0 else np.float32(1.0)
-                    _raise_point(own, unmarked, x[r, c] + share * dx, y[r, c] + share * dy,
-                                 z[r, c], fill, True, constants)
+                    _raise_unheld(own, x[r, c] + share * dx, y[r, c] + share * dy, level, fill,
+                                  constants)
 
 
 @kernel
