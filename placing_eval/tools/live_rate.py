@@ -64,19 +64,22 @@ _STEP_LINE = re.compile(r'frame steps \[ms, wall/cpu\]: (.*)$')
 
 def cpu_seconds(pid: int) -> float:
     """Return the user + system CPU time of a process so far [s] (Linux /proc)."""
-    fields = _stat_fields(pid)
-    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+    return _cpu_of(_stat_fields(pathlib.Path(f'/proc/{pid}/stat')))
 
 
 def page_faults(pid: int) -> int:
     """Return the minor page faults of a process so far (Linux /proc)."""
-    return int(_stat_fields(pid)[7])
+    return int(_stat_fields(pathlib.Path(f'/proc/{pid}/stat'))[7])
 
 
-def _stat_fields(pid: int) -> list[str]:
-    """Return the fields of /proc/<pid>/stat after the command's name (state first)."""
-    with open(f'/proc/{pid}/stat', encoding='ascii') as stat:
-        return stat.read().rsplit(')', 1)[1].split()
+def _stat_fields(stat: pathlib.Path) -> list[str]:
+    """Return the fields of a process's or thread's stat file after its name (state first)."""
+    return stat.read_text(encoding='ascii').rsplit(')', 1)[1].split()
+
+
+def _cpu_of(fields: list[str]) -> float:
+    """Return the user + system CPU time [s] of _stat_fields."""
+    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
 
 
 def thread_cpu_seconds(pid: int) -> dict:
@@ -89,11 +92,10 @@ def thread_cpu_seconds(pid: int) -> dict:
     for task in pathlib.Path(f'/proc/{pid}/task').iterdir():
         try:
             name = (task / 'comm').read_text(encoding='utf-8').strip()
-            fields = (task / 'stat').read_text(encoding='ascii').rsplit(')', 1)[1].split()
+            fields = _stat_fields(task / 'stat')
         except (FileNotFoundError, ProcessLookupError):
             continue
-        times[int(task.name)] = (name, (int(fields[11]) + int(fields[12]))
-                                 / os.sysconf('SC_CLK_TCK'))
+        times[int(task.name)] = (name, _cpu_of(fields))
     return times
 
 
